@@ -1,0 +1,1 @@
+"""Harness layer: references, comparison, batch runs, reports and the regression gate."""

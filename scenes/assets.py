@@ -1,0 +1,54 @@
+"""Asset lookup: scene folder, then ``$LRSM_ASSETS`` (os.pathsep list), then ``../shared/assets``."""
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+from .errors import AssetNotFoundError
+
+__all__ = ["ENV_VAR", "search_path", "resolve_asset", "set_extra_asset_dirs"]
+
+ENV_VAR = "LRSM_ASSETS"
+_PROJECT_ROOT = Path(__file__).resolve().parent.parent
+_extra: list[Path] = []
+
+
+def set_extra_asset_dirs(dirs) -> None:
+    """Asset folders given on the command line (``--assets``); searched before the environment."""
+    _extra[:] = [Path(d) for d in dirs]
+
+
+def search_path(scene_file: Path | None = None) -> list[Path]:
+    """Folders searched for assets, in order."""
+    out: list[Path] = []
+    if scene_file is not None:
+        out.append(Path(scene_file).resolve().parent)
+    out += _extra
+    env = os.environ.get(ENV_VAR, "")
+    out += [Path(p) for p in env.split(os.pathsep) if p]
+    # the default: ../shared/assets next to the project checkout, and from the working directory
+    out.append(_PROJECT_ROOT.parent / "shared" / "assets")
+    out.append(Path.cwd().parent / "shared" / "assets")
+    seen, uniq = set(), []
+    for p in out:
+        k = str(p.resolve()) if p.exists() else str(p)
+        if k not in seen:
+            seen.add(k)
+            uniq.append(p)
+    return uniq
+
+
+def resolve_asset(rel: str, *, scene_file: Path | None, key: str) -> Path:
+    """Return the first existing ``dir / rel`` along :func:`search_path`, or raise naming every place."""
+    p = Path(rel)
+    if p.is_absolute():
+        if p.is_file():
+            return p
+        raise AssetNotFoundError(scene_file, key, rel, [p])
+    tried = []
+    for d in search_path(scene_file):
+        cand = d / p
+        tried.append(cand)
+        if cand.is_file():
+            return cand
+    raise AssetNotFoundError(scene_file, key, rel, tried)

@@ -1,0 +1,295 @@
+"""TOML scene files -> :class:`~scenes.model.Scene`.
+
+Every user mistake raises :class:`~scenes.errors.SceneError` naming the file,
+the key and the fix; see ``scenes/data/*.toml`` for the format.
+"""
+from __future__ import annotations
+
+import math
+import tomllib
+from pathlib import Path
+
+import numpy as np
+
+from . import geometry
+from .assets import resolve_asset
+from .errors import SceneError, suggest
+from .model import Camera, DirectionalLight, Material, Mesh, Scene, SpotLight, Texture
+from .obj import load_obj
+from .textures import load_rgba
+
+__all__ = ["load_scene", "load_scene_dict", "shipped_scenes", "scene_path", "DATA_DIR"]
+
+DATA_DIR = Path(__file__).resolve().parent / "data"
+
+_TOP = {"name", "description", "exposure", "camera", "light", "materials", "shapes", "animation"}
+_CAMERA = {"position", "target", "up", "fov", "resolution"}
+_SPOT = {"type", "position", "target", "cutoff_angle", "beam_width", "intensity"}
+_DIRECTIONAL = {"type", "direction", "irradiance"}
+_MATERIAL = {"albedo", "albedo_texture", "glossy", "alpha_mask", "alpha_cutoff"}
+_GLOSSY = {"weight", "alpha"}
+_SHAPE = {"name", "type", "material", "file", "to_world"}
+_SHAPE_TYPES = ("rectangle", "cube", "obj")
+
+
+def shipped_scenes() -> dict[str, Path]:
+    """Names and files of the scenes that ship with the project."""
+    return {p.stem: p for p in sorted(DATA_DIR.glob("*.toml"))}
+
+
+def scene_path(name_or_path: str | Path) -> Path:
+    """A shipped scene name (``cornell``) or a path to a ``.toml`` file."""
+    s = str(name_or_path)
+    shipped = shipped_scenes()
+    if s in shipped:
+        return shipped[s]
+    p = Path(s)
+    if p.suffix == ".toml" or p.exists():
+        if not p.is_file():
+            raise SceneError(p, None, "scene file does not exist", "check the path")
+        return p
+    raise SceneError(s, None, f"unknown scene '{s}'{suggest(s, shipped)}",
+                     f"use one of {', '.join(shipped)} or a path to a .toml file")
+
+
+class _Reader:
+    """Typed access to a TOML table with precise error messages."""
+
+    def __init__(self, file: Path | str):
+        self.file = file
+
+    def err(self, key, msg, fix=None):
+        return SceneError(self.file, key, msg, fix)
+
+    def check_keys(self, table: dict, allowed: set[str], prefix: str):
+        if not isinstance(table, dict):
+            raise self.err(prefix, f"expected a table, got {type(table).__name__}")
+        for k in table:
+            if k not in allowed:
+                raise self.err(f"{prefix}.{k}" if prefix else k, f"unknown key '{k}'{suggest(k, allowed)}",
+                               f"allowed keys: {', '.join(sorted(allowed))}")
+
+    def require(self, table: dict, key: str, prefix: str):
+        if key not in table:
+            raise self.err(f"{prefix}.{key}" if prefix else key, "missing required key")
+        return table[key]
+
+    def number(self, value, key, *, lo=None, hi=None, lo_open=False, hi_open=False) -> float:
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise self.err(key, f"expected a number, got {type(value).__name__} {value!r}")
+        v = float(value)
+        if not math.isfinite(v):
+            raise self.err(key, f"expected a finite number, got {v}")
+        if lo is not None and (v < lo or (lo_open and v == lo)):
+            raise self.err(key, f"value {v} must be {'>' if lo_open else '>='} {lo}")
+        if hi is not None and (v > hi or (hi_open and v == hi)):
+            raise self.err(key, f"value {v} must be {'<' if hi_open else '<='} {hi}")
+        return v
+
+    def vec3(self, value, key, *, nonzero=False, lo=None) -> tuple[float, float, float]:
+        if not isinstance(value, list) or len(value) != 3:
+            raise self.err(key, f"expected a list of 3 numbers, got {value!r}")
+        v = tuple(self.number(c, key, lo=lo) for c in value)
+        if nonzero and all(c == 0 for c in v):
+            raise self.err(key, "zero-length vector", "give a non-zero direction")
+        return v
+
+    def string(self, value, key) -> str:
+        if not isinstance(value, str) or not value:
+            raise self.err(key, f"expected a non-empty string, got {value!r}")
+        return value
+
+
+def _camera(r: _Reader, t: dict, size: tuple[int, int] | None) -> Camera:
+    r.check_keys(t, _CAMERA, "camera")
+    pos = r.vec3(r.require(t, "position", "camera"), "camera.position")
+    tgt = r.vec3(r.require(t, "target", "camera"), "camera.target")
+    up = r.vec3(t.get("up", [0, 1, 0]), "camera.up", nonzero=True)
+    if np.allclose(pos, tgt):
+        raise r.err("camera.target", "camera target equals its position", "move the target away from the camera")
+    fwd = np.subtract(tgt, pos)
+    if np.linalg.norm(np.cross(fwd, up)) < 1e-9 * np.linalg.norm(fwd) * np.linalg.norm(up):
+        raise r.err("camera.up", "up vector is parallel to the viewing direction", "choose another up vector")
+    fov = r.number(r.require(t, "fov", "camera"), "camera.fov", lo=0, hi=180, lo_open=True, hi_open=True)
+    res = t.get("resolution", [256, 256])
+    if not (isinstance(res, list) and len(res) == 2 and all(isinstance(x, int) and not isinstance(x, bool) for x in res)):
+        raise r.err("camera.resolution", f"expected [width, height] integers, got {res!r}")
+    w, h = size if size is not None else res
+    if w <= 0 or h <= 0:
+        raise r.err("camera.resolution", f"resolution {w}x{h} must be positive")
+    return Camera(position=pos, target=tgt, up=up, fov=fov, width=int(w), height=int(h))
+
+
+def _light(r: _Reader, t: dict):
+    if not isinstance(t, dict):
+        raise r.err("light", "expected a table")
+    kind = t.get("type")
+    if kind == "spot":
+        r.check_keys(t, _SPOT, "light")
+        pos = r.vec3(r.require(t, "position", "light"), "light.position")
+        tgt = r.vec3(r.require(t, "target", "light"), "light.target")
+        if np.allclose(pos, tgt):
+            raise r.err("light.target", "light target equals its position", "aim the spot light at a point")
+        cutoff = r.number(t.get("cutoff_angle", 20.0), "light.cutoff_angle", lo=0, hi=90, lo_open=True)
+        beam = r.number(t.get("beam_width", 0.75 * cutoff), "light.beam_width", lo=0, hi=cutoff)
+        inten = r.vec3(r.require(t, "intensity", "light"), "light.intensity", lo=0)
+        if max(inten) <= 0:
+            raise r.err("light.intensity", "intensity must be positive", "give W/sr > 0 in at least one channel")
+        return SpotLight(position=pos, target=tgt, cutoff_angle=cutoff, beam_width=beam, intensity=inten)
+    if kind == "directional":
+        r.check_keys(t, _DIRECTIONAL, "light")
+        d = r.vec3(r.require(t, "direction", "light"), "light.direction", nonzero=True)
+        d = tuple(float(c) for c in np.asarray(d) / np.linalg.norm(d))
+        irr = r.vec3(r.require(t, "irradiance", "light"), "light.irradiance", lo=0)
+        if max(irr) <= 0:
+            raise r.err("light.irradiance", "irradiance must be positive", "give W/m^2 > 0 in at least one channel")
+        return DirectionalLight(direction=d, irradiance=irr)
+    raise r.err("light.type", f"unknown light type {kind!r}{suggest(str(kind), ['spot', 'directional'])}",
+                "use 'spot' or 'directional'")
+
+
+def _texture(r: _Reader, rel, key: str, file: Path | None, *, alpha: bool) -> Texture:
+    path = resolve_asset(r.string(rel, key), scene_file=file, key=key)
+    rgb, a = load_rgba(path)
+    if alpha:
+        if a is None:
+            raise r.err(key, f"texture {path} has no alpha channel", "use an RGBA PNG for alpha masks")
+        return Texture(name=path.name + ":alpha", data=a, source=str(path))
+    return Texture(name=path.name, data=rgb, source=str(path))
+
+
+def _material(r: _Reader, name: str, t: dict, file: Path | None) -> Material:
+    p = f"materials.{name}"
+    r.check_keys(t, _MATERIAL, p)
+    albedo = r.vec3(t.get("albedo", [0.5, 0.5, 0.5]), f"{p}.albedo", lo=0)
+    if max(albedo) > 1:
+        raise r.err(f"{p}.albedo", f"albedo {albedo} exceeds 1 (not energy conserving)", "use reflectances in [0, 1]")
+    tex = _texture(r, t["albedo_texture"], f"{p}.albedo_texture", file, alpha=False) if "albedo_texture" in t else None
+    mask = _texture(r, t["alpha_mask"], f"{p}.alpha_mask", file, alpha=True) if "alpha_mask" in t else None
+    gw, ga = 0.0, 0.15
+    if "glossy" in t:
+        g = t["glossy"]
+        r.check_keys(g, _GLOSSY, f"{p}.glossy")
+        gw = r.number(r.require(g, "weight", f"{p}.glossy"), f"{p}.glossy.weight", lo=0, hi=1)
+        ga = r.number(r.require(g, "alpha", f"{p}.glossy"), f"{p}.glossy.alpha", lo=0, hi=1, lo_open=True)
+    cut = r.number(t.get("alpha_cutoff", 0.5), f"{p}.alpha_cutoff", lo=0, hi=1)
+    return Material(name=name, albedo=albedo, albedo_texture=tex, glossy_weight=gw, glossy_alpha=ga,
+                    alpha_mask=mask, alpha_cutoff=cut)
+
+
+def _transform(r: _Reader, steps, key: str) -> np.ndarray:
+    if not isinstance(steps, list):
+        raise r.err(key, "expected a list of steps like [{translate = [x, y, z]}, {rotate = [ax, ay, az, deg]}]")
+    mats = []
+    for i, st in enumerate(steps):
+        k = f"{key}[{i}]"
+        if not isinstance(st, dict) or len(st) != 1:
+            raise r.err(k, f"each step is a table with one of translate/rotate/scale, got {st!r}")
+        (op, val), = st.items()
+        if op == "translate":
+            mats.append(geometry.translate(r.vec3(val, k + ".translate")))
+        elif op == "rotate":
+            if not isinstance(val, list) or len(val) != 4:
+                raise r.err(k + ".rotate", f"expected [axis_x, axis_y, axis_z, degrees], got {val!r}")
+            ax = r.vec3(val[:3], k + ".rotate", nonzero=True)
+            mats.append(geometry.rotate(ax, r.number(val[3], k + ".rotate")))
+        elif op == "scale":
+            s = [val] * 3 if isinstance(val, (int, float)) and not isinstance(val, bool) else val
+            sv = r.vec3(s, k + ".scale")
+            if any(c == 0 for c in sv):
+                raise r.err(k + ".scale", "zero scale makes the shape degenerate", "use a non-zero scale")
+            mats.append(geometry.scale(sv))
+        else:
+            raise r.err(k, f"unknown transform step '{op}'{suggest(op, ['translate', 'rotate', 'scale'])}")
+    return geometry.compose(mats)
+
+
+def _check_mesh(r: _Reader, mesh: Mesh, key: str):
+    for attr in ("positions", "normals", "uvs"):
+        a = getattr(mesh, attr)
+        if not np.all(np.isfinite(a)):
+            raise r.err(key, f"shape '{mesh.name}' has NaN/Inf in its {attr}", "fix the geometry")
+    if mesh.faces.size == 0:
+        raise r.err(key, f"shape '{mesh.name}' has no triangles")
+    p = mesh.positions.astype(np.float64)
+    f = mesh.faces
+    area = np.linalg.norm(np.cross(p[f[:, 1]] - p[f[:, 0]], p[f[:, 2]] - p[f[:, 0]]), axis=1)
+    if not np.any(area > 0):
+        raise r.err(key, f"shape '{mesh.name}' is degenerate (every triangle has zero area)", "fix its transform")
+
+
+def load_scene_dict(data: dict, *, file: Path | str | None = None, size: tuple[int, int] | None = None) -> Scene:
+    """Build a :class:`Scene` from parsed TOML ``data``; ``file`` is used for messages and asset lookup."""
+    fpath = Path(file) if file is not None else None
+    r = _Reader(file if file is not None else "<scene>")
+    r.check_keys(data, _TOP, "")
+    name = r.string(data.get("name", fpath.stem if fpath else "scene"), "name")
+    exposure = r.number(data.get("exposure", 1.0), "exposure", lo=0, lo_open=True)
+    camera = _camera(r, r.require(data, "camera", ""), size)
+    light = _light(r, r.require(data, "light", ""))
+    mats_t = data.get("materials", {})
+    if not isinstance(mats_t, dict):
+        raise r.err("materials", "expected a table of materials")
+    materials: list[Material] = [_material(r, n, t, fpath) for n, t in mats_t.items()]
+    mat_index = {m.name: i for i, m in enumerate(materials)}
+    shapes = r.require(data, "shapes", "")
+    if not isinstance(shapes, list) or not shapes:
+        raise r.err("shapes", "expected a non-empty array of [[shapes]] tables")
+    meshes: list[Mesh] = []
+    names: set[str] = set()
+    for i, s in enumerate(shapes):
+        key = f"shapes[{i}]"
+        r.check_keys(s, _SHAPE, key)
+        sname = r.string(s.get("name", f"shape{i}"), key + ".name")
+        if sname in names:
+            raise r.err(key + ".name", f"duplicate shape name '{sname}'", "give every shape a unique name")
+        names.add(sname)
+        kind = r.require(s, "type", key)
+        m = _transform(r, s.get("to_world", []), key + ".to_world")
+        if kind in ("rectangle", "cube"):
+            mname = r.string(r.require(s, "material", key), key + ".material")
+            if mname not in mat_index:
+                raise r.err(key + ".material", f"unknown material '{mname}'{suggest(mname, mat_index)}",
+                            f"define [materials.{mname}] or use one of {', '.join(mat_index)}")
+            p, n, uv, f = geometry.rectangle() if kind == "rectangle" else geometry.cube()
+            mesh = Mesh(name=sname, positions=p, normals=n, uvs=uv, faces=f,
+                        material_ids=np.full(len(f), mat_index[mname])).transformed(m)
+        elif kind == "obj":
+            obj = resolve_asset(r.string(r.require(s, "file", key), key + ".file"), scene_file=fpath, key=key + ".file")
+            mesh, obj_mats = load_obj(obj, name=sname)
+            offset = len(materials)
+            materials += obj_mats
+            mesh = Mesh(name=mesh.name, positions=mesh.positions, normals=mesh.normals, uvs=mesh.uvs,
+                        faces=mesh.faces, material_ids=mesh.material_ids + offset)
+            if s.get("to_world"):
+                mesh = mesh.transformed(m)
+        else:
+            raise r.err(key + ".type", f"unknown shape type {kind!r}{suggest(str(kind), _SHAPE_TYPES)}",
+                        f"use one of {', '.join(_SHAPE_TYPES)}")
+        _check_mesh(r, mesh, key)
+        meshes.append(mesh)
+    scene = Scene(name=name, meshes=tuple(meshes), materials=tuple(materials), light=light, camera=camera,
+                  exposure=exposure, source=fpath, description=str(data.get("description", "")))
+    if "animation" in data:
+        from .animation import parse_animation  # issue: dynamic scenes
+
+        scene = parse_animation(r, data["animation"], scene)
+    return scene
+
+
+def load_scene(name_or_path: str | Path, *, size: tuple[int, int] | None = None) -> Scene:
+    """Load a shipped scene by name or a scene file by path.
+
+    Parameters
+    ----------
+    name_or_path : str or Path
+        ``cornell``, ``cornell-glossy``, ``sponza``, ``occluder`` or a ``.toml`` path.
+    size : (width, height), optional
+        Overrides ``camera.resolution``.
+    """
+    path = scene_path(name_or_path)
+    try:
+        data = tomllib.loads(path.read_text())
+    except tomllib.TOMLDecodeError as exc:
+        raise SceneError(path, None, f"invalid TOML: {exc}", "fix the syntax at the position given") from exc
+    return load_scene_dict(data, file=path, size=size)

@@ -1,0 +1,50 @@
+"""Texture decoding: 8-bit sRGB files to linear float32, once per file."""
+from __future__ import annotations
+
+from functools import lru_cache
+from pathlib import Path
+
+import numpy as np
+
+from .errors import SceneError
+
+__all__ = ["srgb_to_linear", "linear_to_srgb", "load_rgba"]
+
+
+def srgb_to_linear(c: np.ndarray) -> np.ndarray:
+    """The exact sRGB EOTF (IEC 61966-2-1), as Mitsuba's ``bitmap`` applies it to 8-bit sRGB data."""
+    c = np.asarray(c, dtype=np.float32)
+    return np.where(c <= 0.04045, c / 12.92, ((c + 0.055) / 1.055) ** 2.4).astype(np.float32)
+
+
+def linear_to_srgb(c: np.ndarray) -> np.ndarray:
+    """Inverse of :func:`srgb_to_linear` (input clipped to [0, 1])."""
+    c = np.clip(np.asarray(c, dtype=np.float32), 0.0, 1.0)
+    return np.where(c <= 0.0031308, c * 12.92, 1.055 * np.power(c, 1.0 / 2.4) - 0.055).astype(np.float32)
+
+
+@lru_cache(maxsize=64)
+def _decode(path: str, mtime_ns: int) -> tuple[np.ndarray, np.ndarray | None]:
+    from PIL import Image
+
+    try:
+        with Image.open(path) as im:
+            has_alpha = im.mode in ("RGBA", "LA") or "transparency" in im.info
+            rgba = np.asarray(im.convert("RGBA"), dtype=np.uint8)
+    except OSError as exc:
+        raise SceneError(path, None, f"cannot decode texture: {exc}", "re-export it as PNG or JPEG") from exc
+    rgb = srgb_to_linear(rgba[..., :3].astype(np.float32) / 255.0)
+    alpha = rgba[..., 3].astype(np.float32) / 255.0 if has_alpha else None
+    rgb.setflags(write=False)
+    if alpha is not None:
+        alpha.setflags(write=False)
+    return rgb, alpha
+
+
+def load_rgba(path: Path) -> tuple[np.ndarray, np.ndarray | None]:
+    """Decode an image file: linear RGB float32 (H, W, 3) and alpha (H, W) or None.
+
+    Row 0 is the top of the image.  Decoded arrays are cached per (path, mtime).
+    """
+    p = Path(path)
+    return _decode(str(p.resolve()), p.stat().st_mtime_ns)
