@@ -22,7 +22,7 @@ __all__ = ["load_scene", "load_scene_dict", "shipped_scenes", "scene_path", "DAT
 
 DATA_DIR = Path(__file__).resolve().parent / "data"
 
-_TOP = {"name", "description", "exposure", "camera", "light", "materials", "shapes", "animation"}
+_TOP = {"name", "description", "exposure", "camera", "light", "materials", "shapes", "animation", "extends"}
 _CAMERA = {"position", "target", "up", "fov", "resolution"}
 _SPOT = {"type", "position", "target", "cutoff_angle", "beam_width", "intensity"}
 _DIRECTIONAL = {"type", "direction", "irradiance"}
@@ -34,7 +34,7 @@ _SHAPE_TYPES = ("rectangle", "cube", "obj")
 
 def shipped_scenes() -> dict[str, Path]:
     """Names and files of the scenes that ship with the project."""
-    return {p.stem: p for p in sorted(DATA_DIR.glob("*.toml"))}
+    return {p.stem: p for p in sorted(DATA_DIR.rglob("*.toml"))}
 
 
 def scene_path(name_or_path: str | Path) -> Path:
@@ -277,8 +277,35 @@ def load_scene_dict(data: dict, *, file: Path | str | None = None, size: tuple[i
     return scene
 
 
+def _merge(base: dict, over: dict) -> dict:
+    """Tables merge recursively; any other value (arrays included) replaces the base's."""
+    out = dict(base)
+    for k, v in over.items():
+        out[k] = _merge(out[k], v) if isinstance(v, dict) and isinstance(out.get(k), dict) else v
+    return out
+
+
+def _read_toml(path: Path, chain: tuple = ()) -> dict:
+    if path.resolve() in chain:
+        raise SceneError(path, "extends", "scene files extend each other in a cycle", "remove the cycle")
+    try:
+        data = tomllib.loads(path.read_text())
+    except tomllib.TOMLDecodeError as exc:
+        raise SceneError(path, None, f"invalid TOML: {exc}", "fix the syntax at the position given") from exc
+    if "extends" in data:
+        ext = data.pop("extends")
+        if not isinstance(ext, str) or not ext:
+            raise SceneError(path, "extends", f"expected a scene file name, got {ext!r}")
+        base_path = (path.parent / ext) if (path.parent / ext).is_file() else scene_path(ext)
+        data = _merge(_read_toml(base_path, chain + (path.resolve(),)), data)
+    return data
+
+
 def load_scene(name_or_path: str | Path, *, size: tuple[int, int] | None = None) -> Scene:
     """Load a shipped scene by name or a scene file by path.
+
+    A file may start with ``extends = "cornell.toml"``: its tables are merged
+    over that file's (arrays such as ``shapes`` replace the base's).
 
     Parameters
     ----------
@@ -288,8 +315,4 @@ def load_scene(name_or_path: str | Path, *, size: tuple[int, int] | None = None)
         Overrides ``camera.resolution``.
     """
     path = scene_path(name_or_path)
-    try:
-        data = tomllib.loads(path.read_text())
-    except tomllib.TOMLDecodeError as exc:
-        raise SceneError(path, None, f"invalid TOML: {exc}", "fix the syntax at the position given") from exc
-    return load_scene_dict(data, file=path, size=size)
+    return load_scene_dict(_read_toml(path), file=path, size=size)

@@ -266,6 +266,19 @@ class Scene:
         hi = np.max([m.positions.max(axis=0) for m in self.meshes], axis=0).astype(np.float64)
         return lo, hi
 
+    @property
+    def frame_count(self) -> int:
+        """Number of animation frames (1 for a still scene)."""
+        return self.animation.frames if self.animation is not None else 1
+
+    def at_frame(self, t: float) -> "Scene":
+        """The scene at animation frame ``t`` (a still scene only has frame 0)."""
+        if self.animation is None:
+            if t != 0:
+                raise ValueError(f"scene '{self.name}' is not animated; only frame 0 exists")
+            return self
+        return self.animation.scene_at(self, t)
+
     def with_camera(self, camera: Camera) -> "Scene":
         return dataclasses.replace(self, camera=camera)
 
