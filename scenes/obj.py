@@ -37,18 +37,47 @@ def _parse_mtl(path: Path) -> dict[str, dict]:
     return mats
 
 
+def _faces(path: Path, lines: list[str], mats: list[int]) -> tuple[np.ndarray, list[int]]:
+    """Corner index triples (3T, 3) as (v, vt, vn), 1-based, 0 = absent; and the material per triangle.
+
+    The common case (every face a triangle with full ``v/vt/vn`` corners) is
+    parsed in one numpy call; anything else goes through the general path.
+    """
+    try:
+        flat = np.array(" ".join(lines).replace("/", " ").split(), dtype=np.int64)
+        if flat.size == 9 * len(lines) and all(len(ln.split()) == 3 and ln.count("/") == 6 for ln in lines):
+            return flat.reshape(-1, 3), list(mats)
+    except ValueError:
+        pass
+    tri, tri_mat = [], []
+    for rest, m in zip(lines, mats):
+        corners = []
+        for c in rest.split():
+            a = c.split("/")
+            try:
+                corners.append((int(a[0]), int(a[1]) if len(a) > 1 and a[1] else 0, int(a[2]) if len(a) > 2 and a[2] else 0))
+            except ValueError as exc:
+                raise SceneError(path, "f", f"malformed face '{rest}'", "fix the OBJ") from exc
+        if len(corners) < 3:
+            raise SceneError(path, "f", f"face with fewer than 3 vertices: '{rest}'", "fix the OBJ")
+        for k in range(1, len(corners) - 1):
+            tri += [corners[0], corners[k], corners[k + 1]]
+            tri_mat.append(m)
+    return np.asarray(tri, dtype=np.int64).reshape(-1, 3), tri_mat
+
+
 def load_obj(path: Path, *, name: str) -> tuple[Mesh, list[Material]]:
     """Load an OBJ (and the MTL it names) as one mesh with per-triangle material ids."""
     path = Path(path)
     text = path.read_text(errors="replace")
     v, vt, vn = [], [], []
-    tri_idx: list[list[tuple[int, int, int]]] = []
-    tri_mat: list[int] = []
+    face_lines: list[str] = []
+    face_mat: list[int] = []
     mat_names: list[str] = []
     mat_lookup: dict[str, int] = {}
     mtllibs: list[str] = []
     current = -1
-    for lineno, line in enumerate(text.splitlines(), 1):
+    for line in text.splitlines():
         if not line or line[0] == "#":
             continue
         tag, _, rest = line.partition(" ")
@@ -59,21 +88,8 @@ def load_obj(path: Path, *, name: str) -> tuple[Mesh, list[Material]]:
         elif tag == "vn":
             vn.append(rest)
         elif tag == "f":
-            corners = []
-            for c in rest.split():
-                a = c.split("/")
-                corners.append(
-                    (
-                        int(a[0]),
-                        int(a[1]) if len(a) > 1 and a[1] else 0,
-                        int(a[2]) if len(a) > 2 and a[2] else 0,
-                    )
-                )
-            if len(corners) < 3:
-                raise SceneError(path, f"line {lineno}", "face with fewer than 3 vertices", "fix the OBJ")
-            for k in range(1, len(corners) - 1):
-                tri_idx.append([corners[0], corners[k], corners[k + 1]])
-                tri_mat.append(current)
+            face_lines.append(rest)
+            face_mat.append(current)
         elif tag == "usemtl":
             nm = rest.strip()
             if nm not in mat_lookup:
@@ -82,6 +98,7 @@ def load_obj(path: Path, *, name: str) -> tuple[Mesh, list[Material]]:
             current = mat_lookup[nm]
         elif tag == "mtllib":
             mtllibs.append(rest.strip())
+    idx, tri_mat = _faces(path, face_lines, face_mat)
 
     def arr(lines, width):
         if not lines:
@@ -92,7 +109,6 @@ def load_obj(path: Path, *, name: str) -> tuple[Mesh, list[Material]]:
             raise SceneError(path, "v/vt/vn", f"malformed vertex data: {exc}", "fix the OBJ") from exc
 
     P, T, N = arr(v, 3), arr(vt, 2), arr(vn, 3)
-    idx = np.asarray(tri_idx, dtype=np.int64).reshape(-1, 3)  # (3F, 3): v, vt, vn
     for col, count in ((0, len(P)), (1, len(T)), (2, len(N))):
         neg = idx[:, col] < 0
         idx[neg, col] += count + 1

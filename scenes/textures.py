@@ -23,6 +23,9 @@ def linear_to_srgb(c: np.ndarray) -> np.ndarray:
     return np.where(c <= 0.0031308, c * 12.92, 1.055 * np.power(c, 1.0 / 2.4) - 0.055).astype(np.float32)
 
 
+_SRGB_LUT = srgb_to_linear(np.arange(256, dtype=np.float32) / 255.0)
+
+
 @lru_cache(maxsize=64)
 def _decode(path: str, mtime_ns: int) -> tuple[np.ndarray, np.ndarray | None]:
     from PIL import Image
@@ -33,7 +36,7 @@ def _decode(path: str, mtime_ns: int) -> tuple[np.ndarray, np.ndarray | None]:
             rgba = np.asarray(im.convert("RGBA"), dtype=np.uint8)
     except OSError as exc:
         raise SceneError(path, None, f"cannot decode texture: {exc}", "re-export it as PNG or JPEG") from exc
-    rgb = srgb_to_linear(rgba[..., :3].astype(np.float32) / 255.0)
+    rgb = _SRGB_LUT[rgba[..., :3]]  # exact EOTF of each of the 256 codes
     alpha = rgba[..., 3].astype(np.float32) / 255.0 if has_alpha else None
     rgb.setflags(write=False)
     if alpha is not None:
