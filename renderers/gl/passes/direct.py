@@ -1,0 +1,42 @@
+"""Direct-lighting pass: full-screen evaluation of the one light over a G-buffer."""
+from __future__ import annotations
+
+from pathlib import Path
+
+from ..lights import set_light_uniforms
+from ..objects import GLObjects
+from ..shaders import SHARED_GLSL_DIR, load_program
+from .targets import TargetSet
+
+__all__ = ["DirectPass"]
+
+_HERE = Path(__file__).resolve().parent
+
+
+class DirectPass:
+    """``L_direct = bsdf_eval * incident * visibility`` per G-buffer pixel (RGBA32F output)."""
+
+    def __init__(self, gl, objects: GLObjects):
+        self.gl = gl
+        self.program = objects.track(load_program(gl.ctx, vertex=SHARED_GLSL_DIR / "fullscreen.vert",
+                                                  fragment=_HERE / "direct.frag"))
+        self.vao = objects.vertex_array(self.program, [])
+        self.targets = TargetSet(objects, [(4, "f4")], depth=False)
+
+    def run(self, gbuffer, shadow, scene, camera, *, shadow_mode: str, depth_bias: float, normal_bias: float,
+            pcf_radius: float):
+        """Evaluate direct light; returns the RGBA32F texture (GL orientation) at the G-buffer size."""
+        import moderngl
+
+        ctx = self.gl.ctx
+        fbo = self.targets.ensure(gbuffer.width, gbuffer.height)
+        fbo.use()
+        ctx.enable_only(moderngl.NOTHING)
+        fbo.clear(0.0, 0.0, 0.0, 0.0)
+        unit = gbuffer.use(self.program, first_unit=0)
+        shadow.set_uniforms(self.program, unit=unit, depth_bias=depth_bias, normal_bias=normal_bias,
+                            pcf=(shadow_mode == "pcf"), pcf_radius=pcf_radius)
+        set_light_uniforms(self.program, scene.light)
+        self.program["u_camera_position"].value = tuple(float(c) for c in camera.position)
+        self.vao.render(moderngl.TRIANGLES, vertices=3)
+        return self.targets.textures[0]
