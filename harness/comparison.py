@@ -1,0 +1,305 @@
+"""Compare a technique's Frame with a reference Frame: metrics, noise floor, artifact maps.
+
+What is measured on which image
+-------------------------------
+For every component (``total`` and ``indirect`` by default):
+
+* PSNR, SSIM, FLIP (LDR) and CIEDE2000 on the tone-mapped images
+  ``harness.tonemap.tonemap(linear, exposure)`` with the **scene exposure**,
+  for the indirect component too: its metrics judge the indirect light as it
+  contributes to the displayed image, not magnified.
+* relMSE and MARE on the linear radiance.
+* The noise floor ``noise.<component>.<metric>``: the same metric on the
+  reference's own halves (see :mod:`harness.metrics.noise_floor`); NaN when
+  the reference Frame has no ``aux['halves']``.
+* Maps: signed luminance error, SSIM, FLIP, ΔE00 and stripes for every
+  component, the leak map for ``indirect``.
+
+The indirect component is faint at the scene exposure, so for *display*
+(report previews) it gets its own exposure, :func:`display_exposure`: the
+scale that maps the 99th percentile of the reference's per-pixel maximum
+channel to 0.8 (linear, before the sRGB curve), so at most 1 % of its pixels
+clip.  It is returned in ``params['display_exposure']``; no metric uses it.
+
+Negative radiance: values down to ``-harness.metrics.negative_tolerance``
+(rounding noise of ``indirect = total - direct``) are clamped to 0 in both
+images before any metric; more negative values raise :class:`ComparisonError`.
+"""
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from renderers.frame import Frame
+from scenes.errors import LrsmError
+
+from . import maps as _maps
+from . import metrics as _metrics
+from .imageio import write_png
+from .tonemap import tonemap
+
+__all__ = [
+    "MapInfo",
+    "ComparisonResult",
+    "ComparisonError",
+    "compare_frames",
+    "display_exposure",
+    "METRIC_NAMES",
+    "DISPLAY_PERCENTILE",
+    "DISPLAY_TARGET",
+]
+
+#: Metrics computed per component (keys ``<component>.<name>``), in report order.
+METRIC_NAMES = ("psnr", "ssim", "relmse", "mare", "flip", "de2000_mean", "de2000_p95")
+
+#: Percentile of the reference's per-pixel max channel that :func:`display_exposure` maps to
+#: :data:`DISPLAY_TARGET`: only the brightest 1 % of pixels may clip.
+DISPLAY_PERCENTILE = 99.0
+
+#: Linear display value (before the sRGB curve) the :data:`DISPLAY_PERCENTILE` pixel maps to;
+#: 0.8 (sRGB 0.91) keeps headroom below white.
+DISPLAY_TARGET = 0.8
+
+
+class ComparisonError(LrsmError, ValueError):
+    """Two Frames cannot be compared (missing component, shape, NaN, negative radiance...)."""
+
+
+@dataclass
+class MapInfo:
+    """One artifact map as written by :func:`compare_frames`.
+
+    Attributes
+    ----------
+    path : Path or None
+        The PNG (``<maps_dir>/<name>.png``), None when no ``maps_dir`` was given.
+    description : str
+        One line saying how to read the picture.
+    summary : dict
+        Summary numbers of the map, str -> float (plus the legend range).
+    """
+
+    path: Path | None
+    description: str
+    summary: dict[str, float]
+    legend: dict = field(default_factory=dict)
+
+
+@dataclass
+class ComparisonResult:
+    """Everything :func:`compare_frames` measured.
+
+    Attributes
+    ----------
+    metrics : dict
+        ``"<component>.<metric>"`` -> float for metric in :data:`METRIC_NAMES`
+        (``flip`` is NaN when FLIP was skipped), ``"noise.<component>.<metric>"``
+        (NaN without reference halves), ``"<component>.stripe_score"``,
+        ``"<component>.bias_rel"``, and ``"indirect.leak_fraction"``,
+        ``"indirect.leak_mean"`` when ``indirect`` is compared.
+    maps : dict
+        ``"<component>.signed_error"``, ``".ssim"``, ``".flip"`` (if FLIP ran),
+        ``".de2000"``, ``".stripes"``, and ``"indirect.leak"`` -> :class:`MapInfo`.
+    params : dict
+        Parameters actually used: exposure, display exposures, epsilons,
+        thresholds, the FLIP and SSIM parameters, clamped pixel counts, timings.
+    """
+
+    metrics: dict[str, float]
+    maps: dict[str, MapInfo]
+    params: dict
+
+
+def display_exposure(linear: np.ndarray, *, percentile: float = DISPLAY_PERCENTILE,
+                     target: float = DISPLAY_TARGET) -> float:
+    """Exposure that maps the ``percentile`` of the per-pixel max channel to ``target``.
+
+    Parameters
+    ----------
+    linear : numpy.ndarray
+        Linear radiance (H, W, 3).
+    percentile : float, keyword-only
+        In (0, 100].
+    target : float, keyword-only
+        Linear display value in (0, 1].
+
+    Returns
+    -------
+    float
+        The exposure (1/radiance units); 1.0 for an all-black image.
+    """
+    a = np.asarray(linear, dtype=np.float64)
+    peak = a.max(axis=2) if a.ndim == 3 else a
+    p = float(np.percentile(peak[np.isfinite(peak)], percentile)) if np.isfinite(peak).any() else 0.0
+    return float(target / p) if p > 0 else 1.0
+
+
+def _image(frame: Frame, component: str, role: str) -> np.ndarray:
+    try:
+        return frame.images[component]
+    except KeyError:
+        have = ", ".join(sorted(frame.images)) or "none"
+        raise ComparisonError(f"{role} frame (renderer '{frame.renderer or '?'}') has no '{component}' "
+                              f"image (it has: {have}) (fix: compare only components both frames "
+                              f"carry, e.g. components=('total',))") from None
+
+
+def _ldr_metrics(ref: np.ndarray, tst: np.ndarray, *, exposure: float, flip: bool, flip_hdr: bool,
+                 params: dict) -> tuple[dict[str, float], dict]:
+    """All scalar metrics of one validated linear pair, and the per-pixel maps they made."""
+    ldr_r, ldr_t = tonemap(ref, exposure), tonemap(tst, exposure)
+    out: dict[str, float] = {}
+    pix: dict = {"ldr": (ldr_r, ldr_t)}
+    r = _metrics.psnr(ldr_r, ldr_t)
+    out["psnr"] = r.value
+    r = _metrics.ssim(ldr_r, ldr_t)
+    out["ssim"], pix["ssim"] = r.value, r.map
+    params.setdefault("ssim", r.params)
+    r = _metrics.relmse(ref, tst)
+    out["relmse"] = r.value
+    params.setdefault("relmse_eps", r.params["eps"])
+    r = _metrics.mare(ref, tst)
+    out["mare"] = r.value
+    params.setdefault("mare_eps", r.params["eps"])
+    if flip:
+        r = _metrics.flip(ldr_r, ldr_t)
+        out["flip"], pix["flip"] = r.value, r.map
+        params.setdefault("flip", r.params)
+    else:
+        out["flip"] = float("nan")
+    if flip_hdr:
+        r = _metrics.flip(ref * exposure, tst * exposure, dynamic_range="HDR")
+        out["flip_hdr"] = r.value
+        params.setdefault("flip_hdr", r.params)
+    r = _metrics.ciede2000(ldr_r, ldr_t)
+    out["de2000_mean"], out["de2000_p95"], pix["de2000"] = r.value, r.stats["p95"], r.map
+    return out, pix
+
+
+def compare_frames(reference: Frame, test: Frame, *, exposure: float, maps_dir: Path | None = None,
+                   flip: bool = True, components=("total", "indirect"),
+                   flip_hdr: bool = False) -> ComparisonResult:
+    """Compare ``test`` with ``reference``: metrics, noise floor and artifact maps.
+
+    Parameters
+    ----------
+    reference : Frame
+        The reference (usually Mitsuba).  ``aux['halves'][component] = (a, b)``,
+        two independent half-spp renders, enables the noise floor.
+    test : Frame
+        The technique's frame, same size.
+    exposure : float, keyword-only
+        The scene's exposure (> 0): the tone map of every LDR metric.
+    maps_dir : Path, optional, keyword-only
+        Where the map PNGs go (``<maps_dir>/<component>.<map>.png``); no files when None.
+    flip : bool, keyword-only
+        Compute LDR-FLIP (the slowest metric: ~3 s per 1280x720 image on one core).
+    components : sequence of str, keyword-only
+        Frame components to compare (``total``, ``indirect``, ``direct``).
+    flip_hdr : bool, keyword-only
+        Also compute HDR-FLIP on ``exposure * linear`` (``<component>.flip_hdr``; slow).
+
+    Returns
+    -------
+    ComparisonResult
+
+    Raises
+    ------
+    ComparisonError
+        A component is missing, the images differ in shape, contain NaN/Inf or
+        negative radiance; the message names the component, frame and fix.
+    """
+    try:
+        exposure = float(exposure)
+    except (TypeError, ValueError):
+        exposure = float("nan")
+    if not (math.isfinite(exposure) and exposure > 0):
+        raise ComparisonError(f"exposure must be a positive finite number, got {exposure!r} "
+                              f"(fix: pass the scene's exposure, scene.exposure)")
+    comps = tuple(components)
+    if not comps:
+        raise ComparisonError("components is empty (fix: e.g. components=('total', 'indirect'))")
+    maps_dir = Path(maps_dir) if maps_dir is not None else None
+    halves_all = (reference.aux or {}).get("halves") or {}
+    metrics: dict[str, float] = {}
+    maps: dict[str, MapInfo] = {}
+    params: dict = {
+        "exposure": float(exposure),
+        "metric_exposure": "scene exposure for every component (display_exposure is for previews only)",
+        "display_exposure": {},
+        "negative_tolerance": {"abs": _metrics.NEGATIVE_ABS_TOLERANCE, "rel": _metrics.NEGATIVE_REL_TOLERANCE},
+        "clamped_negative": {},
+        "noise_floor": "metric((A+B)/2, A) of the reference halves A, B (harness.metrics.noise_floor)",
+        "leak": {"dark_relative": _maps.LEAK_DARK_RELATIVE, "lit_relative": _maps.LEAK_LIT_RELATIVE,
+                 "blur_px": _maps.LEAK_REFERENCE_BLUR_PX},
+        "stripes": {"min_period_px": _maps.STRIPE_MIN_PERIOD_PX, "max_period_px": _maps.STRIPE_MAX_PERIOD_PX,
+                    "flank_bins": _maps.STRIPE_FLANK_BINS, "peak_factor": _maps.STRIPE_PEAK_FACTOR},
+        "timings_ms": {},
+    }
+
+    def add_map(name: str, m: _maps.MapResult) -> None:
+        path = None
+        if maps_dir is not None:
+            path = maps_dir / f"{name}.png"
+            write_png(path, m.rgb)
+        maps[name] = MapInfo(path=path, description=m.description, summary=dict(m.summary),
+                             legend=dict(m.legend))
+
+    for comp in comps:
+        t0 = time.perf_counter()
+        raw_r, raw_t = _image(reference, comp, "reference"), _image(test, comp, "test")
+        where = (f"comparing '{comp}' of test (renderer '{test.renderer or '?'}') with reference "
+                 f"(renderer '{reference.renderer or '?'}')")
+        try:
+            ref, tst = _metrics.validate_pair(raw_r, raw_t, kind="linear", channels=(3,), min_size=8)
+        except ValueError as exc:
+            raise ComparisonError(f"{where}: {exc}") from exc
+        params["clamped_negative"][comp] = {"reference": int((raw_r < 0).sum()), "test": int((raw_t < 0).sum())}
+        params["display_exposure"][comp] = display_exposure(ref)
+
+        vals, pix = _ldr_metrics(ref, tst, exposure=exposure, flip=flip, flip_hdr=flip_hdr, params=params)
+        for k, v in vals.items():
+            metrics[f"{comp}.{k}"] = float(v)
+
+        halves = halves_all.get(comp)
+        if halves is not None:
+            try:
+                a, b = halves
+                nr, nt = _metrics.noise_floor_pair(np.asarray(a), np.asarray(b))
+                nr, nt = _metrics.validate_pair(nr, nt, kind="linear", channels=(3,), min_size=8)
+                if nr.shape != ref.shape:
+                    raise ValueError(f"halves are {nr.shape[:2]}, the reference image is {ref.shape[:2]}")
+            except (ValueError, TypeError) as exc:
+                raise ComparisonError(f"reference aux['halves']['{comp}'] is unusable: {exc} (fix: store "
+                                      f"two float32 (H, W, 3) half-spp renders as a tuple (a, b))") from exc
+            nvals, npix = _ldr_metrics(nr, nt, exposure=exposure, flip=flip, flip_hdr=flip_hdr, params={})
+            params.setdefault("halves_mean_max_abs_diff", {})[comp] = float(np.max(np.abs(
+                nr.astype(np.float64) - ref.astype(np.float64))))
+            metrics[f"noise.{comp}.stripe_score"] = _maps.stripe_map(*npix["ldr"]).summary["stripe_score"]
+        else:
+            nvals = {k: float("nan") for k in vals}
+            metrics[f"noise.{comp}.stripe_score"] = float("nan")
+        for k, v in nvals.items():
+            metrics[f"noise.{comp}.{k}"] = float(v)
+
+        signed = _maps.signed_error_map(ref, tst, exposure=exposure)
+        add_map(f"{comp}.signed_error", signed)
+        metrics[f"{comp}.bias_rel"] = signed.summary["bias_rel"]
+        add_map(f"{comp}.ssim", _maps.ssim_map(pix["ssim"]))
+        if "flip" in pix:
+            add_map(f"{comp}.flip", _maps.flip_map(pix["flip"]))
+        add_map(f"{comp}.de2000", _maps.de2000_map(pix["de2000"]))
+        stripes = _maps.stripe_map(*pix["ldr"])
+        add_map(f"{comp}.stripes", stripes)
+        metrics[f"{comp}.stripe_score"] = stripes.summary["stripe_score"]
+        if comp == "indirect":
+            leak = _maps.leak_map(ref, tst)
+            add_map("indirect.leak", leak)
+            metrics["indirect.leak_fraction"] = leak.summary["leak_fraction"]
+            metrics["indirect.leak_mean"] = leak.summary["leak_mean"]
+        params["timings_ms"][comp] = (time.perf_counter() - t0) * 1000.0
+    return ComparisonResult(metrics=metrics, maps=maps, params=params)

@@ -1,0 +1,54 @@
+"""Colour pictures of per-pixel metric maps (SSIM, FLIP, CIEDE2000)."""
+from __future__ import annotations
+
+import numpy as np
+
+from .colormaps import MapResult, apply_colormap
+
+__all__ = ["ssim_map", "flip_map", "de2000_map", "DE2000_DISPLAY_MAX"]
+
+#: ΔE00 drawn at the top of the colour bar: 1 is about one just noticeable
+#: difference, 10 a large, obvious one (Sharma et al. 2005); higher is clipped.
+DE2000_DISPLAY_MAX = 10.0
+
+
+def ssim_map(values: np.ndarray) -> MapResult:
+    """Per-pixel SSIM (H, W), drawn with ``viridis`` on [0, 1] (negative SSIM clipped to 0)."""
+    v = np.asarray(values, dtype=np.float64)
+    return MapResult(
+        values=v,
+        rgb=apply_colormap(v, cmap="viridis", vmin=0.0, vmax=1.0),
+        summary={"mean": float(v.mean()), "p05": float(np.percentile(v, 5.0)),
+                 "frac_below_0.5": float((v < 0.5).mean())},
+        description="yellow: structure matches the reference (SSIM 1); dark blue/purple: structure "
+                    "lost or invented (SSIM <= 0); 7x7 window on the tone-mapped image",
+        legend={"cmap": "viridis", "vmin": 0.0, "vmax": 1.0, "label": "SSIM"},
+    )
+
+
+def flip_map(values: np.ndarray) -> MapResult:
+    """Per-pixel FLIP error (H, W) in [0, 1], drawn with ``magma`` as FLIP itself does."""
+    v = np.asarray(values, dtype=np.float64)
+    return MapResult(
+        values=v,
+        rgb=apply_colormap(v, cmap="magma", vmin=0.0, vmax=1.0),
+        summary={"mean": float(v.mean()), "p95": float(np.percentile(v, 95.0)),
+                 "max": float(v.max())},
+        description="black: no visible difference when flipping between the images; bright "
+                    "yellow/white: obvious difference (FLIP error 1); 67 pixels per degree",
+        legend={"cmap": "magma", "vmin": 0.0, "vmax": 1.0, "label": "FLIP error"},
+    )
+
+
+def de2000_map(values: np.ndarray, *, vmax: float = DE2000_DISPLAY_MAX) -> MapResult:
+    """Per-pixel ΔE00 (H, W), drawn with ``inferno`` on [0, ``vmax``]."""
+    v = np.asarray(values, dtype=np.float64)
+    return MapResult(
+        values=v,
+        rgb=apply_colormap(v, cmap="inferno", vmin=0.0, vmax=float(vmax)),
+        summary={"mean": float(v.mean()), "p95": float(np.percentile(v, 95.0)),
+                 "frac_above_jnd": float((v > 1.0).mean())},
+        description=f"black: same colour (ΔE00 0); bright: colour differs, yellow = ΔE00 >= "
+                    f"{vmax:g} (1 is about one just noticeable difference)",
+        legend={"cmap": "inferno", "vmin": 0.0, "vmax": float(vmax), "label": "CIEDE2000 ΔE00"},
+    )

@@ -1,0 +1,46 @@
+"""Image metrics: one small pure function per module, on numpy arrays.
+
+Every metric validates its inputs (:mod:`._validate`) before any library is
+called and returns a :class:`MetricResult` (score, parameters used, per-pixel
+map, extra statistics).  LDR metrics (PSNR, SSIM, FLIP, CIEDE2000) take
+tone-mapped images (:func:`harness.tonemap.tonemap`); relMSE and MARE take
+linear radiance.
+"""
+from ._validate import (
+    LDR_TOLERANCE,
+    NEGATIVE_ABS_TOLERANCE,
+    NEGATIVE_REL_TOLERANCE,
+    MetricResult,
+    negative_tolerance,
+    validate_pair,
+)
+from .ciede2000 import DE2000_PERCENTILE, ciede2000, srgb_to_lab
+from .flip import FLIP_TONEMAPPERS, flip
+from .mare import MARE_EPSILON, mare
+from .noise_floor import noise_floor, noise_floor_pair
+from .psnr import psnr
+from .relmse import RELMSE_EPSILON, relmse
+from .ssim import SSIM_WIN_SIZE, ssim
+
+__all__ = [
+    "MetricResult",
+    "validate_pair",
+    "negative_tolerance",
+    "psnr",
+    "ssim",
+    "relmse",
+    "mare",
+    "flip",
+    "ciede2000",
+    "srgb_to_lab",
+    "noise_floor",
+    "noise_floor_pair",
+    "LDR_TOLERANCE",
+    "NEGATIVE_ABS_TOLERANCE",
+    "NEGATIVE_REL_TOLERANCE",
+    "RELMSE_EPSILON",
+    "MARE_EPSILON",
+    "SSIM_WIN_SIZE",
+    "DE2000_PERCENTILE",
+    "FLIP_TONEMAPPERS",
+]
