@@ -1,0 +1,445 @@
+"""Run configuration files (TOML) -> a fully validated :class:`RunConfig`.
+
+The schema is documented, with examples, in ``harness/configs/default.toml``.
+Everything is checked here, before any scene is loaded or anything rendered:
+unknown keys (with a close-match suggestion), wrong types, unknown scenes
+and renderers, renderers that are registered but cannot be imported yet,
+knobs each renderer does not have, values out of a knob's range, and empty
+sweeps.  Every error is a :class:`~scenes.errors.ConfigError` naming the
+file and the dotted key.
+"""
+from __future__ import annotations
+
+import itertools
+import json
+import tomllib
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+from scenes.errors import ConfigError, suggest
+
+__all__ = [
+    "RunConfig",
+    "SceneSpec",
+    "RendererSpec",
+    "ReferenceSpec",
+    "EqualQualitySpec",
+    "ComparisonSpec",
+    "TimingSpec",
+    "load_run_config",
+    "parse_run_config",
+    "DEFAULT_CONFIG",
+]
+
+#: The evaluation ``lrsm run`` performs when given no file.
+DEFAULT_CONFIG = Path(__file__).resolve().parent.parent / "configs" / "default.toml"
+
+_TOP = {"name", "description", "size", "reference", "equal_quality", "comparison", "timing", "scenes",
+        "renderers"}
+_TIMING = {"warmup"}
+#: Most warm-up renders per job accepted (more only wastes time).
+MAX_WARMUP = 10
+_REFERENCE = {"spp", "seed", "variant", "cache_dir"}
+_EQ = {"enabled", "max_spp", "seed"}
+_COMPARISON = {"flip", "maps"}
+_SCENE = {"name", "size", "optional"}
+_RENDERER = {"knobs", "sweep", "include_base"}
+#: Largest image side accepted from a run config (pixels); larger is surely a typo on this hardware.
+MAX_SIZE = 8192
+#: Largest number of jobs one renderer's sweep may expand to (a grid typo can explode combinatorially).
+MAX_CONFIGS_PER_RENDERER = 1000
+
+
+@dataclass(frozen=True)
+class SceneSpec:
+    """One scene of the run.
+
+    Attributes
+    ----------
+    name : str
+        As written in the config (shipped name or path).
+    source : str
+        Shipped scene name or absolute path of the scene file.
+    size : (int, int)
+        Render resolution (width, height) in pixels.
+    optional : bool
+        Skip the scene with a warning (instead of failing) when an asset it needs is missing.
+    """
+
+    name: str
+    source: str
+    size: tuple[int, int]
+    optional: bool = False
+
+
+@dataclass(frozen=True)
+class RendererSpec:
+    """A technique and the knob configurations to run it with.
+
+    Attributes
+    ----------
+    name : str
+        Registry name (``direct``, ``lrsm``, ``rsm``, ``vct``, ``mitsuba``).
+    base : dict
+        The knobs given under ``knobs`` (validated); the rest take the renderer's defaults.
+    configs : tuple of dict
+        Every configuration to run: complete, validated knob dicts (``Config.to_dict()``),
+        base first (when ``include_base``) then the sweep grid points, duplicates removed.
+    """
+
+    name: str
+    base: dict
+    configs: tuple[dict, ...]
+
+
+@dataclass(frozen=True)
+class ReferenceSpec:
+    """The Mitsuba one-bounce reference: samples per pixel, seed, variant, cache folder (None: ``<out>/.cache/references``)."""
+
+    spp: int = 256
+    seed: int = 1
+    variant: str = "auto"
+    cache_dir: str | None = None
+
+
+@dataclass(frozen=True)
+class EqualQualitySpec:
+    """Equal-quality cost curve: Mitsuba at 1, 2, 4, ... ``max_spp`` spp, seeds ``seed + k``."""
+
+    enabled: bool = True
+    max_spp: int = 64
+    seed: int = 1000
+
+
+@dataclass(frozen=True)
+class ComparisonSpec:
+    """What :func:`harness.comparison.compare_frames` computes: FLIP (slow) and artifact maps."""
+
+    flip: bool = True
+    maps: bool = True
+
+
+@dataclass(frozen=True)
+class TimingSpec:
+    """Frame timing: ``warmup`` discarded renders of the same job before the timed one.
+
+    The first render of a renderer (or of new knob values) compiles shaders and
+    allocates textures; on llvmpipe that is several times a steady frame.  Not part
+    of a job's id (it does not change images).
+    """
+
+    warmup: int = 1
+
+
+@dataclass(frozen=True)
+class RunConfig:
+    """A validated run configuration (see ``harness/configs/default.toml`` for the schema)."""
+
+    file: str
+    name: str
+    description: str
+    scenes: tuple[SceneSpec, ...]
+    renderers: tuple[RendererSpec, ...]
+    reference: ReferenceSpec = field(default_factory=ReferenceSpec)
+    equal_quality: EqualQualitySpec = field(default_factory=EqualQualitySpec)
+    comparison: ComparisonSpec = field(default_factory=ComparisonSpec)
+    timing: TimingSpec = field(default_factory=TimingSpec)
+
+    def to_dict(self) -> dict:
+        """JSON-able form (written to ``run.json``)."""
+        d = asdict(self)
+        for s in d["scenes"]:
+            s["size"] = list(s["size"])
+        for r in d["renderers"]:
+            r["configs"] = list(r["configs"])
+        return d
+
+
+# -- typed readers ---------------------------------------------------------------------------------
+
+class _Reader:
+    def __init__(self, source: str):
+        self.source = source
+
+    def err(self, key, message, fix=None) -> ConfigError:
+        return ConfigError(self.source, key, message, fix)
+
+    def table(self, value, key) -> dict:
+        if not isinstance(value, dict):
+            raise self.err(key, f"expected a table, got {type(value).__name__} {value!r}")
+        return value
+
+    def keys(self, table: dict, allowed: set[str], prefix: str) -> None:
+        for k in table:
+            if k not in allowed:
+                raise self.err(_join(prefix, k), f"unknown key '{k}'{suggest(k, allowed)}",
+                               f"allowed keys here: {', '.join(sorted(allowed))}")
+
+    def integer(self, value, key, *, lo=None, hi=None) -> int:
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise self.err(key, f"expected an integer, got {type(value).__name__} {value!r}")
+        if lo is not None and value < lo:
+            raise self.err(key, f"value {value} is below the minimum {lo}")
+        if hi is not None and value > hi:
+            raise self.err(key, f"value {value} is above the maximum {hi}")
+        return value
+
+    def boolean(self, value, key) -> bool:
+        if not isinstance(value, bool):
+            raise self.err(key, f"expected true or false, got {type(value).__name__} {value!r}")
+        return value
+
+    def string(self, value, key) -> str:
+        if not isinstance(value, str) or not value.strip():
+            raise self.err(key, f"expected a non-empty string, got {type(value).__name__} {value!r}")
+        return value
+
+    def size(self, value, key) -> tuple[int, int]:
+        if not (isinstance(value, list) and len(value) == 2):
+            raise self.err(key, f"expected [width, height], got {value!r}", "e.g. size = [160, 120]")
+        w = self.integer(value[0], f"{key}[0]", lo=1, hi=MAX_SIZE)
+        h = self.integer(value[1], f"{key}[1]", lo=1, hi=MAX_SIZE)
+        return w, h
+
+
+def _join(prefix: str, key: str) -> str:
+    return f"{prefix}.{key}" if prefix else key
+
+
+# -- parsing ---------------------------------------------------------------------------------------
+
+def load_run_config(path: Path | str | None = None, *, name: str | None = None,
+                    size: tuple[int, int] | None = None, spp: int | None = None) -> RunConfig:
+    """Read and validate a run config file.
+
+    Parameters
+    ----------
+    path : Path, optional
+        The TOML file; default :data:`DEFAULT_CONFIG`.
+    name : str, keyword-only, optional
+        Overrides the run name (``--name``).
+    size : (int, int), keyword-only, optional
+        Overrides every scene's resolution (``--size``), pixels.
+    spp : int, keyword-only, optional
+        Overrides the reference samples per pixel (``--spp``).
+
+    Raises
+    ------
+    ConfigError
+        Naming the file and the key, for any problem.
+    """
+    p = Path(path) if path is not None else DEFAULT_CONFIG
+    if not p.is_file():
+        raise ConfigError(str(p), None, "run config file not found", "give the path of a .toml run config")
+    try:
+        data = tomllib.loads(p.read_text(encoding="utf-8"))
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError(str(p), None, f"not valid TOML: {exc}") from exc
+    except UnicodeDecodeError as exc:
+        raise ConfigError(str(p), None, f"not UTF-8 text: {exc}") from exc
+    return parse_run_config(data, source=str(p), base_dir=p.resolve().parent,
+                            name=name, size=size, spp=spp)
+
+
+def parse_run_config(data: dict, *, source: str = "<run config>", base_dir: Path | None = None,
+                     name: str | None = None, size: tuple[int, int] | None = None,
+                     spp: int | None = None) -> RunConfig:
+    """Validate an already-parsed run config mapping (see :func:`load_run_config`)."""
+    r = _Reader(source)
+    r.table(data, "")
+    r.keys(data, _TOP, "")
+    run_name = r.string(name if name is not None else data.get("name", Path(source).stem), "name")
+    description = data.get("description", "")
+    if not isinstance(description, str):
+        raise r.err("description", "expected a string")
+    default_size = r.size(data["size"], "size") if "size" in data else None
+    if size is not None:
+        size = r.size(list(size), "--size")
+
+    reference = _reference(r, data.get("reference", {}), spp)
+    eq = _equal_quality(r, data.get("equal_quality", {}))
+    comparison = _comparison(r, data.get("comparison", {}))
+    from harness.equal_quality import MIN_REFERENCE_TO_CAP_RATIO as ratio
+
+    if eq.enabled and eq.max_spp * ratio > reference.spp:
+        raise r.err("equal_quality.max_spp",
+                    f"cap {eq.max_spp} spp is too close to the reference's {reference.spp} spp "
+                    f"(the reference must have at least {ratio}x the cap's samples)",
+                    f"lower max_spp to {max(2, 1 << max(1, (reference.spp // ratio).bit_length() - 1))} "
+                    "or raise reference.spp")
+    tt = r.table(data.get("timing", {}), "timing")
+    r.keys(tt, _TIMING, "timing")
+    timing = TimingSpec(warmup=r.integer(tt.get("warmup", TimingSpec.warmup), "timing.warmup", lo=0, hi=MAX_WARMUP))
+    scenes = _scenes(r, data.get("scenes"), default_size, size, base_dir)
+    renderers = _renderers(r, data.get("renderers"))
+    return RunConfig(file=source, name=run_name, description=description, scenes=scenes,
+                     renderers=renderers, reference=reference, equal_quality=eq, comparison=comparison,
+                     timing=timing)
+
+
+def _reference(r: _Reader, t, spp_override) -> ReferenceSpec:
+    t = r.table(t, "reference")
+    r.keys(t, _REFERENCE, "reference")
+    d = ReferenceSpec()
+    spp = r.integer(spp_override if spp_override is not None else t.get("spp", d.spp),
+                    "--spp" if spp_override is not None else "reference.spp", lo=2)
+    seed = r.integer(t.get("seed", d.seed), "reference.seed", lo=0)
+    variant = r.string(t.get("variant", d.variant), "reference.variant")
+    cache_dir = t.get("cache_dir")
+    if cache_dir is not None:
+        cache_dir = r.string(cache_dir, "reference.cache_dir")
+    # the reference renderer's own Config is the authority on valid spp / seed / variant values
+    cls = _renderer_class(r, "mitsuba", "reference")
+    knobs = cls.Config.knobs()
+    values = {k: v for k, v in (("spp", spp), ("seed", seed), ("variant", variant)) if k in knobs}
+    _validate_knobs(r, cls, values, "reference")
+    return ReferenceSpec(spp=spp, seed=seed, variant=variant, cache_dir=cache_dir)
+
+
+def _equal_quality(r: _Reader, t) -> EqualQualitySpec:
+    t = r.table(t, "equal_quality")
+    r.keys(t, _EQ, "equal_quality")
+    d = EqualQualitySpec()
+    enabled = r.boolean(t.get("enabled", d.enabled), "equal_quality.enabled")
+    max_spp = r.integer(t.get("max_spp", d.max_spp), "equal_quality.max_spp", lo=2)
+    if max_spp & (max_spp - 1):
+        raise r.err("equal_quality.max_spp", f"expected a power of two (the curve doubles spp), got {max_spp}")
+    seed = r.integer(t.get("seed", d.seed), "equal_quality.seed", lo=0)
+    return EqualQualitySpec(enabled=enabled, max_spp=max_spp, seed=seed)
+
+
+def _comparison(r: _Reader, t) -> ComparisonSpec:
+    t = r.table(t, "comparison")
+    r.keys(t, _COMPARISON, "comparison")
+    d = ComparisonSpec()
+    return ComparisonSpec(flip=r.boolean(t.get("flip", d.flip), "comparison.flip"),
+                          maps=r.boolean(t.get("maps", d.maps), "comparison.maps"))
+
+
+def _scenes(r: _Reader, items, default_size, size_override, base_dir) -> tuple[SceneSpec, ...]:
+    from scenes.loader import shipped_scenes
+
+    if items is None:
+        raise r.err("scenes", "missing: the run needs at least one scene",
+                    'add e.g. [[scenes]] name = "cornell"')
+    if not isinstance(items, list) or not items:
+        raise r.err("scenes", f"expected a non-empty array of tables ([[scenes]]), got {items!r}")
+    out, seen = [], set()
+    for i, t in enumerate(items):
+        key = f"scenes[{i}]"
+        t = r.table(t, key)
+        r.keys(t, _SCENE, key)
+        nm = r.string(t.get("name"), f"{key}.name")
+        if nm in shipped_scenes():
+            src = nm
+        else:
+            cand = Path(nm)
+            if not cand.is_absolute() and base_dir is not None:
+                cand = base_dir / cand  # relative paths are relative to the run config file
+            if not cand.is_file():
+                raise r.err(f"{key}.name", f"unknown scene '{nm}'{suggest(nm, shipped_scenes())}",
+                            f"use one of {', '.join(shipped_scenes())} or a path to a scene .toml "
+                            "(relative to the run config)")
+            src = str(cand.resolve())
+        if src in seen:
+            raise r.err(f"{key}.name", f"scene '{nm}' is listed twice")
+        seen.add(src)
+        if size_override is not None:
+            sz = size_override
+        elif "size" in t:
+            sz = r.size(t["size"], f"{key}.size")
+        elif default_size is not None:
+            sz = default_size
+        else:
+            raise r.err(f"{key}.size", "no resolution given", "set size = [w, h] at the top or per scene")
+        optional = r.boolean(t.get("optional", False), f"{key}.optional")
+        out.append(SceneSpec(name=nm, source=src, size=sz, optional=optional))
+    return tuple(out)
+
+
+def _renderer_class(r: _Reader, name: str, key: str):
+    from renderers.registry import RENDERERS, renderer_class
+
+    if name not in RENDERERS:
+        raise r.err(key, f"unknown renderer '{name}'{suggest(name, RENDERERS)}",
+                    f"use one of {', '.join(RENDERERS)}")
+    try:
+        return renderer_class(name)
+    except (ImportError, AttributeError) as exc:
+        raise r.err(key, f"renderer '{name}' is registered but cannot be imported yet ({exc})",
+                    f"remove '{name}' from the run config until it is installed") from exc
+
+
+def _validate_knobs(r: _Reader, cls, values: dict, key: str) -> dict:
+    """Validate ``values`` with the renderer's Config; return the complete knob dict."""
+    try:
+        return cls.Config.from_mapping(dict(values), source=f"{r.source}: {key}").to_dict()
+    except ConfigError:
+        raise
+    except (TypeError, ValueError) as exc:
+        raise r.err(key, f"invalid knob values {values!r}: {exc}") from exc
+
+
+def _renderers(r: _Reader, t) -> tuple[RendererSpec, ...]:
+    if t is None:
+        raise r.err("renderers", "missing: the run needs at least one renderer",
+                    "add e.g. [renderers.lrsm]")
+    t = r.table(t, "renderers")
+    if not t:
+        raise r.err("renderers", "no renderer given", "add e.g. [renderers.lrsm]")
+    out = []
+    for name, spec in t.items():
+        key = f"renderers.{name}"
+        cls = _renderer_class(r, name, key)
+        spec = r.table(spec, key)
+        r.keys(spec, _RENDERER, key)
+        base = r.table(spec.get("knobs", {}), f"{key}.knobs")
+        _validate_knobs(r, cls, base, f"{key}.knobs")
+        include_base = r.boolean(spec.get("include_base", True), f"{key}.include_base")
+        sweeps = spec.get("sweep", [])
+        if isinstance(sweeps, dict):
+            sweeps = [sweeps]
+        if not isinstance(sweeps, list):
+            raise r.err(f"{key}.sweep", f"expected a table or an array of tables, got {sweeps!r}")
+        configs: list[dict] = []
+        seen: set[str] = set()
+
+        def add(values: dict, where: str):
+            full = _validate_knobs(r, cls, values, where)
+            ident = json.dumps(full, sort_keys=True)
+            if ident not in seen:
+                seen.add(ident)
+                configs.append(full)
+
+        if include_base:
+            add(base, f"{key}.knobs")
+        for i, sw in enumerate(sweeps):
+            where = f"{key}.sweep" + (f"[{i}]" if len(sweeps) > 1 else "")
+            sw = r.table(sw, where)
+            if not sw:
+                raise r.err(where, "empty sweep: no knob to vary", "give e.g. layers = [1, 3, 5] or remove the sweep")
+            known = cls.Config.knobs()
+            axes = []
+            for k, vals in sw.items():
+                if k not in known:
+                    raise r.err(f"{where}.{k}", f"unknown knob '{k}' for renderer '{name}'{suggest(k, known)}",
+                                f"known knobs: {', '.join(sorted(known))}")
+                if not isinstance(vals, list):
+                    vals = [vals]
+                if not vals:
+                    raise r.err(f"{where}.{k}", "empty sweep: the list of values is empty",
+                                "give at least one value or remove the knob")
+                axes.append((k, vals))
+            n = 1
+            for _, vals in axes:
+                n *= len(vals)
+            if n > MAX_CONFIGS_PER_RENDERER:
+                raise r.err(where, f"the grid has {n} points (more than {MAX_CONFIGS_PER_RENDERER})",
+                            "split it into several [[sweep]] tables (their union is run)")
+            for combo in itertools.product(*(vals for _, vals in axes)):
+                add({**base, **dict(zip((k for k, _ in axes), combo))}, where)
+        if not configs:
+            raise r.err(key, "no configuration to run: include_base = false and no sweep",
+                        "add a [[renderers.%s.sweep]] or set include_base = true" % name)
+        out.append(RendererSpec(name=name, base=dict(base), configs=tuple(configs)))
+    return tuple(out)

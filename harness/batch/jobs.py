@@ -1,0 +1,117 @@
+"""Jobs: one (scene, renderer, knob configuration) each, keyed by a content hash.
+
+A job's id is a hash of everything that determines its result row (apart
+from timings): the scene's content hash (geometry, materials, light, camera
+at the run's resolution), the renderer name, its *complete* validated knob
+dict (defaults included, so changing a renderer's default changes the id),
+the resolution, the reference's spp / seed / variant and the comparison
+options.  A finished job whose id is unchanged is skipped on a rerun.
+
+Equal-quality columns are *not* part of the id: they are recomputed from the
+stored error and time whenever the table is rebuilt (see
+:mod:`harness.equal_quality`), so changing the spp-curve cap never forces a
+re-render.
+"""
+from __future__ import annotations
+
+import hashlib
+import json
+from dataclasses import asdict, dataclass
+
+from .config import RunConfig, SceneSpec
+from .store import safe_name
+
+__all__ = ["JobSpec", "PlannedScene", "job_hash", "expand_jobs", "JOB_SCHEMA", "HASH_LENGTH"]
+
+#: Bump when the meaning of a job's record changes, so old results are recomputed.
+JOB_SCHEMA = 1
+#: Hex digits of the sha256 kept in a job id (64 bits: collisions are negligible for any batch).
+HASH_LENGTH = 16
+
+
+@dataclass(frozen=True)
+class PlannedScene:
+    """A scene of the run after loading: its config entry, folder key, content hash and the Scene."""
+
+    spec: SceneSpec
+    key: str
+    content_hash: str
+    scene: object  # scenes.model.Scene (kept out of job specs, which stay plain data)
+
+    @property
+    def name(self) -> str:
+        return self.scene.name
+
+
+@dataclass(frozen=True)
+class JobSpec:
+    """Plain-data description of one job (picklable, JSON-able: executors may ship it to other processes).
+
+    Attributes
+    ----------
+    job_id : str
+        ``<scene key>-<renderer>-<hash>``, safe as a folder name.
+    scene, scene_key, scene_source : str
+        Scene display name, its folder key, shipped name or file path to reload it from.
+    size : (int, int)
+        Resolution (width, height), pixels.
+    scene_hash : str
+        ``Scene.content_hash()`` at that resolution.
+    renderer : str
+        Registry name.
+    knobs : dict
+        Complete validated knob dict.
+    reference : dict
+        ``{"spp", "seed", "variant", "cache_dir"}`` of the reference the job is compared with.
+    comparison : dict
+        ``{"flip", "maps"}``.
+    """
+
+    job_id: str
+    scene: str
+    scene_key: str
+    scene_source: str
+    size: tuple[int, int]
+    scene_hash: str
+    renderer: str
+    knobs: dict
+    reference: dict
+    comparison: dict
+
+    def to_dict(self) -> dict:
+        d = asdict(self)
+        d["size"] = list(self.size)
+        return d
+
+
+def job_hash(*, scene_hash: str, renderer: str, knobs: dict, size: tuple[int, int],
+             reference: dict, comparison: dict) -> str:
+    """sha256 (first :data:`HASH_LENGTH` hex digits) of the job's identity, as canonical JSON."""
+    ident = {
+        "schema": JOB_SCHEMA,
+        "scene": scene_hash,
+        "renderer": renderer,
+        "knobs": knobs,
+        "size": list(size),
+        "reference": {k: reference[k] for k in ("spp", "seed", "variant")},
+        "comparison": comparison,
+    }
+    blob = json.dumps(ident, sort_keys=True, separators=(",", ":"))
+    return hashlib.sha256(blob.encode("utf-8")).hexdigest()[:HASH_LENGTH]
+
+
+def expand_jobs(config: RunConfig, scenes: list[PlannedScene]) -> list[JobSpec]:
+    """Every job of the run, scene by scene, renderer by renderer, in config order."""
+    ref = asdict(config.reference)
+    comp = asdict(config.comparison)
+    jobs: list[JobSpec] = []
+    for ps in scenes:
+        for rs in config.renderers:
+            for knobs in rs.configs:
+                h = job_hash(scene_hash=ps.content_hash, renderer=rs.name, knobs=knobs,
+                             size=ps.spec.size, reference=ref, comparison=comp)
+                jobs.append(JobSpec(
+                    job_id=f"{ps.key}-{safe_name(rs.name)}-{h}", scene=ps.name, scene_key=ps.key,
+                    scene_source=ps.spec.source, size=tuple(ps.spec.size), scene_hash=ps.content_hash,
+                    renderer=rs.name, knobs=dict(knobs), reference=ref, comparison=comp))
+    return jobs

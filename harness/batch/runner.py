@@ -1,0 +1,328 @@
+"""``lrsm run`` as a library call: plan, references, spp curves, jobs, table.
+
+:func:`run_batch` validates the whole config (:mod:`harness.batch.config`),
+loads every scene and expands the jobs before anything is rendered; then,
+scene by scene, it renders (or fetches from the cache) the reference, writes
+it under ``references/<scene>/``, measures the equal-quality spp curve, and
+runs the scene's unfinished jobs through an executor, writing each job's
+record as soon as the job finishes.  Finally the results table is rebuilt
+from the job records.
+
+Progress is reported through an optional callback ``progress(event, info)``
+(the CLI turns it into a tqdm bar); this module never prints.  Events:
+``plan`` (``jobs``, ``done``, ``scenes``), ``warning`` (``message``),
+``reference`` (``scene``, ``hit``, ``seconds``), ``curve`` (``scene``, ``done``, ``total``),
+``job_skip`` / ``job_done`` / ``job_failed`` (``job``, plus ``record`` or ``error``),
+``table`` (``path``).
+"""
+from __future__ import annotations
+
+import math
+import time
+import traceback
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from harness import provenance
+from harness.atomic import atomic_path, write_json
+from scenes.errors import AssetNotFoundError, ConfigError, LrsmError
+
+from .config import RunConfig
+from .executors import Executor, InProcessExecutor
+from .jobs import JobSpec, PlannedScene, expand_jobs
+from .store import RunStore, safe_name
+from .worker import STATE, WorkItem, _variant, execute_job
+
+__all__ = ["run_batch", "plan_run", "RunPlan", "RunResult", "BatchError", "build_table", "write_table",
+           "CACHE_SUBDIR"]
+
+#: Default reference cache, relative to the output root: shared by every run under the same ``--out``,
+#: so that a run writes nothing outside its output root.  ``$LRSM_CACHE`` (harness.references), the
+#: config's ``reference.cache_dir`` or ``--cache-dir`` choose another (e.g. the user-wide cache).
+CACHE_SUBDIR = Path(".cache") / "references"
+
+Progress = Callable[[str, dict], None]
+
+
+class BatchError(LrsmError):
+    """Jobs of a batch failed (their errors are in ``jobs/<id>/error.json``)."""
+
+    exit_code = 1
+
+
+@dataclass
+class RunPlan:
+    """What a run will do: loaded scenes, jobs, and warnings (e.g. an optional scene skipped)."""
+
+    config: RunConfig
+    scenes: list[PlannedScene]
+    jobs: list[JobSpec]
+    warnings: list[str] = field(default_factory=list)
+
+
+@dataclass
+class RunResult:
+    """Outcome of :func:`run_batch`.
+
+    Attributes
+    ----------
+    run_dir : Path
+        ``<out>/<run name>``.
+    table : pandas.DataFrame
+        One row per finished job.
+    computed, skipped, failed : list of str
+        Job ids computed now, skipped as already finished, failed.
+    warnings : list of str
+    """
+
+    run_dir: Path
+    table: object
+    computed: list[str]
+    skipped: list[str]
+    failed: list[str]
+    warnings: list[str]
+
+
+def _emit(progress: Progress | None, event: str, **info) -> None:
+    if progress is not None:
+        progress(event, info)
+
+
+def plan_run(config: RunConfig) -> RunPlan:
+    """Load every scene (skipping optional ones whose assets are missing) and expand the jobs."""
+    from scenes.loader import load_scene
+
+    scenes, warnings, keys = [], [], set()
+    for spec in config.scenes:
+        try:
+            scene = load_scene(spec.source, size=spec.size)
+        except AssetNotFoundError as exc:
+            if not spec.optional:
+                raise
+            warnings.append(f"scene '{spec.name}' skipped: asset '{exc.asset}' not found "
+                            f"(looked in {', '.join(exc.searched)}); set LRSM_ASSETS or pass --assets DIR to include it")
+            continue
+        key = base = safe_name(scene.name, fallback="scene")
+        n = 2
+        while key in keys:
+            key, n = f"{base}-{n}", n + 1
+        keys.add(key)
+        scenes.append(PlannedScene(spec=spec, key=key, content_hash=scene.content_hash(), scene=scene))
+    if not scenes:
+        raise ConfigError(config.file, "scenes", "no scene left to run: " + "; ".join(warnings),
+                          "make the scene's assets available")
+    return RunPlan(config=config, scenes=scenes, jobs=expand_jobs(config, scenes), warnings=warnings)
+
+
+def _reference(plan: RunPlan, ps: PlannedScene, store: RunStore, cache_dir: Path, progress):
+    """Fetch/render the scene's reference, write it under ``references/<scene>/``, prime the worker cache."""
+    from harness.references import get_reference, write_reference_dir
+
+    ref = plan.config.reference
+    t0 = time.perf_counter()
+    frame, prov, hit = get_reference(ps.scene, spp=ref.spp, seed=ref.seed, variant=ref.variant,
+                                     cache_dir=cache_dir, renderer=STATE.renderer("mitsuba"))
+    folder = store.reference_dir(ps.key)
+    write_reference_dir(folder, frame, {**prov, "run_scene_key": ps.key, "cache_hit": bool(hit),
+                                        "variant_requested": ref.variant}, exposure=ps.scene.exposure)
+    key = (ps.content_hash, ref.spp, ref.seed, ref.variant)
+    STATE.references[key] = (frame, prov)
+    STATE.scenes[(ps.spec.source, tuple(ps.spec.size))] = ps.scene
+    _emit(progress, "reference", scene=ps.name, hit=bool(hit), seconds=time.perf_counter() - t0)
+    return frame, prov
+
+
+def _curve(plan: RunPlan, ps: PlannedScene, ref_frame, store: RunStore, force: bool, progress):
+    """The scene's spp curve: reused from ``spp_curve.json`` when its identity matches, else measured."""
+    import json
+
+    from harness.equal_quality import SppCurve, measure_spp_curve
+
+    eq, ref = plan.config.equal_quality, plan.config.reference
+    ident = {"scene_hash": ps.content_hash, "reference_spp": ref.spp, "reference_seed": ref.seed,
+             "variant": ref.variant, "max_spp": eq.max_spp, "seed": eq.seed}
+    path = store.reference_dir(ps.key) / "spp_curve.json"
+    if path.is_file() and not force:
+        try:
+            c = SppCurve.from_dict(json.loads(path.read_text()))
+            if c.identity == ident:
+                return c
+        except (ValueError, KeyError, TypeError):
+            pass  # unreadable or old: measure again
+    curve = measure_spp_curve(ps.scene, ref_frame, max_spp=eq.max_spp, seed=eq.seed, variant=ref.variant,
+                              renderer=STATE.renderer("mitsuba"), identity=ident,
+                              progress=lambda d, n: _emit(progress, "curve", scene=ps.name, done=d, total=n))
+    write_json(path, curve.to_dict())
+    return curve
+
+
+def _eq_columns(row: dict, curve) -> dict:
+    from harness.equal_quality import CURVE_METRIC, equal_quality
+
+    nan = math.nan
+    if curve is None:
+        return {"eq.spp": nan, "eq.seconds": nan, "eq.speedup": nan, "eq.note": "not measured",
+                "eq.speedup_bound": nan}
+    err = row.get(CURVE_METRIC)
+    t = row.get("time.total_ms")
+    err = float(err) if isinstance(err, (int, float)) else nan
+    t = float(t) / 1000.0 if isinstance(t, (int, float)) else nan
+    return equal_quality(curve, err, t).columns()
+
+
+def build_table(rows: list[dict], curves: dict[str, object] | None = None):
+    """DataFrame of ``rows`` (column order: first appearance), ``eq.*`` recomputed from ``curves`` (scene -> curve)."""
+    import pandas as pd
+
+    curves = curves or {}
+    out = []
+    for row in rows:
+        r = dict(row)
+        if row.get("scene") in curves:  # recompute: the curve may be newer than the record
+            r.update(_eq_columns(r, curves[row["scene"]]))
+        out.append(r)
+    cols: list[str] = []
+    seen = set()
+    for r in out:
+        for k in r:
+            if k not in seen:
+                seen.add(k)
+                cols.append(k)
+    return pd.DataFrame(out, columns=cols)
+
+
+def write_table(df, store: RunStore) -> None:
+    """Write ``results.csv`` and ``results.parquet`` atomically.
+
+    CSV is for people, diffs and spreadsheets; Parquet (pyarrow) is what programs
+    (report, gate) should load: it keeps column types exactly (float NaN vs
+    missing vs string, ints stay ints), round-trips without parsing ambiguity and
+    loads columns selectively.  Both hold the same rows.
+    """
+    with atomic_path(store.results_csv, ".csv") as tmp:
+        df.to_csv(tmp, index=False)
+    with atomic_path(store.results_parquet, ".parquet") as tmp:
+        df.to_parquet(tmp, index=False, engine="pyarrow")
+
+
+def _cache_dir(config: RunConfig, store: RunStore) -> Path:
+    import os
+
+    from harness.references import CACHE_ENV, default_cache_dir
+
+    if config.reference.cache_dir:
+        p = Path(config.reference.cache_dir).expanduser()
+        return p if p.is_absolute() else Path(config.file).resolve().parent / p
+    if os.environ.get(CACHE_ENV):
+        return default_cache_dir()
+    return store.out_dir / CACHE_SUBDIR
+
+
+def _write_run_json(store: RunStore, config: RunConfig, plan: RunPlan, prov: dict, status: dict) -> None:
+    write_json(store.run_json, {"config": config.to_dict(), "provenance": prov, "warnings": plan.warnings,
+                                "scenes": [{"name": p.name, "key": p.key, "hash": p.content_hash,
+                                            "size": list(p.spec.size), "source": p.spec.source}
+                                           for p in plan.scenes],
+                                "jobs": [j.job_id for j in plan.jobs], "status": status})
+
+
+def run_batch(config: RunConfig, *, out_dir: Path | str = "reports", force: bool = False,
+              executor: Executor | None = None, cache_dir: Path | str | None = None,
+              progress: Progress | None = None, fail_fast: bool = False) -> RunResult:
+    """Run every job of ``config`` that is not finished yet; return the results.
+
+    Parameters
+    ----------
+    config : RunConfig
+        From :func:`harness.batch.config.load_run_config`.
+    out_dir : Path, keyword-only
+        Output root; the run folder is ``out_dir / safe_name(config.name)``.
+    force : bool, keyword-only
+        Recompute finished jobs and spp curves (references still come from the cache).
+    executor : Executor, keyword-only, optional
+        Default :class:`InProcessExecutor`.
+    cache_dir : Path, keyword-only, optional
+        Reference cache; default ``config.reference.cache_dir`` (relative to the config file), else
+        ``$LRSM_CACHE/references`` when that variable is set, else ``out_dir/.cache/references``.
+    progress : callable, keyword-only, optional
+        ``progress(event, info)``, see the module docstring.
+    fail_fast : bool, keyword-only
+        Stop at the first failed job (default: record it and go on).
+
+    Raises
+    ------
+    ConfigError, SceneError
+        Before anything is rendered, for any problem in the config or its scenes.
+    BatchError
+        After the run (table written), when some jobs failed.
+    """
+    store = RunStore(Path(out_dir), config.name)
+    plan = plan_run(config)
+    for w in plan.warnings:
+        _emit(progress, "warning", message=w)
+    cache_dir = Path(cache_dir) if cache_dir is not None else _cache_dir(config, store)
+    store.root.mkdir(parents=True, exist_ok=True)
+    prov = provenance.collect()
+    _write_run_json(store, config, plan, prov, {"state": "running"})
+    done = {j.job_id for j in plan.jobs if store.is_done(j.job_id)} if not force else set()
+    _emit(progress, "plan", jobs=len(plan.jobs), done=len(done), scenes=[p.name for p in plan.scenes])
+
+    executor = executor or InProcessExecutor()
+    computed, skipped, failed, curves = [], [], [], {}
+    gl_renderer, variant = provenance.UNKNOWN, provenance.UNKNOWN
+    try:
+        for ps in plan.scenes:
+            jobs = [j for j in plan.jobs if j.scene_key == ps.key]
+            ref_frame, ref_prov = _reference(plan, ps, store, cache_dir, progress)
+            variant = _variant(ref_frame, ref_prov)
+            curve = (_curve(plan, ps, ref_frame, store, force, progress)
+                     if config.equal_quality.enabled else None)
+            curves[ps.name] = curve
+            for j in jobs:
+                if j.job_id in done:
+                    skipped.append(j.job_id)
+                    _emit(progress, "job_skip", job=j)
+            todo = [WorkItem(job=j, out_dir=str(store.out_dir), run_name=config.name,
+                             cache_dir=str(cache_dir), warmup=config.timing.warmup) for j in jobs if j.job_id not in done]
+            for item, outcome in executor.map_unordered(execute_job, todo):
+                j = item.job
+                if isinstance(outcome, BaseException):
+                    failed.append(j.job_id)
+                    write_json(store.job_dir(j.job_id) / "error.json",
+                               {"job": j.to_dict(), "error": f"{type(outcome).__name__}: {outcome}",
+                                "traceback": "".join(traceback.format_exception(outcome))})
+                    _emit(progress, "job_failed", job=j, error=outcome)
+                    if fail_fast:
+                        raise outcome
+                    continue
+                outcome["row"].update(_eq_columns(outcome["row"], curve))
+                outcome["row"] = {k: (None if isinstance(v, float) and not math.isfinite(v) else v)
+                                  for k, v in outcome["row"].items()}
+                store.write_job(j.job_id, outcome)
+                stale = store.job_dir(j.job_id) / "error.json"
+                if stale.is_file():
+                    stale.unlink()
+                if outcome["row"].get("gl_renderer"):
+                    gl_renderer = outcome["row"]["gl_renderer"]
+                computed.append(j.job_id)
+                _emit(progress, "job_done", job=j, record=outcome)
+    finally:
+        STATE.close()
+        executor.close()
+
+    df = build_table(store.rows([j.job_id for j in plan.jobs]), curves)
+    write_table(df, store)
+    _emit(progress, "table", path=store.results_parquet)
+    prov.update(gl_renderer=gl_renderer, mitsuba_variant=str(variant))
+    _write_run_json(store, config, plan, prov, {"state": "finished", "computed": len(computed),
+                                                "skipped": len(skipped), "failed": failed})
+    result = RunResult(run_dir=store.root, table=df, computed=computed, skipped=skipped, failed=failed,
+                       warnings=plan.warnings)
+    if failed:
+        err = BatchError(f"{len(failed)} of {len(plan.jobs)} jobs failed (see {store.root}/jobs/<id>/error.json): "
+                         + ", ".join(failed[:5]) + (" ..." if len(failed) > 5 else ""))
+        err.result = result
+        raise err
+    return result
+

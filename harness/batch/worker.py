@@ -1,0 +1,204 @@
+"""The work one job does, wherever it runs: render, write images, compare, build the row.
+
+:func:`execute_job` is module level and takes plain data (a :class:`WorkItem`),
+so any :class:`~harness.batch.executors.Executor` can ship it to another
+process.  Loaded scenes, references and renderer instances are cached per
+process in :data:`STATE` (the in-process runner primes it with what it has
+already loaded, so nothing is loaded twice).
+
+The job's images and maps are written here; the ``job.json`` record that
+marks the job finished is written by the runner (parent process) from the
+returned record, after adding the equal-quality columns.
+"""
+from __future__ import annotations
+
+import functools
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from harness import provenance
+from harness.imageio import write_exr, write_preview
+
+from .jobs import JobSpec
+from .store import RunStore
+
+__all__ = ["WorkItem", "WorkerState", "STATE", "execute_job", "build_row", "write_components"]
+
+
+@dataclass(frozen=True)
+class WorkItem:
+    """A job plus where its run folder is (``<out_dir>/<run_name>``), the reference cache and
+    how many discarded warm-up renders precede the timed one."""
+
+    job: JobSpec
+    out_dir: str
+    run_name: str
+    cache_dir: str | None = None
+    warmup: int = 1
+
+
+@dataclass
+class WorkerState:
+    """Per-process caches: scenes by (source, size), references by job reference identity, renderers by name."""
+
+    scenes: dict = field(default_factory=dict)
+    references: dict = field(default_factory=dict)
+    renderers: dict = field(default_factory=dict)
+
+    def scene(self, job: JobSpec):
+        key = (job.scene_source, tuple(job.size))
+        if key not in self.scenes:
+            from scenes.loader import load_scene
+
+            self.scenes[key] = load_scene(job.scene_source, size=tuple(job.size))
+        return self.scenes[key]
+
+    @staticmethod
+    def reference_key(job: JobSpec) -> tuple:
+        r = job.reference
+        return (job.scene_hash, r["spp"], r["seed"], r["variant"])
+
+    def reference(self, job: JobSpec, cache_dir: str | None):
+        """``(Frame, provenance dict)`` of the job's reference (from the reference cache when not primed)."""
+        key = self.reference_key(job)
+        if key not in self.references:
+            from harness.references import get_reference
+
+            r = job.reference
+            frame, prov, _hit = get_reference(self.scene(job), spp=r["spp"], seed=r["seed"],
+                                              variant=r["variant"], cache_dir=cache_dir)
+            self.references[key] = (frame, prov)
+        return self.references[key]
+
+    def renderer(self, name: str):
+        if name not in self.renderers:
+            from renderers.registry import create_renderer
+
+            self.renderers[name] = create_renderer(name)
+        return self.renderers[name]
+
+    def close(self) -> None:
+        for r in self.renderers.values():
+            r.close()
+        self.renderers.clear()
+
+
+#: This process's caches.
+STATE = WorkerState()
+
+
+@functools.lru_cache(maxsize=1)
+def _versions() -> dict:
+    return provenance.package_versions()
+
+
+@functools.lru_cache(maxsize=1)
+def _commit() -> str:
+    return provenance.git_commit()
+
+
+def write_components(folder: Path, frame, exposure: float) -> dict[str, dict[str, str]]:
+    """Write each component of ``frame`` as ``<c>.exr`` (linear) and ``<c>.png`` (tone-mapped); return the names."""
+    out = {}
+    for comp, img in frame.images.items():
+        write_exr(folder / f"{comp}.exr", img)
+        write_preview(folder / f"{comp}.png", img, exposure)
+        out[comp] = {"exr": f"{comp}.exr", "png": f"{comp}.png"}
+    return out
+
+
+def _variant(ref_frame, ref_prov) -> str:
+    """The Mitsuba variant that rendered the reference (its provenance, else the Frame's device)."""
+    if isinstance(ref_prov, dict):
+        for k in ("variant", "mitsuba_variant"):
+            if ref_prov.get(k):
+                return str(ref_prov[k])
+    return ref_frame.device or provenance.UNKNOWN
+
+
+def build_row(job: JobSpec, frame, metrics: dict, *, ref_frame, ref_prov: dict) -> dict:
+    """One table row: identity, knobs, metrics, per-pass times, reference, versions, devices.
+
+    Columns: ``job_id, scene, renderer, width, height, cfg.<knob>...``, every metric key of
+    compare_frames (``total.psnr``, ``indirect.relmse``, ``noise.total.psnr``, ...),
+    ``time.<pass>_ms`` and ``time.total_ms`` (milliseconds), ``stats.<name>``, ``ref.spp``,
+    ``ref.seed``, ``ref.variant``, ``ver.<package>``, ``gl_renderer``, ``mitsuba_variant``,
+    ``git_commit``.  The runner appends the ``eq.*`` equal-quality columns.
+    """
+    from renderers.registry import is_gl
+
+    row = {"job_id": job.job_id, "scene": job.scene, "renderer": job.renderer,
+           "width": int(job.size[0]), "height": int(job.size[1])}
+    for k, v in job.knobs.items():
+        row[f"cfg.{k}"] = v
+    for k, v in metrics.items():
+        row[k] = float(v) if isinstance(v, (int, float)) and not isinstance(v, bool) else v
+    for p, ms in frame.timings_ms.items():
+        row[f"time.{p}_ms"] = float(ms)
+    row["time.total_ms"] = float(frame.total_ms)
+    for k, v in (frame.stats or {}).items():
+        if isinstance(v, (int, float, str, bool)):
+            row[f"stats.{k}"] = v
+    row["ref.spp"] = int(job.reference["spp"])
+    row["ref.seed"] = int(job.reference["seed"])
+    row["ref.variant"] = job.reference["variant"]
+    for k, v in _versions().items():
+        row[f"ver.{k}"] = v
+    row["gl_renderer"] = frame.device if is_gl(job.renderer) else ""
+    row["mitsuba_variant"] = _variant(ref_frame, ref_prov)
+    row["git_commit"] = _commit()
+    return row
+
+
+def _json_safe(v):
+    if isinstance(v, float) and not math.isfinite(v):
+        return None
+    return v
+
+
+def execute_job(item: WorkItem) -> dict:
+    """Render the job, write its images and maps, compare with the reference; return its record.
+
+    The record has ``row`` (see :func:`build_row`), ``job`` (the spec), ``timings_ms``,
+    ``config`` (knobs the renderer reports having used), ``stats``, ``device``, ``images``,
+    ``maps`` (name -> path relative to the job folder, description, summary) and ``params``
+    (the comparison's parameters).
+    """
+    from harness.comparison import compare_frames
+
+    job = item.job
+    store = RunStore(Path(item.out_dir), item.run_name)
+    folder = store.job_dir(job.job_id)
+    folder.mkdir(parents=True, exist_ok=True)
+    scene = STATE.scene(job)
+    ref_frame, ref_prov = STATE.reference(job, item.cache_dir)
+    renderer = STATE.renderer(job.renderer)
+    for _ in range(item.warmup):  # shader compilation, allocations: not part of the frame time
+        renderer.render(scene, config=dict(job.knobs))
+    frame = renderer.render(scene, config=dict(job.knobs))
+    images = write_components(folder, frame, scene.exposure)
+    maps_dir = folder / "maps" if job.comparison.get("maps", True) else None
+    result = compare_frames(ref_frame, frame, exposure=scene.exposure, maps_dir=maps_dir,
+                            flip=bool(job.comparison.get("flip", True)))
+    maps = {}
+    for name, info in (result.maps or {}).items():
+        p = Path(getattr(info, "path", ""))
+        try:
+            rel = str(p.resolve().relative_to(folder.resolve()))
+        except ValueError:
+            rel = str(p)
+        maps[name] = {"path": rel, "description": getattr(info, "description", ""),
+                      "summary": getattr(info, "summary", None)}
+    row = build_row(job, frame, result.metrics, ref_frame=ref_frame, ref_prov=ref_prov)
+    return {
+        "row": {k: _json_safe(v) for k, v in row.items()},
+        "job": job.to_dict(),
+        "timings_ms": dict(frame.timings_ms),
+        "config": dict(frame.config),
+        "stats": dict(frame.stats or {}),
+        "device": frame.device,
+        "images": images,
+        "maps": maps,
+        "params": dict(getattr(result, "params", {}) or {}),
+    }

@@ -1,0 +1,112 @@
+"""``lrsm run [CONFIG.toml]``: batch evaluation of techniques against the Mitsuba reference.
+
+With no file it runs ``harness/configs/default.toml`` (Cornell + Sponza, the
+paper's LRSM configuration with a small sweep, RSM, VCT and direct-only).
+Everything is validated before anything renders; finished jobs are skipped,
+so an interrupted run is resumed by running the same command again.
+"""
+from __future__ import annotations
+
+import importlib.util
+import sys
+from pathlib import Path
+
+from .common import add_size_arg
+
+__all__ = ["add_parser", "run"]
+
+
+def add_parser(sub):
+    p = sub.add_parser(
+        "run", help="batch-evaluate techniques against the Mitsuba reference (resumable)",
+        description="Run every (scene, renderer, configuration) job of a run config, compare each with the "
+        "Mitsuba one-bounce reference and write reports/<name>/results.{csv,parquet}. Finished jobs are "
+        "skipped: rerun the same command to resume an interrupted run. The config schema is documented in "
+        "harness/configs/default.toml.")
+    p.add_argument("config", nargs="?", default=None, metavar="CONFIG.toml",
+                   help="run config (default: harness/configs/default.toml)")
+    p.add_argument("--out", default="reports", metavar="DIR",
+                   help="output root; the run goes to DIR/<name>/ (default: reports/ in the current folder)")
+    p.add_argument("--name", default=None, help="run name (default: the config's 'name')")
+    add_size_arg(p)
+    p.add_argument("--spp", type=int, default=None, metavar="N", help="reference samples per pixel (overrides the config)")
+    p.add_argument("--force", action="store_true", help="recompute finished jobs and spp curves")
+    p.add_argument("--cache-dir", default=None, metavar="DIR",
+                   help="reference cache folder (default: the config's reference.cache_dir, $LRSM_CACHE, "
+                   "else OUT/.cache/references)")
+    p.add_argument("--executor", default="inprocess", help="where jobs run (default: inprocess)")
+    p.add_argument("--fail-fast", action="store_true", help="stop at the first failed job")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    return p
+
+
+class _Bar:
+    """tqdm over jobs (stderr) fed by the runner's progress events."""
+
+    def __init__(self, enabled: bool):
+        self.enabled = enabled
+        self.bar = None
+
+    def __call__(self, event: str, info: dict) -> None:
+        if event == "warning":
+            self.write(f"lrsm run: warning: {info['message']}")
+        elif event == "plan":
+            self.write(f"lrsm run: {info['jobs']} jobs over {len(info['scenes'])} scene(s) "
+                       f"({', '.join(info['scenes'])}); {info['done']} already finished")
+            if self.enabled:
+                from tqdm import tqdm
+
+                self.bar = tqdm(total=info["jobs"], unit="job", file=sys.stderr, dynamic_ncols=True)
+        elif event == "reference":
+            self.write(f"lrsm run: reference '{info['scene']}' "
+                       f"{'from cache' if info['hit'] else 'rendered'} ({info['seconds']:.1f} s)")
+        elif event == "curve" and info["done"] == info["total"]:
+            self.write(f"lrsm run: equal-quality spp curve for '{info['scene']}' measured")
+        elif event in ("job_skip", "job_done", "job_failed"):
+            if event == "job_failed":
+                self.write(f"lrsm run: job {info['job'].job_id} failed: {info['error']}")
+            if self.bar is not None:
+                self.bar.update(1)
+                self.bar.set_postfix_str(info["job"].job_id[-40:], refresh=False)
+
+    def write(self, msg: str) -> None:
+        if self.bar is not None:
+            self.bar.write(msg, file=sys.stderr)
+        else:
+            print(msg, file=sys.stderr)
+
+    def close(self) -> None:
+        if self.bar is not None:
+            self.bar.close()
+            self.bar = None
+
+
+def run(args) -> int:
+    from harness.batch import BatchError, create_executor, load_run_config, run_batch
+
+    config = load_run_config(Path(args.config) if args.config else None, name=args.name,
+                             size=args.size, spp=args.spp)
+    bar = _Bar(enabled=not args.no_progress)
+    failed = None
+    try:
+        result = run_batch(config, out_dir=Path(args.out), force=args.force,
+                           executor=create_executor(args.executor), cache_dir=args.cache_dir,
+                           progress=bar, fail_fast=args.fail_fast)
+    except BatchError as exc:
+        failed, result = exc, exc.result
+    finally:
+        bar.close()
+    print(f"lrsm run: {len(result.computed)} jobs computed, {len(result.skipped)} skipped (already finished), "
+          f"{len(result.failed)} failed")
+    print(f"results: {result.run_dir / 'results.csv'}")
+    print(f"results: {result.run_dir / 'results.parquet'}")
+    if importlib.util.find_spec("harness.report") is not None:
+        import harness.report as report
+
+        if hasattr(report, "write_report"):
+            path = report.write_report(result.run_dir)
+            print(f"report: {path}")
+    if failed is not None:
+        print(f"lrsm run: error: {failed}", file=sys.stderr)
+        return failed.exit_code
+    return 0
