@@ -148,6 +148,20 @@ def _image(frame: Frame, component: str, role: str) -> np.ndarray:
                               f"carry, e.g. components=('total',))") from None
 
 
+def _halves_weights(reference: Frame) -> tuple[float, float]:
+    """Weights of the two halves in the reference image, from ``aux['spp_halves']`` if given."""
+    spp = (reference.aux or {}).get("spp_halves")
+    if spp is None:
+        return (0.5, 0.5)
+    try:
+        na, nb = (float(x) for x in spp)
+    except (TypeError, ValueError):
+        raise ComparisonError(f"reference aux['spp_halves'] must be two sample counts, got {spp!r}") from None
+    if not (na > 0 and nb > 0):
+        raise ComparisonError(f"reference aux['spp_halves'] must be positive, got {spp!r}")
+    return (na / (na + nb), nb / (na + nb))
+
+
 def _ldr_metrics(ref: np.ndarray, tst: np.ndarray, *, exposure: float, flip: bool, flip_hdr: bool,
                  params: dict) -> tuple[dict[str, float], dict]:
     """All scalar metrics of one validated linear pair, and the per-pixel maps they made."""
@@ -233,7 +247,8 @@ def compare_frames(reference: Frame, test: Frame, *, exposure: float, maps_dir: 
         "display_exposure": {},
         "negative_tolerance": {"abs": _metrics.NEGATIVE_ABS_TOLERANCE, "rel": _metrics.NEGATIVE_REL_TOLERANCE},
         "clamped_negative": {},
-        "noise_floor": "metric((A+B)/2, A) of the reference halves A, B (harness.metrics.noise_floor)",
+        "noise_floor": "metric(w_a A + w_b B, A) of the reference halves A, B, weights from "
+                       "aux['spp_halves'] (harness.metrics.noise_floor)",
         "leak": {"dark_relative": _maps.LEAK_DARK_RELATIVE, "lit_relative": _maps.LEAK_LIT_RELATIVE,
                  "blur_px": _maps.LEAK_REFERENCE_BLUR_PX},
         "stripes": {"min_period_px": _maps.STRIPE_MIN_PERIOD_PX, "max_period_px": _maps.STRIPE_MAX_PERIOD_PX,
@@ -266,10 +281,11 @@ def compare_frames(reference: Frame, test: Frame, *, exposure: float, maps_dir: 
             metrics[f"{comp}.{k}"] = float(v)
 
         halves = halves_all.get(comp)
+        weights = _halves_weights(reference)
         if halves is not None:
             try:
                 a, b = halves
-                nr, nt = _metrics.noise_floor_pair(np.asarray(a), np.asarray(b))
+                nr, nt = _metrics.noise_floor_pair(np.asarray(a), np.asarray(b), weights=weights)
                 nr, nt = _metrics.validate_pair(nr, nt, kind="linear", channels=(3,), min_size=8)
                 if nr.shape != ref.shape:
                     raise ValueError(f"halves are {nr.shape[:2]}, the reference image is {ref.shape[:2]}")

@@ -39,19 +39,30 @@ from ._validate import MetricResult
 __all__ = ["noise_floor_pair", "noise_floor"]
 
 
-def noise_floor_pair(half_a: np.ndarray, half_b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """The (reference, test) pair whose score is the noise floor: ``((A + B) / 2, A)``.
+def noise_floor_pair(half_a: np.ndarray, half_b: np.ndarray, *,
+                     weights: tuple[float, float] = (0.5, 0.5)) -> tuple[np.ndarray, np.ndarray]:
+    """The (reference, test) pair whose score is the noise floor: ``(w_a A + w_b B, A)``.
 
     Parameters
     ----------
     half_a, half_b : numpy.ndarray
         Two independent half-spp renders of the reference, linear float of equal shape.
+    weights : (float, float), keyword-only
+        Weights of the halves in the full reference, summing to 1: their spp
+        divided by the total spp (``(0.5, 0.5)`` for even spp; for odd spp the
+        halves have ``ceil(spp/2)`` and ``floor(spp/2)`` samples and the
+        floor's variance is off by the factor ``floor/ceil``, negligible from
+        ~16 spp on).
 
     Returns
     -------
     reference, test : numpy.ndarray
-        ``(A + B) / 2`` (the full reference) and ``A``, with the dtype of ``half_a``.
+        The full reference ``w_a A + w_b B`` and ``A``, with the dtype of ``half_a``.
     """
+    wa, wb = (float(w) for w in weights)
+    if not (wa > 0 and wb > 0 and abs(wa + wb - 1.0) < 1e-9):
+        raise ValueError(f"weights must be two positive numbers summing to 1, got {weights} "
+                         f"(fix: pass (spp_a / spp, spp_b / spp))")
     a = np.asarray(half_a)
     b = np.asarray(half_b)
     if a.shape != b.shape:
@@ -59,12 +70,13 @@ def noise_floor_pair(half_a: np.ndarray, half_b: np.ndarray) -> tuple[np.ndarray
                          f"(fix: render both halves at the reference's size)")
     if not (np.issubdtype(a.dtype, np.floating) and np.issubdtype(b.dtype, np.floating)):
         raise ValueError(f"reference halves must be float images, got {a.dtype} and {b.dtype}")
-    mean = ((a.astype(np.float64) + b.astype(np.float64)) * 0.5).astype(a.dtype)
+    mean = (wa * a.astype(np.float64) + wb * b.astype(np.float64)).astype(a.dtype)
     return mean, a
 
 
 def noise_floor(metric: Callable[..., MetricResult], half_a: np.ndarray, half_b: np.ndarray,
-                *, transform: Callable[[np.ndarray], np.ndarray] | None = None, **kwargs) -> MetricResult:
+                *, weights: tuple[float, float] = (0.5, 0.5),
+                transform: Callable[[np.ndarray], np.ndarray] | None = None, **kwargs) -> MetricResult:
     """Score ``metric`` on the noise-floor pair of a reference's halves.
 
     Parameters
@@ -73,6 +85,8 @@ def noise_floor(metric: Callable[..., MetricResult], half_a: np.ndarray, half_b:
         One of this package's metrics, ``metric(reference, test, **kwargs)``.
     half_a, half_b : numpy.ndarray
         The reference's two independent halves (linear radiance).
+    weights : (float, float), keyword-only
+        Weights of the halves in the full reference (see :func:`noise_floor_pair`).
     transform : callable, optional, keyword-only
         Applied to both images before the metric, e.g. the tone map for LDR metrics.
     **kwargs
@@ -81,11 +95,11 @@ def noise_floor(metric: Callable[..., MetricResult], half_a: np.ndarray, half_b:
     Returns
     -------
     MetricResult
-        The metric's result, with ``params['noise_floor'] = "metric((A+B)/2, A)"``.
+        The metric's result, with ``params['noise_floor'] = "metric(w_a A + w_b B, A)"``.
     """
-    ref, tst = noise_floor_pair(half_a, half_b)
+    ref, tst = noise_floor_pair(half_a, half_b, weights=weights)
     if transform is not None:
         ref, tst = transform(ref), transform(tst)
     res = metric(ref, tst, **kwargs)
-    return MetricResult(value=res.value, params={**res.params, "noise_floor": "metric((A+B)/2, A)"},
+    return MetricResult(value=res.value, params={**res.params, "noise_floor": "metric(w_a A + w_b B, A)"},
                         map=res.map, stats=res.stats)
