@@ -1,0 +1,1 @@
+"""Plain reflective shadow maps (Dachsbacher & Stamminger 2005): registry name ``rsm``."""

@@ -1,0 +1,44 @@
+"""Knobs of the plain reflective-shadow-map gather (Dachsbacher & Stamminger 2005)."""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from renderers.config import knob
+from renderers.gl.base import GLConfig
+
+__all__ = ["RSMConfig", "WEIGHTINGS"]
+
+#: Sample weightings: 'paper' is the paper's xi1^2 weight; 'unbiased' is xi1, the exact inverse of the
+#: polar pattern's density (density of offset r is proportional to 1/r), i.e. an unbiased disc estimate.
+WEIGHTINGS = ("paper", "unbiased")
+
+
+@dataclass(frozen=True)
+class RSMConfig(GLConfig):
+    """Configuration of :class:`renderers.rsm.renderer.RSMRenderer` (plus the shared :class:`GLConfig` knobs).
+
+    Attributes
+    ----------
+    samples : int
+        S, virtual point lights gathered per pixel (the paper uses 400).
+    radius : float
+        r_max, sampling-disc radius as a fraction of the RSM's width (0, 1].
+    rsm_size : int
+        Width = height of the reflective shadow map in texels.
+    seed : int
+        Seed of the fixed polar sample pattern (the same pattern for every pixel, as in the paper).
+    weighting : str
+        ``'paper'`` (xi1^2) or ``'unbiased'`` (xi1); weights are normalised to sum 1 and scaled
+        by the number of RSM texels in the disc.
+    min_distance : float
+        Distances below this fraction of the scene's bounding-box diagonal are clamped in the
+        1/d^2 term (the usual VPL singularity clamp; without it texels next to the receiver blow up).
+    """
+
+    samples: int = knob(400, lo=1, hi=4096, doc="S, VPLs gathered per pixel")
+    radius: float = knob(0.5, lo=1e-3, hi=1.0, doc="r_max: sampling-disc radius, fraction of the RSM width")
+    rsm_size: int = knob(512, lo=16, hi=4096, doc="RSM width = height in texels")
+    seed: int = knob(1, lo=0, hi=2**31 - 1, doc="seed of the fixed polar sample pattern")
+    weighting: str = knob("paper", choices=WEIGHTINGS, doc="sample weight: paper (xi1^2) or unbiased (xi1)")
+    min_distance: float = knob(0.01, lo=0.0, hi=1.0,
+                               doc="1/d^2 clamp distance, fraction of the scene bounding-box diagonal")

@@ -1,0 +1,77 @@
+"""Per-pixel VPL gather from the RSM (no visibility), written to an RGBA32F indirect target."""
+from __future__ import annotations
+
+from renderers.gl.lights import mat_bytes, set_uniforms
+from renderers.gl.passes.targets import TargetSet
+from renderers.gl.shaders import SHARED_GLSL_DIR, load_program
+
+from ..pattern import SamplePattern
+from .rsm_map import GLSL_DIR, RSMMaps
+
+__all__ = ["RSMGatherPass"]
+
+
+class RSMGatherPass:
+    """Owns the gather program, the sample-pattern SSBO and the indirect target.
+
+    Parameters
+    ----------
+    gl : GLContext
+    objects : GLObjects
+    """
+
+    def __init__(self, gl, *, objects):
+        self.gl = gl
+        self.objs = objects
+        self.program = objects.track(load_program(gl.ctx, vertex=SHARED_GLSL_DIR / "fullscreen.vert",
+                                                  fragment=GLSL_DIR / "rsm_gather.frag"))
+        self.vao = objects.track(gl.ctx.vertex_array(self.program, []))
+        self._pattern_key = None
+        self._ssbo = None
+        self.targets = TargetSet(objects, [(4, "f4")], depth=False)
+
+    def _upload_pattern(self, pattern: SamplePattern):
+        data = pattern.packed()
+        key = (data.shape, data.tobytes())
+        if self._pattern_key != key:
+            self.objs.release(self._ssbo)
+            self._ssbo = self.objs.buffer(data.tobytes())
+            self._pattern_key = key
+
+    def run(self, gbuffer, maps: RSMMaps, pattern: SamplePattern, *, min_dist2: float):
+        """Gather indirect radiance for every G-buffer pixel.
+
+        Parameters
+        ----------
+        gbuffer : renderers.gl.passes.gbuffer.GBuffer
+        maps : RSMMaps
+        pattern : SamplePattern
+        min_dist2 : float, keyword-only
+            Squared clamp distance of the 1/d^2 term, world units^2.
+
+        Returns
+        -------
+        moderngl.Texture
+            RGBA32F indirect radiance at the G-buffer size (GL orientation).
+        """
+        import moderngl
+
+        ctx = self.gl.ctx
+        self._upload_pattern(pattern)
+        fbo = self.targets.ensure(gbuffer.width, gbuffer.height)
+        fbo.use()
+        ctx.enable_only(moderngl.NOTHING)
+        fbo.clear(0.0, 0.0, 0.0, 0.0)
+        p = self.program
+        unit = gbuffer.use(p, first_unit=0)
+        units = {"u_rsm_flux": maps.flux, "u_rsm_normal": maps.normal, "u_rsm_position": maps.position}
+        for i, (name, t) in enumerate(units.items(), start=unit):
+            t.use(location=i)
+            if name in p:
+                p[name].value = i
+        self._ssbo.bind_to_storage_buffer(0)
+        p["u_rsm_view_proj"].write(mat_bytes(maps.light_view.view_proj))
+        set_uniforms(p, {"u_sample_count": len(pattern.weights), "u_density": float(pattern.density),
+                         "u_min_dist2": float(min_dist2)})
+        self.vao.render(moderngl.TRIANGLES, vertices=3)
+        return self.targets.textures[0]
