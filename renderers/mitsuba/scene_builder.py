@@ -46,7 +46,8 @@ FAR_CLIP_FACTOR = 4.0
 
 def _bitmap(mi, data: np.ndarray):
     """An ``mi.Bitmap`` holding float32 ``data`` (H, W[, C]) verbatim (linear, row 0 = top)."""
-    a = np.ascontiguousarray(data, dtype=np.float32)
+    # a writable copy: nanobind refuses the scene's read-only arrays (and Mitsuba copies anyway)
+    a = np.array(data, dtype=np.float32, order="C", copy=True)
     if a.ndim == 2:
         return mi.Bitmap(a[..., None], mi.Bitmap.PixelFormat.Y)
     return mi.Bitmap(a, mi.Bitmap.PixelFormat.RGB)
