@@ -18,13 +18,21 @@ Let ``σ²`` be the per-pixel variance of ``R``; each half has variance ``2σ²`
   exactly the variance of ``G - R``, and the reference argument is the full
   reference ``R`` as in the real comparison (so relMSE's ``r² + eps`` and
   the tone curve see the same image).  Hence ``E[MSE(R, A)] = E[MSE(R, G)]``
-  with no correction factor, ``E|A - R| = E|G - R|`` for any symmetric noise
-  distribution's scale, and the same estimate serves every metric.
+  with no correction factor, for Gaussian noise ``E|A - R| = E|G - R|``
+  (both differences are N(0, σ²)), and the same estimate serves every metric.
 
-The remaining bias: the test argument ``A`` carries noise of variance ``2σ²``
-whereas ``G`` has none, which makes structure-based metrics (SSIM, FLIP,
-ΔE00) of the floor slightly *worse* than the true floor; the floor is thus
-conservative for them (a technique reaching it is certainly noise-limited).
+Second-order biases:
+
+* relMSE divides by ``R² + eps``, which is correlated with ``R - G`` but not
+  with ``A - R`` (for Gaussian noise ``A - B`` and ``A + B`` are independent),
+  so its floor is low by a factor of about ``1 - 6 s²``, ``s`` being the
+  per-pixel relative noise of ``R`` (6 % at s = 0.1, 1.5 % at s = 0.05):
+  a Taylor expansion of ``1 / ((G + n)² + eps)`` to second order in ``n``.
+* The test argument ``A`` carries noise of variance ``2σ²`` whereas ``G``
+  has none, which makes structure-based metrics (SSIM, FLIP, ΔE00) of the
+  floor slightly *worse* than the true floor; the floor is thus conservative
+  for them (a technique reaching it is certainly noise-limited).
+
 We use half ``A`` only: ``A - R = -(B - R)``, so ``B`` gives the same MSE and
 nearly the same value for the other metrics, at twice the cost.
 """
