@@ -1,0 +1,284 @@
+"""The seed paper's claims next to what one run measured, with an honest verdict.
+
+Paper: Zhang et al., "Non-Voxel-based Interactive Indirect Lighting Using
+Layered Reflective Shadow Maps".  Each claim is evaluated from the run's
+result rows only (plain dicts, see :mod:`harness.report.model`); a claim whose
+evidence is not in the run is "not measured in this run", one whose evidence
+cannot be obtained on this hardware is "not measurable here".
+
+Which job stands for a technique on a scene: the one with the lowest
+``total.relmse`` among that (scene, renderer)'s configurations ("best of the
+sweep"), for both sides of a comparison, so neither side is handicapped by a
+bad knob setting.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from .model import is_number
+
+__all__ = [
+    "Claim",
+    "evaluate_claims",
+    "SUPPORTED",
+    "NOT_SUPPORTED",
+    "NOT_MEASURABLE",
+    "NOT_MEASURED",
+    "PAPER_FPS",
+    "PAPER_RESOLUTION",
+    "PAPER_GPU",
+    "SIMILAR_SSIM_DELTA",
+    "SIMILAR_RELMSE_RATIO",
+    "STRIPE_REDUCTION_RATIO",
+    "SOFTWARE_GL_MARKERS",
+]
+
+SUPPORTED = "supported"
+NOT_SUPPORTED = "not supported"
+NOT_MEASURABLE = "not measurable here"
+NOT_MEASURED = "not measured in this run"
+
+#: The paper's headline speed: 69.2 fps at 1280x720 in Crytek Sponza on an NVIDIA GTX 980 Ti.
+PAPER_FPS = 69.2
+PAPER_RESOLUTION = (1280, 720)
+PAPER_GPU = "GTX 980 Ti"
+#: "Similar quality" (project choice, stated in the report): total SSIM within 0.02 of VCT's (SSIM
+#: differences of this size are at the level of reference noise in our small renders) ...
+SIMILAR_SSIM_DELTA = 0.02
+#: ... and total relMSE at most 1.25x VCT's (a quarter more squared error; better is always similar).
+SIMILAR_RELMSE_RATIO = 1.25
+#: "Blur needed against stripes" holds if the stripe score without blur is at least 1.25x the score
+#: with blur (a clear reduction rather than noise between two renders).
+STRIPE_REDUCTION_RATIO = 1.25
+#: Substrings of a GL renderer string that identify a software rasterizer (fps not comparable to a GPU).
+SOFTWARE_GL_MARKERS = ("llvmpipe", "softpipe", "swiftshader", "lavapipe", "software")
+#: Scene names used as evidence (the shipped scenes, see scenes/data/*.toml).
+COMPLEX_SCENE = "sponza"
+OCCLUSION_SCENE = "occluder"
+GLOSSY_SCENE = "cornell-glossy"
+
+
+@dataclass(frozen=True)
+class Claim:
+    """One row of the claims table.
+
+    Attributes
+    ----------
+    claim : str
+        What the paper claims.
+    measured : str
+        What this run measured (numbers with the scene and machine).
+    verdict : str
+        One of :data:`SUPPORTED`, :data:`NOT_SUPPORTED`, :data:`NOT_MEASURABLE`, :data:`NOT_MEASURED`.
+    basis : str
+        The rule that turned the measurement into the verdict.
+    """
+
+    claim: str
+    measured: str
+    verdict: str
+    basis: str
+
+
+def _scene_of(row: dict) -> str:
+    return str(row.get("scene_key") or row.get("scene") or "")
+
+
+def _rows(rows, scene: str | None, renderer: str) -> list[dict]:
+    return [r for r in rows if r.get("renderer") == renderer
+            and (scene is None or _scene_of(r) == scene or r.get("scene") == scene)]
+
+
+def _best(rows, scene, renderer, metric="total.relmse") -> dict | None:
+    cand = [r for r in _rows(rows, scene, renderer) if is_number(r.get(metric))]
+    return min(cand, key=lambda r: r[metric]) if cand else None
+
+
+def _f(v, fmt=".4g") -> str:
+    return format(v, fmt) if is_number(v) else "n/a"
+
+
+def _similar(a: dict, b: dict) -> tuple[bool | None, str]:
+    """(LRSM row ``a`` similar to VCT row ``b``?, text)."""
+    sa, sb = a.get("total.ssim"), b.get("total.ssim")
+    ea, eb = a.get("total.relmse"), b.get("total.relmse")
+    parts, ok = [], []
+    if is_number(sa) and is_number(sb):
+        parts.append(f"SSIM {_f(sa, '.3f')} vs {_f(sb, '.3f')}")
+        ok.append(sa >= sb - SIMILAR_SSIM_DELTA)
+    if is_number(ea) and is_number(eb):
+        parts.append(f"relMSE {_f(ea)} vs {_f(eb)}")
+        ok.append(ea <= eb * SIMILAR_RELMSE_RATIO)
+    return (all(ok) if ok else None), ", ".join(parts)
+
+
+def _claim_vct(rows) -> Claim:
+    claim = "Quality similar to voxel cone tracing (VCT)"
+    basis = (f"best LRSM vs best VCT configuration per scene; similar = SSIM within {SIMILAR_SSIM_DELTA} "
+             f"and relMSE at most {SIMILAR_RELMSE_RATIO}x VCT's, on every scene")
+    scenes = sorted({_scene_of(r) for r in rows if r.get("renderer") == "lrsm"})
+    texts, oks = [], []
+    for s in scenes:
+        a, b = _best(rows, s, "lrsm"), _best(rows, s, "vct")
+        if a is None or b is None:
+            continue
+        ok, text = _similar(a, b)
+        if ok is None:
+            continue
+        texts.append(f"{s}: {text} (LRSM vs VCT)")
+        oks.append(ok)
+    if not oks:
+        return Claim(claim, "no scene has both LRSM and VCT results", NOT_MEASURED, basis)
+    return Claim(claim, "; ".join(texts), SUPPORTED if all(oks) else NOT_SUPPORTED, basis)
+
+
+def _claim_rsm(rows) -> Claim:
+    claim = "Better than plain RSM where occlusion matters (no light leaking through occluders)"
+    basis = (f"scene '{OCCLUSION_SCENE}', best configurations: LRSM must have a lower indirect leak "
+             "fraction and a lower indirect relMSE than RSM")
+    a = _best(rows, OCCLUSION_SCENE, "lrsm", "indirect.relmse") or _best(rows, OCCLUSION_SCENE, "lrsm")
+    b = _best(rows, OCCLUSION_SCENE, "rsm", "indirect.relmse") or _best(rows, OCCLUSION_SCENE, "rsm")
+    if a is None or b is None:
+        return Claim(claim, f"scene '{OCCLUSION_SCENE}' lacks LRSM or RSM results", NOT_MEASURED, basis)
+    checks, parts = [], []
+    for key, label in (("indirect.leak_fraction", "leak fraction"), ("indirect.relmse", "indirect relMSE")):
+        va, vb = a.get(key), b.get(key)
+        if is_number(va) and is_number(vb):
+            parts.append(f"{label} {_f(va)} (LRSM) vs {_f(vb)} (RSM)")
+            checks.append(va < vb)
+    if not checks:
+        return Claim(claim, "leak fraction / indirect relMSE columns missing", NOT_MEASURED, basis)
+    return Claim(claim, f"{OCCLUSION_SCENE}: " + "; ".join(parts), SUPPORTED if all(checks) else NOT_SUPPORTED,
+                 basis)
+
+
+def _blur_knob(rows) -> str | None:
+    keys = sorted({k for r in rows if r.get("renderer") == "lrsm" for k in r
+                   if k.startswith("cfg.") and "blur" in k.lower()})
+    return keys[0] if keys else None
+
+
+def _blur_on(v) -> bool:
+    if isinstance(v, str):
+        return v.strip().lower() not in ("", "0", "false", "off", "none", "no")
+    return bool(v)
+
+
+def _claim_stripes(rows) -> Claim:
+    claim = "Striped artifacts appear in complex scenes; a blur pass is needed to remove them"
+    basis = (f"mean total.stripe_score of LRSM without blur vs with blur (scene '{COMPLEX_SCENE}' if run, "
+             f"else all scenes); supported if without >= {STRIPE_REDUCTION_RATIO}x with")
+    knob = _blur_knob(rows)
+    if knob is None:
+        return Claim(claim, "no LRSM blur knob was swept", NOT_MEASURED, basis)
+    lr = _rows(rows, COMPLEX_SCENE, "lrsm") or _rows(rows, None, "lrsm")
+    where = COMPLEX_SCENE if _rows(rows, COMPLEX_SCENE, "lrsm") else "all scenes"
+    off = [r["total.stripe_score"] for r in lr if not _blur_on(r.get(knob)) and is_number(r.get("total.stripe_score"))]
+    on = [r["total.stripe_score"] for r in lr if _blur_on(r.get(knob)) and is_number(r.get("total.stripe_score"))]
+    if not off or not on:
+        return Claim(claim, f"{where}: stripe scores not available both with and without {knob[4:]}",
+                     NOT_MEASURED, basis)
+    m_off, m_on = sum(off) / len(off), sum(on) / len(on)
+    text = (f"{where}: stripe score {_f(m_off)} without {knob[4:]} ({len(off)} job(s)), "
+            f"{_f(m_on)} with ({len(on)} job(s))")
+    return Claim(claim, text, SUPPORTED if m_off >= STRIPE_REDUCTION_RATIO * m_on else NOT_SUPPORTED, basis)
+
+
+def _claim_glossy(rows) -> Claim:
+    claim = "Supports glossy indirect reflections"
+    basis = (f"scene '{GLOSSY_SCENE}': best LRSM vs best VCT with the same similarity rule as above "
+             "(VCT traces a glossy cone)")
+    a = _best(rows, GLOSSY_SCENE, "lrsm")
+    if a is None:
+        return Claim(claim, f"scene '{GLOSSY_SCENE}' not run with LRSM", NOT_MEASURED, basis)
+    b = _best(rows, GLOSSY_SCENE, "vct")
+    if b is None:
+        return Claim(claim, f"{GLOSSY_SCENE}: LRSM relMSE {_f(a.get('total.relmse'))}, SSIM "
+                     f"{_f(a.get('total.ssim'), '.3f')}; no VCT result to compare with", NOT_MEASURED, basis)
+    ok, text = _similar(a, b)
+    if ok is None:
+        return Claim(claim, "quality columns missing", NOT_MEASURED, basis)
+    return Claim(claim, f"{GLOSSY_SCENE}: {text} (LRSM vs VCT)", SUPPORTED if ok else NOT_SUPPORTED, basis)
+
+
+def _resolution(row: dict, run_info: dict) -> tuple[int, int] | None:
+    for wk, hk in (("width", "height"), ("size.width", "size.height")):
+        if is_number(row.get(wk)) and is_number(row.get(hk)):
+            return int(row[wk]), int(row[hk])
+    size = row.get("size")
+    if isinstance(size, str) and "x" in size:
+        try:
+            w, h = size.lower().split("x")
+            return int(w), int(h)
+        except ValueError:
+            pass
+    if isinstance(size, (list, tuple)) and len(size) == 2:
+        return int(size[0]), int(size[1])
+    cfg = run_info.get("config") if isinstance(run_info.get("config"), dict) else run_info
+    for s in cfg.get("scenes", []) if isinstance(cfg, dict) else []:
+        if isinstance(s, dict) and s.get("name") in (row.get("scene"), row.get("scene_key")) and s.get("size"):
+            return int(s["size"][0]), int(s["size"][1])
+    return None
+
+
+def _gl_renderer(row: dict, run_info: dict) -> str:
+    if row.get("gl_renderer"):
+        return str(row["gl_renderer"])
+    prov = run_info.get("provenance") if isinstance(run_info.get("provenance"), dict) else run_info
+    for k in ("gl_renderer", "gl"):
+        v = prov.get(k) if isinstance(prov, dict) else None
+        if isinstance(v, str):
+            return v
+        if isinstance(v, dict) and v.get("renderer"):
+            return str(v["renderer"])
+    return "unknown GL renderer"
+
+
+def _claim_fps(rows, run_info) -> Claim:
+    claim = (f"{PAPER_FPS} fps at {PAPER_RESOLUTION[0]}x{PAPER_RESOLUTION[1]} in Crytek Sponza "
+             f"on an NVIDIA {PAPER_GPU}")
+    basis = ("frame time of the fastest LRSM configuration on Sponza; only comparable on the paper's GPU "
+             "at its resolution, and never on a software rasterizer")
+    lr = [r for r in _rows(rows, COMPLEX_SCENE, "lrsm") if is_number(r.get("time.total_ms"))]
+    if not lr:
+        any_lr = [r for r in _rows(rows, None, "lrsm") if is_number(r.get("time.total_ms"))]
+        if not any_lr:
+            return Claim(claim, "no LRSM frame time in this run", NOT_MEASURED, basis)
+        r = min(any_lr, key=lambda r: r["time.total_ms"])
+        res = _resolution(r, run_info)
+        where = f"{_scene_of(r)}, {res[0]}x{res[1]}" if res else _scene_of(r)
+        return Claim(claim, f"Sponza not run; fastest LRSM frame elsewhere: {_f(r['time.total_ms'], '.1f')} ms "
+                     f"({where} on {_gl_renderer(r, run_info)})", NOT_MEASURED, basis)
+    r = min(lr, key=lambda r: r["time.total_ms"])
+    ms = float(r["time.total_ms"])
+    res = _resolution(r, run_info)
+    gl = _gl_renderer(r, run_info)
+    res_text = f"{res[0]}x{res[1]}" if res else "unknown size"
+    text = f"{ms:.1f} ms/frame ({1000.0 / ms:.2f} fps) at {res_text} on {gl}" if ms > 0 else \
+        f"{ms} ms/frame at {res_text} on {gl}"
+    software = any(m in gl.lower() for m in SOFTWARE_GL_MARKERS)
+    same_gpu = PAPER_GPU.lower().replace(" ", "") in gl.lower().replace(" ", "")
+    if software or not same_gpu or res != PAPER_RESOLUTION:
+        why = "software rasterizer" if software else ("different GPU" if not same_gpu else "different resolution")
+        return Claim(claim, f"{text} — {why}, not comparable", NOT_MEASURABLE, basis)
+    fps = 1000.0 / ms if ms > 0 else 0.0
+    return Claim(claim, text, SUPPORTED if fps >= PAPER_FPS else NOT_SUPPORTED, basis)
+
+
+def evaluate_claims(rows: list[dict], *, run_info: dict | None = None) -> list[Claim]:
+    """The paper's claims, each with this run's measurement and verdict.
+
+    Parameters
+    ----------
+    rows : list of dict
+        Result rows (``scene``, ``renderer``, metric, ``time.*`` and ``cfg.*`` columns).
+    run_info : dict, keyword-only
+        The run's ``run.json`` (resolution and GL renderer fallbacks).
+
+    Returns
+    -------
+    list of Claim
+        Speed, similarity to VCT, advantage over RSM, stripes/blur, glossy support — in that order.
+    """
+    info = run_info or {}
+    return [_claim_fps(rows, info), _claim_vct(rows), _claim_rsm(rows), _claim_stripes(rows), _claim_glossy(rows)]

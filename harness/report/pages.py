@@ -1,0 +1,368 @@
+"""Turn a :class:`~harness.report.model.RunModel` into the report's HTML pages and derived images.
+
+Output inside the run folder::
+
+    index.html                 overview table, paper claims, plots, provenance, notes
+    report/jobs/<job>.html     one page per job (images, flip control, maps, indirect, timings, config)
+    report/plots/*.svg         matplotlib plots (:mod:`harness.report.plots`)
+    report/img/<job>/*.png     the indirect component re-exposed on its own (reference and technique)
+
+Pages are rendered with Jinja2, autoescape ON: every string that comes from
+a configuration, a scene or a record is escaped (a name ``<script>`` shows as
+text).  CSS and JS are inlined from ``static/`` so each page opens from the
+file system with no server and no network.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from harness.atomic import write_text
+
+from .claims import evaluate_claims
+from .model import JobView, RunModel, is_number, job_folder_name
+from .plots import plot_knob_sweeps, plot_quality_vs_time, plot_spp_curve
+
+__all__ = [
+    "write_pages",
+    "overview_columns",
+    "metric_direction",
+    "REPORT_DIR",
+    "DEFAULT_SORT",
+    "INDIRECT_PERCENTILE",
+    "INDIRECT_DISPLAY_LEVEL",
+    "LEGEND_STOPS",
+    "PREFERRED_COLUMNS",
+]
+
+_HERE = Path(__file__).resolve().parent
+#: Sub-folder of the run folder that holds everything the report writes besides index.html.
+REPORT_DIR = "report"
+#: Column the overview is sorted by at first (worst first): the equal-quality metric.
+DEFAULT_SORT = "total.relmse"
+#: The indirect component is shown with its own exposure: the reference indirect's 99th percentile
+#: (of the per-pixel max channel) is mapped to display level 0.9, so the brightest 1 % may clip.
+INDIRECT_PERCENTILE = 99.0
+INDIRECT_DISPLAY_LEVEL = 0.9
+#: Colour stops sampled from a map's colormap to draw its legend bar (CSS gradient).
+LEGEND_STOPS = 11
+#: Metric / timing columns of the overview, in this order when present; any other
+#: ``total.*`` / ``indirect.*`` / ``direct.*`` column follows.
+PREFERRED_COLUMNS = (
+    "total.psnr", "total.ssim", "total.relmse", "total.mare", "total.flip", "total.de2000_mean",
+    "total.de2000_p95", "total.stripe_score",
+    "indirect.psnr", "indirect.ssim", "indirect.relmse", "indirect.mare", "indirect.flip",
+    "indirect.de2000_mean", "indirect.de2000_p95", "indirect.leak_fraction",
+    "time.total_ms", "eq.spp", "eq.seconds", "eq.speedup",
+)
+#: Column name endings where a higher value is better (everything else: lower is better).
+_HIGHER_BETTER = (".psnr", ".ssim", "eq.spp", "eq.seconds", "eq.speedup")
+_METRIC_PREFIXES = ("total.", "indirect.", "direct.")
+
+
+def metric_direction(col: str) -> str:
+    """``"high"`` if a higher value of column ``col`` is better, else ``"low"``."""
+    return "high" if col.endswith(_HIGHER_BETTER) else "low"
+
+
+def overview_columns(columns: list[str]) -> list[str]:
+    """The numeric columns shown in the overview, in display order."""
+    present = [c for c in PREFERRED_COLUMNS if c in columns]
+    extra = [c for c in columns if c.startswith(_METRIC_PREFIXES) and c not in present]
+    return present + extra
+
+
+def _fmt(v) -> str:
+    if v is None:
+        return "–"
+    if isinstance(v, bool):
+        return "yes" if v else "no"
+    if isinstance(v, float):
+        if not math.isfinite(v):
+            return "–"
+        if v != 0 and (abs(v) >= 1e5 or abs(v) < 1e-3):
+            return f"{v:.3e}"
+        return f"{v:.4g}"
+    return str(v)
+
+
+def _badness(values: list, direction: str) -> list:
+    """Rank-based badness in [0, 1] (1 = worst) for each value; None stays None."""
+    nums = sorted({v for v in values if is_number(v)})
+    if len(nums) < 2:
+        return [0.0 if is_number(v) else None for v in values]
+    pos = {v: i / (len(nums) - 1) for i, v in enumerate(nums)}
+    return [None if not is_number(v) else (1.0 - pos[v] if direction == "high" else pos[v]) for v in values]
+
+
+def _bg(bad: float | None) -> str:
+    """Green (best) .. red (worst) background as an ``hsl()`` CSS colour."""
+    if bad is None:
+        return ""
+    return f"hsl({120.0 * (1.0 - bad):.0f}, 65%, {88 - 8 * bad:.0f}%)"
+
+
+@dataclass
+class Cell:
+    text: str
+    sort: str
+    bg: str = ""
+    floor: str = ""
+    title: str = ""
+    cls: str = ""
+
+
+@dataclass
+class OverviewRow:
+    job_id: str
+    href: str
+    cells: list = field(default_factory=list)
+    notes: list = field(default_factory=list)
+
+
+def _varying_knobs(model: RunModel) -> dict:
+    """renderer -> list of cfg keys (without ``cfg.``) that take more than one value in this run."""
+    out: dict[str, list[str]] = {}
+    for job in model.jobs:
+        out.setdefault(job.renderer, [])
+    for r in out:
+        jobs = [j for j in model.jobs if j.renderer == r]
+        keys = sorted({k for j in jobs for k in j.config})
+        out[r] = [k for k in keys if len({repr(j.config.get(k)) for j in jobs}) > 1]
+    return out
+
+
+def _config_summary(job: JobView, varying: list[str]) -> str:
+    if not job.config:
+        return "–"
+    if not varying:
+        return "base"
+    return ", ".join(f"{k}={_fmt(job.config.get(k))}" for k in varying)
+
+
+def _job_href(job: JobView) -> str:
+    return f"{REPORT_DIR}/jobs/{job_folder_name(job.job_id or 'job')}.html"
+
+
+def _overview(model: RunModel) -> tuple[list[dict], list[OverviewRow]]:
+    metric_cols = overview_columns(model.columns)
+    varying = _varying_knobs(model)
+    heads = [{"key": "scene", "label": "scene", "type": "text", "dir": ""},
+             {"key": "renderer", "label": "technique", "type": "text", "dir": ""},
+             {"key": "config", "label": "configuration", "type": "text", "dir": ""}]
+    heads += [{"key": c, "label": c, "type": "num", "dir": metric_direction(c)} for c in metric_cols]
+    bads = {c: _badness([j.row.get(c) for j in model.jobs], metric_direction(c)) for c in metric_cols}
+    rows = []
+    for i, job in enumerate(model.jobs):
+        cfg = _config_summary(job, varying.get(job.renderer, []))
+        orow = OverviewRow(job_id=job.job_id, href=_job_href(job), notes=list(job.notes))
+        orow.cells = [Cell(job.scene, job.scene), Cell(job.renderer, job.renderer), Cell(cfg, cfg, cls="cfg")]
+        for c in metric_cols:
+            v = job.row.get(c)
+            floor = job.row.get(f"noise.{c}")
+            cell = Cell(_fmt(v), repr(float(v)) if is_number(v) else "", bg=_bg(bads[c][i]))
+            if is_number(floor):
+                cell.floor = _fmt(float(floor))
+                cell.title = f"reference noise floor of {c}: {_fmt(float(floor))}"
+            if c == "eq.spp" and not is_number(v) and job.row.get("eq.note"):
+                cell.text = f"{job.row['eq.note']}"
+            orow.cells.append(cell)
+        rows.append(orow)
+    if DEFAULT_SORT in metric_cols:  # worst first
+        rows.sort(key=lambda r: -float(r.cells[3 + metric_cols.index(DEFAULT_SORT)].sort or "-inf"))
+    return heads, rows
+
+
+# -- job pages -----------------------------------------------------------------------------------
+
+def _legend(legend: dict) -> dict | None:
+    """A CSS gradient + end labels for a map's legend (None when the colormap is unknown)."""
+    if not legend or "cmap" not in legend:
+        return None
+    import matplotlib
+
+    try:
+        cm = matplotlib.colormaps[str(legend["cmap"])]
+    except KeyError:
+        return None
+    start = float(legend.get("cmap_start", 0.0)) if is_number(legend.get("cmap_start", 0.0)) else 0.0
+    stops = []
+    for k in range(LEGEND_STOPS):
+        t = k / (LEGEND_STOPS - 1)
+        r, g, b, _ = cm(start + (1.0 - start) * t)
+        stops.append(f"rgb({r * 255:.0f},{g * 255:.0f},{b * 255:.0f}) {t * 100:.0f}%")
+    return {"gradient": f"linear-gradient(to right, {', '.join(stops)})",
+            "vmin": _fmt(legend.get("vmin")), "vmax": _fmt(legend.get("vmax")),
+            "label": str(legend.get("label", ""))}
+
+
+def _indirect_images(model: RunModel, job: JobView, out_dir: Path, cache: dict) -> dict:
+    """Re-expose the indirect component (reference and technique share one exposure)."""
+    from harness.imageio import ImageReadError, read_exr, write_preview
+
+    import numpy as np
+
+    ref = model.reference_for(job)
+    res = {"ref": None, "tech": None, "exposure": None, "note": ""}
+    ref_exr = ref.exrs.get("indirect") if ref else None
+    tech_exr = job.exrs.get("indirect")
+    if tech_exr is None:
+        res["note"] = "no indirect EXR for this job; showing the run's preview at the scene exposure"
+        res["tech"] = job.images.get("indirect")
+        res["ref"] = ref.images.get("indirect") if ref else None
+        return res
+    try:
+        tech = read_exr(tech_exr)
+        key = str(ref_exr) if ref_exr else f"job:{tech_exr}"
+        if key not in cache:
+            base = read_exr(ref_exr) if ref_exr else tech
+            level = float(np.percentile(base.max(axis=2), INDIRECT_PERCENTILE))
+            cache[key] = (INDIRECT_DISPLAY_LEVEL / level) if level > 0 else 1.0
+        exposure = cache[key]
+        folder = out_dir / job_folder_name(job.job_id or "job")
+        write_preview(folder / "indirect-tech.png", tech, exposure)
+        res["tech"] = (folder / "indirect-tech.png").relative_to(model.run_dir).as_posix()
+        if ref_exr:
+            write_preview(folder / "indirect-ref.png", read_exr(ref_exr), exposure)
+            res["ref"] = (folder / "indirect-ref.png").relative_to(model.run_dir).as_posix()
+        else:
+            res["note"] = "no reference indirect EXR; exposure taken from the technique's own image"
+        res["exposure"] = exposure
+    except (ImageReadError, ValueError, OSError) as exc:
+        res["note"] = f"indirect images could not be re-exposed ({exc})"
+        res["tech"] = job.images.get("indirect")
+        res["ref"] = ref.images.get("indirect") if ref else None
+    return res
+
+
+def _timing_bars(job: JobView) -> list[dict]:
+    if not job.timings:
+        return []
+    top = max(job.timings.values()) or 1.0
+    total = job.row.get("time.total_ms")
+    out = [{"name": k, "ms": _fmt(v), "pct": f"{100.0 * v / top:.1f}", "total": False}
+           for k, v in job.timings.items()]
+    if is_number(total):
+        out.append({"name": "total", "ms": _fmt(float(total)), "pct": "", "total": True})
+    return out
+
+
+def _job_context(model: RunModel, job: JobView, img_dir: Path, cache: dict) -> dict:
+    ref = model.reference_for(job)
+    prefix = "../../"  # report/jobs/<id>.html -> run folder
+
+    def src(p):
+        return prefix + p if p else None
+
+    notes = list(job.notes)
+    if ref is None:
+        notes.append("no reference images found for this scene")
+    else:
+        notes.extend(ref.notes)
+    direct = job.images.get("direct") or (ref.images.get("direct") if ref else None)
+    ind = _indirect_images(model, job, img_dir, cache)
+    if ind["note"]:
+        notes.append(ind["note"])
+    maps = [{"name": m.name, "src": src(m.src), "description": m.description or "no description recorded",
+             "summary": m.summary, "legend": _legend(m.legend)} for m in job.maps]
+    row_items = [(k, _fmt(v)) for k, v in job.row.items() if not k.startswith("cfg.")]
+    return {
+        "job": job,
+        "title": f"{job.scene} · {job.renderer}",
+        "ref_total": src(ref.images.get("total")) if ref else None,
+        "tech_total": src(job.images.get("total")),
+        "direct": src(direct),
+        "direct_label": "direct only (this job)" if job.images.get("direct") else "direct only (reference)",
+        "ind_ref": src(ind["ref"]),
+        "ind_tech": src(ind["tech"]),
+        "ind_exposure": _fmt(ind["exposure"]) if ind["exposure"] else None,
+        "maps": maps,
+        "bars": _timing_bars(job),
+        "config": [(k, _fmt(v)) for k, v in sorted(job.config.items())],
+        "row_items": row_items,
+        "notes": notes,
+        "back": prefix + "index.html",
+    }
+
+
+# -- provenance ----------------------------------------------------------------------------------
+
+def _flatten(d, prefix="") -> list[tuple[str, str]]:
+    out = []
+    if isinstance(d, dict):
+        for k, v in d.items():
+            out.extend(_flatten(v, f"{prefix}{k}."))
+    elif isinstance(d, list) and d and all(isinstance(x, (dict, list)) for x in d):
+        for i, v in enumerate(d):
+            out.extend(_flatten(v, f"{prefix}{i}."))
+    else:
+        out.append((prefix[:-1], _fmt(d) if not isinstance(d, list) else ", ".join(_fmt(x) for x in d)))
+    return out
+
+
+def _provenance(info: dict) -> tuple[list, list]:
+    """(provenance items, config items) from run.json; provenance under ``provenance`` if present."""
+    prov = info.get("provenance") if isinstance(info.get("provenance"), dict) else None
+    cfg = info.get("config") if isinstance(info.get("config"), dict) else None
+    if prov is None and cfg is None:
+        return _flatten(info), []
+    rest = {k: v for k, v in info.items() if k not in ("provenance", "config")}
+    return _flatten(prov or {}) + _flatten(rest), _flatten(cfg or {})
+
+
+# -- writing ---------------------------------------------------------------------------------------
+
+def _env():
+    from jinja2 import Environment, FileSystemLoader, StrictUndefined
+    from markupsafe import Markup
+
+    env = Environment(loader=FileSystemLoader(str(_HERE / "templates")), autoescape=True,
+                      undefined=StrictUndefined, trim_blocks=True, lstrip_blocks=True)
+    env.globals["inline_css"] = Markup((_HERE / "static" / "report.css").read_text(encoding="utf-8"))
+    env.globals["inline_js"] = Markup((_HERE / "static" / "report.js").read_text(encoding="utf-8"))
+    return env
+
+
+def write_pages(model: RunModel) -> Path:
+    """Write ``index.html`` and every job page of ``model``; returns the path of ``index.html``."""
+    env = _env()
+    run_dir = model.run_dir
+    rep = run_dir / REPORT_DIR
+    notes = list(model.notes)
+    heads, rows = _overview(model)
+    plots = []
+    pv = plot_quality_vs_time(model.rows, rep / "plots" / "quality-vs-time.svg", run_dir=run_dir)
+    if pv:
+        plots.append(pv)
+    else:
+        notes.append("quality-versus-time plot skipped: no job has both time.total_ms and total.relmse")
+    plots.extend(plot_knob_sweeps(model.rows, rep / "plots", run_dir=run_dir))
+    curves = []
+    for key, ref in model.references.items():
+        if ref.spp_curve is None:
+            continue
+        scene_rows = [j.row for j in model.jobs if model.reference_for(j) is ref]
+        p = plot_spp_curve(key, ref.spp_curve, scene_rows, rep / "plots" / f"spp-{key}.svg", run_dir=run_dir)
+        if p:
+            curves.append(p)
+    if not curves:
+        notes.append("no Mitsuba error-versus-spp curve in this run (equal-quality plots skipped)")
+    for key, ref in model.references.items():
+        notes.extend(f"reference {key}: {n}" for n in ref.notes if "spp_curve" not in n)
+    claims = evaluate_claims(model.rows, run_info=model.run_info)
+    prov, cfg = _provenance(model.run_info)
+    missing_jobs = sum(1 for j in model.jobs if j.notes)
+    if missing_jobs:
+        notes.append(f"{missing_jobs} job(s) have missing pieces; see the notes on their pages")
+    job_tpl = env.get_template("job.html")
+    cache: dict = {}
+    for job in model.jobs:
+        ctx = _job_context(model, job, rep / "img", cache)
+        write_text(run_dir / _job_href(job), job_tpl.render(run_name=model.name, **ctx))
+    index = run_dir / "index.html"
+    write_text(index, env.get_template("index.html").render(
+        run_name=model.name, heads=heads, rows=rows, plots=plots, curves=curves, claims=claims,
+        provenance=prov, config=cfg, notes=notes, n_jobs=len(model.jobs),
+        scenes=sorted({j.scene for j in model.jobs}), default_sort=DEFAULT_SORT))
+    return index

@@ -1,0 +1,354 @@
+"""The HTML report (harness.report) on a small synthetic run folder in ``lrsm run``'s layout.
+
+``make_run(path)`` builds the folder (tiny EXR/PNG images, maps with
+descriptions and legends, a results table, spp curves, run.json) and is also
+used by ``tests/test_report_browser.py``.
+"""
+from __future__ import annotations
+
+import json
+import re
+from html.parser import HTMLParser
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from harness.atomic import write_json
+from harness.imageio import write_exr, write_png, write_preview
+
+W, H = 48, 32
+#: A scene name that would run as script if the report did not escape it.
+XSS_NAME = "<script>alert(1)</script>"
+XSS_CFG = "<img src=x onerror=alert(2)>"
+
+
+def _image(rng, level):
+    y, x = np.mgrid[0:H, 0:W].astype(np.float32)
+    base = level * (0.3 + 0.7 * (x / W))[..., None] * np.array([1.0, 0.8, 0.6], np.float32)
+    return (base + rng.normal(0, 0.01 * level, (H, W, 3))).clip(0).astype(np.float32)
+
+
+def _write_components(folder: Path, rng, scale=1.0):
+    folder.mkdir(parents=True, exist_ok=True)
+    direct = _image(rng, 0.6 * scale)
+    indirect = _image(rng, 0.05 * scale)
+    for name, img in (("direct", direct), ("indirect", indirect), ("total", direct + indirect)):
+        write_exr(folder / f"{name}.exr", img)
+        write_preview(folder / f"{name}.png", img, 1.0)
+
+
+MAPS = {
+    "total.signed_error": ("red: technique brighter than the reference, blue: darker, white: equal",
+                           {"cmap": "RdBu_r", "vmin": -0.1, "vmax": 0.1, "label": "radiance difference"}),
+    "total.ssim": ("yellow: structure matches the reference (SSIM 1); dark: differs",
+                   {"cmap": "viridis", "vmin": 0.0, "vmax": 1.0, "label": "SSIM"}),
+    "indirect.leak": ("bright: indirect light where the reference is dark (leak)",
+                      {"cmap": "magma", "vmin": 0.0, "vmax": 1.0, "label": "leaked fraction"}),
+}
+
+
+def _jobs():
+    """(scene, renderer, cfg dict, metrics dict) of the synthetic run."""
+    out = []
+    for scene in ("cornell", "occluder", XSS_NAME):
+        out.append((scene, "direct", {}, dict(psnr=18.0, ssim=0.70, relmse=0.30, leak=0.0, stripe=0.01, ms=40.0)))
+        out.append((scene, "rsm", {"samples": 64}, dict(psnr=24.0, ssim=0.84, relmse=0.09, leak=0.40, stripe=0.02,
+                                                           ms=90.0)))
+        out.append((scene, "vct", {"cones": 9}, dict(psnr=27.0, ssim=0.90, relmse=0.050, leak=0.12, stripe=0.02,
+                                                        ms=400.0)))
+        for cones in (5, 9):
+            for blur in (False, True):
+                rel = (0.060 if cones == 5 else 0.045) * (1.0 if blur else 1.15)
+                out.append((scene, "lrsm", {"cones": cones, "blur": blur, "label": XSS_CFG if scene == "cornell" else "x"},
+                            dict(psnr=26.0 + cones * 0.1 + blur, ssim=0.89 + 0.001 * cones, relmse=rel, leak=0.10,
+                                 stripe=0.05 if blur else 0.20, ms=120.0 + 20 * cones + 15 * blur)))
+    return out
+
+
+def make_run(root: Path, *, with_tables: bool = True) -> Path:
+    """Write a synthetic run folder under ``root`` and return it.
+
+    Job 0 of scene 'occluder' has no maps folder; the last job's folder is deleted
+    (its row stays in the table), to exercise the report's notes.
+    """
+    run = Path(root) / "synthetic"
+    rng = np.random.default_rng(7)
+    write_json(run / "run.json", {
+        "name": "synthetic",
+        "config": {"name": "synthetic", "scenes": [{"name": "cornell", "size": [W, H]}]},
+        "provenance": {"date": "2026-12-14T20:00:00Z", "git_commit": "0123abcd", "gl_renderer":
+                       "llvmpipe (LLVM 15.0.6, 256 bits)", "mitsuba_variant": "llvm_ad_rgb",
+                       "cpu": "test CPU", "packages": {"numpy": np.__version__}},
+    })
+    rows = []
+    scene_keys = {}
+    for scene in ("cornell", "occluder", XSS_NAME):
+        key = re.sub(r"[^A-Za-z0-9._-]+", "_", scene).strip("_") or "scene"
+        scene_keys[scene] = key
+        ref = run / "references" / key
+        _write_components(ref, rng)
+        write_json(ref / "provenance.json", {"spp": 256, "seed": 1})
+        write_json(ref / "spp_curve.json", {"spp": [1, 2, 4, 8, 16], "error": [0.8, 0.4, 0.2, 0.1, 0.05],
+                                            "seconds": [0.1, 0.2, 0.4, 0.8, 1.6], "seeds": [1, 2, 3, 4, 5],
+                                            "metric": "total.relmse"})
+    for i, (scene, renderer, cfg, m) in enumerate(_jobs()):
+        job_id = f"{scene_keys[scene]}-{renderer}-{i:04d}"
+        row = {"job_id": job_id, "scene": scene, "scene_key": scene_keys[scene], "renderer": renderer}
+        row.update({f"cfg.{k}": v for k, v in cfg.items()})
+        for comp, f in (("total", 1.0), ("indirect", 1.6)):
+            row[f"{comp}.psnr"] = m["psnr"] / f
+            row[f"{comp}.ssim"] = m["ssim"] / f
+            row[f"{comp}.relmse"] = m["relmse"] * f
+            row[f"noise.{comp}.psnr"] = 45.0
+            row[f"noise.{comp}.relmse"] = 0.002
+        row["indirect.leak_fraction"] = m["leak"]
+        row["total.stripe_score"] = m["stripe"]
+        row["time.shadow_ms"] = 0.2 * m["ms"]
+        row["time.indirect_ms"] = 0.7 * m["ms"]
+        row["time.composite_ms"] = 0.1 * m["ms"]
+        row["time.total_ms"] = m["ms"]
+        row["gl_renderer"] = "llvmpipe (LLVM 15.0.6, 256 bits)"
+        row["eq.spp"] = 16.0 * 0.05 / m["relmse"] if m["relmse"] < 0.8 else float("nan")
+        row["eq.speedup"] = row["eq.spp"] * 100.0 / m["ms"]
+        rows.append(row)
+        folder = run / "jobs" / job_id
+        _write_components(folder, rng, scale=1.0 + m["relmse"])
+        maps = {}
+        if not (scene == "occluder" and renderer == "direct"):
+            for name, (desc, legend) in MAPS.items():
+                vals = rng.random((H, W))
+                write_png(folder / "maps" / f"{name}.png", (np.stack([vals] * 3, -1) * 255).astype(np.uint8))
+                maps[name] = {"path": f"maps/{name}.png", "description": desc, "legend": legend,
+                              "summary": {"mean": float(vals.mean())}}
+        write_json(folder / "job.json", {"row": row, "maps": maps, "config": cfg})
+    import shutil
+
+    shutil.rmtree(run / "jobs" / rows[-1]["job_id"])
+    if with_tables:
+        df = pd.DataFrame(rows)
+        df.to_parquet(run / "results.parquet")
+        df.to_csv(run / "results.csv", index=False)
+    return run
+
+
+class _Collect(HTMLParser):
+    def __init__(self):
+        super().__init__()
+        self.srcs, self.hrefs, self.scripts = [], [], []
+
+    def handle_starttag(self, tag, attrs):
+        a = dict(attrs)
+        if "src" in a:
+            self.srcs.append((tag, a["src"]))
+        if tag == "a" and "href" in a:
+            self.hrefs.append(a["href"])
+        if tag == "script":
+            self.scripts.append(a)
+
+
+def _parse(path: Path) -> _Collect:
+    c = _Collect()
+    c.feed(path.read_text(encoding="utf-8"))
+    return c
+
+
+@pytest.fixture(scope="module")
+def report(tmp_path_factory):
+    from harness.report import write_report
+
+    run = make_run(tmp_path_factory.mktemp("report"))
+    index = write_report(run)
+    return run, index
+
+
+def test_index_and_job_pages_exist(report):
+    run, index = report
+    assert index == run / "index.html" and index.is_file()
+    pages = sorted((run / "report" / "jobs").glob("*.html"))
+    assert len(pages) == len(_jobs())
+    hrefs = _parse(index).hrefs
+    job_links = [h for h in hrefs if h.startswith("report/jobs/")]
+    assert len(job_links) == len(_jobs())
+    for h in job_links:
+        assert (run / h).is_file(), h
+
+
+def test_every_image_is_a_local_file(report):
+    run, index = report
+    pages = [index, *sorted((run / "report" / "jobs").glob("*.html"))]
+    n = 0
+    for page in pages:
+        c = _parse(page)
+        assert not c.scripts or all("src" not in s for s in c.scripts), "no external scripts"
+        for tag, src in c.srcs:
+            assert not re.match(r"^[a-z]+:", src), f"{page.name}: non-relative {tag} src {src}"
+            target = (page.parent / src).resolve()
+            assert target.is_file(), f"{page.name}: {src} missing"
+            assert run.resolve() in target.parents
+            n += 1
+        text = page.read_text(encoding="utf-8")
+        assert "http://" not in text and "https://" not in text, page.name
+    assert n > 100
+
+
+def test_names_are_escaped(report):
+    run, index = report
+    text = index.read_text(encoding="utf-8")
+    assert XSS_NAME not in text
+    assert "&lt;script&gt;alert(1)&lt;/script&gt;" in text
+    page = next(p for p in (run / "report" / "jobs").glob("cornell-lrsm-*.html"))
+    ptext = page.read_text(encoding="utf-8")
+    assert XSS_CFG not in ptext and "&lt;img src=x onerror=alert(2)&gt;" in ptext
+    # exactly the one inlined script block on each page
+    assert text.count("<script>") == 1 and ptext.count("<script>") == 1
+
+
+def test_overview_worst_first_with_colour_and_noise_floor(report):
+    run, index = report
+    text = index.read_text(encoding="utf-8")
+    body = text[text.index("<tbody>"):text.index("</tbody>")]
+    rows = re.findall(r'<tr data-job="([^"]+)"', body)
+    assert len(rows) == len(_jobs())
+    assert "-direct-" in rows[0]  # direct-only has the largest relMSE (0.30)
+    # noise floor shown beside the metric
+    assert "±45" in body and "±0.002" in body
+    # the worst relMSE cell is red (hue 0), the best green (hue 120)
+    assert re.search(r'data-sort="0\.3" style="background: hsl\(0,', body)
+    best = min(r["relmse"] for *_, r in _jobs())
+    assert re.search(rf'data-sort="{best!r}" style="background: hsl\(120,', body)
+    assert 'aria-sort="descending"' in text
+
+
+def test_claims_verdicts(report):
+    run, index = report
+    from harness.report.claims import NOT_MEASURABLE, NOT_MEASURED, SUPPORTED, evaluate_claims
+    from harness.report.model import load_run
+
+    model = load_run(run)
+    claims = evaluate_claims(model.rows, run_info=model.run_info)
+    verdicts = [c.verdict for c in claims]
+    # fps: llvmpipe -> not measurable; VCT similarity: LRSM 0.045*1.0 vs VCT 0.05 and SSIM within 0.02 -> supported;
+    # occluder: LRSM leak 0.10 < RSM 0.40 -> supported; stripes 0.20 vs 0.05 -> supported; glossy scene not run.
+    assert verdicts == [NOT_MEASURED, SUPPORTED, SUPPORTED, SUPPORTED, NOT_MEASURED]
+    assert "llvmpipe" in claims[0].measured
+    assert "0.045" in claims[1].measured and "0.05" in claims[1].measured
+    text = index.read_text(encoding="utf-8")
+    assert "69.2 fps" in text and "v-supported" in text
+
+
+def test_claims_not_supported_and_not_measurable():
+    from harness.report.claims import NOT_MEASURABLE, NOT_SUPPORTED, evaluate_claims
+
+    base = dict(scene="sponza", gl_renderer="llvmpipe (LLVM 15.0.6, 256 bits)", width=1280, height=720)
+    rows = [
+        dict(base, renderer="lrsm", **{"total.ssim": 0.80, "total.relmse": 0.20, "time.total_ms": 5000.0,
+                                         "cfg.blur": 0, "total.stripe_score": 0.10}),
+        dict(base, renderer="lrsm", **{"total.ssim": 0.80, "total.relmse": 0.21, "time.total_ms": 5100.0,
+                                         "cfg.blur": 2, "total.stripe_score": 0.095}),
+        dict(base, renderer="vct", **{"total.ssim": 0.90, "total.relmse": 0.05, "time.total_ms": 9000.0}),
+        dict(scene="occluder", renderer="lrsm", **{"indirect.leak_fraction": 0.3, "indirect.relmse": 0.2,
+                                                    "total.relmse": 0.2}),
+        dict(scene="occluder", renderer="rsm", **{"indirect.leak_fraction": 0.2, "indirect.relmse": 0.3,
+                                                   "total.relmse": 0.3}),
+    ]
+    fps, vct, rsm, stripes, glossy = evaluate_claims(rows)
+    assert fps.verdict == NOT_MEASURABLE and "software rasterizer" in fps.measured and "0.20 fps" in fps.measured
+    assert vct.verdict == NOT_SUPPORTED
+    assert rsm.verdict == NOT_SUPPORTED  # leak is worse even though relMSE is better
+    assert stripes.verdict == NOT_SUPPORTED  # 0.10 vs 0.095: blur barely changes the score
+    # on the paper's GPU and resolution the fps claim becomes decidable
+    gpu = [dict(r, gl_renderer="NVIDIA GeForce GTX 980 Ti/PCIe/SSE2", **{"time.total_ms": 12.0})
+           for r in rows[:1]]
+    assert evaluate_claims(gpu)[0].verdict == "supported"
+    gpu[0]["time.total_ms"] = 20.0
+    assert evaluate_claims(gpu)[0].verdict == NOT_SUPPORTED
+
+
+def test_pareto_front():
+    from harness.report.plots import pareto_front
+
+    pts = [(10, 0.5), (20, 0.3), (15, 0.6), (30, 0.3), (40, 0.1), (5, 0.9), (40, 0.05)]
+    assert pareto_front(pts) == [5, 0, 1, 6]
+
+
+def test_plots_written(report):
+    run, index = report
+    plots = sorted(p.name for p in (run / "report" / "plots").glob("*.svg"))
+    assert "quality-vs-time.svg" in plots
+    assert {"knob-lrsm-blur.svg", "knob-lrsm-cones.svg"} <= set(plots)
+    assert sum(p.startswith("spp-") for p in plots) == 3
+    for p in plots:
+        svg = (run / "report" / "plots" / p).read_text()
+        assert svg.lstrip().startswith("<?xml") and "<svg" in svg and "http://www.w3.org" in svg
+        assert "xlink:href=\"http" not in svg
+
+
+def test_missing_pieces_are_noted(report):
+    run, index = report
+    jobs = run / "report" / "jobs"
+    nomaps = next(jobs.glob("occluder-direct-*.html")).read_text(encoding="utf-8")
+    assert "no artifact maps were written for this job" in nomaps
+    last = sorted(jobs.glob("*.html"))  # the deleted job folder's page still exists, with a note
+    gone = [p for p in last if "the job folder is missing" in p.read_text(encoding="utf-8")]
+    assert len(gone) == 1
+    assert "job(s) have missing pieces" in index.read_text(encoding="utf-8")
+
+
+def test_job_page_content(report):
+    run, index = report
+    page = next((run / "report" / "jobs").glob("cornell-lrsm-*.html"))
+    text = page.read_text(encoding="utf-8")
+    for needle in ("reference (Mitsuba)", "class=\"flip\"", "wipe-range", "total.signed_error",
+                   "red: technique brighter", "linear-gradient(to right, rgb(", "radiance difference",
+                   "Own exposure", "indirect-ref.png", "indirect-tech.png", "class=\"tbar\"", "cones"):
+        assert needle in text, needle
+    widths = [float(w) for w in re.findall(r'class="tbar" style="width: ([0-9.]+)%"', text)]
+    assert sorted(widths) == pytest.approx([100 * 0.1 / 0.7, 100 * 0.2 / 0.7, 100.0], abs=0.1)
+
+
+def test_indirect_uses_its_own_exposure(report):
+    from PIL import Image
+
+    from harness.report.pages import INDIRECT_DISPLAY_LEVEL, INDIRECT_PERCENTILE
+    from harness.tonemap import to_uint8, tonemap
+
+    run, index = report
+    img_dir = next(p for p in (run / "report" / "img").iterdir() if p.name.startswith("cornell-lrsm-"))
+    ref = np.asarray(Image.open(img_dir / "indirect-ref.png")).astype(np.float64)
+    level = np.percentile(ref.max(axis=2), INDIRECT_PERCENTILE)
+    expected = to_uint8(tonemap(np.array([[[INDIRECT_DISPLAY_LEVEL] * 3]], np.float32)))[0, 0, 0]
+    assert abs(level - expected) <= 2
+    # the run's own preview at the scene exposure is far darker
+    dark = np.asarray(Image.open(run / "references" / "cornell" / "indirect.png")).astype(np.float64)
+    assert np.percentile(dark.max(axis=2), INDIRECT_PERCENTILE) < 0.5 * level
+
+
+def test_table_rebuilt_from_job_records(tmp_path):
+    from harness.report import write_report
+
+    run = make_run(tmp_path, with_tables=False)
+    index = write_report(run)
+    text = index.read_text(encoding="utf-8")
+    assert "the table was rebuilt from" in text
+    assert len(re.findall(r'<tr data-job="', text)) == len(_jobs()) - 1  # the deleted job has no record
+
+
+def test_empty_and_missing_run(tmp_path):
+    from harness.report import ReportError, write_report
+
+    with pytest.raises(ReportError, match="run folder not found"):
+        write_report(tmp_path / "nope")
+    (tmp_path / "empty").mkdir()
+    text = write_report(tmp_path / "empty").read_text(encoding="utf-8")
+    assert "the run has no finished jobs" in text and "run.json is missing" in text
+
+
+def test_cli_report(report, capsys):
+    from harness.cli import main
+
+    run, index = report
+    assert main(["report", str(run)]) == 0
+    assert "wrote" in capsys.readouterr().out
+    assert main(["report", str(run / "missing")]) == 2
