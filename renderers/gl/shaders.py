@@ -177,7 +177,7 @@ def _build(ctx, stages: dict[str, Path], defines, search_dirs, compute: bool):
         sources[stage], tables[stage] = src, files
     try:
         if compute:
-            return ctx.compute_shader(sources["compute"])
+            return ctx.compute_shader(sources["compute_shader"])
         return ctx.program(**sources)
     except moderngl.Error as exc:
         log = str(exc)
