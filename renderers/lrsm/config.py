@@ -1,0 +1,74 @@
+"""LRSM knobs: ``LRSMConfig`` extends the GL core's :class:`~renderers.gl.base.GLConfig`.
+
+Defaults follow the paper where it is specific (``layers = 5``, ``cones = 9``
+including the normal, blur against stripes) and are documented choices where
+it is not (see ``renderers/lrsm/README.md``).  Every knob is settable from the
+CLI: ``lrsm render --renderer lrsm --set cones=16 --set layers=3``.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from renderers.config import knob
+from renderers.gl.base import GLConfig
+from renderers.gl.cones import ARRANGEMENTS, CONE_COUNTS
+
+from .layers import SPLIT_MODES
+
+__all__ = ["LRSMConfig", "MAX_LAYERS"]
+
+#: Largest layer count (size of ``u_layer_bounds`` in glsl/lrsm_layers.glsl is MAX_LAYERS + 1).
+MAX_LAYERS = 16
+
+
+@dataclass(frozen=True)
+class LRSMConfig(GLConfig):
+    """Layered reflective shadow maps + cone-traced final gather (Zhang et al.).
+
+    Distances ``start`` and ``d_max`` are fractions of the scene's bounding-box diagonal so one
+    setting works for Cornell (diagonal 3.5) and Sponza (diagonal ~40).
+    """
+
+    rsm_size: int = knob(512, lo=16, hi=4096, doc="layered RSM resolution, texels per side (power of two "
+                                                   "keeps mip levels exact box averages)")
+    layers: int = knob(5, lo=1, hi=MAX_LAYERS, doc="number of depth layers K (paper: 5 for the Cornell box)")
+    split: str = knob("quantile", choices=SPLIT_MODES,
+                      doc="layer boundaries: quantiles of the light-depth histogram, 1-D k-means on it, or even")
+    histogram_bins: int = knob(256, lo=8, hi=4096, doc="bins of the light-depth histogram the split is derived from")
+    lit_test: str = knob("shadow_map", choices=("shadow_map", "layers"),
+                         doc="which RSM texels carry flux: those the core's shadow map sees lit, or those with "
+                             "no surface in a nearer layer")
+    cones: int = knob(9, choices=CONE_COUNTS, doc="diffuse cones per pixel, including the one along the normal")
+    arrangement: str = knob("rings", choices=ARRANGEMENTS, doc="cone layout on the hemisphere (renderers/gl/cones.py)")
+    aperture: float = knob(0.0, lo=0.0, hi=60.0,
+                           doc="diffuse cone half-angle in degrees; 0 = automatic acos(1 - 1/N) (cones tile the "
+                               "hemisphere: 27.3 deg for N = 9)")
+    step: float = knob(1.0, lo=0.05, hi=4.0,
+                       doc="march step as a multiple of the current footprint diameter (1 = the paper's d += 2U)")
+    max_steps: int = knob(24, lo=1, hi=256, doc="most samples per cone")
+    start: float = knob(0.004, lo=1e-5, hi=0.5, doc="first sample distance and apex offset along the normal, "
+                                                    "fraction of the scene diagonal (avoids self-hits)")
+    d_max: float = knob(1.0, lo=0.01, hi=4.0, doc="longest cone, fraction of the scene diagonal")
+    falloff: str = knob("none", choices=("none", "linear"),
+                        doc="distance weight W(d): 'none' (W = 1, physically consistent) or 'linear' "
+                            "(W = 1 - d / d_max, the paper's)")
+    g_form: str = knob("cdf", choices=("cdf", "paper"),
+                       doc="depth share G: difference of normal CDFs (default) or of densities (eq. 4 as printed)")
+    coverage: str = knob("projected", choices=("projected", "light"),
+                         doc="opacity of an RSM texel seen by a cone: its surfaces' area projected along the cone "
+                             "(default) or its light-space coverage (the paper's share)")
+    max_area: float = knob(8.0, lo=1.0, hi=1000.0,
+                           doc="cap of the area factor 1/|cos| of surfaces grazing the light rays (coverage='projected')")
+    occlusion: bool = knob(True, doc="false: G := 1 (no depth test of RSM texels; shows occlusion matters)")
+    backface_occlusion: bool = knob(False, doc="let texels facing away from the receiver occlude too (they then "
+                                               "also block at grazing angles near the receiver's own plane)")
+    overlap_layers: bool = knob(True, doc="read every layer the sample's depth range overlaps (false: only "
+                                          "the layer containing the sample's depth, as in the paper)")
+    min_sigma: float = knob(1e-3, lo=0.0, hi=0.1, doc="smallest depth std-dev in a texel, fraction of the scene "
+                                                      "diagonal (a flat texel has sigma = 0)")
+    glossy: bool = knob(True, doc="trace one reflection cone for glossy materials")
+    blur: int = knob(2, lo=0, hi=32, doc="blur radius in pixels of the indirect image (0 disables)")
+    blur_mode: str = knob("bilateral", choices=("gaussian", "bilateral"),
+                          doc="plain separable Gaussian or depth- and normal-aware (bilateral) blur")
+    debug_dir: str = knob("", doc="folder for the debug views (per-layer maps, layer assignment, per-cone "
+                                  "contributions) as PNGs; empty = none")

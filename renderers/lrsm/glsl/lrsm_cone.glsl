@@ -1,0 +1,117 @@
+// Cone marching through the layered RSM (the paper's final gather, pass 2).
+//
+// A cone (apex o, unit axis dir, half-angle a) is sampled at distances d_0 = u_start,
+// d_{i+1} = d_i + u_step * s_i, s_i = 2 d_i tan(a) the footprint diameter (u_step = 1 is the paper's
+// "d += 2U" with U the footprint radius: consecutive sample spheres touch).  At sample q:
+//   * project q into the light map: uv, linear light depth z; outside the light frustum the RSM knows
+//     nothing (no radiance, no occlusion);
+//   * mip level lod = log2(s / texel(z)) so one texel covers the footprint;
+//   * the sample's depth range is [d1, d2] = [z - s/2, z + s/2];
+//   * for each layer overlapping [d1, d2] (u_overlap_layers; else only the layer containing z):
+//       coverage c, mean depth mu = E[z], variance sigma^2 = E[z^2] - mu^2 (moments, as in VSM),
+//       G = share of the texel's surface inside [d1, d2]:
+//           u_g_form 0 ('cdf'):   Phi((d2-mu)/sigma) - Phi((d1-mu)/sigma)
+//           u_g_form 1 ('paper'): |N(d1; mu, sigma) - N(d2; mu, sigma)| clamped to [0, 1] (eq. 4 as
+//                                 printed: a difference of densities, which has units 1/length)
+//           u_occlusion false:    G = 1
+//       only texels whose mean normal faces the receiver (-1 <= cos(n, dir) < 0) contribute radiance,
+//       and (unless u_backface_occlusion) only they occlude: a receiver never occludes itself;
+//       alpha = G * c with c the light-space coverage (u_coverage 0, 'light'), or
+//       alpha = G * min(|A . dir|, 1) with A the mip-averaged area-weighted normal (u_coverage 1,
+//       'projected': the share of the cone's cross-section the texel's surfaces cover seen along the
+//       cone -- a wall grazed by the light covers few RSM texels but faces a horizontal cone fully);
+//       front-to-back:  L += (1 - A) * alpha * W(d) * L_exit,  A += (1 - A) * alpha;
+//   * stop when A >= ALPHA_DONE, d >= u_d_max or after u_max_steps samples.
+// The result is the radiance arriving along the cone (same units as L_exit: W m^-2 sr^-1).
+#include "common.glsl"
+#include "lrsm_lightspace.glsl"
+#include "lrsm_layers.glsl"
+
+uniform sampler2DArray u_rsm_flux;     // rgb L_exit * c, a = c
+uniform sampler2DArray u_rsm_normal;   // xyz n * area * c, a = c
+uniform sampler2DArray u_rsm_moments;  // x z' c, y z'^2 c, z = c  (z' = z - b_layer)
+uniform float u_rsm_max_lod;
+
+uniform float u_start;         // first sample distance, world units
+uniform float u_d_max;         // last sample distance, world units
+uniform float u_step;          // step as a multiple of the footprint diameter
+uniform int u_max_steps;
+uniform int u_falloff;         // 0: W = 1, 1: W = 1 - d / d_max (linear)
+uniform int u_g_form;          // 0: cdf, 1: paper
+uniform bool u_occlusion;
+uniform bool u_backface_occlusion;
+uniform bool u_overlap_layers;
+uniform float u_min_sigma;     // world units
+uniform int u_coverage;        // 0: light-space coverage, 1: projected along the cone
+
+// Opacity at which a cone counts as fully blocked.  Named here, mirrored in renderers/lrsm/passes/gather.py.
+const float ALPHA_DONE = 0.995;
+// Coverage below which a mip texel is treated as empty (fp16 mip noise is ~1e-3 of the max).
+const float COVERAGE_EPS = 1e-4;
+
+// erf, Abramowitz & Stegun 7.1.26 (|error| < 1.5e-7).
+float erf_as(float x) {
+    float s = sign(x);
+    x = abs(x);
+    float t = 1.0 / (1.0 + 0.3275911 * x);
+    float y = 1.0 - (((((1.061405429 * t - 1.453152027) * t) + 1.421413741) * t - 0.284496736) * t + 0.254829592) * t * exp(-x * x);
+    return s * y;
+}
+
+float normal_cdf(float x, float mu, float sigma) {
+    return 0.5 * (1.0 + erf_as((x - mu) / (sigma * 1.41421356237)));
+}
+
+float normal_pdf(float x, float mu, float sigma) {
+    float t = (x - mu) / sigma;
+    return exp(-0.5 * t * t) / (sigma * 2.50662827463);
+}
+
+float depthShare(float d1, float d2, float mu, float sigma) {
+    if (!u_occlusion) return 1.0;
+    if (u_g_form == 0) return clamp(normal_cdf(d2, mu, sigma) - normal_cdf(d1, mu, sigma), 0.0, 1.0);
+    return clamp(abs(normal_pdf(d1, mu, sigma) - normal_pdf(d2, mu, sigma)), 0.0, 1.0);
+}
+
+vec3 traceCone(vec3 o, vec3 dir, float tan_half) {
+    vec3 L = vec3(0.0);
+    float A = 0.0;
+    float d = u_start;
+    for (int i = 0; i < u_max_steps; ++i) {
+        if (d >= u_d_max || A >= ALPHA_DONE) break;
+        float s = 2.0 * d * tan_half;
+        vec3 q = o + dir * d;
+        vec2 uv;
+        float z;
+        if (lightProject(q, uv, z)) {
+            float texel = rsmTexelWorld(z);
+            float lod = clamp(log2(max(s / max(texel, 1e-20), 1.0)), 0.0, u_rsm_max_lod);
+            float r = 0.5 * s;
+            float d1 = z - r, d2 = z + r;
+            int l0 = u_overlap_layers ? layerOf(d1) : layerOf(z);
+            int l1 = u_overlap_layers ? layerOf(d2) : l0;
+            float w = (u_falloff == 1) ? clamp(1.0 - d / u_d_max, 0.0, 1.0) : 1.0;
+            for (int l = l0; l <= l1; ++l) {
+                vec4 m = textureLod(u_rsm_moments, vec3(uv, float(l)), lod);
+                float c = m.z;
+                if (c < COVERAGE_EPS) continue;
+                vec3 an = textureLod(u_rsm_normal, vec3(uv, float(l)), lod).xyz;
+                float facing = dot(an, dir);
+                bool front = facing < 0.0;
+                if (!front && !u_backface_occlusion) continue;
+                float b = u_layer_bounds[l];
+                float mu = m.x / c;
+                float sigma = sqrt(max(m.y / c - mu * mu, u_min_sigma * u_min_sigma));
+                float g = depthShare(d1 - b, d2 - b, mu, sigma);
+                float alpha = clamp(g * (u_coverage == 0 ? c : abs(facing)), 0.0, 1.0);
+                if (front) {
+                    vec3 le = textureLod(u_rsm_flux, vec3(uv, float(l)), lod).rgb / c;
+                    L += (1.0 - A) * alpha * w * le;
+                }
+                A += (1.0 - A) * alpha;
+            }
+        }
+        d += u_step * s;
+    }
+    return L;
+}

@@ -1,0 +1,76 @@
+#version 450 core
+// Layered RSM generation, one program for both sub-passes (u_pass), so the depth of a fragment is
+// computed by the very same code in both:
+//   u_pass == 0: per (layer, texel) keep the nearest fragment depth (atomicMin in an SSBO; each
+//                fragment belongs to exactly ONE layer, the one containing its light depth), so one
+//                draw fills all K layers without a layered depth buffer.
+//   u_pass == 1: the fragment that won its slot writes its attributes into the layer's texel:
+//       flux    (rgba16f): rgb = exitant radiance L_exit = (1-w) albedo E_light / pi * lit, a = 1
+//       normal  (rgba16f): xyz = a * n, the world shading normal scaled by the surface area a per unit
+//                          texel area (a = 1 / |cos(n, light ray)|, at most u_max_area), a = 1;
+//                          the mip average of a * n projects onto any direction d as the fraction of
+//                          the footprint the surfaces cover seen along d (exact for one plane)
+//       moments (rgba32f): x = z', y = z'^2, z = 1 (coverage), with z' = z - b_k (depth inside the layer)
+//   Everything is premultiplied by coverage (= 1 here) so mip-maps average it correctly; a texel
+//   no surface reaches stays 0 (coverage 0).  "lit": nearest surface along the light ray, tested
+//   with the core's shadow map (u_lit_test == 0) or with the layers themselves (1: no nearer layer
+//   holds a surface at this texel).
+#include "common.glsl"
+#include "light.glsl"
+#include "material.glsl"
+#include "lrsm_lightspace.glsl"
+#include "lrsm_layers.glsl"
+
+in vec3 v_world;
+in vec3 v_normal;
+in vec2 v_uv;
+
+layout(std430, binding = 0) buffer DepthSlots { uint slots[]; };
+layout(rgba16f, binding = 0) uniform writeonly image2DArray u_img_flux;
+layout(rgba16f, binding = 1) uniform writeonly image2DArray u_img_normal;
+layout(rgba32f, binding = 2) uniform writeonly image2DArray u_img_moments;
+
+uniform int u_pass;
+uniform int u_rsm_size;
+uniform int u_lit_test;    // 0: core shadow map, 1: layers
+uniform float u_max_area;  // cap of the area factor 1 / |cos| for surfaces grazing the light rays
+
+const uint EMPTY_SLOT = 0xFFFFFFFFu;
+
+void main() {
+    if (material_cut(v_uv)) discard;
+    precise float z = lightDepth(v_world);
+    int layer = layerOf(z);
+    float zr = max(z - u_layer_bounds[layer], 0.0);
+    uint key = floatBitsToUint(zr);           // order-preserving for zr >= 0
+    ivec2 t = ivec2(gl_FragCoord.xy);
+    int base = t.y * u_rsm_size + t.x;
+    int slot = layer * u_rsm_size * u_rsm_size + base;
+    if (u_pass == 0) {
+        atomicMin(slots[slot], key);
+        return;
+    }
+    if (slots[slot] != key) discard;          // not the nearest surface of this layer at this texel
+    vec3 n = normalize(v_normal);
+    vec3 to_light;
+    float dist;
+    vec3 e = light_incident(v_world, to_light, dist);
+    float cos_l = dot(n, to_light);
+    float lit = 0.0;
+    if (cos_l > 0.0) {
+        if (u_lit_test == 0) {
+            lit = shadow_visibility(v_world, n);
+        } else {
+            lit = 1.0;
+            for (int l = 0; l < layer; ++l)
+                if (slots[l * u_rsm_size * u_rsm_size + base] != EMPTY_SLOT) { lit = 0.0; break; }
+        }
+    }
+    vec3 albedo = material_albedo(v_uv) * (1.0 - u_glossy_weight);
+    vec3 l_exit = albedo * e * (max(cos_l, 0.0) * lit * INV_PI);
+    imageStore(u_img_flux, ivec3(t, layer), vec4(l_exit, 1.0));
+    vec3 ray = (u_shadow_ortho == 1) ? u_light_direction : normalize(v_world - u_light_position);
+    float area = min(1.0 / max(abs(dot(n, ray)), 1e-6), u_max_area);
+    imageStore(u_img_normal, ivec3(t, layer), vec4(n * area, 1.0));
+    imageStore(u_img_moments, ivec3(t, layer), vec4(zr, zr * zr, 1.0, 0.0));
+}

@@ -1,0 +1,193 @@
+"""Layer split: K light-space depth intervals derived from the scene's depth distribution.
+
+The layered RSM splits the scene by *linear light depth* (the depth the core's
+shadow map stores: distance along the light axis for a spot, along the light
+direction from the near plane for a directional light) into ``K`` slabs
+``[b_k, b_{k+1})``.  The paper gives no formula, only the intent ("where
+objects are more concentrated, they are more stratified"), so three rules are
+offered (knob ``split``):
+
+``'quantile'`` (default)
+    Boundaries at the ``k / K`` quantiles of the depth histogram of *all*
+    surface fragments seen from the light (every rasterised fragment counts,
+    not just the nearest one, so hidden surfaces also shape the split).  Each
+    layer then holds about the same projected surface area.
+``'kmeans'``
+    1-D weighted k-means (Lloyd) on the histogram bins, initialised at the
+    quantile split (deterministic); boundaries are the midpoints between
+    neighbouring centres.  Layers then follow clusters of depth.
+``'even'``
+    ``K`` equal slabs between the nearest and farthest occupied depth.
+
+The histogram is built on the GPU every frame (``passes/histogram.py``): nothing
+is precomputed per scene or per light position.  Everything here is plain
+numpy so it can be tested without a GL context; ``layer_index`` is the twin of
+``layerOf`` in ``glsl/lrsm_layers.glsl``.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+__all__ = [
+    "SPLIT_MODES",
+    "LayerSplit",
+    "split_even",
+    "split_quantile",
+    "split_kmeans",
+    "compute_split",
+    "layer_index",
+    "MIN_LAYER_FRACTION",
+    "KMEANS_ITERATIONS",
+]
+
+#: Split rules offered by the ``split`` knob.
+SPLIT_MODES = ("quantile", "kmeans", "even")
+#: The thinnest allowed layer, as a fraction of the occupied depth range: quantiles of a histogram
+#: with a few dominant bins (a flat floor facing the light) would otherwise give zero-width layers.
+MIN_LAYER_FRACTION = 1e-3
+#: Lloyd iterations of the 1-D k-means (it converges in far fewer on a 256-bin histogram).
+KMEANS_ITERATIONS = 64
+
+
+@dataclass(frozen=True)
+class LayerSplit:
+    """``K`` depth slabs.
+
+    Attributes
+    ----------
+    boundaries : ndarray, float64 (K + 1,)
+        Strictly increasing linear light depths (world units); layer ``k`` is
+        ``[boundaries[k], boundaries[k + 1])``.  Depths below the first (above the
+        last) boundary belong to the first (last) layer.
+    mode : str
+        The rule that produced them (one of :data:`SPLIT_MODES`).
+    """
+
+    boundaries: np.ndarray
+    mode: str
+
+    @property
+    def count(self) -> int:
+        return int(len(self.boundaries) - 1)
+
+    def uniform_array(self, max_layers: int) -> np.ndarray:
+        """float32 (max_layers + 1,) boundaries padded with the last one (for ``u_layer_bounds``)."""
+        out = np.full(max_layers + 1, self.boundaries[-1], dtype=np.float32)
+        out[: len(self.boundaries)] = self.boundaries
+        return out
+
+
+def _occupied_range(counts: np.ndarray, edges: np.ndarray) -> tuple[float, float] | None:
+    nz = np.flatnonzero(counts > 0)
+    if nz.size == 0:
+        return None
+    return float(edges[nz[0]]), float(edges[nz[-1] + 1])
+
+
+def _enforce_increasing(b: np.ndarray) -> np.ndarray:
+    """Make boundaries strictly increasing with a minimum layer width (keeps the end points)."""
+    b = np.asarray(b, dtype=np.float64).copy()
+    k = len(b) - 1
+    lo, hi = b[0], b[-1]
+    gap = MIN_LAYER_FRACTION * max(hi - lo, 1e-12)
+    for i in range(1, k + 1):
+        b[i] = max(b[i], b[i - 1] + gap)
+    # pushing up may overshoot the end: pull back from the top, keeping the minimum gap
+    b[k] = max(hi, b[k - 1] + gap) if b[k] > hi else hi
+    for i in range(k - 1, 0, -1):
+        b[i] = min(b[i], b[i + 1] - gap)
+    return b
+
+
+def split_even(z_min: float, z_max: float, k: int) -> np.ndarray:
+    """``k`` equal slabs over ``[z_min, z_max]`` (world units); returns ``k + 1`` boundaries."""
+    if k < 1:
+        raise ValueError(f"layer count must be >= 1, got {k}")
+    if not z_max > z_min:
+        z_max = z_min + 1e-6
+    return np.linspace(float(z_min), float(z_max), k + 1)
+
+
+def split_quantile(counts: np.ndarray, edges: np.ndarray, k: int) -> np.ndarray:
+    """Boundaries at the ``i / k`` quantiles of a depth histogram.
+
+    Parameters
+    ----------
+    counts : ndarray (B,)
+        Fragment count per depth bin (any non-negative weights).
+    edges : ndarray (B + 1,)
+        Bin edges, increasing, world units.
+    k : int
+        Number of layers, >= 1.
+
+    Returns
+    -------
+    ndarray (k + 1,)
+        The first/last boundary are the ends of the occupied depth range; inner ones are the
+        quantiles, linearly interpolated inside their bin, made strictly increasing.
+    """
+    counts = np.asarray(counts, dtype=np.float64)
+    edges = np.asarray(edges, dtype=np.float64)
+    rng = _occupied_range(counts, edges)
+    if rng is None:
+        return split_even(edges[0], edges[-1], k)
+    cdf = np.concatenate([[0.0], np.cumsum(counts)])
+    cdf /= cdf[-1]
+    q = np.arange(1, k) / k
+    inner = np.interp(q, cdf, edges) if k > 1 else np.zeros(0)
+    b = np.concatenate([[rng[0]], inner, [rng[1]]])
+    return _enforce_increasing(b)
+
+
+def split_kmeans(counts: np.ndarray, edges: np.ndarray, k: int, *, iterations: int = KMEANS_ITERATIONS) -> np.ndarray:
+    """Boundaries from 1-D weighted k-means on the histogram's bin centres.
+
+    Initialised at the centres of the quantile layers (deterministic, no seed needed).
+    Boundaries are midpoints between sorted neighbouring centres; ends are the occupied range.
+    """
+    counts = np.asarray(counts, dtype=np.float64)
+    edges = np.asarray(edges, dtype=np.float64)
+    rng = _occupied_range(counts, edges)
+    if rng is None:
+        return split_even(edges[0], edges[-1], k)
+    qb = split_quantile(counts, edges, k)
+    centres = 0.5 * (qb[:-1] + qb[1:])
+    x = 0.5 * (edges[:-1] + edges[1:])
+    w = counts
+    for _ in range(int(iterations)):
+        mids = 0.5 * (centres[:-1] + centres[1:])
+        owner = np.searchsorted(mids, x)
+        wsum = np.bincount(owner, weights=w, minlength=k)
+        xsum = np.bincount(owner, weights=w * x, minlength=k)
+        new = np.where(wsum > 0, xsum / np.maximum(wsum, 1e-300), centres)
+        new = np.sort(new)
+        if np.allclose(new, centres, rtol=0, atol=1e-12 * max(1.0, abs(rng[1]))):
+            centres = new
+            break
+        centres = new
+    b = np.concatenate([[rng[0]], 0.5 * (centres[:-1] + centres[1:]), [rng[1]]])
+    return _enforce_increasing(b)
+
+
+def compute_split(mode: str, counts: np.ndarray, edges: np.ndarray, k: int) -> LayerSplit:
+    """The ``k``-layer split of ``mode`` (one of :data:`SPLIT_MODES`) for a depth histogram."""
+    if mode == "quantile":
+        b = split_quantile(counts, edges, k)
+    elif mode == "kmeans":
+        b = split_kmeans(counts, edges, k)
+    elif mode == "even":
+        rng = _occupied_range(np.asarray(counts), np.asarray(edges)) or (float(edges[0]), float(edges[-1]))
+        b = split_even(rng[0], rng[1], k)
+    else:
+        raise ValueError(f"split mode must be one of {SPLIT_MODES}, got {mode!r}")
+    return LayerSplit(np.asarray(b, dtype=np.float64), mode)
+
+
+def layer_index(z, boundaries) -> np.ndarray:
+    """Layer of linear light depth(s) ``z``: ``k`` with ``b_k <= z < b_{k+1}``, clamped to ``[0, K-1]``."""
+    b = np.asarray(boundaries, dtype=np.float64)
+    k = len(b) - 1
+    idx = np.searchsorted(b[1:-1], np.asarray(z, dtype=np.float64), side="right")
+    return np.clip(idx, 0, k - 1)

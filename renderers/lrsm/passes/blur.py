@@ -1,0 +1,54 @@
+"""Separable (Gaussian or bilateral) blur of the indirect image, two full-screen passes."""
+from __future__ import annotations
+
+from renderers.gl.lights import set_uniforms
+from renderers.gl.objects import GLObjects
+from renderers.gl.passes.targets import TargetSet
+from renderers.gl.shaders import SHARED_GLSL_DIR, load_program
+
+from .common import glsl
+
+__all__ = ["BlurPass", "BLUR_MODES", "BILATERAL_DEPTH_SIGMA", "BILATERAL_NORMAL_POWER"]
+
+#: ``blur_mode`` knob values in the order of ``u_mode`` in lrsm_blur.frag.
+BLUR_MODES = ("gaussian", "bilateral")
+#: Bilateral depth tolerance, relative to the centre pixel's camera distance (2 %: neighbours on one
+#: surface differ by far less at blur radii of a few pixels; across silhouettes by far more).
+BILATERAL_DEPTH_SIGMA = 0.02
+#: Exponent of the bilateral normal weight max(n . n_i, 0)^p (8: a 30 deg crease weighs 0.3).
+BILATERAL_NORMAL_POWER = 8.0
+
+
+class BlurPass:
+    """Horizontal then vertical pass into two ping-pong RGBA32F targets."""
+
+    def __init__(self, gl, objects: GLObjects):
+        self.gl = gl
+        self.program = objects.track(load_program(gl.ctx, vertex=SHARED_GLSL_DIR / "fullscreen.vert",
+                                                  fragment=glsl("lrsm_blur.frag")))
+        self.vao = objects.vertex_array(self.program, [])
+        self.targets = [TargetSet(objects, [(4, "f4")], depth=False) for _ in range(2)]
+
+    def run(self, source, gbuffer, *, radius: int, mode: str, camera_position):
+        """Blur ``source`` (W, H) texture; returns the blurred texture (``source`` itself when radius = 0)."""
+        import moderngl
+
+        if radius <= 0:
+            return source
+        ctx = self.gl.ctx
+        p = self.program
+        gbuffer.use(p, first_unit=1)
+        set_uniforms(p, {"u_radius": int(radius), "u_mode": BLUR_MODES.index(mode),
+                         "u_depth_sigma": BILATERAL_DEPTH_SIGMA, "u_normal_power": BILATERAL_NORMAL_POWER,
+                         "u_camera_position": tuple(float(c) for c in camera_position)})
+        src = source
+        for i, direction in enumerate(((1, 0), (0, 1))):
+            fbo = self.targets[i].ensure(gbuffer.width, gbuffer.height)
+            src.use(location=0)
+            p["u_source"].value = 0
+            p["u_direction"].value = direction
+            fbo.use()
+            ctx.enable_only(0)
+            self.vao.render(moderngl.TRIANGLES, vertices=3)
+            src = self.targets[i].textures[0]
+        return src

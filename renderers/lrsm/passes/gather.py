@@ -1,0 +1,122 @@
+"""Final gather (the paper's pass 2): N diffuse cones + one glossy cone per pixel through the layered RSM.
+
+The shader (``glsl/lrsm_gather.frag`` + ``glsl/lrsm_cone.glsl``) writes one-bounce indirect radiance
+in Mitsuba's units (W m^-2 sr^-1); see ``renderers/lrsm/README.md`` for the derivation.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from renderers.gl.cones import cone_set
+from renderers.gl.objects import GLObjects
+from renderers.gl.passes.targets import TargetSet
+from renderers.gl.shaders import SHARED_GLSL_DIR, load_program
+from renderers.gl.lights import mat_bytes, set_uniforms
+
+from ..config import MAX_LAYERS
+from .common import glsl
+from .layered_rsm import LayeredRSM
+
+__all__ = ["GatherPass", "GatherSettings", "GLOSSY_SPREAD", "GLOSSY_MIN_HALF_DEG", "GLOSSY_MAX_HALF_DEG",
+           "ALPHA_DONE"]
+
+#: Glossy cone half-angle per unit GGX alpha (radians).  The GGX NDF falls to half its peak at
+#: tan(theta_h) = alpha * sqrt(sqrt(2) - 1) = 0.644 alpha; reflection doubles the angle, so the
+#: reflected lobe's half-width at half-maximum is ~2 * 0.644 alpha = 1.29 alpha (alpha 0.15 -> 11 deg).
+GLOSSY_SPREAD = 2.0 * math.sqrt(math.sqrt(2.0) - 1.0)
+#: Narrowest glossy cone (deg): below ~1 deg the footprint is under one RSM texel everywhere.
+GLOSSY_MIN_HALF_DEG = 1.0
+#: Widest glossy cone (deg): beyond this the diffuse cones describe the lobe as well.
+GLOSSY_MAX_HALF_DEG = 45.0
+#: Mirror of ALPHA_DONE in glsl/lrsm_cone.glsl (opacity at which a cone stops).
+ALPHA_DONE = 0.995
+
+_FALLOFF = ("none", "linear")
+_G_FORMS = ("cdf", "paper")
+_COVERAGE = ("light", "projected")
+
+
+@dataclass(frozen=True)
+class GatherSettings:
+    """Gather parameters in world units (derived from an LRSMConfig and the scene size)."""
+
+    cones: int
+    arrangement: str
+    half_angle: float      # radians
+    start: float           # world units
+    d_max: float           # world units
+    step: float
+    max_steps: int
+    falloff: str
+    g_form: str
+    occlusion: bool
+    backface_occlusion: bool
+    overlap_layers: bool
+    min_sigma: float       # world units
+    glossy: bool
+    coverage: str
+
+    @classmethod
+    def from_config(cls, cfg, diagonal: float) -> "GatherSettings":
+        cs = cone_set(cfg.cones, cfg.arrangement)
+        half = math.radians(cfg.aperture) if cfg.aperture > 0 else cs.half_angle
+        return cls(cfg.cones, cfg.arrangement, half, cfg.start * diagonal, cfg.d_max * diagonal, cfg.step,
+                   cfg.max_steps, cfg.falloff, cfg.g_form, cfg.occlusion, cfg.backface_occlusion,
+                   cfg.overlap_layers, cfg.min_sigma * diagonal, cfg.glossy, cfg.coverage)
+
+
+class GatherPass:
+    """Full-screen gather into an RGBA32F target at camera resolution."""
+
+    #: first texture unit of the RSM arrays (the G-buffer uses 0..3)
+    RSM_UNIT = 4
+
+    def __init__(self, gl, objects: GLObjects):
+        self.gl = gl
+        self.objs = objects
+        self.program = objects.track(load_program(gl.ctx, vertex=SHARED_GLSL_DIR / "fullscreen.vert",
+                                                  fragment=glsl("lrsm_gather.frag")))
+        self.vao = objects.vertex_array(self.program, [])
+        self.targets = TargetSet(objects, [(4, "f4")], depth=False)
+
+    def run(self, gbuffer, rsm: LayeredRSM, settings: GatherSettings, *, camera_position, only_cone: int = -1):
+        """Gather into a (W, H) RGBA32F texture (GL orientation); ``only_cone`` >= 0 keeps one cone (debug)."""
+        import moderngl
+
+        ctx = self.gl.ctx
+        fbo = self.targets.ensure(gbuffer.width, gbuffer.height)
+        p = self.program
+        gbuffer.use(p, first_unit=0)
+        for i, (name, tex) in enumerate((("u_rsm_flux", rsm.flux), ("u_rsm_normal", rsm.normal),
+                                         ("u_rsm_moments", rsm.moments))):
+            if name in p:
+                tex.use(location=self.RSM_UNIT + i)
+                p[name].value = self.RSM_UNIT + i
+        cs = cone_set(settings.cones, settings.arrangement)
+        lv = rsm.light
+        p["u_light_view"].write(mat_bytes(lv.view))
+        p["u_light_proj"].write(mat_bytes(lv.proj))
+        if "u_cones" in p:
+            p["u_cones"].write(cs.uniform_array().tobytes())
+        if "u_layer_bounds" in p:
+            p["u_layer_bounds"].write(rsm.split.uniform_array(MAX_LAYERS).tobytes())
+        set_uniforms(p, {
+            "u_cone_count": cs.n, "u_cone_tan_half": math.tan(settings.half_angle),
+            "u_shadow_ortho": int(lv.ortho), "u_shadow_near": float(lv.near),
+            "u_rsm_texel_scale": float(lv.texel_scale), "u_rsm_max_lod": float(rsm.max_lod),
+            "u_layer_count": rsm.layers,
+            "u_start": settings.start, "u_normal_offset": settings.start, "u_d_max": settings.d_max,
+            "u_step": settings.step, "u_max_steps": settings.max_steps,
+            "u_falloff": _FALLOFF.index(settings.falloff), "u_g_form": _G_FORMS.index(settings.g_form),
+            "u_occlusion": settings.occlusion, "u_backface_occlusion": settings.backface_occlusion,
+            "u_overlap_layers": settings.overlap_layers, "u_min_sigma": settings.min_sigma,
+            "u_coverage": _COVERAGE.index(settings.coverage), "u_only_cone": int(only_cone), "u_glossy": settings.glossy,
+            "u_glossy_spread": GLOSSY_SPREAD, "u_glossy_min_half": math.radians(GLOSSY_MIN_HALF_DEG),
+            "u_glossy_max_half": math.radians(GLOSSY_MAX_HALF_DEG),
+            "u_camera_position": tuple(float(c) for c in camera_position),
+        })
+        fbo.use()
+        ctx.enable_only(0)
+        self.vao.render(moderngl.TRIANGLES, vertices=3)
+        return self.targets.textures[0]

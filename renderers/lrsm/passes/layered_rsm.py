@@ -1,0 +1,168 @@
+"""Layered RSM generation (the paper's pass 1) and its mip-maps.
+
+One draw per sub-pass fills all ``K`` layers (``glsl/lrsm_rsm.frag``):
+
+1. *depth*: every fragment belongs to exactly one layer (the slab containing its linear light depth)
+   and keeps the nearest depth per (layer, texel) with ``atomicMin`` in an SSBO;
+2. *attributes*: the fragment that won its slot ``imageStore``s flux, normal and depth moments into its
+   layer of three ``sampler2DArray`` textures.
+
+This replaces a layered depth buffer (moderngl cannot make depth texture arrays) and a geometry
+shader: the scene is rasterised twice whatever ``K`` is.  Then ``build_mipmaps`` box-filters each
+layer; every quantity is premultiplied by coverage, so a mip texel holds area averages and its
+coverage (the fraction of the footprint some surface of that layer covers).
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from renderers.gl.lights import LightView, mat_bytes, set_light_uniforms, set_uniforms
+from renderers.gl.objects import GLObjects
+from renderers.gl.shaders import load_program
+
+from ..config import MAX_LAYERS
+from ..layers import LayerSplit
+from .common import glsl
+
+__all__ = ["LayeredRSM", "LayeredRSMPass", "LIT_TESTS", "SHADOW_UNIT"]
+
+#: ``lit_test`` knob values in the order of ``u_lit_test`` in lrsm_rsm.frag.
+LIT_TESTS = ("shadow_map", "layers")
+#: Texture unit of the core's shadow map during the attribute pass (0 and 1 are the material textures).
+SHADOW_UNIT = 2
+#: Bytes per texel of the three arrays: flux RGBA16F, normal RGBA16F, moments RGBA32F.
+_TEXEL_BYTES = 8 + 8 + 16
+
+
+@dataclass
+class LayeredRSM:
+    """The layered RSM of one frame.
+
+    Attributes
+    ----------
+    flux, normal, moments : moderngl.TextureArray
+        ``size x size x layers`` mip-mapped arrays (see module docstring for the channels).
+    split : LayerSplit
+        Depth boundaries of the layers.
+    light : LightView
+        The light camera at RSM resolution (same matrices as the core's shadow map).
+    size : int
+        Texels per side.
+    """
+
+    flux: object
+    normal: object
+    moments: object
+    split: LayerSplit
+    light: LightView
+    size: int
+
+    @property
+    def layers(self) -> int:
+        return self.split.count
+
+    @property
+    def max_lod(self) -> int:
+        return int(math.floor(math.log2(self.size)))
+
+    @property
+    def gpu_bytes(self) -> int:
+        """Bytes of the three arrays including their mip chains."""
+        texels = sum((max(self.size >> i, 1)) ** 2 for i in range(self.max_lod + 1)) * self.layers
+        return int(texels * _TEXEL_BYTES)
+
+    def read_layer(self, name: str, layer: int) -> np.ndarray:
+        """Level 0 of one layer of ``flux``/``normal``/``moments`` as float32 (size, size, 4), row 0 = TOP."""
+        tex = getattr(self, name)
+        dtype = np.float16 if tex.dtype == "f2" else np.float32
+        a = np.frombuffer(tex.read(), dtype=dtype).reshape(self.layers, self.size, self.size, 4)
+        return np.ascontiguousarray(a[layer, ::-1].astype(np.float32))
+
+
+class LayeredRSMPass:
+    """Owns the RSM program, the depth-slot SSBO and the texture arrays (reallocated on size change)."""
+
+    def __init__(self, gl, objects: GLObjects):
+        self.gl = gl
+        self.objs = objects
+        self.program = objects.track(load_program(gl.ctx, vertex=glsl("lrsm_scene.vert"), fragment=glsl("lrsm_rsm.frag")))
+        self._key = None
+        self.flux = self.normal = self.moments = None
+        self.slots = None
+        self.clear_fbo = None
+        self.raster_fbo = None
+
+    def _ensure(self, size: int, layers: int) -> None:
+        import moderngl
+
+        if self._key == (size, layers):
+            return
+        for o in (self.clear_fbo, self.raster_fbo, self.flux, self.normal, self.moments, self.slots):
+            self.objs.release(o)
+        ctx = self.gl.ctx
+        self.flux = self.objs.texture_array((size, size, layers), 4, dtype="f2")
+        self.normal = self.objs.texture_array((size, size, layers), 4, dtype="f2")
+        self.moments = self.objs.texture_array((size, size, layers), 4, dtype="f4")
+        for t in (self.flux, self.normal, self.moments):
+            t.repeat_x = t.repeat_y = False
+            t.filter = (moderngl.LINEAR_MIPMAP_LINEAR, moderngl.LINEAR)
+            t.build_mipmaps()
+        self.slots = self.objs.buffer(reserve=4 * size * size * layers)
+        self.clear_fbo = self.objs.framebuffer([self.flux, self.normal, self.moments])
+        self.raster_fbo = self.objs.track(ctx.empty_framebuffer((size, size)))
+        self._key = (size, layers)
+
+    def run(self, resources, scene, lv: LightView, split: LayerSplit, *, lit_test: str, max_area: float,
+            shadow_inputs) -> LayeredRSM:
+        """Render the layers of ``scene`` (level 0 only; call :meth:`build_mipmaps` next).
+
+        Parameters
+        ----------
+        resources : SceneResources
+        scene : Scene
+        lv : LightView
+            Light camera at RSM resolution (``lv.size`` texels).
+        split : LayerSplit
+        lit_test : {'shadow_map', 'layers'}, keyword-only
+        max_area : float, keyword-only
+            Cap of the area factor ``1 / |cos|`` stored with the normals (>= 1).
+        shadow_inputs : FrameInputs, keyword-only
+            Frame inputs whose core shadow map is bound for ``lit_test='shadow_map'``.
+        """
+        ctx = self.gl.ctx
+        size, layers = int(lv.size), split.count
+        self._ensure(size, layers)
+        self.clear_fbo.clear(0.0, 0.0, 0.0, 0.0)
+        self.slots.clear(chunk=b"\xff\xff\xff\xff")
+        p = self.program
+        if lit_test == "shadow_map":
+            shadow_inputs.shadow_uniforms(p, unit=SHADOW_UNIT)
+        p["u_light_view"].write(mat_bytes(lv.view))
+        p["u_light_proj"].write(mat_bytes(lv.proj))
+        set_light_uniforms(p, scene.light)
+        set_uniforms(p, {"u_shadow_ortho": int(lv.ortho), "u_shadow_near": float(lv.near),
+                         "u_rsm_texel_scale": float(lv.texel_scale), "u_rsm_size": size,
+                         "u_layer_count": layers, "u_lit_test": LIT_TESTS.index(lit_test),
+                         "u_max_area": float(max_area)})
+        if "u_layer_bounds" in p:
+            p["u_layer_bounds"].write(split.uniform_array(MAX_LAYERS).tobytes())
+        self.slots.bind_to_storage_buffer(0)
+        self.flux.bind_to_image(0, read=False, write=True)
+        self.normal.bind_to_image(1, read=False, write=True)
+        self.moments.bind_to_image(2, read=False, write=True)
+        self.raster_fbo.use()
+        ctx.enable_only(0)
+        for pass_index in (0, 1):
+            p["u_pass"].value = pass_index
+            resources.draw(p)
+            ctx.memory_barrier()
+        return LayeredRSM(self.flux, self.normal, self.moments, split, lv, size)
+
+    @staticmethod
+    def build_mipmaps(rsm: LayeredRSM) -> None:
+        """Box-filter every layer of the three arrays down to 1x1."""
+        for t in (rsm.flux, rsm.normal, rsm.moments):
+            t.build_mipmaps()

@@ -1,0 +1,98 @@
+"""``LRSMRenderer``: the GL core frame + layered reflective shadow maps with a cone-traced gather.
+
+Per frame (nothing is precomputed per scene or light position, so a moved light is always right):
+
+``lrsm.layers``   light-depth histogram of all fragments -> layer split (layers.py) -> layered RSM
+                  (flux, normal, depth moments per layer; passes/layered_rsm.py)
+``lrsm.mipmaps``  box-filtered mip chains of the three texture arrays
+``lrsm.gather``   N diffuse cones (+ a glossy cone) per pixel (passes/gather.py)
+``lrsm.blur``     optional separable Gaussian / bilateral blur (passes/blur.py)
+``compose``       total = direct (the core's) + indirect
+"""
+from __future__ import annotations
+
+import time
+from typing import ClassVar
+
+import numpy as np
+
+from renderers.gl.base import FrameInputs, GLRenderer
+from renderers.gl.lights import light_view
+from renderers.gl.passes.targets import read_rgb
+
+from .config import LRSMConfig
+from .layers import compute_split
+from .passes import BlurPass, GatherPass, GatherSettings, HistogramPass, LayeredRSMPass
+
+__all__ = ["LRSMRenderer"]
+
+
+class LRSMRenderer(GLRenderer):
+    """Zhang et al., "Non-Voxel-based Interactive Indirect Lighting Using Layered Reflective Shadow Maps".
+
+    Parameters
+    ----------
+    gl_context : GLContext
+
+    Attributes
+    ----------
+    debug_dir : str or None
+        When set (or when the config's ``debug_dir`` knob is), every render writes the debug views
+        (per-layer flux / normal / depth, camera layer assignment, per-cone contributions) there.
+    last_rsm : LayeredRSM or None
+        The layered RSM of the latest frame (for tests and studies).
+    """
+
+    name: ClassVar[str] = "lrsm"
+    Config: ClassVar[type] = LRSMConfig
+
+    def __init__(self, gl_context):
+        super().__init__(gl_context)
+        self.histogram_pass = HistogramPass(gl_context, self.objects)
+        self.rsm_pass = LayeredRSMPass(gl_context, self.objects)
+        self.gather_pass = GatherPass(gl_context, self.objects)
+        self.blur_pass = BlurPass(gl_context, self.objects)
+        self.debug_dir: str | None = None
+        self.last_rsm = None
+        self._last_stats: dict = {}
+
+    def _indirect(self, inputs: FrameInputs):
+        cfg: LRSMConfig = inputs.config
+        scene, timer = inputs.scene, inputs.timer
+        lo, hi = scene.bounds()
+        diagonal = float(np.linalg.norm(hi - lo))
+        lv = light_view(scene, size=cfg.rsm_size)
+        with timer("lrsm.layers"):
+            counts, edges = self.histogram_pass.run(inputs.resources, lv, bins=cfg.histogram_bins)
+            split = compute_split(cfg.split, counts, edges, cfg.layers)
+            rsm = self.rsm_pass.run(inputs.resources, scene, lv, split, lit_test=cfg.lit_test,
+                                     max_area=cfg.max_area, shadow_inputs=inputs)
+        with timer("lrsm.mipmaps"):
+            self.rsm_pass.build_mipmaps(rsm)
+        settings = GatherSettings.from_config(cfg, diagonal)
+        cam_pos = inputs.camera.position
+        with timer("lrsm.gather"):
+            out = self.gather_pass.run(inputs.gbuffer, rsm, settings, camera_position=cam_pos)
+        with timer("lrsm.blur"):
+            out = self.blur_pass.run(out, inputs.gbuffer, radius=cfg.blur, mode=cfg.blur_mode, camera_position=cam_pos)
+        self.last_rsm = rsm
+        self._last_stats = {"lrsm_gpu_bytes": rsm.gpu_bytes, "lrsm_layer_bounds": [float(b) for b in split.boundaries],
+                            "lrsm_half_angle_deg": float(np.degrees(settings.half_angle))}
+        debug_dir = cfg.debug_dir or self.debug_dir
+        indirect = read_rgb(out)
+        if debug_dir:
+            from .debug import write_debug_views
+
+            write_debug_views(debug_dir, self, inputs, rsm, settings, indirect)
+        return indirect
+
+    def _stats(self, inputs: FrameInputs) -> dict:
+        return dict(self._last_stats)
+
+    def _render(self, scene, camera, cfg):
+        frame = super()._render(scene, camera, cfg)
+        # the core adds direct + indirect; LRSM times its own composition under 'compose'
+        t0 = time.perf_counter()
+        frame.images["total"] = frame.images["direct"] + frame.images["indirect"]
+        frame.timings_ms["compose"] = (time.perf_counter() - t0) * 1e3
+        return frame
