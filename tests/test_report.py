@@ -213,7 +213,7 @@ def test_overview_worst_first_with_colour_and_noise_floor(report):
     assert len(rows) == len(_jobs())
     assert "-direct-" in rows[0]  # direct-only has the largest relMSE (0.30)
     # noise floor shown beside the metric
-    assert "±45" in body and "±0.002" in body
+    assert "floor 45" in body and "floor 0.002" in body
     # the worst relMSE cell is red (hue 0), the best green (hue 120)
     assert re.search(r'data-sort="0\.3" style="background: hsl\(0,', body)
     best = min(r["relmse"] for *_, r in _jobs())
@@ -352,3 +352,15 @@ def test_cli_report(report, capsys):
     assert main(["report", str(run)]) == 0
     assert "wrote" in capsys.readouterr().out
     assert main(["report", str(run / "missing")]) == 2
+
+
+def test_plot_labels_are_literal_text(tmp_path):
+    from harness.report.plots import plot_knob_sweeps, plot_spp_curve
+
+    bad = r"room $\nosuchcommand{$ 1"  # would be a mathtext error if parsed
+    rows = [{"scene": bad, "renderer": "lrsm", "total.relmse": 0.1 * k, "cfg.mode": f"${k}", "eq.spp": 2.0}
+            for k in (1, 2)]
+    curve = {"spp": [1, 2, 4], "error": [0.4, 0.2, 0.1], "metric": "total.relmse"}
+    p = plot_spp_curve(bad, curve, rows, tmp_path / "spp.svg", run_dir=tmp_path)
+    assert p is not None and (tmp_path / "spp.svg").stat().st_size > 1000
+    assert [v.title for v in plot_knob_sweeps(rows, tmp_path, run_dir=tmp_path)] == ["lrsm: error versus mode"]

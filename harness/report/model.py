@@ -261,7 +261,8 @@ def _load_job(run_dir: Path, row: dict) -> JobView:
     else:
         rec = _read_json(folder / "job.json", notes, "job record")
         record = rec if isinstance(rec, dict) else {}
-    config = {k[len("cfg."):]: v for k, v in row.items() if k.startswith("cfg.")}
+    # a table of several renderers has every renderer's cfg columns: None means "not this renderer's knob"
+    config = {k[len("cfg."):]: v for k, v in row.items() if k.startswith("cfg.") and v is not None}
     if not config and isinstance(record.get("config"), dict):
         config = dict(record["config"])
     job = JobView(job_id=job_id, scene=str(row.get("scene", "")), renderer=str(row.get("renderer", "")),

@@ -85,6 +85,11 @@ def pareto_front(points: list[tuple[float, float]]) -> list[int]:
     return front
 
 
+def _txt(s) -> str:
+    """A label as literal text: matplotlib would parse ``$...$`` in a scene or knob name as mathtext."""
+    return str(s).replace("$", r"\$")
+
+
 def _colors(names):
     plt = _plt()
     cmap = plt.get_cmap("tab10")
@@ -107,7 +112,7 @@ def plot_quality_vs_time(rows: list[dict], path: Path, *, run_dir: Path) -> Plot
     for t in techs:
         tr = [r for r in pts if str(r.get("renderer")) == t]
         xy = [(float(r[TIME_COLUMN]), float(r[ERROR_METRIC])) for r in tr]
-        ax.scatter([p[0] for p in xy], [p[1] for p in xy], s=18, color=col[t], alpha=0.6, label=t)
+        ax.scatter([p[0] for p in xy], [p[1] for p in xy], s=18, color=col[t], alpha=0.6, label=_txt(t))
         front = pareto_front(xy)
         ax.plot([xy[i][0] for i in front], [xy[i][1] for i in front], "-", color=col[t], lw=1.2)
         ax.scatter([xy[i][0] for i in front], [xy[i][1] for i in front], s=46, facecolors="none",
@@ -156,12 +161,12 @@ def plot_knob_sweeps(rows: list[dict], out_dir: Path, *, run_dir: Path) -> list[
                     best[v] = min(best.get(v, math.inf), float(r[ERROR_METRIC]))
                 xs = sorted(best, key=_sort_key)
                 xpos = xs if numeric else [values.index(v) for v in xs]
-                ax.plot(xpos, [best[v] for v in xs], "o-", color=col[s], label=s, ms=4)
+                ax.plot(xpos, [best[v] for v in xs], "o-", color=col[s], label=_txt(s), ms=4)
             if not numeric:
                 ax.set_xticks(range(len(values)))
-                ax.set_xticklabels([str(v) for v in values], rotation=20)
+                ax.set_xticklabels([_txt(v) for v in values], rotation=20)
             name = knob[len("cfg."):]
-            ax.set_xlabel(f"{t} knob '{name}'")
+            ax.set_xlabel(_txt(f"{t} knob '{name}'"))
             ax.set_ylabel(f"{ERROR_METRIC} (best over other knobs)")
             ax.set_yscale("log")
             ax.grid(True, alpha=0.25)
@@ -201,14 +206,14 @@ def plot_spp_curve(scene: str, curve: dict, rows: list[dict], path: Path, *, run
         best = min((r for r in rows if str(r.get("renderer")) == t and is_number(r.get(metric))),
                    key=lambda r: r[metric])
         eq = best.get("eq.spp")
-        lab = f"{t} (best): eq. {eq:.3g} spp" if is_number(eq) else \
-            f"{t} (best): eq. {best.get('eq.note') or 'n/a'} spp"
+        lab = _txt(f"{t} (best): eq. {eq:.3g} spp" if is_number(eq) else
+                   f"{t} (best): eq. {best.get('eq.note') or 'n/a'} spp")
         ax.axhline(float(best[metric]), color=col[t], ls="--", lw=1.2, label=lab)
     ax.set_xscale("log", base=2)
     ax.set_yscale("log")
     ax.set_xlabel("Mitsuba samples per pixel (log2)")
     ax.set_ylabel(f"{metric} (log)")
-    ax.set_title(scene)
+    ax.set_title(_txt(scene))
     ax.grid(True, which="both", alpha=0.25)
     ax.legend(fontsize=7)
     _save(fig, path)
