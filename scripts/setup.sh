@@ -38,6 +38,12 @@ if [ $WITH_TEST = 1 ] && ! command -v chromium >/dev/null 2>&1; then
   echo "setup: installing Debian's chromium for the browser test of the HTML report"
   apt_install chromium
 fi
+if [ $WITH_TEST = 1 ]; then
+  # The report's browser test drives this Chromium through Playwright (executable_path=/usr/bin/chromium);
+  # never `playwright install`: no browser is downloaded.
+  chromium --version 2>/dev/null | grep -q -i chromium \
+    || { echo "setup: 'chromium --version' failed; the HTML report browser test needs Debian's chromium" >&2; exit 1; }
+fi
 
 PY=${PYTHON:-python3}
 if [ ! -x .venv/bin/python ]; then
@@ -53,6 +59,10 @@ if [ ! -f "$STAMP" ]; then
   .venv/bin/python -m pip install -q -e ".[${EXTRAS}]" 2>&1 | grep -v -i "warning" || true
   .venv/bin/python -c "import mitsuba, drjit, moderngl, skimage, colour, pandas, flip_evaluator" \
     || { echo "setup: Python dependencies failed to import" >&2; exit 1; }
+  if [ $WITH_TEST = 1 ]; then
+    .venv/bin/python -c "import playwright.sync_api" \
+      || { echo "setup: the playwright package failed to import" >&2; exit 1; }
+  fi
   rm -f .venv/.lrsm-setup-*
   touch "$STAMP"
 fi
