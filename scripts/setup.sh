@@ -41,7 +41,8 @@ fi
 if [ $WITH_TEST = 1 ]; then
   # The report's browser test drives this Chromium through Playwright (executable_path=/usr/bin/chromium);
   # never `playwright install`: no browser is downloaded.
-  chromium --version 2>/dev/null | grep -q -i chromium \
+  CHROMIUM_VERSION=$(chromium --version 2>/dev/null || true)
+  [[ "$CHROMIUM_VERSION" == *Chromium* ]] \
     || { echo "setup: 'chromium --version' failed; the HTML report browser test needs Debian's chromium" >&2; exit 1; }
 fi
 
