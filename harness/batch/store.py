@@ -41,6 +41,7 @@ __all__ = ["safe_name", "RunStore", "StoreError", "JOB_FILE", "MAX_NAME_LENGTH"]
 JOB_FILE = "job.json"
 #: Longest sanitised name (well under the 255-byte file-name limit of ext4, leaving room for suffixes).
 MAX_NAME_LENGTH = 80
+_SUFFIX_LENGTH = 9  # "-" + 8 hex digits of sha256
 _UNSAFE = re.compile(r"[^A-Za-z0-9._-]+")
 
 
@@ -51,11 +52,12 @@ class StoreError(LrsmError):
 def safe_name(text: str, *, fallback: str = "unnamed") -> str:
     """A file-system-safe, non-escaping single path component for ``text``.
 
-    Characters outside ``[A-Za-z0-9._-]`` become ``_``; leading dots and
-    dashes are removed (no ``..``, no hidden files, no option-like names);
-    the result is at most :data:`MAX_NAME_LENGTH` characters.  When anything
-    was changed, a short hash of the original is appended so that two
-    different names never map to the same folder (``a/b`` vs ``a_b``).
+    Characters outside ``[A-Za-z0-9._-]`` become ``_``, runs of dots become
+    one dot, and ``.``, ``_``, ``-`` are stripped from both ends (no ``..``, no
+    hidden files, no option-like names); the result is at most
+    :data:`MAX_NAME_LENGTH` characters.  When anything was changed, a short
+    hash of the original is appended so that two different names never map to
+    the same folder (``a/b`` vs ``a_b``).  Idempotent: a safe name is kept as is.
 
     Parameters
     ----------
@@ -65,16 +67,14 @@ def safe_name(text: str, *, fallback: str = "unnamed") -> str:
         Used when nothing printable is left (e.g. ``"../"``).
     """
     raw = str(text)
-    s = _UNSAFE.sub("_", raw).strip("_")
-    s = s.lstrip(".-").rstrip(".")
-    s = re.sub(r"\.{2,}", ".", s)
-    changed = s != raw
-    if not s:
-        s = fallback
-    if len(s) > MAX_NAME_LENGTH:
-        s, changed = s[:MAX_NAME_LENGTH], True
+    s = _UNSAFE.sub("_", raw)
+    s = re.sub(r"\.{2,}", ".", s).strip("._-")
+    if not raw:
+        return fallback
+    changed = s != raw or len(s) > MAX_NAME_LENGTH
     if changed:
-        s = f"{s}-{hashlib.sha256(raw.encode('utf-8')).hexdigest()[:8]}"
+        s = s[:MAX_NAME_LENGTH - _SUFFIX_LENGTH].rstrip("._-") or fallback
+        s = f"{s}-{hashlib.sha256(raw.encode('utf-8', 'surrogatepass')).hexdigest()[:_SUFFIX_LENGTH - 1]}"
     return s
 
 

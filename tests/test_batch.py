@@ -1,0 +1,350 @@
+"""``lrsm run``: config validation, job ids, resumable store, sanitised paths, results table.
+
+Tiny renders (Cornell at 48x48, reference 16 spp, equal-quality cap 4 spp) with
+the real direct-only GL renderer and the real Mitsuba reference.
+"""
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import textwrap
+import time
+from pathlib import Path
+
+import pandas as pd
+import pytest
+
+from harness.batch import load_run_config, run_batch, safe_name
+from harness.batch.jobs import job_hash
+from harness.batch.store import JOB_FILE
+from harness.cli import main as cli_main
+from scenes.loader import shipped_scenes
+
+ROOT = Path(__file__).resolve().parent.parent
+#: Columns that depend on wall-clock time, or on when the run happened (the team commits while tests
+#: run), excluded when comparing tables of two runs.
+TIME_DEPENDENT = ("eq.seconds", "eq.speedup", "eq.speedup_bound", "git_commit")
+
+QUICK = """
+name = "{name}"
+size = [48, 48]
+[reference]
+spp = 16
+seed = 3
+cache_dir = "{cache}"
+[equal_quality]
+max_spp = 4
+seed = 50
+[comparison]
+flip = false
+[[scenes]]
+name = "{scene}"
+[renderers.direct]
+[[renderers.direct.sweep]]
+shadow_map_size = [128, 256, 512]
+"""
+
+
+def write_config(folder: Path, *, name="quick", scene="cornell", cache=None, text=None) -> Path:
+    folder.mkdir(parents=True, exist_ok=True)
+    p = folder / "run.toml"
+    p.write_text(text if text is not None else
+                 QUICK.format(name=name, scene=scene, cache=cache or (folder / "cache").as_posix()))
+    return p
+
+
+def comparable(df: pd.DataFrame) -> pd.DataFrame:
+    drop = [c for c in df.columns if c.startswith("time.") or c in TIME_DEPENDENT]
+    return df.drop(columns=drop).reset_index(drop=True)
+
+
+@pytest.fixture(scope="module")
+def shared_cache(tmp_path_factory) -> Path:
+    return tmp_path_factory.mktemp("refcache")
+
+
+@pytest.fixture(scope="module")
+def uninterrupted(tmp_path_factory, shared_cache):
+    """One complete run (the table the interrupted run must reproduce)."""
+    folder = tmp_path_factory.mktemp("full")
+    cfg = write_config(folder, cache=shared_cache.as_posix())
+    result = run_batch(load_run_config(cfg), out_dir=folder / "out")
+    return folder, result
+
+
+# -- the resumable store -------------------------------------------------------------------------
+
+DRIVER = textwrap.dedent("""
+    import sys, time
+    from pathlib import Path
+    from harness.batch import load_run_config, run_batch
+
+    def progress(event, info):
+        if event == "job_done":
+            Path(sys.argv[3]).write_text(info["job"].job_id)
+            time.sleep(600)  # the test SIGKILLs us here, after the first job's record is written
+
+    run_batch(load_run_config(sys.argv[1]), out_dir=sys.argv[2], progress=progress)
+""")
+
+
+def test_killed_run_resumes_to_the_same_table(tmp_path, shared_cache, uninterrupted):
+    cfg = write_config(tmp_path, cache=shared_cache.as_posix())
+    out = tmp_path / "out"
+    signal_file = tmp_path / "first-job-done"
+    driver = tmp_path / "driver.py"
+    driver.write_text(DRIVER)
+    env = dict(os.environ, PYTHONPATH=str(ROOT))
+    proc = subprocess.Popen([sys.executable, str(driver), str(cfg), str(out), str(signal_file)], env=env,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    try:
+        deadline = time.monotonic() + 180
+        while not signal_file.exists():
+            assert proc.poll() is None, proc.stderr.read().decode()[-3000:]
+            assert time.monotonic() < deadline, "first job did not finish within 180 s"
+            time.sleep(0.05)
+    finally:
+        proc.send_signal(signal.SIGKILL)
+        proc.wait(timeout=60)
+    assert proc.returncode == -signal.SIGKILL
+    run_dir = out / "quick"
+    finished = sorted(p.parent.name for p in run_dir.glob(f"jobs/*/{JOB_FILE}"))
+    assert finished == [signal_file.read_text()]
+    assert not (run_dir / "results.parquet").exists()  # killed before the table was built
+    first = run_dir / "jobs" / finished[0] / JOB_FILE
+    mtime = first.stat().st_mtime_ns
+
+    # a job that was half written when a process died: images but no record -> recomputed
+    all_ids = list(uninterrupted[1].table["job_id"])
+    half = next(j for j in all_ids if j not in finished)
+    (run_dir / "jobs" / half).mkdir(parents=True, exist_ok=True)
+    (run_dir / "jobs" / half / "total.exr").write_bytes(b"truncated")
+
+    result = run_batch(load_run_config(cfg), out_dir=out)
+    assert result.skipped == finished
+    assert sorted(result.computed) == sorted(set(all_ids) - set(finished))
+    assert first.stat().st_mtime_ns == mtime  # the finished job was not recomputed
+    resumed = pd.read_parquet(run_dir / "results.parquet")
+    full = pd.read_parquet(uninterrupted[0] / "out" / "quick" / "results.parquet")
+    assert len(resumed) == 4 and list(resumed["job_id"]) == all_ids
+    pd.testing.assert_frame_equal(comparable(resumed), comparable(full))
+
+    # a third run computes nothing
+    again = run_batch(load_run_config(cfg), out_dir=out)
+    assert again.computed == [] and len(again.skipped) == 4
+
+
+def test_force_recomputes(tmp_path, shared_cache):
+    cfg = write_config(tmp_path, cache=shared_cache.as_posix(),
+                       text=QUICK.format(name="f", scene="cornell", cache=shared_cache.as_posix())
+                       .replace("shadow_map_size = [128, 256, 512]", "shadow_map_size = [256]"))
+    r1 = run_batch(load_run_config(cfg), out_dir=tmp_path / "out")
+    r2 = run_batch(load_run_config(cfg), out_dir=tmp_path / "out", force=True)
+    assert len(r1.computed) == 2 and sorted(r2.computed) == sorted(r1.computed) and r2.skipped == []
+
+
+# -- job ids -------------------------------------------------------------------------------------
+
+def test_job_ids_hash_everything_that_changes_the_row():
+    base = dict(scene_hash="abc", renderer="direct", knobs={"a": 1, "b": "x"}, size=(48, 48),
+                reference={"spp": 16, "seed": 3, "variant": "auto", "cache_dir": "/x"},
+                comparison={"flip": False, "maps": True})
+    h = job_hash(**base)
+    assert job_hash(**{**base, "knobs": {"b": "x", "a": 1}}) == h  # key order does not matter
+    assert job_hash(**{**base, "reference": {**base["reference"], "cache_dir": "/elsewhere"}}) == h
+    for change in ({"knobs": {"a": 2, "b": "x"}}, {"scene_hash": "abd"}, {"renderer": "rsm"},
+                   {"size": (48, 49)}, {"reference": {**base["reference"], "seed": 4}},
+                   {"reference": {**base["reference"], "spp": 32}}, {"comparison": {"flip": True, "maps": True}}):
+        assert job_hash(**{**base, **change}) != h, change
+
+
+def test_sweep_expands_grid_union_and_dedups(tmp_path):
+    text = QUICK.format(name="g", scene="cornell", cache="c").replace(
+        "shadow_map_size = [128, 256, 512]",
+        'shadow_map_size = [128, 256]\nshadow = ["hard", "pcf"]\n'
+        "[[renderers.direct.sweep]]\nshadow_map_size = [2048, 128]")
+    cfg = load_run_config(write_config(tmp_path, text=text))
+    (direct,) = cfg.renderers
+    combos = [(c["shadow_map_size"], c["shadow"]) for c in direct.configs]
+    # base (2048, hard) first, the 2x2 grid, then (2048, hard) and (128, hard) are duplicates
+    assert combos == [(2048, "hard"), (128, "hard"), (128, "pcf"), (256, "hard"), (256, "pcf")]
+    assert all(set(c) == set(direct.configs[0]) for c in direct.configs)  # complete knob dicts
+
+
+# -- validation before rendering -----------------------------------------------------------------
+
+BAD = [
+    ("[renderers.direct]\nknobs = {shadow_map_siz = 256}", "renderers.direct.knobs",
+     ["shadow_map_siz", "did you mean 'shadow_map_size'"]),
+    ("[renderers.direct]\n[[renderers.direct.sweep]]\nshadow_mapsize = [256]", "renderers.direct.sweep.shadow_mapsize",
+     ["unknown knob 'shadow_mapsize'", "did you mean 'shadow_map_size'"]),
+    ("[renderers.direkt]", "renderers.direkt", ["unknown renderer 'direkt'", "did you mean 'direct'"]),
+    ("[renderers.direct]\n[[renderers.direct.sweep]]", "renderers.direct.sweep", ["empty sweep"]),
+    ("[renderers.direct]\n[[renderers.direct.sweep]]\nshadow_map_size = []", "renderers.direct.sweep.shadow_map_size",
+     ["empty sweep"]),
+    ("[renderers.direct]\n[[renderers.direct.sweep]]\nshadow_map_size = [8]", "shadow_map_size",
+     ["below the minimum"]),
+    ("[renderers.direct]\n[[renderers.direct.sweep]]\nshadow = ['hard', 'soft']", "shadow",
+     ["'soft' is not one of"]),
+    ("[renderers.direct]\nknobs = {supersample = 'two'}", "supersample", ["expected an integer"]),
+    ("[renderers.direct]\ncolour = 1", "renderers.direct.colour", ["unknown key 'colour'"]),
+]
+
+
+def _config_text(renderers: str, scene: str = "cornell", extra: str = "") -> str:
+    return (f'name = "bad"\nsize = [48, 48]\n{extra}\n[reference]\nspp = 16\n[equal_quality]\nmax_spp = 4\n'
+            f'[[scenes]]\nname = "{scene}"\n{renderers}\n')
+
+
+@pytest.mark.parametrize("renderers, key, fragments", BAD, ids=[b[1] + ":" + b[2][0][:20] for b in BAD])
+def test_bad_config_rejected_before_rendering(tmp_path, capsys, renderers, key, fragments):
+    cfg = write_config(tmp_path, text=_config_text(renderers))
+    out = tmp_path / "out"
+    assert cli_main(["run", str(cfg), "--out", str(out), "--no-progress"]) == 2
+    err = capsys.readouterr().err
+    assert str(cfg) in err and key in err, err
+    for f in fragments:
+        assert f in err, err
+    assert not out.exists()  # nothing rendered, nothing written
+
+
+@pytest.mark.parametrize("text, key, fragment", [
+    (_config_text("[renderers.direct]", scene="cornel"), "scenes[0].name", "did you mean 'cornell'"),
+    (_config_text("[renderers.direct]", scene="nowhere/missing.toml"), "scenes[0].name", "unknown scene"),
+    (_config_text("[renderers.direct]").replace("size = [48, 48]", 'size = "big"'), "size", "[width, height]"),
+    (_config_text("[renderers.direct]").replace("spp = 16", 'spp = "many"'), "reference.spp", "expected an integer"),
+    (_config_text("[renderers.direct]").replace("max_spp = 4", "max_spp = 8"), "equal_quality.max_spp",
+     "too close to the reference"),
+    (_config_text("[renderers.direct]").replace("max_spp = 4", "max_spp = 3"), "equal_quality.max_spp",
+     "power of two"),
+    (_config_text("[renderers.direct]", extra="sizes = [1, 2]"), "sizes", "did you mean 'size'"),
+    (_config_text(""), "renderers", "missing"),
+    (_config_text("[renderers.direct]").replace('[[scenes]]\nname = "cornell"\n', ""), "scenes", "missing"),
+    (_config_text("[renderers.direct]\ninclude_base = false"), "renderers.direct", "no configuration to run"),
+    ("name = 'x'\n[[scenes]\n", None, "not valid TOML"),
+])
+def test_bad_run_keys_rejected(tmp_path, text, key, fragment):
+    from scenes.errors import ConfigError
+
+    cfg = write_config(tmp_path, text=text)
+    with pytest.raises(ConfigError) as ei:
+        load_run_config(cfg)
+    msg = str(ei.value)
+    assert str(cfg) in msg and fragment in msg, msg
+    if key:
+        assert ei.value.key == key or f"'{key}'" in msg, msg
+
+
+def test_registered_but_missing_renderer_is_a_config_error(tmp_path, monkeypatch):
+    from renderers import registry
+    from scenes.errors import ConfigError
+
+    monkeypatch.setitem(registry.RENDERERS, "ghost", "renderers.ghost_not_written_yet:GhostRenderer")
+    cfg = write_config(tmp_path, text=_config_text("[renderers.ghost]"))
+    with pytest.raises(ConfigError, match="renderer 'ghost' is registered but cannot be imported"):
+        load_run_config(cfg)
+
+
+# -- names and paths -----------------------------------------------------------------------------
+
+@pytest.mark.parametrize("raw", ["../../etc", "/abs/path", "<script>alert(1)</script>", "..", ".", "",
+                                 "a/b", "a\\b", "-rf", "name with spaces", "ünïcödé", "x" * 300, "a\x00b"])
+def test_safe_name_is_one_harmless_component(raw):
+    s = safe_name(raw)
+    assert s and len(s) <= 80
+    assert "/" not in s and "\\" not in s and "\x00" not in s and ".." not in s
+    assert not s.startswith((".", "-"))
+    assert all(c.isascii() and (c.isalnum() or c in "._-") for c in s)
+    assert safe_name(s) == s  # idempotent
+
+
+def test_safe_name_keeps_clean_names_and_separates_dirty_ones():
+    assert safe_name("cornell-glossy_v2.1") == "cornell-glossy_v2.1"
+    assert safe_name("a/b") != safe_name("a_b")
+    assert safe_name("../x") != safe_name("x")
+
+
+def test_hostile_names_stay_inside_the_output_folder(tmp_path, shared_cache, monkeypatch):
+    monkeypatch.delenv("LRSM_CACHE", raising=False)
+    scene_dir = tmp_path / "scenes"
+    scene_dir.mkdir()
+    text = shipped_scenes()["cornell"].read_text().replace('name = "cornell"', 'name = "../../<script>x</script>"')
+    (scene_dir / "evil.toml").write_text(text)
+    cfg = write_config(tmp_path, text=QUICK.format(name="../../../run<script>", scene="scenes/evil.toml",
+                                                   cache="unused").replace('cache_dir = "unused"\n', "")
+                       .replace("shadow_map_size = [128, 256, 512]", "shadow_map_size = [256]"))
+    before = {p for p in tmp_path.rglob("*")}
+    out = tmp_path / "out"
+    result = run_batch(load_run_config(cfg), out_dir=out)
+    created = {p for p in tmp_path.rglob("*")} - before
+    assert created and all(out in p.parents or p == out for p in created), sorted(map(str, created - {out}))[:5]
+    assert result.run_dir.parent == out.resolve()
+    assert "<" not in result.run_dir.name and ".." not in result.run_dir.name
+    refs = list((result.run_dir / "references").iterdir())
+    assert len(refs) == 1 and refs[0].name == safe_name("../../<script>x</script>")
+    assert (out / ".cache" / "references").is_dir()  # default reference cache: inside the output root
+    assert set(result.table["scene"]) == {"../../<script>x</script>"}  # the table keeps the real name
+
+
+# -- the results -------------------------------------------------------------------------------
+
+def test_results_table_and_layout(uninterrupted):
+    import json
+
+    folder, result = uninterrupted
+    run_dir = folder / "out" / "quick"
+    assert result.run_dir == run_dir.resolve()
+    df = pd.read_parquet(run_dir / "results.parquet")
+    csv = pd.read_csv(run_dir / "results.csv")
+    assert list(csv.columns) == list(df.columns) and len(csv) == len(df) == 4
+    assert list(df.columns[:3]) == ["job_id", "scene", "renderer"]
+    assert sorted(df["cfg.shadow_map_size"]) == [128, 256, 512, 2048]
+    from renderers.registry import renderer_class
+
+    for k in renderer_class("direct").Config.knobs():
+        assert f"cfg.{k}" in df.columns
+    for c in ("total.relmse", "total.psnr", "total.ssim", "indirect.relmse", "noise.total.relmse",
+              "time.total_ms", "ref.spp", "ref.seed", "ver.python", "ver.numpy", "ver.mitsuba", "ver.drjit",
+              "ver.moderngl", "gl_renderer", "mitsuba_variant", "git_commit", "eq.spp", "eq.seconds",
+              "eq.speedup", "eq.note"):
+        assert c in df.columns, c
+    assert (df["ref.spp"] == 16).all() and (df["ref.seed"] == 3).all()
+    assert (df["time.total_ms"] > 0).all()
+    assert df["gl_renderer"].str.len().min() > 0
+    assert df["mitsuba_variant"].isin(["scalar_rgb", "llvm_ad_rgb", "cuda_ad_rgb"]).all()
+    # direct-only has no indirect light: its indirect error is the whole reference indirect
+    assert (df["indirect.relmse"] > df["noise.indirect.relmse"]).all()
+    # equal quality: a value, or NaN with a bound note
+    for _, row in df.iterrows():
+        assert (pd.notna(row["eq.spp"]) and row["eq.note"] in ("", None) or pd.isna(row["eq.note"])) or \
+            (pd.isna(row["eq.spp"]) and row["eq.note"] in ("<1", ">4"))
+
+    run = json.loads((run_dir / "run.json").read_text())
+    for k in ("date", "git_commit", "versions", "gl_renderer", "mitsuba_variant", "cpu"):
+        assert run["provenance"][k], k
+    assert run["provenance"]["gl_renderer"] == df["gl_renderer"].iloc[0]
+    assert run["config"]["reference"]["spp"] == 16 and run["status"]["state"] == "finished"
+
+    ref = run_dir / "references" / "cornell"
+    for f in ("direct.exr", "indirect.exr", "total.exr", "total.png", "provenance.json", "spp_curve.json"):
+        assert (ref / f).is_file(), f
+    curve = json.loads((ref / "spp_curve.json").read_text())
+    assert curve["spp"] == [1, 2, 4] and curve["metric"] == "total.relmse"
+    job = run_dir / "jobs" / df["job_id"].iloc[0]
+    rec = json.loads((job / JOB_FILE).read_text())
+    for f in ("total.exr", "total.png", "direct.exr", "indirect.png"):
+        assert (job / f).is_file(), f
+    assert rec["maps"] and all((job / m["path"]).is_file() and m["description"] for m in rec["maps"].values())
+    assert rec["row"]["job_id"] == df["job_id"].iloc[0] and rec["timings_ms"] and rec["config"]
+
+
+def test_cli_runs_and_prints_the_results_path(tmp_path, shared_cache, capsys):
+    cfg = write_config(tmp_path, text=QUICK.format(name="cli", scene="cornell", cache=shared_cache.as_posix())
+                       .replace("shadow_map_size = [128, 256, 512]", "shadow_map_size = [256]"))
+    out = tmp_path / "reports"
+    assert cli_main(["run", str(cfg), "--out", str(out), "--name", "renamed", "--no-progress"]) == 0
+    text = capsys.readouterr().out
+    assert str((out / "renamed" / "results.csv").resolve()) in text
+    assert (out / "renamed" / "results.parquet").is_file()
