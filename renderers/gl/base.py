@@ -15,7 +15,7 @@ import numpy as np
 from renderers.base import Renderer
 from renderers.config import KnobConfig, knob
 from renderers.frame import Frame
-from scenes.model import Camera, Scene
+from scenes.model import Camera, DirectionalLight, Scene
 
 from .errors import GLResourceError
 from .objects import GLObjects
@@ -44,6 +44,9 @@ class GLConfig(KnobConfig):
                                     doc="constant depth bias, in shadow-map texels of world size at the receiver")
     shadow_normal_bias: float = knob(1.0, lo=0.0, hi=64.0,
                                      doc="receiver offset along its geometric normal, in shadow-map texels")
+    shadow_fit: str = knob("view", choices=("view", "scene"),
+                           doc="directional shadow map x/y extent: fitted to the camera's visible points "
+                               "('view', finer texels) or to the whole scene ('scene')")
     pcf_radius: float = knob(1.5, lo=0.5, hi=8.0, doc="PCF kernel radius in texels (shadow='pcf')")
     supersample: int = knob(2, lo=1, hi=4,
                             doc="render direct light at S x resolution and box-downsample (silhouettes as "
@@ -127,6 +130,22 @@ class FrameInputs:
                                  normal_bias=c.shadow_normal_bias, pcf=False)
 
 
+def _visible_points(g: GBuffer) -> np.ndarray:
+    p = np.frombuffer(g.position.read(), dtype=np.float32).reshape(-1, 4)
+    return p[p[:, 3] > 0, :3]
+
+
+def _capture(g: GBuffer, direct_ss, ss: int) -> dict:
+    bufs = {name: g.read(name) for name in ("position", "normal", "albedo", "geometry")}
+    w, h = direct_ss.size
+    d = np.frombuffer(direct_ss.read(), dtype=np.float32).reshape(h, w, 4)[::-1]
+    bufs["visibility"] = np.ascontiguousarray(d[..., 3])
+    dep = np.frombuffer(g.depth.read(), dtype=np.float32).reshape(h, w)[::-1]
+    bufs["depth"] = np.ascontiguousarray(dep)
+    bufs["supersample"] = int(ss)
+    return bufs
+
+
 class GLRenderer(Renderer):
     """Base of the GL techniques.  Subclasses set ``name``, ``Config`` (a GLConfig subclass) and
     implement :meth:`_indirect`.
@@ -167,6 +186,24 @@ class GLRenderer(Renderer):
         return {}
 
     # -- frame ------------------------------------------------------------------------------------
+    def render(self, scene: Scene, camera: Camera | None = None, config=None, *,
+               capture_buffers: bool = False) -> Frame:
+        """Render (see :meth:`renderers.base.Renderer.render`).
+
+        Parameters
+        ----------
+        capture_buffers : bool, keyword-only
+            Also read back the supersampled G-buffer and direct-light visibility into
+            ``frame.aux['buffers']`` (dict of float32 arrays, row 0 = top: ``position``, ``normal``,
+            ``albedo``, ``geometry`` (H*S, W*S, 4), ``visibility`` (H*S, W*S), ``depth`` (H*S, W*S)
+            and ``supersample`` S).  Used by parity edge masks, oracle tests and debugging.
+        """
+        self._capture = bool(capture_buffers)
+        try:
+            return super().render(scene, camera, config)
+        finally:
+            self._capture = False
+
     def _render(self, scene: Scene, camera: Camera, cfg: GLConfig) -> Frame:
         if self._closed:
             raise RuntimeError(f"{self.name} renderer is closed")
@@ -181,10 +218,13 @@ class GLRenderer(Renderer):
         w, h = camera.width, camera.height
         with timer("upload"):
             self.resources.sync(scene)
-        with timer("shadow"):
-            shadow = self.shadow_pass.run(self.resources, scene, size=cfg.shadow_map_size)
         with timer("gbuffer"):
             g_ss = self.gbuffer_pass.run(self.resources, camera, width=w * ss, height=h * ss)
+        with timer("shadow"):
+            receivers = None
+            if cfg.shadow_fit == "view" and isinstance(scene.light, DirectionalLight):
+                receivers = _visible_points(g_ss)
+            shadow = self.shadow_pass.run(self.resources, scene, size=cfg.shadow_map_size, receivers=receivers)
         if ss > 1:
             with timer("gbuffer_gather"):
                 g = self.gbuffer_pass.run(self.resources, camera, width=w, height=h, targets=self._gather_targets)
@@ -212,13 +252,16 @@ class GLRenderer(Renderer):
             indirect = read_rgb(ind)
         timer.add("readback", (time.perf_counter() - t0) * 1e3)
         total = direct + indirect
+        aux = {}
+        if getattr(self, "_capture", False):
+            aux["buffers"] = _capture(g_ss, d_ss, ss)
         stats = {"gpu_bytes": int(self.objects.gpu_bytes()), "scene_gpu_bytes": int(self.resources.gpu_bytes()),
                  "gl_objects": int(self.objects.live_count()), "triangles": int(scene.triangle_count),
                  "supersample": ss}
         stats.update(self._stats(inputs))
         return Frame(images={"direct": direct, "indirect": indirect, "total": total},
                      timings_ms=timer.results(), config=cfg.to_dict(), renderer=self.name,
-                     device=self.gl.renderer_string, stats=stats)
+                     device=self.gl.renderer_string, stats=stats, aux=aux)
 
     def close(self) -> None:
         """Release every GL object this renderer owns (the context stays).  Idempotent."""

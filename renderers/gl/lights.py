@@ -16,6 +16,9 @@ __all__ = ["LightView", "light_view", "set_light_uniforms", "look_at", "perspect
 MAX_SPOT_FOV_DEG = 178.0
 #: Near plane of a spot light's map as a fraction of the scene's bounding-box diagonal.
 SPOT_NEAR_FRACTION = 1e-3
+#: Relative padding of a receiver-fitted directional map (fraction of the receivers' extent): covers
+#: normal-offset lookups and PCF kernels beyond the outermost visible point.
+RECEIVER_PAD = 0.02
 #: Relative padding of fitted light frusta so geometry exactly on the bounds is not clipped.
 FRUSTUM_PAD = 1e-3
 
@@ -100,9 +103,20 @@ def _corners(lo, hi) -> np.ndarray:
     return np.array([[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])])
 
 
-def light_view(scene: Scene, *, size: int) -> LightView:
-    """Shadow-map camera: perspective (fov = 2 x cutoff) for a spot, ortho fitted to the scene bounds
-    for a directional light."""
+def light_view(scene: Scene, *, size: int, receivers: np.ndarray | None = None) -> LightView:
+    """Shadow-map camera: perspective (fov = 2 x cutoff) for a spot, ortho for a directional light.
+
+    Parameters
+    ----------
+    scene : Scene
+    size : int, keyword-only
+        Map resolution (texels per side).
+    receivers : ndarray (N, 3), keyword-only, optional
+        Directional light only: world points that must be covered (e.g. the camera's visible
+        G-buffer positions).  The map's x/y extent is fitted to them (much finer texels than a
+        whole-scene fit when the camera sees part of the scene); its depth range still spans
+        the scene bounds towards the light so every occluder is in it.  None: fit the whole scene.
+    """
     lo, hi = scene.bounds()
     diag = float(np.linalg.norm(hi - lo))
     corners = _corners(lo, hi)
@@ -128,6 +142,13 @@ def light_view(scene: Scene, *, size: int) -> LightView:
         l, r = pv[:, 0].min() - pad, pv[:, 0].max() + pad
         b, t = pv[:, 1].min() - pad, pv[:, 1].max() + pad
         near, far = max(-pv[:, 2].max() - pad, 0.0), -pv[:, 2].min() + pad
+        if receivers is not None and len(receivers):
+            rv = np.c_[np.asarray(receivers, dtype=np.float64), np.ones(len(receivers))] @ view.T
+            rl, rr = rv[:, 0].min(), rv[:, 0].max()
+            rb, rt = rv[:, 1].min(), rv[:, 1].max()
+            rpad = RECEIVER_PAD * max(rr - rl, rt - rb) + pad
+            l, r = max(l, rl - rpad), min(r, rr + rpad)
+            b, t = max(b, rb - rpad), min(t, rt + rpad)
         # square texels: use the larger extent on both axes
         half = 0.5 * max(r - l, t - b)
         cx, cy = 0.5 * (l + r), 0.5 * (b + t)

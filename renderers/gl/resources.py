@@ -133,9 +133,14 @@ class SceneResources:
             t = self.objs.texture((w, h), 1, np.ascontiguousarray(data[..., 0], dtype=np.float16).tobytes(), dtype="f2")
         # rows are uploaded in order: texture row 0 (t = 0) is image row 0 (top), matching uv v = 0 = top
         t.repeat_x = t.repeat_y = True
-        t.build_mipmaps()
-        t.filter = (moderngl.LINEAR_MIPMAP_LINEAR, moderngl.LINEAR)
-        t.anisotropy = min(MAX_ANISOTROPY, self.gl.max_anisotropy)
+        if kind == "albedo":
+            t.build_mipmaps()
+            t.filter = (moderngl.LINEAR_MIPMAP_LINEAR, moderngl.LINEAR)
+            t.anisotropy = min(MAX_ANISOTROPY, self.gl.max_anisotropy)
+        else:
+            # alpha test on the NEAREST level-0 texel: exactly Mitsuba's mask (opacity binarised at the
+            # cut-off, 'nearest' lookup, see renderers/mitsuba/scene_builder.py), per sample
+            t.filter = (moderngl.NEAREST, moderngl.NEAREST)
         return t
 
     def texture_for(self, tex: Texture | None):
@@ -208,7 +213,8 @@ class SceneResources:
         """Bytes of vertex, index and texture data uploaded."""
         total = sum(g.vbo.size + g.ibo.size for g in self._meshes)
         for tex, t in self._textures.values():
-            total += int(t.width * t.height * t.components * 2 * 4 / 3)
+            mips = 4 / 3 if t.components == 4 else 1.0
+            total += int(t.width * t.height * t.components * 2 * mips)
         return total
 
     def release(self) -> None:

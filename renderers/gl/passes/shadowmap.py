@@ -73,12 +73,12 @@ class ShadowMapPass:
         self.program = objects.track(load_program(gl.ctx, vertex=_HERE / "shadow.vert", fragment=_HERE / "shadow.frag"))
         self.targets = TargetSet(objects, [(1, "f4")], depth=True)
 
-    def run(self, resources, scene, *, size: int) -> ShadowMap:
-        """Render a ``size x size`` map of ``scene``'s light."""
+    def run(self, resources, scene, *, size: int, receivers: np.ndarray | None = None) -> ShadowMap:
+        """Render a ``size x size`` map of ``scene``'s light (``receivers``: see :func:`lights.light_view`)."""
         import moderngl
 
         ctx = self.gl.ctx
-        lv = light_view(scene, size=size)
+        lv = light_view(scene, size=size, receivers=receivers)
         fbo = self.targets.ensure(size, size)
         fbo.use()
         ctx.enable_only(moderngl.DEPTH_TEST)

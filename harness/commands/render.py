@@ -1,0 +1,77 @@
+"""``lrsm render``: render one scene with any registered renderer and write its components.
+
+Writes ``<component>.exr`` (linear) and ``<component>.png`` (tone-mapped with the
+scene's exposure) for every component of the Frame, and ``frame.json``
+(timings, config, renderer, device, stats).
+"""
+from __future__ import annotations
+
+import dataclasses
+from pathlib import Path
+
+from scenes.errors import ConfigError
+
+from .common import add_size_arg, parse_sets
+
+__all__ = ["add_parser", "run", "DEBUG_KNOB"]
+
+#: Knob (or renderer attribute) that receives ``--debug DIR``.
+DEBUG_KNOB = "debug_dir"
+
+
+def add_parser(sub):
+    from renderers.registry import RENDERERS
+
+    p = sub.add_parser("render", help="render a scene with one renderer",
+                       description="Render a scene and write <component>.exr/.png and frame.json into --out.")
+    p.add_argument("--scene", required=True, help="shipped scene name or path to a scene .toml")
+    p.add_argument("--renderer", default="direct", help=f"one of: {', '.join(RENDERERS)} (default: direct)")
+    add_size_arg(p)
+    p.add_argument("--out", required=True, type=Path, metavar="DIR", help="output folder (created)")
+    p.add_argument("--set", action="append", default=[], metavar="KNOB=VALUE",
+                   help="renderer knob, repeatable (e.g. --set supersample=1); unknown knobs are rejected")
+    p.add_argument("--debug", type=Path, metavar="DIR", default=None,
+                   help="folder for the renderer's debug views (renderers with a 'debug_dir' knob or attribute)")
+    return p
+
+
+def run(args) -> int:
+    from harness.atomic import write_json
+    from harness.imageio import write_exr, write_preview
+    from renderers.registry import create_renderer, renderer_class
+    from scenes import load_scene
+
+    cls = renderer_class(args.renderer)  # unknown renderer -> ConfigError with a suggestion
+    knobs = parse_sets(args.set)
+    if args.debug is not None:
+        fields = cls.Config.knobs() if hasattr(cls.Config, "knobs") else {}
+        if DEBUG_KNOB in fields:
+            knobs[DEBUG_KNOB] = str(args.debug)
+    cfg = cls.Config.from_mapping(knobs, source="--set")  # validated before any scene load or GL call
+    scene = load_scene(args.scene, size=args.size)
+    renderer = create_renderer(args.renderer)
+    try:
+        if args.debug is not None and DEBUG_KNOB not in cls.Config.knobs():
+            if hasattr(renderer, DEBUG_KNOB):
+                setattr(renderer, DEBUG_KNOB, Path(args.debug))
+            else:
+                print(f"lrsm render: note: renderer '{args.renderer}' writes no debug views; --debug ignored")
+        frame = renderer.render(scene, config=cfg)
+    finally:
+        renderer.close()
+    out: Path = args.out
+    out.mkdir(parents=True, exist_ok=True)
+    for comp, img in frame.images.items():
+        write_exr(out / f"{comp}.exr", img)
+        write_preview(out / f"{comp}.png", img, scene.exposure)
+    write_json(out / "frame.json", {
+        "scene": scene.name, "size": [scene.camera.width, scene.camera.height],
+        "renderer": frame.renderer, "device": frame.device, "config": frame.config,
+        "timings_ms": frame.timings_ms, "total_ms": frame.total_ms, "stats": frame.stats,
+        "components": list(frame.images),
+    })
+    h, w = frame.shape
+    times = ", ".join(f"{k} {v:.1f}" for k, v in frame.timings_ms.items())
+    print(f"{scene.name} {w}x{h} {frame.renderer} on {frame.device}: {frame.total_ms:.1f} ms ({times})")
+    print(f"wrote {', '.join(f'{c}.exr/.png' for c in frame.images)}, frame.json -> {out}")
+    return 0
