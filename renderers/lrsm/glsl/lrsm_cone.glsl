@@ -14,21 +14,24 @@
 //           u_g_form 1 ('paper'): |N(d1; mu, sigma) - N(d2; mu, sigma)| clamped to [0, 1] (eq. 4 as
 //                                 printed: a difference of densities, which has units 1/length)
 //           u_occlusion false:    G = 1
-//       only texels whose mean normal faces the receiver (-1 <= cos(n, dir) < 0) contribute radiance,
-//       and (unless u_backface_occlusion) only they occlude: a receiver never occludes itself;
-//       alpha = G * c with c the light-space coverage (u_coverage 0, 'light'), or
-//       alpha = G * min(|A . dir|, 1) with A the mip-averaged area-weighted normal (u_coverage 1,
-//       'projected': the share of the cone's cross-section the texel's surfaces cover seen along the
-//       cone -- a wall grazed by the light covers few RSM texels but faces a horizontal cone fully);
-//       front-to-back:  L += (1 - A) * alpha * W(d) * L_exit,  A += (1 - A) * alpha;
+//       the directional texels (lrsm_rsm.frag) give, for the cone axis dir, the projected area of the
+//       surfaces facing the receiver F = sum_i |dir_i| a_i(facing sign) and their radiance
+//       L = sum_i |dir_i| (a_i L)_i / F (and likewise B for the surfaces facing away);
+//       u_coverage 1 ('projected', default): alpha_f = G min(F, 1) -- the share of the cone's
+//           cross-section covered by surfaces that face it (a wall grazed by the light covers few RSM
+//           texels but a horizontal cone sees it whole);
+//       u_coverage 0 ('light', the paper's): alpha_f = G c with c the light-space coverage, counted
+//           when the texel's mean normal faces the receiver (-1 <= cos(n, dir) < 0);
+//       only surfaces facing the receiver occlude unless u_backface_occlusion (then + G min(B, 1)):
+//           a receiver never occludes itself;
+//       front-to-back:  L_cone += (1 - A) alpha_f W(d) L,  A += (1 - A) alpha;
 //   * stop when A >= ALPHA_DONE, d >= u_d_max or after u_max_steps samples.
 // The result is the radiance arriving along the cone (same units as L_exit: W m^-2 sr^-1).
 #include "common.glsl"
 #include "lrsm_lightspace.glsl"
 #include "lrsm_layers.glsl"
 
-uniform sampler2DArray u_rsm_flux;     // rgb L_exit * c, a = c
-uniform sampler2DArray u_rsm_normal;   // xyz n * area * c, a = c
+uniform sampler2DArray u_rsm_directional; // layer 6 l + 2 i + s: rgb a_i L_exit, a = a_i (see lrsm_rsm.frag)
 uniform sampler2DArray u_rsm_moments;  // x z' c, y z'^2 c, z = c  (z' = z - b_layer)
 uniform float u_rsm_max_lod;
 
@@ -95,19 +98,42 @@ vec3 traceCone(vec3 o, vec3 dir, float tan_half) {
                 vec4 m = textureLod(u_rsm_moments, vec3(uv, float(l)), lod);
                 float c = m.z;
                 if (c < COVERAGE_EPS) continue;
-                vec3 an = textureLod(u_rsm_normal, vec3(uv, float(l)), lod).xyz;
-                float facing = dot(an, dir);
-                bool front = facing < 0.0;
-                if (!front && !u_backface_occlusion) continue;
+                // projected areas / radiance of the surfaces facing the receiver (f) and facing away (b)
+                vec3 frgb = vec3(0.0), brgb = vec3(0.0);
+                float fa = 0.0, ba = 0.0;
+                for (int ax = 0; ax < 3; ++ax) {
+                    float da = abs(dir[ax]);
+                    int fs = dir[ax] > 0.0 ? 1 : 0;   // a cone going +axis sees surfaces with n_axis < 0
+                    float base_layer = float(6 * l + 2 * ax);
+                    vec4 tf = textureLod(u_rsm_directional, vec3(uv, base_layer + float(fs)), lod);
+                    frgb += da * tf.rgb;
+                    fa += da * tf.a;
+                    if (u_backface_occlusion || u_coverage == 0) {
+                        vec4 tb = textureLod(u_rsm_directional, vec3(uv, base_layer + float(1 - fs)), lod);
+                        brgb += da * tb.rgb;
+                        ba += da * tb.a;
+                    }
+                }
                 float b = u_layer_bounds[l];
                 float mu = m.x / c;
                 float sigma = sqrt(max(m.y / c - mu * mu, u_min_sigma * u_min_sigma));
                 float g = depthShare(d1 - b, d2 - b, mu, sigma);
-                float alpha = clamp(g * (u_coverage == 0 ? c : abs(facing)), 0.0, 1.0);
-                if (front) {
-                    vec3 le = textureLod(u_rsm_flux, vec3(uv, float(l)), lod).rgb / c;
-                    L += (1.0 - A) * alpha * w * le;
+                float alpha_f, alpha;
+                vec3 le;
+                if (u_coverage == 1) {
+                    if (fa <= 0.0 && !u_backface_occlusion) continue;
+                    alpha_f = clamp(g * fa, 0.0, 1.0);
+                    le = fa > 0.0 ? frgb / fa : vec3(0.0);
+                    alpha = u_backface_occlusion ? clamp(alpha_f + g * ba, 0.0, 1.0) : alpha_f;
+                } else {
+                    // paper: mean normal facing test, light-space coverage as the opacity
+                    bool front = fa > ba;
+                    if (!front && !u_backface_occlusion) continue;
+                    alpha = clamp(g * c, 0.0, 1.0);
+                    alpha_f = front ? alpha : 0.0;
+                    le = (frgb + brgb) / max(fa + ba, 1e-20);
                 }
+                L += (1.0 - A) * alpha_f * w * le;
                 A += (1.0 - A) * alpha;
             }
         }

@@ -4,12 +4,14 @@
 //   u_pass == 0: per (layer, texel) keep the nearest fragment depth (atomicMin in an SSBO; each
 //                fragment belongs to exactly ONE layer, the one containing its light depth), so one
 //                draw fills all K layers without a layered depth buffer.
-//   u_pass == 1: the fragment that won its slot writes its attributes into the layer's texel:
-//       flux    (rgba16f): rgb = exitant radiance L_exit = (1-w) albedo E_light / pi * lit, a = 1
-//       normal  (rgba16f): xyz = a * n, the world shading normal scaled by the surface area a per unit
-//                          texel area (a = 1 / |cos(n, light ray)|, at most u_max_area), a = 1;
-//                          the mip average of a * n projects onto any direction d as the fraction of
-//                          the footprint the surfaces cover seen along d (exact for one plane)
+//   u_pass == 1: the fragment that won its slot writes its attributes into the layer's texels:
+//       directional (rgba16f, 6 array layers per RSM layer: 6 l + 2 axis + (n_axis < 0)): the surface
+//           seen along +-x, +-y, +-z.  For axis i and sign s the texel holds
+//           a_i = area * max(s n_i, 0)  (alpha)  and  a_i * L_exit  (rgb),
+//           with area = 1 / |cos(n, light ray)| (at most u_max_area) the surface area per unit texel
+//           area and L_exit = (1-w) albedo E_light / pi * lit the Lambertian exitant radiance.  The mip
+//           average of a_i projected on a direction gives the share of the footprint the surfaces
+//           cover seen from there, separately for surfaces facing either way (as anisotropic voxels).
 //       moments (rgba32f): x = z', y = z'^2, z = 1 (coverage), with z' = z - b_k (depth inside the layer)
 //   Everything is premultiplied by coverage (= 1 here) so mip-maps average it correctly; a texel
 //   no surface reaches stays 0 (coverage 0).  "lit": nearest surface along the light ray, tested
@@ -26,9 +28,8 @@ in vec3 v_normal;
 in vec2 v_uv;
 
 layout(std430, binding = 0) buffer DepthSlots { uint slots[]; };
-layout(rgba16f, binding = 0) uniform writeonly image2DArray u_img_flux;
-layout(rgba16f, binding = 1) uniform writeonly image2DArray u_img_normal;
-layout(rgba32f, binding = 2) uniform writeonly image2DArray u_img_moments;
+layout(rgba16f, binding = 0) uniform writeonly image2DArray u_img_directional;
+layout(rgba32f, binding = 1) uniform writeonly image2DArray u_img_moments;
 
 uniform int u_pass;
 uniform int u_rsm_size;
@@ -68,9 +69,12 @@ void main() {
     }
     vec3 albedo = material_albedo(v_uv) * (1.0 - u_glossy_weight);
     vec3 l_exit = albedo * e * (max(cos_l, 0.0) * lit * INV_PI);
-    imageStore(u_img_flux, ivec3(t, layer), vec4(l_exit, 1.0));
     vec3 ray = (u_shadow_ortho == 1) ? u_light_direction : normalize(v_world - u_light_position);
     float area = min(1.0 / max(abs(dot(n, ray)), 1e-6), u_max_area);
-    imageStore(u_img_normal, ivec3(t, layer), vec4(n * area, 1.0));
+    for (int i = 0; i < 3; ++i) {
+        float ap = area * max(n[i], 0.0), am = area * max(-n[i], 0.0);
+        imageStore(u_img_directional, ivec3(t, 6 * layer + 2 * i), vec4(l_exit * ap, ap));
+        imageStore(u_img_directional, ivec3(t, 6 * layer + 2 * i + 1), vec4(l_exit * am, am));
+    }
     imageStore(u_img_moments, ivec3(t, layer), vec4(zr, zr * zr, 1.0, 0.0));
 }

@@ -88,8 +88,7 @@ class GatherPass:
         fbo = self.targets.ensure(gbuffer.width, gbuffer.height)
         p = self.program
         gbuffer.use(p, first_unit=0)
-        for i, (name, tex) in enumerate((("u_rsm_flux", rsm.flux), ("u_rsm_normal", rsm.normal),
-                                         ("u_rsm_moments", rsm.moments))):
+        for i, (name, tex) in enumerate((("u_rsm_directional", rsm.directional), ("u_rsm_moments", rsm.moments))):
             if name in p:
                 tex.use(location=self.RSM_UNIT + i)
                 p[name].value = self.RSM_UNIT + i

@@ -4,13 +4,14 @@ One draw per sub-pass fills all ``K`` layers (``glsl/lrsm_rsm.frag``):
 
 1. *depth*: every fragment belongs to exactly one layer (the slab containing its linear light depth)
    and keeps the nearest depth per (layer, texel) with ``atomicMin`` in an SSBO;
-2. *attributes*: the fragment that won its slot ``imageStore``s flux, normal and depth moments into its
-   layer of three ``sampler2DArray`` textures.
+2. *attributes*: the fragment that won its slot ``imageStore``s its directional flux/area (6 texels:
+   the surface seen along +-x, +-y, +-z) and its depth moments into two ``sampler2DArray`` textures.
 
 This replaces a layered depth buffer (moderngl cannot make depth texture arrays) and a geometry
 shader: the scene is rasterised twice whatever ``K`` is.  Then ``build_mipmaps`` box-filters each
 layer; every quantity is premultiplied by coverage, so a mip texel holds area averages and its
-coverage (the fraction of the footprint some surface of that layer covers).
+coverage (the fraction of the footprint some surface of that layer covers).  See glsl/lrsm_rsm.frag
+for the exact channels.
 """
 from __future__ import annotations
 
@@ -33,8 +34,10 @@ __all__ = ["LayeredRSM", "LayeredRSMPass", "LIT_TESTS", "SHADOW_UNIT"]
 LIT_TESTS = ("shadow_map", "layers")
 #: Texture unit of the core's shadow map during the attribute pass (0 and 1 are the material textures).
 SHADOW_UNIT = 2
-#: Bytes per texel of the three arrays: flux RGBA16F, normal RGBA16F, moments RGBA32F.
-_TEXEL_BYTES = 8 + 8 + 16
+#: Bytes per RSM texel and layer: 6 directional RGBA16F texels + one RGBA32F moments texel.
+_TEXEL_BYTES = 6 * 8 + 16
+#: Array layers of the directional texture per RSM layer (+x, -x, +y, -y, +z, -z).
+DIRECTIONS = 6
 
 
 @dataclass
@@ -43,8 +46,11 @@ class LayeredRSM:
 
     Attributes
     ----------
-    flux, normal, moments : moderngl.TextureArray
-        ``size x size x layers`` mip-mapped arrays (see module docstring for the channels).
+    directional : moderngl.TextureArray
+        ``size x size x 6 layers`` RGBA16F, mip-mapped: layer ``6 l + 2 i + s`` holds the area of layer
+        ``l``'s surfaces facing ``(-1)^s`` along axis ``i`` (alpha) and that area times their radiance (rgb).
+    moments : moderngl.TextureArray
+        ``size x size x layers`` RGBA32F, mip-mapped: depth inside the layer, its square, coverage.
     split : LayerSplit
         Depth boundaries of the layers.
     light : LightView
@@ -53,8 +59,7 @@ class LayeredRSM:
         Texels per side.
     """
 
-    flux: object
-    normal: object
+    directional: object
     moments: object
     split: LayerSplit
     light: LightView
@@ -74,12 +79,20 @@ class LayeredRSM:
         texels = sum((max(self.size >> i, 1)) ** 2 for i in range(self.max_lod + 1)) * self.layers
         return int(texels * _TEXEL_BYTES)
 
-    def read_layer(self, name: str, layer: int) -> np.ndarray:
-        """Level 0 of one layer of ``flux``/``normal``/``moments`` as float32 (size, size, 4), row 0 = TOP."""
-        tex = getattr(self, name)
-        dtype = np.float16 if tex.dtype == "f2" else np.float32
-        a = np.frombuffer(tex.read(), dtype=dtype).reshape(self.layers, self.size, self.size, 4)
-        return np.ascontiguousarray(a[layer, ::-1].astype(np.float32))
+    def read_layer(self, layer: int) -> dict:
+        """Level 0 of one layer as float32 arrays (row 0 = TOP): ``flux`` (size, size, 3) the exitant
+        radiance, ``normal`` (size, size, 3) the area-weighted mean normal, ``depth`` (size, size) the
+        linear light depth (NaN where empty) and ``coverage`` (size, size)."""
+        s, k = self.size, self.layers
+        d = np.frombuffer(self.directional.read(), dtype=np.float16).reshape(DIRECTIONS * k, s, s, 4)
+        d = d[DIRECTIONS * layer: DIRECTIONS * (layer + 1), ::-1].astype(np.float32)
+        m = np.frombuffer(self.moments.read(), dtype=np.float32).reshape(k, s, s, 4)[layer, ::-1]
+        area = d[..., 3].sum(axis=0)
+        flux = d[..., :3].sum(axis=0) / np.maximum(area, 1e-20)[..., None]
+        normal = np.stack([d[2 * i, ..., 3] - d[2 * i + 1, ..., 3] for i in range(3)], axis=-1)
+        cov = m[..., 2]
+        depth = np.where(cov > 0, m[..., 0] / np.maximum(cov, 1e-20) + self.split.boundaries[layer], np.nan)
+        return {"flux": flux, "normal": normal, "depth": depth, "coverage": cov}
 
 
 class LayeredRSMPass:
@@ -90,7 +103,7 @@ class LayeredRSMPass:
         self.objs = objects
         self.program = objects.track(load_program(gl.ctx, vertex=glsl("lrsm_scene.vert"), fragment=glsl("lrsm_rsm.frag")))
         self._key = None
-        self.flux = self.normal = self.moments = None
+        self.directional = self.moments = None
         self.slots = None
         self.clear_fbo = None
         self.raster_fbo = None
@@ -100,18 +113,17 @@ class LayeredRSMPass:
 
         if self._key == (size, layers):
             return
-        for o in (self.clear_fbo, self.raster_fbo, self.flux, self.normal, self.moments, self.slots):
+        for o in (self.clear_fbo, self.raster_fbo, self.directional, self.moments, self.slots):
             self.objs.release(o)
         ctx = self.gl.ctx
-        self.flux = self.objs.texture_array((size, size, layers), 4, dtype="f2")
-        self.normal = self.objs.texture_array((size, size, layers), 4, dtype="f2")
+        self.directional = self.objs.texture_array((size, size, DIRECTIONS * layers), 4, dtype="f2")
         self.moments = self.objs.texture_array((size, size, layers), 4, dtype="f4")
-        for t in (self.flux, self.normal, self.moments):
+        for t in (self.directional, self.moments):
             t.repeat_x = t.repeat_y = False
             t.filter = (moderngl.LINEAR_MIPMAP_LINEAR, moderngl.LINEAR)
             t.build_mipmaps()
         self.slots = self.objs.buffer(reserve=4 * size * size * layers)
-        self.clear_fbo = self.objs.framebuffer([self.flux, self.normal, self.moments])
+        self.clear_fbo = self.objs.framebuffer([self.directional, self.moments])
         self.raster_fbo = self.objs.track(ctx.empty_framebuffer((size, size)))
         self._key = (size, layers)
 
@@ -150,19 +162,18 @@ class LayeredRSMPass:
         if "u_layer_bounds" in p:
             p["u_layer_bounds"].write(split.uniform_array(MAX_LAYERS).tobytes())
         self.slots.bind_to_storage_buffer(0)
-        self.flux.bind_to_image(0, read=False, write=True)
-        self.normal.bind_to_image(1, read=False, write=True)
-        self.moments.bind_to_image(2, read=False, write=True)
+        self.directional.bind_to_image(0, read=False, write=True)
+        self.moments.bind_to_image(1, read=False, write=True)
         self.raster_fbo.use()
         ctx.enable_only(0)
         for pass_index in (0, 1):
             p["u_pass"].value = pass_index
             resources.draw(p)
             ctx.memory_barrier()
-        return LayeredRSM(self.flux, self.normal, self.moments, split, lv, size)
+        return LayeredRSM(self.directional, self.moments, split, lv, size)
 
     @staticmethod
     def build_mipmaps(rsm: LayeredRSM) -> None:
-        """Box-filter every layer of the three arrays down to 1x1."""
-        for t in (rsm.flux, rsm.normal, rsm.moments):
+        """Box-filter every layer of both arrays down to 1x1."""
+        for t in (rsm.directional, rsm.moments):
             t.build_mipmaps()
