@@ -196,7 +196,7 @@ def _ldr_metrics(ref: np.ndarray, tst: np.ndarray, *, exposure: float, flip: boo
 
 def compare_frames(reference: Frame, test: Frame, *, exposure: float, maps_dir: Path | None = None,
                    flip: bool = True, components=("total", "indirect"),
-                   flip_hdr: bool = False) -> ComparisonResult:
+                   flip_hdr: bool = False, noise_floor: bool = True) -> ComparisonResult:
     """Compare ``test`` with ``reference``: metrics, noise floor and artifact maps.
 
     Parameters
@@ -216,6 +216,9 @@ def compare_frames(reference: Frame, test: Frame, *, exposure: float, maps_dir: 
         Frame components to compare (``total``, ``indirect``, ``direct``).
     flip_hdr : bool, keyword-only
         Also compute HDR-FLIP on ``exposure * linear`` (``<component>.flip_hdr``; slow).
+    noise_floor : bool, keyword-only
+        Compute the ``noise.*`` metrics from the reference halves (doubles the
+        metric cost); when False they are NaN, as for a reference without halves.
 
     Returns
     -------
@@ -280,7 +283,7 @@ def compare_frames(reference: Frame, test: Frame, *, exposure: float, maps_dir: 
         for k, v in vals.items():
             metrics[f"{comp}.{k}"] = float(v)
 
-        halves = halves_all.get(comp)
+        halves = halves_all.get(comp) if noise_floor else None
         weights = _halves_weights(reference)
         if halves is not None:
             try:

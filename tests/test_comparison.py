@@ -219,3 +219,16 @@ def test_real_direct_only_technique(cornell_frames):
     assert res.metrics["total.bias_rel"] < -0.2                 # the Cornell box has a lot of indirect light
     assert res.metrics["total.psnr"] < res.metrics["noise.total.psnr"] - 5
     assert res.metrics["total.flip"] > res.metrics["noise.total.flip"]
+
+
+def test_params_are_strict_json_and_options():
+    import json
+
+    ref = _reference()
+    test = _technique({c: v * 0.9 for c, v in ref.images.items()})
+    res = compare_frames(ref, test, exposure=1.0, components=("total",), flip_hdr=True, noise_floor=False)
+    text = json.dumps(res.params, allow_nan=False)          # no inf/NaN: reports parse it as JSON
+    assert '"dynamic_range": "LDR"' in text and '"dynamic_range": "HDR"' in text
+    assert 0 < res.metrics["total.flip_hdr"] < 1
+    assert math.isnan(res.metrics["noise.total.psnr"]) and math.isnan(res.metrics["noise.total.flip_hdr"])
+    assert res.params["display_exposure"]["total"] > 0

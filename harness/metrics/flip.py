@@ -10,6 +10,9 @@ __all__ = ["flip", "FLIP_TONEMAPPERS"]
 #: Tone mappers FLIP's HDR mode accepts (``flip_evaluator`` exits the process on any other).
 FLIP_TONEMAPPERS = ("aces", "hable", "reinhard")
 
+#: Keys of FLIP's parameter dictionary that only HDR-FLIP uses.
+_HDR_ONLY_PARAMS = ("startExposure", "stopExposure", "numExposures", "tonemapper")
+
 
 def flip(reference: np.ndarray, test: np.ndarray, *, dynamic_range: str = "LDR",
          ppd: float | None = None, tonemapper: str | None = None) -> MetricResult:
@@ -35,8 +38,9 @@ def flip(reference: np.ndarray, test: np.ndarray, *, dynamic_range: str = "LDR",
     MetricResult
         ``value``: mean FLIP error, range [0, 1], **lower is better**, 0 for
         identical images.  ``map``: per-pixel FLIP error (H, W) in [0, 1].
-        ``params``: the parameter dictionary FLIP reports (ppd, exposures,
-        tone mapper) plus ``dynamic_range``.
+        ``params``: the parameter dictionary FLIP reports (``ppd``; for HDR
+        also ``startExposure``, ``stopExposure``, ``numExposures``,
+        ``tonemapper``) plus ``dynamic_range``.
 
     Notes
     -----
@@ -76,5 +80,10 @@ def flip(reference: np.ndarray, test: np.ndarray, *, dynamic_range: str = "LDR",
     if err.ndim == 3:
         err = err[..., 0]
     out = {k: (float(v) if isinstance(v, (int, float, np.floating)) else v) for k, v in dict(used).items()}
+    if dr == "LDR":
+        # FLIP reports its HDR exposure range as inf/-1 and its HDR tone mapper for LDR input too;
+        # they do not apply, and inf is not valid JSON.
+        for k in _HDR_ONLY_PARAMS:
+            out.pop(k, None)
     out["dynamic_range"] = dr
     return MetricResult(value=float(mean), params=out, map=err, stats={})
