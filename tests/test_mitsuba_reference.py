@@ -90,11 +90,12 @@ def test_spot_light_inside_beam_and_in_falloff_band(mitsuba_renderer):
     light = {"type": "spot", "position": [0, 0, d], "target": [0, 0, 0], "cutoff_angle": cutoff,
              "beam_width": beam, "intensity": list(inten)}
     cam = {"position": [0, 0, 3.0], "target": [0, 0, 0], "up": [0, 1, 0], "fov": 60.0}
-    scene = _plane(light, albedo=rho, camera=cam, size=(32, 32))
+    w, h = 40, 24  # not square: checks fov_axis 'x' and the aspect ratio too
+    scene = _plane(light, albedo=rho, camera=cam, size=(w, h))
     spp = 1024
     f = mitsuba_renderer.render(scene, config={"spp": spp})
     expected, spread, theta_sub = _spot_expected(scene, rho=rho, intensity=inten, d=d, cutoff=cutoff, beam=beam)
-    theta = theta_sub.reshape(32, 12, 32, 12).mean(axis=(1, 3))
+    theta = theta_sub.reshape(h, 12, w, 12).mean(axis=(1, 3))
     img = f.images["direct"]
     # the pixel nearest theta = 10 deg (flat part of the beam) and theta = 30 deg (middle of the falloff band)
     for target, tol in ((10.0, 2e-3), (30.0, 1e-2)):
