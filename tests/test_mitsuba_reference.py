@@ -352,6 +352,18 @@ def test_too_old_libllvm_falls_back_to_scalar_with_a_warning():
     assert "libllvm19" in r.stdout and "DRJIT_LIBLLVM_PATH" in r.stdout
 
 
+def test_requested_variant_that_cannot_run_raises_with_the_fix(mitsuba_variant):
+    from renderers.mitsuba.variant import MitsubaVariantError, choose_variant
+    from scenes.errors import ConfigError
+
+    if mitsuba_variant == "cuda_ad_rgb":
+        pytest.skip("CUDA works here")
+    with pytest.raises(MitsubaVariantError, match="cuda_ad_rgb.*NVIDIA GPU"):
+        choose_variant("cuda_ad_rgb")
+    with pytest.raises(ConfigError, match="did you mean 'llvm_ad_rgb'"):
+        choose_variant("llvm_ad_rgbb")
+
+
 # -- Sponza ---------------------------------------------------------------------------------------------
 
 @pytest.mark.sponza

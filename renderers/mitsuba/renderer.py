@@ -154,7 +154,6 @@ class MitsubaRenderer(Renderer):
 
     def _render(self, scene: Scene, camera: Camera, config: MitsubaConfig) -> Frame:
         import drjit as dr
-        import mitsuba as _mi_mod
 
         t_start = time.perf_counter()
         variant, note = choose_variant(config.variant)
@@ -207,7 +206,7 @@ class MitsubaRenderer(Renderer):
             aux={"halves": {c: tuple(halves[c]) for c in ("direct", "indirect", "total")},
                  "spp_halves": spp_halves},
             stats={
-                "mitsuba_version": _mi_mod.__version__,
+                "mitsuba_version": mi.__version__,
                 "drjit_version": dr.__version__,
                 "variant": variant,
                 "variant_requested": config.variant,
