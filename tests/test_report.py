@@ -105,6 +105,7 @@ def make_run(root: Path, *, with_tables: bool = True) -> Path:
             row[f"noise.{comp}.relmse"] = 0.002
         row["indirect.leak_fraction"] = m["leak"]
         row["total.stripe_score"] = m["stripe"]
+        row["total.flip"] = None  # FLIP disabled: the column exists, empty
         row["time.shadow_ms"] = 0.2 * m["ms"]
         row["time.indirect_ms"] = 0.7 * m["ms"]
         row["time.composite_ms"] = 0.1 * m["ms"]
@@ -219,6 +220,7 @@ def test_overview_worst_first_with_colour_and_noise_floor(report):
     best = min(r["relmse"] for *_, r in _jobs())
     assert re.search(rf'data-sort="{best!r}" style="background: hsl\(120,', body)
     assert 'aria-sort="descending"' in text
+    assert 'data-key="total.flip"' not in text  # an all-empty column is left out
 
 
 def test_claims_verdicts(report):

@@ -128,7 +128,8 @@ def _claim_vct(rows) -> Claim:
         texts.append(f"{s}: {text} (LRSM vs VCT)")
         oks.append(ok)
     if not oks:
-        return Claim(claim, "no scene has both LRSM and VCT results", NOT_MEASURED, basis)
+        return Claim(claim, "no scene has both LRSM and VCT results (add renderers lrsm and vct to the run "
+                     "config)", NOT_MEASURED, basis)
     return Claim(claim, "; ".join(texts), SUPPORTED if all(oks) else NOT_SUPPORTED, basis)
 
 
@@ -139,7 +140,8 @@ def _claim_rsm(rows) -> Claim:
     a = _best(rows, OCCLUSION_SCENE, "lrsm", "indirect.relmse") or _best(rows, OCCLUSION_SCENE, "lrsm")
     b = _best(rows, OCCLUSION_SCENE, "rsm", "indirect.relmse") or _best(rows, OCCLUSION_SCENE, "rsm")
     if a is None or b is None:
-        return Claim(claim, f"scene '{OCCLUSION_SCENE}' lacks LRSM or RSM results", NOT_MEASURED, basis)
+        return Claim(claim, f"scene '{OCCLUSION_SCENE}' lacks LRSM or RSM results (add the scene "
+                     f"'{OCCLUSION_SCENE}' with renderers lrsm and rsm to the run config)", NOT_MEASURED, basis)
     checks, parts = [], []
     for key, label in (("indirect.leak_fraction", "leak fraction"), ("indirect.relmse", "indirect relMSE")):
         va, vb = a.get(key), b.get(key)
@@ -155,6 +157,8 @@ def _claim_rsm(rows) -> Claim:
 def _blur_knob(rows) -> str | None:
     keys = sorted({k for r in rows if r.get("renderer") == "lrsm" for k in r
                    if k.startswith("cfg.") and "blur" in k.lower()})
+    if "cfg.blur" in keys:
+        return "cfg.blur"
     return keys[0] if keys else None
 
 
@@ -170,14 +174,14 @@ def _claim_stripes(rows) -> Claim:
              f"else all scenes); supported if without >= {STRIPE_REDUCTION_RATIO}x with")
     knob = _blur_knob(rows)
     if knob is None:
-        return Claim(claim, "no LRSM blur knob was swept", NOT_MEASURED, basis)
+        return Claim(claim, "LRSM has no blur knob in this run's results", NOT_MEASURED, basis)
     lr = _rows(rows, COMPLEX_SCENE, "lrsm") or _rows(rows, None, "lrsm")
     where = COMPLEX_SCENE if _rows(rows, COMPLEX_SCENE, "lrsm") else "all scenes"
     off = [r["total.stripe_score"] for r in lr if not _blur_on(r.get(knob)) and is_number(r.get("total.stripe_score"))]
     on = [r["total.stripe_score"] for r in lr if _blur_on(r.get(knob)) and is_number(r.get("total.stripe_score"))]
     if not off or not on:
-        return Claim(claim, f"{where}: stripe scores not available both with and without {knob[4:]}",
-                     NOT_MEASURED, basis)
+        return Claim(claim, f"{where}: stripe scores not available both with and without {knob[4:]} "
+                     f"(sweep lrsm's '{knob[4:]}' over 0 and a radius > 0 in the run config)", NOT_MEASURED, basis)
     m_off, m_on = sum(off) / len(off), sum(on) / len(on)
     text = (f"{where}: stripe score {_f(m_off)} without {knob[4:]} ({len(off)} job(s)), "
             f"{_f(m_on)} with ({len(on)} job(s))")
@@ -190,7 +194,8 @@ def _claim_glossy(rows) -> Claim:
              "(VCT traces a glossy cone)")
     a = _best(rows, GLOSSY_SCENE, "lrsm")
     if a is None:
-        return Claim(claim, f"scene '{GLOSSY_SCENE}' not run with LRSM", NOT_MEASURED, basis)
+        return Claim(claim, f"scene '{GLOSSY_SCENE}' not run with LRSM (add it, with renderers lrsm and vct, "
+                     "to the run config)", NOT_MEASURED, basis)
     b = _best(rows, GLOSSY_SCENE, "vct")
     if b is None:
         return Claim(claim, f"{GLOSSY_SCENE}: LRSM relMSE {_f(a.get('total.relmse'))}, SSIM "
@@ -215,8 +220,10 @@ def _resolution(row: dict, run_info: dict) -> tuple[int, int] | None:
     if isinstance(size, (list, tuple)) and len(size) == 2:
         return int(size[0]), int(size[1])
     cfg = run_info.get("config") if isinstance(run_info.get("config"), dict) else run_info
-    for s in cfg.get("scenes", []) if isinstance(cfg, dict) else []:
-        if isinstance(s, dict) and s.get("name") in (row.get("scene"), row.get("scene_key")) and s.get("size"):
+    scenes = list(run_info.get("scenes") or []) + list(cfg.get("scenes", []) if isinstance(cfg, dict) else [])
+    for s in scenes:
+        if isinstance(s, dict) and (s.get("key") in (row.get("scene_key"), row.get("scene"))
+                                    or s.get("name") in (row.get("scene"), row.get("scene_key"))) and s.get("size"):
             return int(s["size"][0]), int(s["size"][1])
     return None
 

@@ -303,6 +303,23 @@ def _load_reference(run_dir: Path, folder: Path) -> ReferenceView:
     return ref
 
 
+def _run_notes(info: dict) -> list[str]:
+    """Warnings, failed jobs and an unfinished state recorded by ``lrsm run`` in run.json."""
+    out = [f"run warning: {w}" for w in info.get("warnings") or [] if w]
+    status = info.get("status") if isinstance(info.get("status"), dict) else {}
+    failed = status.get("failed") or []
+    if failed:
+        def one(f):
+            if isinstance(f, dict):
+                return f"{f.get('job_id', '?')}: {f.get('error', f.get('message', ''))}".rstrip(": ")
+            return str(f)
+        out.append(f"{len(failed)} job(s) failed: " + "; ".join(one(f) for f in failed))
+    state = status.get("state")
+    if state and state != "finished":
+        out.append(f"the run's state is '{state}': results may be incomplete")
+    return out
+
+
 def load_run(run_dir: Path | str) -> RunModel:
     """Read ``run_dir`` into a :class:`RunModel`.
 
@@ -324,6 +341,7 @@ def load_run(run_dir: Path | str) -> RunModel:
     notes: list[str] = []
     info = _read_json(run_dir / "run.json", notes, "run")
     info = info if isinstance(info, dict) else {}
+    notes.extend(_run_notes(info))
     rows = _read_table(run_dir, notes)
     if rows is None:
         rows = []

@@ -33,6 +33,7 @@ __all__ = [
     "INDIRECT_PERCENTILE",
     "INDIRECT_DISPLAY_LEVEL",
     "LEGEND_STOPS",
+    "FALLBACK_CMAPS",
     "PREFERRED_COLUMNS",
 ]
 
@@ -47,6 +48,10 @@ INDIRECT_PERCENTILE = 99.0
 INDIRECT_DISPLAY_LEVEL = 0.9
 #: Colour stops sampled from a map's colormap to draw its legend bar (CSS gradient).
 LEGEND_STOPS = 11
+#: Colormap of each kind of artifact map (name suffix), for records that carry no ``legend``: the
+#: choices of harness/maps/*.py (the value range is then only in the map's description).
+FALLBACK_CMAPS = {"signed_error": "RdBu_r", "ssim": "viridis", "flip": "magma", "de2000": "inferno",
+                  "leak": "magma", "stripes": "magma"}
 #: Metric / timing columns of the overview, in this order when present; any other
 #: ``total.*`` / ``indirect.*`` / ``direct.*`` column follows.
 PREFERRED_COLUMNS = (
@@ -66,11 +71,18 @@ def metric_direction(col: str) -> str:
     return "high" if col.endswith(_HIGHER_BETTER) else "low"
 
 
-def overview_columns(columns: list[str]) -> list[str]:
-    """The numeric columns shown in the overview, in display order."""
+def overview_columns(columns: list[str], rows: list[dict] | None = None) -> list[str]:
+    """The numeric columns shown in the overview, in display order.
+
+    With ``rows``, a column no row has a number in (e.g. ``total.flip`` of a run with FLIP
+    disabled) is left out.
+    """
     present = [c for c in PREFERRED_COLUMNS if c in columns]
     extra = [c for c in columns if c.startswith(_METRIC_PREFIXES) and c not in present]
-    return present + extra
+    cols = present + extra
+    if rows is not None:
+        cols = [c for c in cols if any(is_number(r.get(c)) for r in rows)]
+    return cols
 
 
 def _fmt(v) -> str:
@@ -146,7 +158,7 @@ def _job_href(job: JobView) -> str:
 
 
 def _overview(model: RunModel) -> tuple[list[dict], list[OverviewRow]]:
-    metric_cols = overview_columns(model.columns)
+    metric_cols = overview_columns(model.columns, model.rows)
     varying = _varying_knobs(model)
     heads = [{"key": "scene", "label": "scene", "type": "text", "dir": ""},
              {"key": "renderer", "label": "technique", "type": "text", "dir": ""},
@@ -176,10 +188,17 @@ def _overview(model: RunModel) -> tuple[list[dict], list[OverviewRow]]:
 
 # -- job pages -----------------------------------------------------------------------------------
 
-def _legend(legend: dict) -> dict | None:
-    """A CSS gradient + end labels for a map's legend (None when the colormap is unknown)."""
+def _legend(legend: dict, name: str = "") -> dict | None:
+    """A CSS gradient + end labels for a map's legend (None when the colormap is unknown).
+
+    Without a recorded legend the colormap comes from :data:`FALLBACK_CMAPS` by the map's name
+    suffix and the end labels say "low"/"high" (the range is in the description).
+    """
     if not legend or "cmap" not in legend:
-        return None
+        cmap = FALLBACK_CMAPS.get(name.rsplit(".", 1)[-1])
+        if cmap is None:
+            return None
+        legend = {"cmap": cmap, "vmin": "low", "vmax": "high", "label": "(range: see the description)"}
     import matplotlib
 
     try:
@@ -265,7 +284,7 @@ def _job_context(model: RunModel, job: JobView, img_dir: Path, cache: dict) -> d
     if ind["note"]:
         notes.append(ind["note"])
     maps = [{"name": m.name, "src": src(m.src), "description": m.description or "no description recorded",
-             "summary": m.summary, "legend": _legend(m.legend)} for m in job.maps]
+             "summary": m.summary, "legend": _legend(m.legend, m.name)} for m in job.maps]
     row_items = [(k, _fmt(v)) for k, v in job.row.items() if not k.startswith("cfg.")]
     return {
         "job": job,
@@ -302,13 +321,21 @@ def _flatten(d, prefix="") -> list[tuple[str, str]]:
 
 
 def _provenance(info: dict) -> tuple[list, list]:
-    """(provenance items, config items) from run.json; provenance under ``provenance`` if present."""
-    prov = info.get("provenance") if isinstance(info.get("provenance"), dict) else None
-    cfg = info.get("config") if isinstance(info.get("config"), dict) else None
-    if prov is None and cfg is None:
+    """(provenance items, configuration items) from run.json.
+
+    ``provenance`` (date, commit, versions, GL renderer, variant, CPU) and ``status`` are shown;
+    ``config`` and ``scenes`` go to the collapsed configuration table; the ``jobs`` id list and
+    ``warnings`` (shown as notes) are left out.  A run.json without these keys is shown whole.
+    """
+    known = ("provenance", "config", "scenes", "status", "jobs", "warnings")
+    if not any(k in info for k in ("provenance", "config")):
         return _flatten(info), []
-    rest = {k: v for k, v in info.items() if k not in ("provenance", "config")}
-    return _flatten(prov or {}) + _flatten(rest), _flatten(cfg or {})
+    prov = _flatten(info.get("provenance") or {})
+    prov += _flatten({k: v for k, v in info.items() if k not in known})
+    if isinstance(info.get("status"), dict):
+        prov += _flatten({"status": {k: v for k, v in info["status"].items() if k != "failed"}})
+    cfg = _flatten({"config": info.get("config") or {}, "scenes": info.get("scenes") or []})
+    return prov, cfg
 
 
 # -- writing ---------------------------------------------------------------------------------------
