@@ -1,0 +1,330 @@
+"""``lrsm gate`` as a library call: the fixed suite through the batch machinery, judged against baselines.
+
+Steps of :func:`run_gate` (nothing is rendered before every check passed):
+
+1. plan the suite with :func:`harness.batch.runner.plan_run` (loads the scenes at the suite's sizes,
+   skips optional scenes whose assets are missing, expands the jobs with their content-hash ids);
+2. load each scene's *committed* reference (:mod:`harness.gate.references`), failing with
+   :data:`~harness.gate.references.STALE_MESSAGE` when a scene changed -- or, with
+   ``rebuild_references``, render and commit fresh ones;
+3. prime the batch worker's reference cache with them and run every job with
+   :func:`harness.batch.worker.execute_job` through an :class:`~harness.batch.executors.Executor`
+   (render, images, ``compare_frames``, the row); records go into an ordinary run folder
+   ``<out>/<suite name>/`` (``run.json``, ``results.csv/parquet``, ``references/``, ``jobs/``);
+4. time each job ``timing_repeats`` more times, round-robin over the scene's jobs (the job's own render
+   was the warm-up), and gate the
+   *ratio* of its cheapest frame to the cost-base renderer's on the same scene, measured in the
+   same run (absolute milliseconds are not comparable between machines or loads); the clock is the
+   suite's ``cost_clock`` (see :func:`_cost_ms`);
+5. judge every gated metric against the reviewed baseline file (:mod:`harness.gate.verdict`), or,
+   with ``update``, rewrite the baseline file from this run and return its diff.
+
+The gate always measures afresh: the previous gate run folder (marked by ``gate.json``) is replaced.
+"""
+from __future__ import annotations
+
+import math
+import shutil
+import time
+import traceback
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from harness.atomic import write_json
+from scenes.errors import ConfigError
+
+from . import baselines as bl
+from .references import load_committed, render_reference, write_committed
+from .suite import COST_PREFIX, GateSuite, job_name
+from .verdict import Check, judge_all, sort_checks
+
+__all__ = ["GateResult", "run_gate", "GATE_FILE", "DEFAULT_OUT"]
+
+#: Marker and summary of a gate run folder (a folder without it is never deleted).
+GATE_FILE = "gate.json"
+#: Default output root of ``lrsm gate``.
+DEFAULT_OUT = Path("reports") / "gate"
+
+Progress = Callable[[str, dict], None]
+
+
+@dataclass
+class GateResult:
+    """Outcome of :func:`run_gate`.
+
+    Attributes
+    ----------
+    checks : list of Check
+        Failures first (:func:`~harness.gate.verdict.sort_checks`).
+    run_dir : Path
+    warnings : list of str
+        E.g. an optional scene skipped because its asset is missing.
+    job_errors : dict
+        Job name -> error text, for jobs that raised.
+    diff : str
+        The unified diff of the baseline file (``update`` only; empty when unchanged).
+    updated : bool
+        The baseline file was rewritten.
+    rebuilt : list of str
+        Scenes whose committed reference was re-rendered.
+    seconds : float
+        Wall-clock time of the whole gate.
+    """
+
+    checks: list[Check]
+    run_dir: Path
+    warnings: list[str] = field(default_factory=list)
+    job_errors: dict = field(default_factory=dict)
+    diff: str = ""
+    updated: bool = False
+    rebuilt: list[str] = field(default_factory=list)
+    seconds: float = 0.0
+
+    @property
+    def failed(self) -> list[Check]:
+        return [c for c in self.checks if c.failed]
+
+    @property
+    def passed(self) -> bool:
+        return not self.failed and not self.job_errors
+
+
+def _emit(progress: Progress | None, event: str, **info) -> None:
+    if progress is not None:
+        progress(event, info)
+
+
+def _fresh_run_dir(store) -> None:
+    """Remove the previous gate run folder (only if it is one: it holds ``gate.json``)."""
+    root = store.root
+    if root.exists():
+        if not (root / GATE_FILE).is_file() and any(root.iterdir()):
+            raise ConfigError("--out", str(root), "folder exists and is not a gate run folder (no gate.json)",
+                              "choose another --out or remove the folder")
+        shutil.rmtree(root)
+    root.mkdir(parents=True, exist_ok=True)
+    write_json(root / GATE_FILE, {"state": "running"})
+
+
+def _cost_ms(renderer, scene, knobs: dict, clock: str) -> float:
+    """Milliseconds one frame costs: process CPU time of ``render()`` (``cpu``) or its frame time (``frame``).
+
+    ``cpu`` is :func:`time.process_time` (all threads of this process: with llvmpipe, the rasterizer's
+    worker threads do the GL work), which other processes' load hardly changes; ``frame`` is the sum
+    of the renderer's synchronised pass timings (``Frame.total_ms``), the right clock on a real GPU.
+    """
+    p0 = time.process_time()
+    frame = renderer.render(scene, config=dict(knobs))
+    cpu = time.process_time() - p0
+    return cpu * 1e3 if clock == "cpu" else float(frame.total_ms)
+
+
+def run_gate(suite: GateSuite, *, out_dir: Path | str = DEFAULT_OUT, update: bool = False,
+             rebuild_references: bool = False, executor=None, progress: Progress | None = None) -> GateResult:
+    """Run the gate suite; see the module docstring.
+
+    Parameters
+    ----------
+    suite : GateSuite
+        From :func:`harness.gate.suite.load_suite`.
+    out_dir : Path, keyword-only
+        Output root; the run folder is ``out_dir / <suite name>`` (replaced on every run).
+    update : bool, keyword-only
+        Rewrite the baseline file from this run (tolerances from the suite) instead of judging.
+    rebuild_references : bool, keyword-only
+        Re-render the committed references of the suite's scenes (Mitsuba) before running.
+    executor : harness.batch.executors.Executor, keyword-only, optional
+        Default: in-process.
+    progress : callable, keyword-only, optional
+        ``progress(event, info)``; events ``warning``, ``reference``, ``job``, ``timing``.
+
+    Raises
+    ------
+    StaleReferenceError, MissingReferenceError
+        Before anything is rendered, when a committed reference is stale or missing.
+    ConfigError, SceneError
+        For any problem with the suite or its scenes.
+    """
+    from harness import provenance
+    from harness.batch.executors import InProcessExecutor
+    from harness.batch.runner import build_table, plan_run, write_table
+    from harness.batch.store import RunStore
+    from harness.batch.worker import STATE, WorkerState, WorkItem, execute_job
+    from harness.references import write_reference_dir
+
+    t_start = time.perf_counter()
+    cfg = suite.run
+    plan = plan_run(cfg)
+    warnings = list(plan.warnings)
+    for w in warnings:
+        _emit(progress, "warning", message=w)
+    by_scene = {ps.key: ps for ps in plan.scenes}
+    name_of = {j.job_id: job_name(by_scene[j.scene_key].name, j.renderer) for j in plan.jobs}
+    selected = [j for j in plan.jobs if suite.selected(name_of[j.job_id])]
+    if not selected:
+        raise ConfigError("--only", ",".join(suite.only), "no job of the suite matches",
+                          "jobs are named <scene>/<renderer>, e.g. --only 'cornell/*'")
+    # the cost base of a scene runs whenever a selected job of that scene gates its cost
+    needed = {j.job_id for j in selected}
+    for j in selected:
+        if suite.cost_metric in suite.gated_metrics(j.renderer):
+            needed |= {b.job_id for b in plan.jobs if b.scene_key == j.scene_key and b.renderer == suite.cost_base}
+    jobs = [j for j in plan.jobs if j.job_id in needed]
+    scene_keys = [ps.key for ps in plan.scenes if any(j.scene_key == ps.key for j in jobs)]
+
+    ref = cfg.reference
+    rebuilt = []
+    if rebuild_references:
+        from renderers.registry import create_renderer
+
+        mitsuba = create_renderer("mitsuba")
+        try:
+            for key in scene_keys:
+                ps = by_scene[key]
+                t0 = time.perf_counter()
+                frame = render_reference(ps.scene, spp=ref.spp, seed=ref.seed, variant=ref.variant, renderer=mitsuba)
+                write_committed(suite.references, ps.scene, frame, spp=ref.spp, seed=ref.seed)
+                rebuilt.append(ps.name)
+                _emit(progress, "reference", scene=ps.name, rebuilt=True, seconds=time.perf_counter() - t0)
+        finally:
+            mitsuba.close()
+    refs = {key: load_committed(suite.references, by_scene[key].scene, spp=ref.spp, seed=ref.seed)
+            for key in scene_keys}  # every staleness check before anything is rendered
+
+    store = RunStore(Path(out_dir), cfg.name)
+    _fresh_run_dir(store)
+    prov = provenance.collect()
+    run_json = {"config": cfg.to_dict(), "provenance": prov, "warnings": warnings, "gate": True,
+                "scenes": [{"name": by_scene[k].name, "key": k, "hash": by_scene[k].content_hash,
+                            "size": list(by_scene[k].spec.size), "source": by_scene[k].spec.source}
+                           for k in scene_keys],
+                "jobs": [j.job_id for j in jobs], "status": {"state": "running"}}
+    write_json(store.run_json, run_json)
+
+    executor = executor or InProcessExecutor()
+    errors: dict[str, str] = {}
+    records: dict[str, dict] = {}
+    min_ms: dict[str, float] = {}
+    try:
+        for key in scene_keys:
+            ps = by_scene[key]
+            frame, rprov = refs[key]
+            write_reference_dir(store.reference_dir(key), frame, {**rprov, "committed": str(suite.references)},
+                                exposure=ps.scene.exposure)
+            STATE.references[(ps.content_hash, ref.spp, ref.seed, ref.variant)] = (frame, rprov)
+            STATE.scenes[(ps.spec.source, tuple(ps.spec.size))] = ps.scene
+            items = [WorkItem(job=j, out_dir=str(store.out_dir), run_name=cfg.name)
+                     for j in jobs if j.scene_key == key]
+            for item, outcome in executor.map_unordered(execute_job, items):
+                j = item.job
+                name = name_of[j.job_id]
+                if isinstance(outcome, BaseException):
+                    errors[name] = f"{type(outcome).__name__}: {outcome}"
+                    write_json(store.job_dir(j.job_id) / "error.json",
+                               {"job": j.to_dict(), "error": errors[name],
+                                "traceback": "".join(traceback.format_exception(outcome))})
+                    _emit(progress, "job", job=name, error=errors[name])
+                    continue
+                records[j.job_id] = outcome
+                _emit(progress, "job", job=name, error=None)
+            # timing: the job's render above was the warm-up (shader compilation, uploads); the scene's
+            # jobs are timed round-robin so that a change of machine load hits every renderer alike
+            timed = [j for j in jobs if j.scene_key == key and j.job_id in records]
+            for _ in range(suite.timing_repeats):
+                for j in timed:
+                    if name_of[j.job_id] in errors:
+                        continue
+                    try:
+                        ms = _cost_ms(STATE.renderer(j.renderer), ps.scene, j.knobs, suite.cost_clock)
+                    except Exception as exc:  # a renderer that rendered once but not again is a failure
+                        errors[name_of[j.job_id]] = f"timing: {type(exc).__name__}: {exc}"
+                        continue
+                    min_ms[j.job_id] = min(ms, min_ms.get(j.job_id, math.inf))
+            for j in timed:
+                _emit(progress, "timing", job=name_of[j.job_id], ms=min_ms.get(j.job_id))
+    finally:
+        STATE.close()
+        executor.close()
+
+    # cost ratios, measured in this run
+    base_ms = {j.scene_key: min_ms.get(j.job_id) for j in jobs if j.renderer == suite.cost_base}
+    measured: dict[str, dict[str, float]] = {}
+    for j in jobs:
+        if j.job_id not in records:
+            continue
+        row = records[j.job_id]["row"]
+        b = base_ms.get(j.scene_key)
+        mine = min_ms.get(j.job_id)
+        row["time.gate_min_ms"] = mine
+        row[suite.cost_metric] = (mine / b) if (mine is not None and b) else None
+        if j not in selected:
+            continue
+        vals = {}
+        for m in suite.gated_metrics(j.renderer):
+            v = row.get(m)
+            vals[m] = float(v) if isinstance(v, (int, float)) and not isinstance(v, bool) else math.nan
+        measured[name_of[j.job_id]] = vals
+    gated_jobs = [name_of[j.job_id] for j in selected]
+    for name in gated_jobs:  # a job that raised has every gated metric missing
+        if name not in measured:
+            renderer = name.split("/", 1)[1]
+            measured[name] = {m: math.nan for m in suite.gated_metrics(renderer)}
+
+    old_text = suite.baselines.read_text(encoding="utf-8") if suite.baselines.is_file() else ""
+    baselines, meta = bl.read_baselines(suite.baselines)
+    result = GateResult(checks=[], run_dir=store.root, warnings=warnings, job_errors=errors, rebuilt=rebuilt)
+    if update:
+        new = {k: v for k, v in baselines.items() if k not in measured}
+        for name, vals in measured.items():
+            if name in errors:
+                raise ConfigError(str(suite.baselines), name, f"cannot update: the job failed ({errors[name]})",
+                                  "fix the renderer first")
+            new[name] = {m: (v, suite.tolerances[m]) for m, v in vals.items()}
+        meta = {"suite": cfg.name, "scenes": sorted({n.split("/", 1)[0] for n in new}),
+                "renderers": sorted({n.split("/", 1)[1] for n in new})}
+        label = _relative(suite.file)
+        text = bl.render_baselines(new, meta=meta, suite_label=label)
+        result.diff = bl.diff_text(old_text, text, path=_relative(suite.baselines))
+        if text != old_text:
+            bl.write_baselines(suite.baselines, text)
+            result.updated = True
+        baselines = new
+    result.checks = sort_checks(judge_all(measured, baselines, jobs=gated_jobs))
+
+    # job records with their verdicts; the table lists jobs with a failing check first (so does the report)
+    failing = {c.job for c in result.checks if c.failed} | set(errors)
+    for j in jobs:
+        if j.job_id not in records:
+            continue
+        name = name_of[j.job_id]
+        row = records[j.job_id]["row"]
+        row["gate.job"] = name
+        if name in gated_jobs:
+            bad = sorted(c.metric for c in result.checks if c.job == name and c.failed)
+            row["gate.verdict"] = "FAIL" if name in failing else "pass"
+            row["gate.failing_metrics"] = ", ".join(bad)
+        else:
+            row["gate.verdict"] = "cost base only"
+            row["gate.failing_metrics"] = ""
+        records[j.job_id]["gate_checks"] = [c.to_row() for c in result.checks if c.job == name]
+        store.write_job(j.job_id, records[j.job_id])
+    order = sorted(jobs, key=lambda j: (name_of[j.job_id] not in failing, name_of[j.job_id]))
+    df = build_table(store.rows([j.job_id for j in order]))
+    write_table(df, store)
+    result.seconds = time.perf_counter() - t_start
+    summary = {"state": "finished", "passed": result.passed, "seconds": result.seconds,
+               "checks": [c.to_row() for c in result.checks], "job_errors": errors, "warnings": warnings,
+               "baselines": str(suite.baselines), "references": str(suite.references),
+               "updated": result.updated, "rebuilt_references": rebuilt}
+    write_json(store.root / GATE_FILE, summary)
+    run_json["status"] = {"state": "finished", "computed": len(records), "failed": sorted(errors)}
+    write_json(store.run_json, run_json)
+    return result
+
+
+def _relative(p: Path) -> str:
+    try:
+        return str(Path(p).resolve().relative_to(Path.cwd().resolve()))
+    except ValueError:
+        return str(p)

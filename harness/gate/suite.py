@@ -1,0 +1,230 @@
+"""The gate's suite file (``gate/suite.toml``): a batch run config plus a ``[gate]`` table.
+
+Everything outside ``[gate]`` is an ordinary ``lrsm run`` configuration
+(validated by :func:`harness.batch.config.parse_run_config`: scenes, size,
+reference spp/seed, renderers and their knobs), so the gate runs the same
+jobs through the same machinery as a batch.  The ``[gate]`` table adds::
+
+    [gate]
+    baselines = "baselines.toml"   # reviewed baseline file, relative to the suite file
+    references = "references"      # committed references folder, relative to the suite file
+    cost_base = "direct"           # frame costs are gated as ratios to this renderer's, same scene, same run
+    cost_clock = "cpu"             # "cpu": process CPU time of a frame (llvmpipe CI); "frame": pass timings (GPU)
+    timing_repeats = 3             # timed renders per job after one warm-up; the minimum is used
+
+    [gate.metrics]                 # renderer -> gated metric names ("default" for the others)
+    default = ["total.ssim", "total.relmse", "cost.vs_direct"]
+    direct = ["direct.relmse"]
+
+    [gate.tolerances]              # metric -> tolerance written into the baselines by --update
+    "total.ssim" = { better = "higher", abs = 0.01 }
+
+A gate suite runs each renderer at exactly one configuration (no sweeps), so a
+job is named ``<scene>/<renderer>``.  ``--set RENDERER.KNOB=VALUE`` overrides
+a knob (e.g. the deliberately broken ``lrsm.occlusion=false``); the job keeps
+its name and is judged against the unchanged baseline.
+"""
+from __future__ import annotations
+
+import copy
+import fnmatch
+import tomllib
+from dataclasses import dataclass
+from pathlib import Path
+
+from renderers.config import parse_value
+from scenes.errors import ConfigError, suggest
+
+from .verdict import Tolerance
+
+__all__ = ["GateSuite", "load_suite", "parse_suite", "job_name", "COST_PREFIX", "DEFAULT_METRICS_KEY"]
+
+#: Gated metrics with this prefix are computed by the gate (frame-time ratios), not by compare_frames.
+COST_PREFIX = "cost."
+#: Key of ``[gate.metrics]`` used for renderers without their own list.
+DEFAULT_METRICS_KEY = "default"
+_GATE_KEYS = {"baselines", "references", "cost_base", "cost_clock", "timing_repeats", "metrics", "tolerances"}
+#: Clocks a cost ratio can be measured with (see harness.gate.run._cost_ms).
+COST_CLOCKS = ("cpu", "frame")
+#: Upper bound of ``timing_repeats`` (more would only slow CI down).
+MAX_TIMING_REPEATS = 20
+
+
+def job_name(scene: str, renderer: str) -> str:
+    """``"<scene>/<renderer>"``: the key of a job in the gate table and the baseline file."""
+    return f"{scene}/{renderer}"
+
+
+@dataclass(frozen=True)
+class GateSuite:
+    """A validated gate suite.
+
+    Attributes
+    ----------
+    file : Path
+        The suite file.
+    run : harness.batch.config.RunConfig
+        The batch configuration (scenes, sizes, reference, renderers + knobs).
+    baselines, references : Path
+        Absolute paths of the baseline file and the committed references folder.
+    cost_base : str
+        Renderer whose frame time is the cost unit (``cost.vs_<cost_base>``).
+    cost_clock : {"cpu", "frame"}
+        What a frame's cost is measured with (process CPU time, or the renderer's pass timings).
+    timing_repeats : int
+        Timed renders per job (after one untimed warm-up); the minimum is used.
+    metrics : dict
+        Renderer name -> tuple of gated metric names.
+    tolerances : dict
+        Metric name -> :class:`Tolerance` (used when ``--update`` writes the baselines).
+    only : tuple of str
+        Job-name glob patterns this run is restricted to (``--only``); empty = all.
+    """
+
+    file: Path
+    run: object
+    baselines: Path
+    references: Path
+    cost_base: str
+    cost_clock: str
+    timing_repeats: int
+    metrics: dict
+    tolerances: dict
+    only: tuple = ()
+
+    @property
+    def cost_metric(self) -> str:
+        return f"{COST_PREFIX}vs_{self.cost_base}"
+
+    def renderer_names(self) -> list[str]:
+        return [r.name for r in self.run.renderers]
+
+    def gated_metrics(self, renderer: str) -> tuple[str, ...]:
+        m = self.metrics.get(renderer, self.metrics.get(DEFAULT_METRICS_KEY, ()))
+        if renderer == self.cost_base:
+            m = tuple(x for x in m if x != self.cost_metric)  # a ratio to itself is always 1
+        return tuple(m)
+
+    def selected(self, job: str) -> bool:
+        """Whether ``--only`` keeps ``job`` (always true without ``--only``)."""
+        return not self.only or any(fnmatch.fnmatchcase(job, pat) for pat in self.only)
+
+
+def _apply_sets(data: dict, sets: dict[str, str], source: str) -> None:
+    renderers = data.get("renderers")
+    if not isinstance(renderers, dict):
+        return
+    for key, text in sets.items():
+        if "." not in key:
+            raise ConfigError("--set", key, "expected RENDERER.KNOB=VALUE", "e.g. --set lrsm.occlusion=false")
+        rname, knob_name = key.split(".", 1)
+        if rname not in renderers:
+            raise ConfigError("--set", key, f"renderer '{rname}' is not in the suite {source}"
+                              f"{suggest(rname, renderers)}", f"suite renderers: {', '.join(renderers)}")
+        spec = renderers[rname]
+        if not isinstance(spec, dict):
+            raise ConfigError(source, f"renderers.{rname}", "expected a table")
+        spec.setdefault("knobs", {})[knob_name] = parse_value(text)
+
+
+def load_suite(path: Path | str, *, sets: dict[str, str] | None = None, only: list[str] | None = None) -> GateSuite:
+    """Read and validate a suite file.
+
+    Parameters
+    ----------
+    path : Path
+        The suite TOML.
+    sets : dict, keyword-only
+        ``{"lrsm.occlusion": "false"}`` knob overrides (``--set``), validated by the renderer's Config.
+    only : list of str, keyword-only
+        Job-name globs (``--only 'cornell/*'``).
+
+    Raises
+    ------
+    ConfigError
+        Naming the file and key, for any problem.
+    """
+    p = Path(path)
+    if not p.is_file():
+        raise ConfigError(str(p), None, "suite file not found", "e.g. lrsm gate gate/suite.toml")
+    try:
+        data = tomllib.loads(p.read_text(encoding="utf-8"))
+    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
+        raise ConfigError(str(p), None, f"not valid TOML: {exc}") from exc
+    return parse_suite(data, source=str(p), base_dir=p.resolve().parent, sets=sets, only=only)
+
+
+def parse_suite(data: dict, *, source: str, base_dir: Path, sets: dict[str, str] | None = None,
+                only: list[str] | None = None) -> GateSuite:
+    """Validate an already-parsed suite mapping (see :func:`load_suite`)."""
+    from harness.batch.config import parse_run_config
+
+    data = copy.deepcopy(data)
+    gate = data.pop("gate", None)
+    if not isinstance(gate, dict):
+        raise ConfigError(source, "gate", "missing [gate] table", "add [gate] with baselines, references, ...")
+    for k in gate:
+        if k not in _GATE_KEYS:
+            raise ConfigError(source, f"gate.{k}", f"unknown key '{k}'{suggest(k, _GATE_KEYS)}",
+                              f"allowed: {', '.join(sorted(_GATE_KEYS))}")
+    _apply_sets(data, sets or {}, source)
+    run = parse_run_config(data, source=source, base_dir=base_dir)
+    for r in run.renderers:
+        if len(r.configs) != 1:
+            raise ConfigError(source, f"renderers.{r.name}", "a gate suite runs one configuration per renderer",
+                              "remove the sweep (use `lrsm run` for sweeps)")
+    names = [r.name for r in run.renderers]
+
+    def path_key(key: str, default: str) -> Path:
+        v = gate.get(key, default)
+        if not isinstance(v, str) or not v:
+            raise ConfigError(source, f"gate.{key}", f"expected a path string, got {v!r}")
+        q = Path(v)
+        return (q if q.is_absolute() else base_dir / q).resolve()
+
+    cost_base = gate.get("cost_base", "direct")
+    if cost_base not in names:
+        raise ConfigError(source, "gate.cost_base", f"renderer '{cost_base}' is not in the suite",
+                          f"add [renderers.{cost_base}] or choose one of {', '.join(names)}")
+    clock = gate.get("cost_clock", "cpu")
+    if clock not in COST_CLOCKS:
+        raise ConfigError(source, "gate.cost_clock", f"expected one of {', '.join(COST_CLOCKS)}, got {clock!r}")
+    reps = gate.get("timing_repeats", 3)
+    if isinstance(reps, bool) or not isinstance(reps, int) or not 1 <= reps <= MAX_TIMING_REPEATS:
+        raise ConfigError(source, "gate.timing_repeats", f"expected an integer 1..{MAX_TIMING_REPEATS}, got {reps!r}")
+
+    metrics_t = gate.get("metrics", {})
+    if not isinstance(metrics_t, dict) or not metrics_t:
+        raise ConfigError(source, "gate.metrics", "expected a table renderer -> [metric names]",
+                          f'e.g. default = ["total.ssim", "total.relmse"]')
+    metrics = {}
+    for rname, lst in metrics_t.items():
+        if rname != DEFAULT_METRICS_KEY and rname not in names:
+            raise ConfigError(source, f"gate.metrics.{rname}", f"renderer '{rname}' is not in the suite"
+                              f"{suggest(rname, names)}", f"use '{DEFAULT_METRICS_KEY}' or one of {', '.join(names)}")
+        if not isinstance(lst, list) or not lst or not all(isinstance(m, str) and m for m in lst):
+            raise ConfigError(source, f"gate.metrics.{rname}", f"expected a non-empty list of metric names, got {lst!r}")
+        metrics[rname] = tuple(lst)
+    for rname in names:
+        if rname not in metrics and DEFAULT_METRICS_KEY not in metrics:
+            raise ConfigError(source, "gate.metrics", f"no metric list for renderer '{rname}'",
+                              f"add {rname} = [...] or default = [...]")
+
+    tol_t = gate.get("tolerances", {})
+    if not isinstance(tol_t, dict):
+        raise ConfigError(source, "gate.tolerances", "expected a table metric -> {better, abs, rel}")
+    tolerances = {m: Tolerance.from_mapping(v, source=source, key=f'gate.tolerances."{m}"') for m, v in tol_t.items()}
+    cost_metric = f"{COST_PREFIX}vs_{cost_base}"
+    for rname, lst in metrics.items():
+        for m in lst:
+            if m not in tolerances:
+                raise ConfigError(source, f"gate.metrics.{rname}", f"metric '{m}' has no tolerance",
+                                  f'add "{m}" = {{ better = "lower", rel = 0.1 }} to [gate.tolerances]')
+            if m.startswith(COST_PREFIX) and m != cost_metric:
+                raise ConfigError(source, f"gate.metrics.{rname}", f"unknown cost metric '{m}'",
+                                  f"the cost metric of this suite is '{cost_metric}' (gate.cost_base)")
+    only_t = tuple(only or ())
+    return GateSuite(file=Path(source).resolve(), run=run, baselines=path_key("baselines", "baselines.toml"),
+                     references=path_key("references", "references"), cost_base=cost_base, cost_clock=clock,
+                     timing_repeats=reps,
+                     metrics=metrics, tolerances=tolerances, only=only_t)
