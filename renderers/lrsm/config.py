@@ -31,6 +31,10 @@ class LRSMConfig(GLConfig):
 
     rsm_size: int = knob(512, lo=16, hi=4096, doc="layered RSM resolution, texels per side (power of two "
                                                    "keeps mip levels exact box averages)")
+    rsm_widen: float = knob(0.0, lo=0.0, hi=80.0,
+                            doc="spot lights: widen the RSM frustum beyond the cutoff by this many degrees "
+                                "(half-angle, capped at 85) so occluders outside the lit cone still carry depth "
+                                "moments; 0 = the core's shadow-map frustum")
     layers: int = knob(5, lo=1, hi=MAX_LAYERS, doc="number of depth layers K (paper: 5 for the Cornell box)")
     split: str = knob("quantile", choices=SPLIT_MODES,
                       doc="layer boundaries: quantiles of the light-depth histogram, 1-D k-means on it, or even")

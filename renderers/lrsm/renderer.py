@@ -11,6 +11,7 @@ Per frame (nothing is precomputed per scene or light position, so a moved light 
 """
 from __future__ import annotations
 
+import dataclasses
 import time
 from typing import ClassVar
 
@@ -19,12 +20,25 @@ import numpy as np
 from renderers.gl.base import FrameInputs, GLRenderer
 from renderers.gl.lights import light_view
 from renderers.gl.passes.targets import read_rgb
+from scenes.model import SpotLight
 
 from .config import LRSMConfig
 from .layers import compute_split
 from .passes import BlurPass, GatherPass, GatherSettings, HistogramPass, LayeredRSMPass
 
-__all__ = ["LRSMRenderer"]
+__all__ = ["LRSMRenderer", "MAX_RSM_HALF_ANGLE_DEG"]
+
+#: Widest RSM half-angle for a spot light (deg): tan(85 deg) = 11.4 already spreads a 512^2 map thin.
+MAX_RSM_HALF_ANGLE_DEG = 85.0
+
+
+def _rsm_light_scene(scene, widen_deg: float):
+    """The scene whose light camera the RSM uses: the spot's cutoff widened by ``widen_deg`` (frustum only;
+    the light's emission is set from the real light)."""
+    if widen_deg <= 0 or not isinstance(scene.light, SpotLight):
+        return scene
+    cutoff = min(scene.light.cutoff_angle + widen_deg, MAX_RSM_HALF_ANGLE_DEG)
+    return scene.with_light(dataclasses.replace(scene.light, cutoff_angle=max(cutoff, scene.light.cutoff_angle)))
 
 
 class LRSMRenderer(GLRenderer):
@@ -61,7 +75,7 @@ class LRSMRenderer(GLRenderer):
         scene, timer = inputs.scene, inputs.timer
         lo, hi = scene.bounds()
         diagonal = float(np.linalg.norm(hi - lo))
-        lv = light_view(scene, size=cfg.rsm_size)
+        lv = light_view(_rsm_light_scene(scene, cfg.rsm_widen), size=cfg.rsm_size)
         with timer("lrsm.layers"):
             counts, edges = self.histogram_pass.run(inputs.resources, lv, bins=cfg.histogram_bins)
             split = compute_split(cfg.split, counts, edges, cfg.layers)
