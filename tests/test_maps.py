@@ -95,8 +95,13 @@ def test_leak_map_finds_light_where_reference_is_black(dtype, channels):
     # the 3x3 blur makes the patch's 1-pixel rim "lit": dark = the 14x14 interior, 7 of its 14 columns leak
     assert m.summary["dark_fraction"] == pytest.approx(14 * 14 / (H * W))
     assert m.summary["leak_fraction"] == pytest.approx(0.5)
-    assert m.summary["leak_mean"] == pytest.approx(0.1, rel=1e-5)      # 0.2 on half the dark pixels
-    assert m.summary["leak_mean_relative"] == pytest.approx(0.1 / float(MP.luminance(ref).mean()), rel=1e-5)
+    assert m.summary["leak_mean"] == pytest.approx(0.2, rel=1e-5)           # brightness of the leak
+    assert m.summary["leak_mean_dark"] == pytest.approx(0.1, rel=1e-5)      # 0.2 on half the dark pixels
+    y = MP.luminance(ref)
+    lit = np.ones((H, W), bool)
+    lit[21:35, 21:35] = False
+    assert m.summary["leak_mean_relative"] == pytest.approx(0.2 / float(y[lit].mean()), rel=1e-5)
+    assert m.values[25, 24] == pytest.approx(0.2, rel=1e-5) and m.values[25, 32] == 0.0
     assert m.rgb[25, 24].max() > 100                 # leaking: bright colour
     assert m.rgb[25, 32].tolist() == [48, 48, 48]    # dark and not leaking: grey
     assert m.rgb[5, 5].tolist() == [0, 0, 0]         # lit in the reference: black

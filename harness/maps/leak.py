@@ -58,12 +58,16 @@ def leak_map(reference_indirect: np.ndarray, test_indirect: np.ndarray, *,
     Returns
     -------
     MapResult
-        ``values``: leaked luminance ``max(Y_test - Y_ref, 0)`` on dark pixels, 0
-        elsewhere (radiance units).  ``summary``: ``leak_fraction`` (leaking
+        ``values``: leaked luminance ``max(Y_test - Y_ref, 0)`` on leaking
+        pixels, 0 elsewhere (radiance units).  ``summary``: ``leak_fraction`` (leaking
         / dark pixels, in [0, 1], lower is better, NaN when the reference has
-        no dark pixel), ``leak_mean`` (mean leaked luminance over the dark
-        pixels, radiance units, lower is better), ``leak_mean_relative``
-        (``leak_mean`` / mean reference indirect luminance), ``dark_fraction``
+        no dark pixel), ``leak_mean`` (mean leaked luminance over the *leaking*
+        pixels: how bright the leak is, radiance units, lower is better, 0
+        when nothing leaks), ``leak_mean_dark`` (mean leaked luminance over
+        all dark pixels = ``leak_fraction * leak_mean``), ``leak_mean_relative``
+        (``leak_mean`` / the reference's mean indirect luminance over its
+        non-dark pixels: the leak's brightness relative to the real indirect
+        light, NaN when the reference has no lit pixel), ``dark_fraction``
         (dark / all pixels) and the thresholds in radiance units.
     """
     if not 0.0 < dark_relative < lit_relative:
@@ -86,10 +90,13 @@ def leak_map(reference_indirect: np.ndarray, test_indirect: np.ndarray, *,
     lit_t = lit_relative * scale
     dark = yr_s < dark_t
     leaking = dark & (yt > lit_t)
-    leaked = np.where(dark, np.maximum(yt - yr, 0.0), 0.0)
+    leaked = np.where(leaking, np.maximum(yt - yr, 0.0), 0.0)
     n_dark = int(dark.sum())
     leak_fraction = float(leaking.sum() / n_dark) if n_dark else float("nan")
-    leak_mean = float(leaked[dark].mean()) if n_dark else float("nan")
+    n_leak = int(leaking.sum())
+    leak_mean = float(leaked[leaking].mean()) if n_leak else 0.0
+    leak_mean_dark = float(leaked[dark].mean()) if n_dark else float("nan")
+    lit_mean = float(yr[~dark].mean()) if n_dark < yr.size else float("nan")
     vmax = float(leaked.max()) if leaking.any() else lit_t
     vmax = max(vmax, lit_t, _MIN_MEAN)
     # Leaking pixels use the upper part of magma (from _LEAK_CMAP_START) so even a weak
@@ -101,7 +108,8 @@ def leak_map(reference_indirect: np.ndarray, test_indirect: np.ndarray, *,
     summary = {
         "leak_fraction": leak_fraction,
         "leak_mean": leak_mean,
-        "leak_mean_relative": leak_mean / mean_ref if mean_ref > 0 and n_dark else float("nan"),
+        "leak_mean_dark": leak_mean_dark,
+        "leak_mean_relative": leak_mean / lit_mean if lit_mean > 0 else float("nan"),
         "dark_fraction": n_dark / yr.size,
         "dark_threshold": dark_t,
         "lit_threshold": lit_t,
