@@ -20,6 +20,7 @@ The root is ``cache_dir`` when given, else ``$LRSM_CACHE/references``, else
 """
 from __future__ import annotations
 
+import dataclasses
 import datetime as _dt
 import hashlib
 import json
@@ -99,8 +100,8 @@ def reference_key(scene: Scene, *, spp: int, seed: int, variant: str) -> tuple[s
     inputs = {
         "format": CACHE_FORMAT,
         "scene": scene.content_hash(include_camera=True),
-        "camera": scene.content_dict(include_camera=True)["camera"],
-        "light": scene.content_dict(include_camera=False)["light"],
+        "camera": dataclasses.asdict(scene.camera),  # as in Scene.content_dict
+        "light": dataclasses.asdict(scene.light),
         "spp": int(spp),
         "seed": int(seed),
         "variant": variant,

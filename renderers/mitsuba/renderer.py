@@ -27,6 +27,7 @@ from __future__ import annotations
 
 import math
 import time
+import weakref
 from collections import OrderedDict
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -96,6 +97,19 @@ def integrator_kind(scene: Scene) -> str:
     return "volpath" if any(m.alpha_mask is not None for m in scene.materials) else "path"
 
 
+# Scene objects are immutable (frozen dataclasses, read-only arrays), so a content hash can be kept per
+# object; hashing Sponza's meshes and textures takes ~0.5-1 s, more than a low-spp render.
+_content_hashes: "weakref.WeakKeyDictionary[Scene, str]" = weakref.WeakKeyDictionary()
+
+
+def _content_hash(scene: Scene) -> str:
+    """``scene.content_hash(include_camera=False)``, computed once per scene object."""
+    h = _content_hashes.get(scene)
+    if h is None:
+        h = _content_hashes[scene] = scene.content_hash(include_camera=False)
+    return h
+
+
 class MitsubaRenderer(Renderer):
     """One-bounce Mitsuba 3 reference (registry name ``mitsuba``).
 
@@ -133,7 +147,7 @@ class MitsubaRenderer(Renderer):
     # -- internals -------------------------------------------------------------------------------
 
     def _mi_scene(self, mi, variant: str, scene: Scene):
-        key = (variant, scene.content_hash(include_camera=False))
+        key = (variant, _content_hash(scene))
         if key in self._scenes:
             self._scenes.move_to_end(key)
             return self._scenes[key], 0.0
