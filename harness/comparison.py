@@ -51,6 +51,7 @@ __all__ = [
     "METRIC_NAMES",
     "DISPLAY_PERCENTILE",
     "DISPLAY_TARGET",
+    "MIN_IMAGE_PX",
 ]
 
 #: Metrics computed per component (keys ``<component>.<name>``), in report order.
@@ -63,6 +64,10 @@ DISPLAY_PERCENTILE = 99.0
 #: Linear display value (before the sRGB curve) the :data:`DISPLAY_PERCENTILE` pixel maps to;
 #: 0.8 (sRGB 0.91) keeps headroom below white.
 DISPLAY_TARGET = 0.8
+
+
+#: Smallest image side compared (pixels): the stripe detector needs 8, SSIM's window 7.
+MIN_IMAGE_PX = 8
 
 
 class ComparisonError(LrsmError, ValueError):
@@ -98,9 +103,12 @@ class ComparisonResult:
     metrics : dict
         ``"<component>.<metric>"`` -> float for metric in :data:`METRIC_NAMES`
         (``flip`` is NaN when FLIP was skipped), ``"noise.<component>.<metric>"``
-        (NaN without reference halves), ``"<component>.stripe_score"``,
-        ``"<component>.bias_rel"``, and ``"indirect.leak_fraction"``,
-        ``"indirect.leak_mean"`` when ``indirect`` is compared.
+        (NaN without reference halves), ``"<component>.stripe_score"`` (fraction
+        of the high-passed error energy in spectral peaks, 0..1),
+        ``"<component>.bias_rel"`` (sum of the luminance error / sum of the
+        reference's), and when ``indirect`` is compared ``"indirect.leak_fraction"``
+        (share of the reference's dark pixels the technique lights) and
+        ``"indirect.leak_mean"`` (mean leaked luminance of those pixels, radiance units).
     maps : dict
         ``"<component>.signed_error"``, ``".ssim"``, ``".flip"`` (if FLIP ran),
         ``".de2000"``, ``".stripes"``, and ``"indirect.leak"`` -> :class:`MapInfo`.
@@ -273,7 +281,7 @@ def compare_frames(reference: Frame, test: Frame, *, exposure: float, maps_dir: 
         where = (f"comparing '{comp}' of test (renderer '{test.renderer or '?'}') with reference "
                  f"(renderer '{reference.renderer or '?'}')")
         try:
-            ref, tst = _metrics.validate_pair(raw_r, raw_t, kind="linear", channels=(3,), min_size=8)
+            ref, tst = _metrics.validate_pair(raw_r, raw_t, kind="linear", channels=(3,), min_size=MIN_IMAGE_PX)
         except ValueError as exc:
             raise ComparisonError(f"{where}: {exc}") from exc
         params["clamped_negative"][comp] = {"reference": int((raw_r < 0).sum()), "test": int((raw_t < 0).sum())}
@@ -289,7 +297,7 @@ def compare_frames(reference: Frame, test: Frame, *, exposure: float, maps_dir: 
             try:
                 a, b = halves
                 nr, nt = _metrics.noise_floor_pair(np.asarray(a), np.asarray(b), weights=weights)
-                nr, nt = _metrics.validate_pair(nr, nt, kind="linear", channels=(3,), min_size=8)
+                nr, nt = _metrics.validate_pair(nr, nt, kind="linear", channels=(3,), min_size=MIN_IMAGE_PX)
                 if nr.shape != ref.shape:
                     raise ValueError(f"halves are {nr.shape[:2]}, the reference image is {ref.shape[:2]}")
             except (ValueError, TypeError) as exc:

@@ -1,8 +1,8 @@
 """Artifact maps: each returns a :class:`MapResult` (values, colour picture, summary, how to read it)."""
 from .colormaps import LUMINANCE_WEIGHTS, MapResult, apply_colormap, luminance
 from .leak import LEAK_DARK_RELATIVE, LEAK_LIT_RELATIVE, LEAK_REFERENCE_BLUR_PX, leak_map
-from .metric_maps import DE2000_DISPLAY_MAX, de2000_map, flip_map, ssim_map
-from .signed_error import SIGNED_ERROR_CMAP, SIGNED_ERROR_PERCENTILE, signed_error_map
+from .metric_maps import DE2000_DISPLAY_MAX, DE2000_JND, SSIM_POOR, de2000_map, flip_map, ssim_map
+from .signed_error import SIGNED_ERROR_CMAP, SIGNED_ERROR_DEADBAND, SIGNED_ERROR_PERCENTILE, signed_error_map
 from .stripes import (
     STRIPE_FLANK_BINS,
     STRIPE_MAX_PERIOD_PX,
@@ -25,6 +25,9 @@ __all__ = [
     "SIGNED_ERROR_PERCENTILE",
     "SIGNED_ERROR_CMAP",
     "DE2000_DISPLAY_MAX",
+    "DE2000_JND",
+    "SSIM_POOR",
+    "SIGNED_ERROR_DEADBAND",
     "LEAK_DARK_RELATIVE",
     "LEAK_LIT_RELATIVE",
     "LEAK_REFERENCE_BLUR_PX",

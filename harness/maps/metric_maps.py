@@ -5,11 +5,19 @@ import numpy as np
 
 from .colormaps import MapResult, apply_colormap
 
-__all__ = ["ssim_map", "flip_map", "de2000_map", "DE2000_DISPLAY_MAX"]
+__all__ = ["ssim_map", "flip_map", "de2000_map", "DE2000_DISPLAY_MAX", "DE2000_JND", "SSIM_POOR"]
 
 #: ΔE00 drawn at the top of the colour bar: 1 is about one just noticeable
 #: difference, 10 a large, obvious one (Sharma et al. 2005); higher is clipped.
 DE2000_DISPLAY_MAX = 10.0
+
+#: ΔE00 of about one just noticeable difference (Sharma et al. 2005): the
+#: ``frac_above_jnd`` summary counts pixels above it.
+DE2000_JND = 1.0
+
+#: SSIM below which a pixel's structure is counted as poorly reproduced
+#: (``frac_below_0.5`` summary): midway between unrelated (0) and equal (1).
+SSIM_POOR = 0.5
 
 
 def ssim_map(values: np.ndarray) -> MapResult:
@@ -19,7 +27,7 @@ def ssim_map(values: np.ndarray) -> MapResult:
         values=v,
         rgb=apply_colormap(v, cmap="viridis", vmin=0.0, vmax=1.0),
         summary={"mean": float(v.mean()), "p05": float(np.percentile(v, 5.0)),
-                 "frac_below_0.5": float((v < 0.5).mean())},
+                 f"frac_below_{SSIM_POOR:g}": float((v < SSIM_POOR).mean())},
         description="yellow: structure matches the reference (SSIM 1); dark blue/purple: structure "
                     "lost or invented (SSIM <= 0); 7x7 window on the tone-mapped image",
         legend={"cmap": "viridis", "vmin": 0.0, "vmax": 1.0, "label": "SSIM"},
@@ -47,7 +55,7 @@ def de2000_map(values: np.ndarray, *, vmax: float = DE2000_DISPLAY_MAX) -> MapRe
         values=v,
         rgb=apply_colormap(v, cmap="inferno", vmin=0.0, vmax=float(vmax)),
         summary={"mean": float(v.mean()), "p95": float(np.percentile(v, 95.0)),
-                 "frac_above_jnd": float((v > 1.0).mean())},
+                 "frac_above_jnd": float((v > DE2000_JND).mean())},
         description=f"black: same colour (ΔE00 0); bright: colour differs, yellow = ΔE00 >= "
                     f"{vmax:g} (1 is about one just noticeable difference)",
         legend={"cmap": "inferno", "vmin": 0.0, "vmax": float(vmax), "label": "CIEDE2000 ΔE00"},

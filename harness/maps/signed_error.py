@@ -5,7 +5,7 @@ import numpy as np
 
 from .colormaps import MapResult, apply_colormap, luminance
 
-__all__ = ["signed_error_map", "SIGNED_ERROR_PERCENTILE", "SIGNED_ERROR_CMAP"]
+__all__ = ["signed_error_map", "SIGNED_ERROR_PERCENTILE", "SIGNED_ERROR_CMAP", "SIGNED_ERROR_DEADBAND"]
 
 #: The symmetric colour range is ±(this percentile of |error|), so a few
 #: outliers (fireflies of the reference) do not wash out the rest.
@@ -13,6 +13,10 @@ SIGNED_ERROR_PERCENTILE = 99.0
 
 #: Diverging colormap: blue = test too dark, white = 0, red = test too bright.
 SIGNED_ERROR_CMAP = "RdBu_r"
+
+#: Errors within this fraction of the colour range count as "equal" in the
+#: ``frac_brighter`` / ``frac_darker`` summary (they are drawn near-white, too).
+SIGNED_ERROR_DEADBAND = 0.01
 
 #: Range used when the error is zero everywhere (the colour bar needs vmax > vmin).
 _EMPTY_RANGE = 1e-6
@@ -42,7 +46,8 @@ def signed_error_map(reference: np.ndarray, test: np.ndarray, *, exposure: float
         ``bias`` (mean signed error), ``bias_rel`` (sum of the error / sum of
         the reference luminance: relative energy too much (+) or too little
         (−)), ``mean_abs``, ``frac_brighter`` (fraction of pixels where the
-        test is brighter than the reference by more than 1 % of the range) and
+        test is brighter than the reference by more than
+        ``SIGNED_ERROR_DEADBAND`` of the range; ``frac_darker`` likewise) and
         the legend range ``vmax``.  ``legend``: ``vmin = -vmax``, ``vmax``.
     """
     yr = luminance(reference) * float(exposure)
@@ -59,8 +64,8 @@ def signed_error_map(reference: np.ndarray, test: np.ndarray, *, exposure: float
         "bias": float(err.mean()),
         "bias_rel": float(err.sum() / total_ref) if total_ref > 0 else float("nan"),
         "mean_abs": float(absmax.mean()),
-        "frac_brighter": float((err > 0.01 * vmax).mean()),
-        "frac_darker": float((err < -0.01 * vmax).mean()),
+        "frac_brighter": float((err > SIGNED_ERROR_DEADBAND * vmax).mean()),
+        "frac_darker": float((err < -SIGNED_ERROR_DEADBAND * vmax).mean()),
         "vmax": vmax,
     }
     return MapResult(

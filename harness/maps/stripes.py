@@ -62,6 +62,13 @@ STRIPE_FLANK_BINS = 4
 #: median (relative scatter 1/sqrt(L) ~ 0.18); 4x leaves a wide margin.
 STRIPE_PEAK_FACTOR = 4.0
 
+#: Smallest Gaussian radius (pixels) of the local-energy map, so one-pixel
+#: periods still give a smooth picture.
+_MAP_MIN_SIGMA_PX = 2.0
+
+#: Colour range used when no stripes were found (the colour bar needs vmax > 0).
+_EMPTY_RANGE = 1e-6
+
 #: Lowest band bin index: bin 1 holds the Hann window's leakage of the line mean.
 _MIN_BIN = 2
 
@@ -166,8 +173,9 @@ def stripe_map(reference: np.ndarray, test: np.ndarray) -> MapResult:
     best = rows if rows["score"] >= cols["score"] else cols
     from scipy.ndimage import gaussian_filter
 
-    sigma = best["period"] if math.isfinite(best["period"]) else STRIPE_MAX_PERIOD_PX / 4
-    local = np.sqrt(gaussian_filter(periodic ** 2, sigma=max(sigma, 2.0), mode="nearest"))
+    # smooth the squared periodic error over about one period: its local energy
+    sigma = best["period"] if math.isfinite(best["period"]) else _MAP_MIN_SIGMA_PX
+    local = np.sqrt(gaussian_filter(periodic ** 2, sigma=max(sigma, _MAP_MIN_SIGMA_PX), mode="nearest"))
     vmax = float(local.max())
     score = max(rows["score"], cols["score"])
     summary = {
@@ -180,11 +188,11 @@ def stripe_map(reference: np.ndarray, test: np.ndarray) -> MapResult:
     }
     return MapResult(
         values=local,
-        rgb=apply_colormap(local, cmap="magma", vmin=0.0, vmax=max(vmax, 1e-6)),
+        rgb=apply_colormap(local, cmap="magma", vmin=0.0, vmax=max(vmax, _EMPTY_RANGE)),
         summary=summary,
         description=(f"bright: where the periodic (striped) part of the error lives, yellow = local "
                      f"RMS amplitude {vmax:.3g} (display units); all black: no stripes found "
                      f"(stripe score {score:.2f}: fraction of high-passed error energy in spectral peaks)"),
-        legend={"cmap": "magma", "vmin": 0.0, "vmax": max(vmax, 1e-6),
+        legend={"cmap": "magma", "vmin": 0.0, "vmax": max(vmax, _EMPTY_RANGE),
                 "label": "local RMS of the periodic error (display units)"},
     )
