@@ -46,6 +46,8 @@ MAPS = {
                    {"cmap": "viridis", "vmin": 0.0, "vmax": 1.0, "label": "SSIM"}),
     "indirect.leak": ("bright: indirect light where the reference is dark (leak)",
                       {"cmap": "magma", "vmin": 0.0, "vmax": 1.0, "label": "leaked fraction"}),
+    # a record without a legend (lrsm run before it stored them): the report falls back by map kind
+    "total.stripes": ("bright: where the periodic part of the error lives", None),
 }
 
 
@@ -121,8 +123,10 @@ def make_run(root: Path, *, with_tables: bool = True) -> Path:
             for name, (desc, legend) in MAPS.items():
                 vals = rng.random((H, W))
                 write_png(folder / "maps" / f"{name}.png", (np.stack([vals] * 3, -1) * 255).astype(np.uint8))
-                maps[name] = {"path": f"maps/{name}.png", "description": desc, "legend": legend,
-                              "summary": {"mean": float(vals.mean())}}
+                maps[name] = {"path": f"maps/{name}.png", "description": desc,
+                              "summary": {"mean": float(vals.mean()), "vmax": 0.375}}
+                if legend:
+                    maps[name]["legend"] = legend
         write_json(folder / "job.json", {"row": row, "maps": maps, "config": cfg})
     import shutil
 
@@ -306,6 +310,11 @@ def test_job_page_content(report):
                    "red: technique brighter", "linear-gradient(to right, rgb(", "radiance difference",
                    "Own exposure", "indirect-ref.png", "indirect-tech.png", "class=\"tbar\"", "cones"):
         assert needle in text, needle
+    # maps in display order (total first, signed error first), the legend-less one with a fallback bar
+    names = re.findall(r'<figcaption><b>([a-z_.]+)</b>', text)
+    assert names == ["total.signed_error", "total.ssim", "total.stripes", "indirect.leak"]
+    assert '<span class="hi">0.375</span> <span class="unit">stripe amplitude' in text
+    assert "no colour legend recorded" not in text
     widths = [float(w) for w in re.findall(r'class="tbar" style="width: ([0-9.]+)%"', text)]
     assert sorted(widths) == pytest.approx([100 * 0.1 / 0.7, 100 * 0.2 / 0.7, 100.0], abs=0.1)
 

@@ -79,6 +79,8 @@ class MapView:
     legend : dict
         ``cmap`` (matplotlib name), ``vmin``, ``vmax``, ``label`` (see :class:`harness.maps.MapResult`);
         empty when the record has none.
+    values : dict
+        The summary numbers (str -> float) when the record gives them as a dict.
     """
 
     name: str
@@ -86,6 +88,7 @@ class MapView:
     description: str
     summary: str
     legend: dict = field(default_factory=dict)
+    values: dict = field(default_factory=dict)
 
 
 @dataclass
@@ -218,19 +221,32 @@ def _load_maps(run_dir: Path, folder: Path, record: dict, notes: list) -> list[M
         if src is None and path is None:
             notes.append(f"map {name}: image {raw} is missing")
         summ = info.get("summary", "")
+        values = {str(k): v for k, v in summ.items() if is_number(v)} if isinstance(summ, dict) else {}
         if isinstance(summ, dict):
             summ = ", ".join(f"{k} {_fmt_num(v)}" for k, v in summ.items())
         legend = info.get("legend") if isinstance(info.get("legend"), dict) else {}
-        out.append(MapView(str(name), src, str(info.get("description", "") or ""), str(summ or ""), legend))
+        out.append(MapView(str(name), src, str(info.get("description", "") or ""), str(summ or ""), legend, values))
         seen.add(str(name))
     maps_dir = folder / "maps"
     if maps_dir.is_dir():
         for p in sorted(maps_dir.glob("*.png")):
             if p.stem not in seen:
                 out.append(MapView(p.stem, _rel(run_dir, p), "", ""))
+    out.sort(key=_map_order)
     if not out:
         notes.append("no artifact maps were written for this job")
     return out
+
+
+#: Display order of maps: component, then kind (unknown kinds last, by name).
+_MAP_COMPONENTS = ("total", "indirect", "direct")
+_MAP_KINDS = ("signed_error", "ssim", "flip", "de2000", "stripes", "leak")
+
+
+def _map_order(m: MapView):
+    comp, _, kind = m.name.partition(".")
+    return (_MAP_COMPONENTS.index(comp) if comp in _MAP_COMPONENTS else len(_MAP_COMPONENTS),
+            _MAP_KINDS.index(kind) if kind in _MAP_KINDS else len(_MAP_KINDS), m.name)
 
 
 def _fmt_num(v) -> str:

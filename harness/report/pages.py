@@ -33,7 +33,7 @@ __all__ = [
     "INDIRECT_PERCENTILE",
     "INDIRECT_DISPLAY_LEVEL",
     "LEGEND_STOPS",
-    "FALLBACK_CMAPS",
+    "FALLBACK_LEGENDS",
     "PREFERRED_COLUMNS",
 ]
 
@@ -48,10 +48,17 @@ INDIRECT_PERCENTILE = 99.0
 INDIRECT_DISPLAY_LEVEL = 0.9
 #: Colour stops sampled from a map's colormap to draw its legend bar (CSS gradient).
 LEGEND_STOPS = 11
-#: Colormap of each kind of artifact map (name suffix), for records that carry no ``legend``: the
-#: choices of harness/maps/*.py (the value range is then only in the map's description).
-FALLBACK_CMAPS = {"signed_error": "RdBu_r", "ssim": "viridis", "flip": "magma", "de2000": "inferno",
-                  "leak": "magma", "stripes": "magma"}
+#: Legend of each kind of artifact map (name suffix) for records that carry no ``legend``: the
+#: colormaps and fixed ranges of harness/maps/*.py; ``"vmax"`` means the range end is the map's own
+#: ``vmax`` summary number (``"-vmax"``: its negative).  ΔE00's fixed end is harness.maps.DE2000_DISPLAY_MAX.
+FALLBACK_LEGENDS = {
+    "signed_error": ("RdBu_r", "-vmax", "vmax", "radiance difference (luminance × exposure)"),
+    "ssim": ("viridis", 0.0, 1.0, "SSIM"),
+    "flip": ("magma", 0.0, 1.0, "FLIP error"),
+    "de2000": ("inferno", 0.0, "de2000_max", "CIEDE2000 ΔE00"),
+    "leak": ("magma", 0.0, "vmax", "leaked radiance"),
+    "stripes": ("magma", 0.0, "vmax", "stripe amplitude (display units)"),
+}
 #: Metric / timing columns of the overview, in this order when present; any other
 #: ``total.*`` / ``indirect.*`` / ``direct.*`` column follows.
 PREFERRED_COLUMNS = (
@@ -188,17 +195,37 @@ def _overview(model: RunModel) -> tuple[list[dict], list[OverviewRow]]:
 
 # -- job pages -----------------------------------------------------------------------------------
 
-def _legend(legend: dict, name: str = "") -> dict | None:
+def _fallback_legend(name: str, values: dict) -> dict | None:
+    spec = FALLBACK_LEGENDS.get(name.rsplit(".", 1)[-1])
+    if spec is None:
+        return None
+    cmap, lo, hi, label = spec
+
+    def end(v):
+        if v == "vmax":
+            return values.get("vmax", "high")
+        if v == "-vmax":
+            return -values["vmax"] if is_number(values.get("vmax")) else "low"
+        if v == "de2000_max":
+            try:
+                from harness.maps import DE2000_DISPLAY_MAX
+            except ImportError:
+                return "high"
+            return float(DE2000_DISPLAY_MAX)
+        return v
+
+    return {"cmap": cmap, "vmin": end(lo), "vmax": end(hi), "label": label}
+
+
+def _legend(legend: dict, name: str = "", values: dict | None = None) -> dict | None:
     """A CSS gradient + end labels for a map's legend (None when the colormap is unknown).
 
-    Without a recorded legend the colormap comes from :data:`FALLBACK_CMAPS` by the map's name
-    suffix and the end labels say "low"/"high" (the range is in the description).
+    Without a recorded legend, :data:`FALLBACK_LEGENDS` gives it by the map's name suffix.
     """
     if not legend or "cmap" not in legend:
-        cmap = FALLBACK_CMAPS.get(name.rsplit(".", 1)[-1])
-        if cmap is None:
+        legend = _fallback_legend(name, values or {})
+        if legend is None:
             return None
-        legend = {"cmap": cmap, "vmin": "low", "vmax": "high", "label": "(range: see the description)"}
     import matplotlib
 
     try:
@@ -284,7 +311,7 @@ def _job_context(model: RunModel, job: JobView, img_dir: Path, cache: dict) -> d
     if ind["note"]:
         notes.append(ind["note"])
     maps = [{"name": m.name, "src": src(m.src), "description": m.description or "no description recorded",
-             "summary": m.summary, "legend": _legend(m.legend, m.name)} for m in job.maps]
+             "summary": m.summary, "legend": _legend(m.legend, m.name, m.values)} for m in job.maps]
     row_items = [(k, _fmt(v)) for k, v in job.row.items() if not k.startswith("cfg.")]
     return {
         "job": job,
