@@ -1,0 +1,60 @@
+"""Knobs of voxel cone tracing (Crassin et al. 2011) on a dense mip-mapped 3D texture."""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from renderers.config import knob
+from renderers.gl.base import GLConfig
+from renderers.gl.cones import ARRANGEMENTS, CONE_COUNTS
+
+from .passes.mipmap import MIPMAP_MODES
+
+__all__ = ["VCTConfig", "RESOLUTIONS"]
+
+#: Voxel-grid resolutions offered (powers of two so every mip level halves exactly).
+RESOLUTIONS = (32, 64, 128, 256)
+
+
+@dataclass(frozen=True)
+class VCTConfig(GLConfig):
+    """Configuration of :class:`renderers.vct.renderer.VCTRenderer` (plus the shared :class:`GLConfig` knobs).
+
+    Attributes
+    ----------
+    resolution : int
+        Voxels along each axis of the cubic grid fitted around the scene bounds.
+    cones : int
+        Diffuse cones per pixel (the same sets as the LRSM: :mod:`renderers.gl.cones`).
+    arrangement : str
+        Cone arrangement, ``'rings'`` or ``'fibonacci'``.
+    voxel_supersample : int
+        Voxelization raster resolution per voxel along each axis (1 = one fragment per voxel
+        face; 2 catches most thin / sliver triangles a non-conservative raster would drop).
+    rsm_size : int
+        Width of the light-view map (flux, normal, position) that injects light into the voxels.
+    step : float
+        Cone-march step as a fraction of the current cone diameter.
+    start_offset : float
+        Distance in voxels along the cone before the first sample (limits self-illumination).
+    normal_offset : float
+        Cone origins are moved this many voxels along the surface normal.
+    mipmap : str
+        ``'anisotropic'`` (Crassin et al.'s six directional pre-filtered textures) or ``'isotropic'``
+        (one box-filtered mip chain).
+    specular : bool
+        Trace one specular cone for glossy materials (aperture from the GGX alpha).
+    max_distance : float
+        Cone length limit as a fraction of the scene's bounding-box diagonal.
+    """
+
+    resolution: int = knob(64, choices=RESOLUTIONS, doc="voxels per axis")
+    cones: int = knob(9, choices=CONE_COUNTS, doc="diffuse cones per pixel")
+    arrangement: str = knob("rings", choices=ARRANGEMENTS, doc="diffuse cone arrangement")
+    voxel_supersample: int = knob(2, lo=1, hi=4, doc="voxelization fragments per voxel along each axis")
+    rsm_size: int = knob(512, lo=16, hi=4096, doc="light-injection map width in texels")
+    step: float = knob(0.5, lo=0.05, hi=2.0, doc="march step, fraction of the cone diameter")
+    start_offset: float = knob(1.0, lo=0.0, hi=8.0, doc="first sample distance, voxels")
+    normal_offset: float = knob(1.0, lo=0.0, hi=8.0, doc="cone origin offset along the normal, voxels")
+    mipmap: str = knob("anisotropic", choices=MIPMAP_MODES, doc="voxel pre-filter: anisotropic (6 directions) or isotropic")
+    specular: bool = knob(True, doc="trace a specular cone on glossy materials")
+    max_distance: float = knob(1.0, lo=0.01, hi=2.0, doc="cone length limit, fraction of the scene diagonal")

@@ -1,0 +1,60 @@
+#version 450 core
+// Voxel SSBO -> level 0 of the voxel textures, premultiplied (radiance * opacity, opacity):
+//   isotropic   a = min(1, A / vs^2)                 L = flux / (pi A)
+//   direction D a_D = min(1, P_D / vs^2)             a_D L_D = flux_D / (pi vs^2) * (a_D / (P_D / vs^2))
+//     (axis i of D; P_D = sum A |n_i| over surfaces facing the ray: their area projected on the face
+//      the ray crosses; flux_D the flux of those surfaces times |n_i|, so a lit Lambertian plane of
+//      radiance L gives a_D L_D = a_D L for any orientation; its back side is transparent)
+// A voxel that received flux but no rasterised area (a surface exactly on a voxel boundary, so
+// voxelization and injection rounded to neighbours) counts as one full face of area.
+#include "common.glsl"
+#include "voxel_grid.glsl"
+
+layout(local_size_x = 4, local_size_y = 4, local_size_z = 4) in;
+layout(std430, binding = 0) readonly buffer Voxels { uint vox[]; };
+layout(rgba16f, binding = 0) writeonly uniform image3D u_iso;
+layout(rgba16f, binding = 1) writeonly uniform image3D u_dir0;
+layout(rgba16f, binding = 2) writeonly uniform image3D u_dir1;
+layout(rgba16f, binding = 3) writeonly uniform image3D u_dir2;
+layout(rgba16f, binding = 4) writeonly uniform image3D u_dir3;
+layout(rgba16f, binding = 5) writeonly uniform image3D u_dir4;
+layout(rgba16f, binding = 6) writeonly uniform image3D u_dir5;
+
+uniform float u_flux_scale;
+
+vec3 flux_at(int o) {
+    return vec3(vox[o], vox[o + 1], vox[o + 2]) / u_flux_scale;
+}
+
+vec4 directional(int base, int slot, float proj) {
+    if (proj <= 0.0) return vec4(0.0);
+    float a = min(proj, 1.0);
+    vec3 f = flux_at(base + VOX_DIR_FLUX + 3 * slot);
+    return vec4(f / (PI * u_vox_size * u_vox_size) * (a / proj), a);
+}
+
+void main() {
+    ivec3 v = ivec3(gl_GlobalInvocationID);
+    if (!voxel_inside(v)) return;
+    int base = VOXEL_UINTS * voxel_index(v);
+    float area = float(vox[base + VOX_AREA]) / AREA_SCALE;  // voxel face areas
+    float proj[6];
+    for (int k = 0; k < 6; ++k) proj[k] = float(vox[base + VOX_PROJ + k]) / AREA_SCALE;
+    vec3 flux = flux_at(base + VOX_FLUX);
+    if (area <= 0.0 && max(flux.r, max(flux.g, flux.b)) > 0.0) {
+        area = 1.0;
+        for (int k = 0; k < 6; ++k) proj[k] = 1.0;
+    }
+    vec4 iso = vec4(0.0);
+    if (area > 0.0) {
+        float a = min(area, 1.0);
+        iso = vec4(a * flux / (PI * area * u_vox_size * u_vox_size), a);
+    }
+    imageStore(u_iso, v, iso);
+    imageStore(u_dir0, v, directional(base, 0, proj[0]));
+    imageStore(u_dir1, v, directional(base, 1, proj[1]));
+    imageStore(u_dir2, v, directional(base, 2, proj[2]));
+    imageStore(u_dir3, v, directional(base, 3, proj[3]));
+    imageStore(u_dir4, v, directional(base, 4, proj[4]));
+    imageStore(u_dir5, v, directional(base, 5, proj[5]));
+}

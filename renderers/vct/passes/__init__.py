@@ -1,0 +1,8 @@
+"""GPU passes of voxel cone tracing: voxelize, inject, mipmap, trace (one file each) on one grid."""
+from .grid import VoxelGrid, voxel_grid
+from .inject import InjectPass
+from .mipmap import MipmapPass
+from .trace import TracePass
+from .voxelize import VoxelizePass
+
+__all__ = ["VoxelGrid", "voxel_grid", "VoxelizePass", "InjectPass", "MipmapPass", "TracePass"]

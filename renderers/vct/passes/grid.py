@@ -1,0 +1,101 @@
+"""The cubic voxel grid fitted around a scene, and its GPU storage.
+
+Storage: a dense ``res^3`` SSBO of ``VOXEL_UINTS`` uints per voxel (area and flux accumulators,
+filled with atomics), a dense RGBA16F 3D texture (premultiplied radiance, opacity) with a full mip
+chain (the isotropic mode), and six RGBA16F ``res^3`` directional textures with mip chains
+(Crassin et al.'s anisotropic voxels: what a ray travelling along +-x, +-y, +-z sees).  Dense textures stand in for
+the paper's sparse voxel octree: same filtering and cone lookups, memory proportional to the
+grid's volume (``gpu_bytes``) instead of the scene's surface.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+__all__ = ["VoxelGrid", "voxel_grid", "GridStorage", "GLSL_DIR", "VOXEL_UINTS", "AREA_SCALE", "GRID_PAD_VOXELS"]
+
+#: GLSL of the VCT package.
+GLSL_DIR = Path(__file__).resolve().parent.parent / "glsl"
+#: uints per voxel in the accumulation SSBO (must match voxel_grid.glsl).
+VOXEL_UINTS = 28
+#: Fixed-point scale of the area accumulator (must match voxel_grid.glsl).
+AREA_SCALE = 4096.0
+#: Empty voxels of margin on each side of the scene bounds, so surfaces on the bounds (box walls)
+#: lie inside the grid and not on its border.
+GRID_PAD_VOXELS = 1.0
+
+
+@dataclass(frozen=True)
+class VoxelGrid:
+    """Cubic grid: ``origin`` (min corner, world), ``voxel_size`` (world), ``resolution`` per axis."""
+
+    origin: tuple[float, float, float]
+    voxel_size: float
+    resolution: int
+
+    @property
+    def extent(self) -> float:
+        return self.voxel_size * self.resolution
+
+    @property
+    def levels(self) -> int:
+        """Mip levels of the 3D texture (down to 1^3)."""
+        return int(np.log2(self.resolution)) + 1
+
+    def uniforms(self) -> dict:
+        return {"u_vox_origin": tuple(float(c) for c in self.origin), "u_vox_size": float(self.voxel_size),
+                "u_vox_res": int(self.resolution)}
+
+
+def voxel_grid(scene, resolution: int) -> VoxelGrid:
+    """The cube around ``scene.bounds()`` with GRID_PAD_VOXELS empty voxels of margin."""
+    lo, hi = scene.bounds()
+    longest = max(float(np.max(hi - lo)), 1e-6)
+    size = longest / (resolution - 2.0 * GRID_PAD_VOXELS)
+    centre = 0.5 * (lo + hi)
+    origin = centre - 0.5 * size * resolution
+    return VoxelGrid(tuple(float(c) for c in origin), float(size), int(resolution))
+
+
+class GridStorage:
+    """The accumulation SSBO and the mip-mapped 3D texture for one resolution (reallocated on change)."""
+
+    def __init__(self, objects):
+        self.objs = objects
+        self.resolution = 0
+        self.ssbo = None
+        self.texture = None
+        self.aniso: list = []
+
+    def ensure(self, resolution: int):
+        import moderngl
+
+        if resolution == self.resolution:
+            return
+        self.objs.release(self.ssbo)
+        self.objs.release(self.texture)
+        for t in self.aniso:
+            self.objs.release(t)
+        self.ssbo = self.objs.buffer(reserve=VOXEL_UINTS * 4 * resolution ** 3)
+
+        def tex3d(res):
+            t = self.objs.texture3d((res,) * 3, 4, dtype="f2")
+            t.repeat_x = t.repeat_y = t.repeat_z = False
+            t.build_mipmaps()  # allocates the whole chain; contents are written by the passes
+            t.filter = (moderngl.LINEAR_MIPMAP_LINEAR, moderngl.LINEAR)
+            return t
+
+        self.texture = tex3d(resolution)
+        self.aniso = [tex3d(resolution) for _ in range(6)]
+        self.resolution = resolution
+
+    def gpu_bytes(self) -> int:
+        """Exact bytes of the SSBO plus the texture's whole mip chain."""
+        if not self.resolution:
+            return 0
+        levels = int(np.log2(self.resolution)) + 1
+        iso = sum(8 * (self.resolution >> i) ** 3 for i in range(levels))
+        aniso = 6 * iso
+        return int(self.ssbo.size + iso + aniso)

@@ -1,0 +1,56 @@
+"""Pass 'vct.inject': add each light-map texel's reflected flux to its voxel (in total and per ray
+direction), then resolve the SSBO into level 0 of the isotropic and the six directional 3D textures
+as premultiplied (radiance, opacity)."""
+from __future__ import annotations
+
+import math
+
+from renderers.gl.lights import set_uniforms
+from renderers.gl.shaders import load_compute
+
+from .grid import GLSL_DIR, GridStorage, VoxelGrid
+
+__all__ = ["InjectPass", "FLUX_HEADROOM_TEXELS"]
+
+#: The fixed-point flux scale is chosen so that this many map texels of the largest possible
+#: texel flux (albedo 1, peak intensity, largest texel) fit in one 32-bit voxel accumulator.
+FLUX_HEADROOM_TEXELS = 16384
+
+
+def flux_scale(scene, light_view) -> float:
+    """Fixed-point units per W: ``2^32 / (FLUX_HEADROOM_TEXELS * max texel flux)``."""
+    light = scene.light
+    peak = max(light.intensity) if light.type == "spot" else max(light.irradiance)
+    max_texel_flux = max(peak * light_view.texel_scale ** 2, 1e-30)
+    return float(2.0 ** 32 / (FLUX_HEADROOM_TEXELS * max_texel_flux))
+
+
+class InjectPass:
+    """Owns the inject and resolve compute programs."""
+
+    def __init__(self, gl, *, objects):
+        self.gl = gl
+        self.inject = objects.track(load_compute(gl.ctx, GLSL_DIR / "inject.comp"))
+        self.resolve = objects.track(load_compute(gl.ctx, GLSL_DIR / "resolve.comp"))
+
+    def run(self, maps, scene, grid: VoxelGrid, storage: GridStorage) -> None:
+        ctx = self.gl.ctx
+        scale = flux_scale(scene, maps.light_view)
+        storage.ssbo.bind_to_storage_buffer(0)
+        p = self.inject
+        maps.flux.use(location=0)
+        maps.position.use(location=1)
+        maps.normal.use(location=2)
+        set_uniforms(p, {**grid.uniforms(), "u_rsm_flux": 0, "u_rsm_position": 1, "u_rsm_normal": 2,
+                         "u_flux_scale": scale})
+        n = math.ceil(maps.size / 8)
+        p.run(n, n, 1)
+        ctx.memory_barrier()
+        r = self.resolve
+        storage.texture.bind_to_image(0, read=False, write=True, level=0)
+        for k, t in enumerate(storage.aniso):
+            t.bind_to_image(1 + k, read=False, write=True, level=0)
+        set_uniforms(r, {**grid.uniforms(), "u_flux_scale": scale})
+        g = math.ceil(grid.resolution / 4)
+        r.run(g, g, g)
+        ctx.memory_barrier()

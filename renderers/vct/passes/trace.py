@@ -1,0 +1,50 @@
+"""Pass 'vct.trace': N diffuse cones (+ one specular cone on glossy pixels) per G-buffer pixel."""
+from __future__ import annotations
+
+import moderngl
+
+from renderers.gl.cones import ConeSet
+from renderers.gl.lights import set_uniforms
+from renderers.gl.passes.targets import TargetSet
+from renderers.gl.shaders import SHARED_GLSL_DIR, load_program
+
+from .grid import GLSL_DIR, GridStorage, VoxelGrid
+
+__all__ = ["TracePass"]
+
+
+class TracePass:
+    """Full-screen cone tracing into an RGBA32F indirect target at the G-buffer size."""
+
+    def __init__(self, gl, *, objects):
+        self.gl = gl
+        self.program = objects.track(load_program(gl.ctx, vertex=SHARED_GLSL_DIR / "fullscreen.vert",
+                                                  fragment=GLSL_DIR / "trace.frag"))
+        self.vao = objects.track(gl.ctx.vertex_array(self.program, []))
+        self.targets = TargetSet(objects, [(4, "f4")], depth=False)
+
+    def run(self, gbuffer, camera, grid: VoxelGrid, storage: GridStorage, cones: ConeSet, *,
+            step: float, start_offset: float, normal_offset: float, max_distance: float, specular: bool,
+            anisotropic: bool):
+        """Trace; returns the RGBA32F texture (GL orientation).  Offsets in voxels, distance in world units."""
+        ctx = self.gl.ctx
+        fbo = self.targets.ensure(gbuffer.width, gbuffer.height)
+        fbo.use()
+        ctx.enable_only(moderngl.NOTHING)
+        fbo.clear(0.0, 0.0, 0.0, 0.0)
+        p = self.program
+        unit = gbuffer.use(p, first_unit=0)
+        storage.texture.use(location=unit)
+        for k, t in enumerate(storage.aniso):
+            t.use(location=unit + 1 + k)
+        set_uniforms(p, {f"u_aniso{k}": unit + 1 + k for k in range(6)})
+        set_uniforms(p, {"u_aniso": int(bool(anisotropic))})
+        p["u_cones"].write(cones.uniform_array().tobytes())
+        set_uniforms(p, {**grid.uniforms(), "u_voxels": unit, "u_cone_count": cones.n,
+                         "u_cone_tan_half": cones.tan_half_angle, "u_step": float(step),
+                         "u_start_offset": float(start_offset), "u_normal_offset": float(normal_offset),
+                         "u_max_distance": float(max_distance), "u_specular": int(bool(specular)),
+                         "u_max_lod": float(grid.levels - 1),
+                         "u_camera_position": tuple(float(c) for c in camera.position)})
+        self.vao.render(moderngl.TRIANGLES, vertices=3)
+        return self.targets.textures[0]

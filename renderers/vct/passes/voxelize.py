@@ -1,0 +1,40 @@
+"""Pass 'vct.voxelize': rasterise every triangle along its dominant axis, accumulate per-voxel area."""
+from __future__ import annotations
+
+from renderers.gl.lights import set_uniforms
+from renderers.gl.shaders import load_program
+
+from .grid import GLSL_DIR, GridStorage, VoxelGrid
+
+__all__ = ["VoxelizePass"]
+
+
+class VoxelizePass:
+    """Clears the SSBO and voxelizes the scene into its area accumulators (alpha masks respected)."""
+
+    def __init__(self, gl, *, objects):
+        self.gl = gl
+        self.objs = objects
+        self.program = objects.track(load_program(gl.ctx, vertex=GLSL_DIR / "voxelize.vert",
+                                                  geometry=GLSL_DIR / "voxelize.geom",
+                                                  fragment=GLSL_DIR / "voxelize.frag"))
+        self._fbo = None
+        self._raster = 0
+
+    def run(self, resources, grid: VoxelGrid, storage: GridStorage, *, supersample: int) -> None:
+        import moderngl
+
+        ctx = self.gl.ctx
+        raster = grid.resolution * supersample
+        if raster != self._raster:
+            self.objs.release(self._fbo)
+            self._fbo = self.objs.track(ctx.empty_framebuffer((raster, raster)))
+            self._raster = raster
+        storage.ssbo.clear()
+        self._fbo.use()
+        self._fbo.viewport = (0, 0, raster, raster)
+        ctx.enable_only(moderngl.NOTHING)
+        storage.ssbo.bind_to_storage_buffer(0)
+        set_uniforms(self.program, {**grid.uniforms(), "u_raster_res": raster})
+        resources.draw(self.program)
+        ctx.memory_barrier()
