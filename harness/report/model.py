@@ -2,14 +2,22 @@
 
 Layout assumed (written by :mod:`harness.batch`, see :mod:`harness.batch.store`)::
 
-    run.json                      validated config + provenance (any JSON object; shown as is)
+    run.json                      ``{"config", "provenance", "scenes", "status", "warnings", "jobs"}``
+                                  (any JSON object works: unknown layouts are shown whole)
     results.parquet | results.csv one row per job (``job_id``, ``scene``, ``renderer``, ``cfg.<knob>``,
                                   metric columns ``total.*`` / ``indirect.*`` / ``direct.*``,
                                   noise floors ``noise.<metric>``, ``time.<pass>_ms``, ``eq.*`` ...)
     references/<scene key>/       ``direct|indirect|total`` ``.exr`` + ``.png``, provenance.json,
                                   spp_curve.json (:class:`harness.equal_quality.SppCurve` as a dict)
     jobs/<safe job id>/           component ``.exr`` + ``.png``, ``maps/<name>.png``, job.json
-                                  (``{"row": {...}, "maps": {name: {path, description, summary}}, ...}``)
+                                  (``{"row": {...}, "maps": {name: {path, description, summary[, legend]}},
+                                  "timings_ms": {...}, "config": {...}, "images": {...}, ...}``)
+
+Assumptions shared with ``lrsm run`` (harness/batch/worker.py): component images are
+``<component>.png`` / ``.exr`` in the job and reference folders; map paths in job.json are
+relative to the job folder; ``summary`` is a dict of numbers; ``status.failed`` lists failed
+jobs and ``warnings`` is a list of strings (both shown as notes); ``time.<pass>_ms`` columns
+are the per-pass times and ``time.total_ms`` the frame time.
 
 Every piece is optional: what is missing becomes a human-readable entry in
 ``notes`` (of the run or of the job) instead of an exception, so a partial run
@@ -259,8 +267,9 @@ def _timings(row: dict, record: dict) -> dict:
     for k, v in row.items():
         if k.startswith("time.") and k.endswith("_ms") and k != "time.total_ms" and is_number(v):
             out[k[len("time."):-len("_ms")]] = float(v)
-    if not out and isinstance(record.get("timings"), dict):
-        for k, v in record["timings"].items():
+    rec_t = record.get("timings_ms") if isinstance(record.get("timings_ms"), dict) else record.get("timings")
+    if not out and isinstance(rec_t, dict):
+        for k, v in rec_t.items():
             if k != "total" and is_number(v):
                 out[str(k).removesuffix("_ms")] = float(v)
     return out
