@@ -13,9 +13,9 @@ offered (knob ``split``):
     not just the nearest one, so hidden surfaces also shape the split).  Each
     layer then holds about the same projected surface area.
 ``'kmeans'``
-    1-D weighted k-means (Lloyd) on the histogram bins, initialised at the
-    quantile split (deterministic); boundaries are the midpoints between
-    neighbouring centres.  Layers then follow clusters of depth.
+    1-D weighted k-means (Lloyd) on the histogram bins, deterministic (best of
+    a quantile and an even initialisation); boundaries are the midpoints
+    between neighbouring centres.  Layers then follow clusters of depth.
 ``'even'``
     ``K`` equal slabs between the nearest and farthest occupied depth.
 
@@ -141,10 +141,29 @@ def split_quantile(counts: np.ndarray, edges: np.ndarray, k: int) -> np.ndarray:
     return _enforce_increasing(b)
 
 
+def _lloyd(x: np.ndarray, w: np.ndarray, centres: np.ndarray, iterations: int, tol: float) -> tuple[np.ndarray, float]:
+    """Weighted 1-D Lloyd iterations; returns sorted centres and the weighted within-cluster SSE."""
+    k = len(centres)
+    for _ in range(int(iterations)):
+        mids = 0.5 * (centres[:-1] + centres[1:])
+        owner = np.searchsorted(mids, x)
+        wsum = np.bincount(owner, weights=w, minlength=k)
+        xsum = np.bincount(owner, weights=w * x, minlength=k)
+        new = np.sort(np.where(wsum > 0, xsum / np.maximum(wsum, 1e-300), centres))
+        done = np.allclose(new, centres, rtol=0, atol=tol)
+        centres = new
+        if done:
+            break
+    owner = np.searchsorted(0.5 * (centres[:-1] + centres[1:]), x)
+    return centres, float(np.sum(w * (x - centres[owner]) ** 2))
+
+
 def split_kmeans(counts: np.ndarray, edges: np.ndarray, k: int, *, iterations: int = KMEANS_ITERATIONS) -> np.ndarray:
     """Boundaries from 1-D weighted k-means on the histogram's bin centres.
 
-    Initialised at the centres of the quantile layers (deterministic, no seed needed).
+    Deterministic (no seed): Lloyd is run from two initialisations -- the centres of the quantile
+    layers and of ``k`` even slabs of the occupied range -- and the result with the smaller
+    within-cluster sum of squares wins (quantile starts alone get stuck splitting one heavy cluster).
     Boundaries are midpoints between sorted neighbouring centres; ends are the occupied range.
     """
     counts = np.asarray(counts, dtype=np.float64)
@@ -152,21 +171,14 @@ def split_kmeans(counts: np.ndarray, edges: np.ndarray, k: int, *, iterations: i
     rng = _occupied_range(counts, edges)
     if rng is None:
         return split_even(edges[0], edges[-1], k)
-    qb = split_quantile(counts, edges, k)
-    centres = 0.5 * (qb[:-1] + qb[1:])
     x = 0.5 * (edges[:-1] + edges[1:])
-    w = counts
-    for _ in range(int(iterations)):
-        mids = 0.5 * (centres[:-1] + centres[1:])
-        owner = np.searchsorted(mids, x)
-        wsum = np.bincount(owner, weights=w, minlength=k)
-        xsum = np.bincount(owner, weights=w * x, minlength=k)
-        new = np.where(wsum > 0, xsum / np.maximum(wsum, 1e-300), centres)
-        new = np.sort(new)
-        if np.allclose(new, centres, rtol=0, atol=1e-12 * max(1.0, abs(rng[1]))):
-            centres = new
-            break
-        centres = new
+    tol = 1e-12 * max(1.0, abs(rng[1]))
+    best = None
+    for init in (split_quantile(counts, edges, k), split_even(rng[0], rng[1], k)):
+        c, sse = _lloyd(x, counts, 0.5 * (init[:-1] + init[1:]), iterations, tol)
+        if best is None or sse < best[1] - tol:
+            best = (c, sse)
+    centres = best[0]
     b = np.concatenate([[rng[0]], 0.5 * (centres[:-1] + centres[1:]), [rng[1]]])
     return _enforce_increasing(b)
 

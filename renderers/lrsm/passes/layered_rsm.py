@@ -105,7 +105,7 @@ class LayeredRSMPass:
         self._key = None
         self.directional = self.moments = None
         self.slots = None
-        self.clear_fbo = None
+        self.clear_fbos = ()
         self.raster_fbo = None
 
     def _ensure(self, size: int, layers: int) -> None:
@@ -113,7 +113,7 @@ class LayeredRSMPass:
 
         if self._key == (size, layers):
             return
-        for o in (self.clear_fbo, self.raster_fbo, self.directional, self.moments, self.slots):
+        for o in (*self.clear_fbos, self.raster_fbo, self.directional, self.moments, self.slots):
             self.objs.release(o)
         ctx = self.gl.ctx
         self.directional = self.objs.texture_array((size, size, DIRECTIONS * layers), 4, dtype="f2")
@@ -123,7 +123,9 @@ class LayeredRSMPass:
             t.filter = (moderngl.LINEAR_MIPMAP_LINEAR, moderngl.LINEAR)
             t.build_mipmaps()
         self.slots = self.objs.buffer(reserve=4 * size * size * layers)
-        self.clear_fbo = self.objs.framebuffer([self.directional, self.moments])
+        # one layered framebuffer per array: with both in one, Mesa clears only as many layers as the
+        # array with the fewest has (the moments' K of the directional array's 6K)
+        self.clear_fbos = (self.objs.framebuffer([self.directional]), self.objs.framebuffer([self.moments]))
         self.raster_fbo = self.objs.track(ctx.empty_framebuffer((size, size)))
         self._key = (size, layers)
 
@@ -147,7 +149,8 @@ class LayeredRSMPass:
         ctx = self.gl.ctx
         size, layers = int(lv.size), split.count
         self._ensure(size, layers)
-        self.clear_fbo.clear(0.0, 0.0, 0.0, 0.0)
+        for fbo in self.clear_fbos:
+            fbo.clear(0.0, 0.0, 0.0, 0.0)
         self.slots.clear(chunk=b"\xff\xff\xff\xff")
         p = self.program
         if lit_test == "shadow_map":
