@@ -10,6 +10,7 @@ import json
 import re
 from html.parser import HTMLParser
 from pathlib import Path
+from urllib.parse import unquote
 
 import numpy as np
 import pandas as pd
@@ -177,7 +178,7 @@ def test_index_and_job_pages_exist(report):
     job_links = [h for h in hrefs if h.startswith("report/jobs/")]
     assert len(job_links) == len(_jobs())
     for h in job_links:
-        assert (run / h).is_file(), h
+        assert (run / unquote(h)).is_file(), h
 
 
 def test_every_image_is_a_local_file(report):
@@ -189,7 +190,7 @@ def test_every_image_is_a_local_file(report):
         assert not c.scripts or all("src" not in s for s in c.scripts), "no external scripts"
         for tag, src in c.srcs:
             assert not re.match(r"^[a-z]+:", src), f"{page.name}: non-relative {tag} src {src}"
-            target = (page.parent / src).resolve()
+            target = (page.parent / unquote(src)).resolve()
             assert target.is_file(), f"{page.name}: {src} missing"
             assert run.resolve() in target.parents
             n += 1

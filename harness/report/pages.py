@@ -367,12 +367,20 @@ def _provenance(info: dict) -> tuple[list, list]:
 
 # -- writing ---------------------------------------------------------------------------------------
 
+def _url(path: str) -> str:
+    """A relative file path as a URL path (percent-encoded; ``/`` and ``#`` anchors kept)."""
+    from urllib.parse import quote
+
+    return quote(str(path), safe="/#")
+
+
 def _env():
     from jinja2 import Environment, FileSystemLoader, StrictUndefined
     from markupsafe import Markup
 
     env = Environment(loader=FileSystemLoader(str(_HERE / "templates")), autoescape=True,
                       undefined=StrictUndefined, trim_blocks=True, lstrip_blocks=True)
+    env.filters["url"] = _url
     env.globals["inline_css"] = Markup((_HERE / "static" / "report.css").read_text(encoding="utf-8"))
     env.globals["inline_js"] = Markup((_HERE / "static" / "report.js").read_text(encoding="utf-8"))
     return env
