@@ -340,11 +340,41 @@ def test_results_table_and_layout(uninterrupted):
     assert rec["row"]["job_id"] == df["job_id"].iloc[0] and rec["timings_ms"] and rec["config"]
 
 
-def test_cli_runs_and_prints_the_results_path(tmp_path, shared_cache, capsys):
-    cfg = write_config(tmp_path, text=QUICK.format(name="cli", scene="cornell", cache=shared_cache.as_posix())
-                       .replace("shadow_map_size = [128, 256, 512]", "shadow_map_size = [256]"))
+def test_cli_runs_warns_about_a_missing_optional_scene_and_calls_the_report(tmp_path, shared_cache, capsys,
+                                                                            monkeypatch):
+    import harness.report
+
+    calls = []
+    monkeypatch.setattr(harness.report, "write_report", lambda run_dir: calls.append(Path(run_dir)) or
+                        Path(run_dir) / "index.html")
+    missing = tmp_path / "no-asset.toml"
+    missing.write_text(shipped_scenes()["sponza"].read_text().replace("crytek-sponza/sponza.obj",
+                                                                      "not-here/nothing.obj"))
+    text = QUICK.format(name="cli", scene="cornell", cache=shared_cache.as_posix()).replace(
+        "shadow_map_size = [128, 256, 512]", "shadow_map_size = [256]").replace(
+        "[renderers.direct]", '[[scenes]]\nname = "no-asset.toml"\noptional = true\n[renderers.direct]')
+    cfg = write_config(tmp_path, text=text)
     out = tmp_path / "reports"
     assert cli_main(["run", str(cfg), "--out", str(out), "--name", "renamed", "--no-progress"]) == 0
-    text = capsys.readouterr().out
-    assert str((out / "renamed" / "results.csv").resolve()) in text
-    assert (out / "renamed" / "results.parquet").is_file()
+    captured = capsys.readouterr()
+    assert "warning: scene 'no-asset.toml' skipped" in captured.err and "not-here/nothing.obj" in captured.err
+    run_dir = (out / "renamed").resolve()
+    assert str(run_dir / "results.csv") in captured.out
+    df = pd.read_parquet(run_dir / "results.parquet")
+    assert set(df["scene"]) == {"cornell"} and len(df) == 2
+    assert calls == [run_dir]
+
+
+def test_default_config_is_the_paper_evaluation():
+    from renderers.registry import renderer_class
+
+    cfg = load_run_config()  # what `lrsm run` with no argument runs
+    assert [(s.name, s.optional) for s in cfg.scenes] == [("cornell", False), ("sponza", True)]
+    names = [r.name for r in cfg.renderers]
+    assert set(names) == {"direct", "lrsm", "rsm", "vct"}
+    lrsm = cfg.renderers[names.index("lrsm")]
+    assert lrsm.configs[0] == renderer_class("lrsm").Config().to_dict()  # the paper's configuration
+    assert 1 < len(lrsm.configs) <= 8  # a small sweep
+    assert 128 <= cfg.reference.spp <= 256
+    for s in cfg.scenes:
+        assert s.size[0] * s.size[1] <= 200 * 120

@@ -100,13 +100,18 @@ def run(args) -> int:
           f"{len(result.failed)} failed")
     print(f"results: {result.run_dir / 'results.csv'}")
     print(f"results: {result.run_dir / 'results.parquet'}")
+    status = 0
     if importlib.util.find_spec("harness.report") is not None:
         import harness.report as report
 
         if hasattr(report, "write_report"):
-            path = report.write_report(result.run_dir)
-            print(f"report: {path}")
+            try:
+                print(f"report: {report.write_report(result.run_dir)}")
+            except Exception as exc:  # the results above are written; a report bug must not hide them
+                print(f"lrsm run: error: the HTML report failed ({type(exc).__name__}: {exc}); the results "
+                      f"are complete, run 'lrsm report {result.run_dir}' once it is fixed", file=sys.stderr)
+                status = 1
     if failed is not None:
         print(f"lrsm run: error: {failed}", file=sys.stderr)
         return failed.exit_code
-    return 0
+    return status
