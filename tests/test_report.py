@@ -175,7 +175,7 @@ def test_index_and_job_pages_exist(report):
     pages = sorted((run / "report" / "jobs").glob("*.html"))
     assert len(pages) == len(_jobs())
     hrefs = _parse(index).hrefs
-    job_links = [h for h in hrefs if h.startswith("report/jobs/")]
+    job_links = {h for h in hrefs if h.startswith("report/jobs/")}
     assert len(job_links) == len(_jobs())
     for h in job_links:
         assert (run / unquote(h)).is_file(), h
@@ -214,7 +214,8 @@ def test_names_are_escaped(report):
 def test_overview_worst_first_with_colour_and_noise_floor(report):
     run, index = report
     text = index.read_text(encoding="utf-8")
-    body = text[text.index("<tbody>"):text.index("</tbody>")]
+    body = text[text.index('id="overview-table"'):]
+    body = body[body.index("<tbody>"):body.index("</tbody>")]
     rows = re.findall(r'<tr data-job="([^"]+)"', body)
     assert len(rows) == len(_jobs())
     assert "-direct-" in rows[0]  # direct-only has the largest relMSE (0.30)
@@ -226,6 +227,18 @@ def test_overview_worst_first_with_colour_and_noise_floor(report):
     assert re.search(rf'data-sort="{best!r}" style="background: hsl\(120,', body)
     assert 'aria-sort="descending"' in text
     assert 'data-key="total.flip"' not in text  # an all-empty column is left out
+
+
+def test_best_configuration_table(report):
+    run, index = report
+    text = index.read_text(encoding="utf-8")
+    body = text[text.index('<table class="best">'):]
+    body = body[:body.index("</table>")]
+    rows = re.findall(r"<tr><td>(.*?)</td><td><a [^>]*>(.*?)</a></td><td class=\"cfg\">(.*?) <span", body)
+    assert len(rows) == 3 * 4  # scenes x techniques
+    lrsm = [r for r in rows if r[0] == "cornell" and r[1] == "lrsm"]
+    assert lrsm and "blur=yes, cones=9" in lrsm[0][2]  # lowest relMSE: 0.045 (cones 9, blur on)
+    assert "best of 4" in body
 
 
 def test_claims_verdicts(report):

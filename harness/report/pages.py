@@ -193,6 +193,30 @@ def _overview(model: RunModel) -> tuple[list[dict], list[OverviewRow]]:
     return heads, rows
 
 
+#: Columns of the "best configuration per scene and technique" table (when present).
+BEST_COLUMNS = ("total.relmse", "total.ssim", "total.psnr", "indirect.relmse", "time.total_ms", "eq.spp",
+                "eq.speedup")
+
+
+def _best_table(model: RunModel) -> tuple[list[str], list[dict]]:
+    """Per (scene, technique): the configuration with the lowest :data:`DEFAULT_SORT`, scenes in run order."""
+    cols = [c for c in BEST_COLUMNS if any(is_number(r.get(c)) for r in model.rows)]
+    groups: dict[tuple[str, str], list[JobView]] = {}
+    for j in model.jobs:
+        groups.setdefault((j.scene, j.renderer), []).append(j)
+    varying = _varying_knobs(model)
+    out = []
+    for (scene, tech), jobs in groups.items():
+        scored = [j for j in jobs if is_number(j.row.get(DEFAULT_SORT))]
+        if not scored:
+            continue
+        best = min(scored, key=lambda j: j.row[DEFAULT_SORT])
+        out.append({"scene": scene, "renderer": tech, "href": _job_href(best), "n": len(jobs),
+                    "config": _config_summary(best, varying.get(tech, [])),
+                    "cells": [_fmt(best.row.get(c)) for c in cols]})
+    return cols, out
+
+
 # -- job pages -----------------------------------------------------------------------------------
 
 def _fallback_legend(name: str, values: dict) -> dict | None:
@@ -393,6 +417,7 @@ def write_pages(model: RunModel) -> Path:
     rep = run_dir / REPORT_DIR
     notes = list(model.notes)
     heads, rows = _overview(model)
+    best_cols, best_rows = _best_table(model)
     plots = []
     pv = plot_quality_vs_time(model.rows, rep / "plots" / "quality-vs-time.svg", run_dir=run_dir)
     if pv:
@@ -424,7 +449,7 @@ def write_pages(model: RunModel) -> Path:
         write_text(run_dir / _job_href(job), job_tpl.render(run_name=model.name, **ctx))
     index = run_dir / "index.html"
     write_text(index, env.get_template("index.html").render(
-        run_name=model.name, heads=heads, rows=rows, plots=plots, curves=curves, claims=claims,
+        run_name=model.name, heads=heads, rows=rows, best_cols=best_cols, best_rows=best_rows, plots=plots, curves=curves, claims=claims,
         provenance=prov, config=cfg, notes=notes, n_jobs=len(model.jobs),
         scenes=sorted({j.scene for j in model.jobs}), default_sort=DEFAULT_SORT))
     return index
