@@ -13,6 +13,10 @@ uniform float u_shadow_near;       // light near plane (world units; subtracted 
 uniform int u_shadow_pcf;          // 0: hard, 1: PCF
 uniform float u_shadow_pcf_radius; // PCF kernel radius in texels
 
+// PCF taps away from the lookup centre compare against the receiver plane extrapolated to the tap:
+// the extra bias is |offset| * tan(angle between normal and light) texels, tan clamped to this.
+const float SHADOW_MAX_SLOPE = 8.0;
+
 float shadow_texel_world(float depth) {
     return (u_shadow_ortho == 1) ? u_shadow_texel_scale : u_shadow_texel_scale * depth;
 }
@@ -37,6 +41,9 @@ float shadow_visibility(vec3 p, vec3 ng) {
     if (u_shadow_pcf == 0) {
         return (d <= texture(u_shadow_map, uv).r) ? 1.0 : 0.0;
     }
+    vec3 to_light_v = (u_shadow_ortho == 1) ? vec3(0.0, 0.0, 1.0) : normalize(-pv);
+    float c = abs(dot(normalize(mat3(u_light_view) * ng), to_light_v));
+    float slope = min(sqrt(max(1.0 - c * c, 0.0)) / max(c, 1e-4), SHADOW_MAX_SLOPE);
     vec2 ts = 1.0 / vec2(textureSize(u_shadow_map, 0));
     float r = max(u_shadow_pcf_radius, 0.5);
     int n = int(ceil(r));
@@ -45,7 +52,8 @@ float shadow_visibility(vec3 p, vec3 ng) {
         for (int x = -n; x <= n; ++x) {
             vec2 o = vec2(x, y);
             if (dot(o, o) > r * r + 0.5) continue;
-            sum += (d <= texture(u_shadow_map, uv + o * ts).r) ? 1.0 : 0.0;
+            float dt = d - length(o) * slope * texel;
+            sum += (dt <= texture(u_shadow_map, uv + o * ts).r) ? 1.0 : 0.0;
             wsum += 1.0;
         }
     return sum / wsum;
