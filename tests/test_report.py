@@ -389,3 +389,17 @@ def test_plot_labels_are_literal_text(tmp_path):
     p = plot_spp_curve(bad, curve, rows, tmp_path / "spp.svg", run_dir=tmp_path)
     assert p is not None and (tmp_path / "spp.svg").stat().st_size > 1000
     assert [v.title for v in plot_knob_sweeps(rows, tmp_path, run_dir=tmp_path)] == ["lrsm: error versus mode"]
+
+
+def test_a_failing_plot_is_a_note(tmp_path, monkeypatch):
+    import harness.report.pages as pages
+    from harness.report import write_report
+
+    def boom(*a, **kw):
+        raise ValueError("cannot draw this")
+
+    monkeypatch.setattr(pages, "plot_knob_sweeps", boom)
+    run = make_run(tmp_path)
+    text = write_report(run).read_text(encoding="utf-8")
+    assert "knob sweep plot failed: ValueError: cannot draw this" in text
+    assert "quality-vs-time.svg" in text  # the other plots are still there

@@ -418,19 +418,29 @@ def write_pages(model: RunModel) -> Path:
     notes = list(model.notes)
     heads, rows = _overview(model)
     best_cols, best_rows = _best_table(model)
-    plots = []
-    pv = plot_quality_vs_time(model.rows, rep / "plots" / "quality-vs-time.svg", run_dir=run_dir)
+    plots, curves = [], []
+
+    def attempt(what, fn, *a, **kw):
+        # a plot that matplotlib cannot draw (odd data) is a note, never the end of the report
+        try:
+            return fn(*a, **kw)
+        except (ValueError, TypeError, OverflowError, RuntimeError) as exc:
+            notes.append(f"{what} plot failed: {type(exc).__name__}: {exc}")
+            return None
+
+    pv = attempt("quality-versus-time", plot_quality_vs_time, model.rows, rep / "plots" / "quality-vs-time.svg",
+                 run_dir=run_dir)
     if pv:
         plots.append(pv)
     else:
         notes.append("quality-versus-time plot skipped: no job has both time.total_ms and total.relmse")
-    plots.extend(plot_knob_sweeps(model.rows, rep / "plots", run_dir=run_dir))
-    curves = []
+    plots.extend(attempt("knob sweep", plot_knob_sweeps, model.rows, rep / "plots", run_dir=run_dir) or [])
     for key, ref in model.references.items():
         if ref.spp_curve is None:
             continue
         scene_rows = [j.row for j in model.jobs if model.reference_for(j) is ref]
-        p = plot_spp_curve(key, ref.spp_curve, scene_rows, rep / "plots" / f"spp-{key}.svg", run_dir=run_dir)
+        p = attempt(f"spp curve of {key}", plot_spp_curve, key, ref.spp_curve, scene_rows,
+                    rep / "plots" / f"spp-{key}.svg", run_dir=run_dir)
         if p:
             curves.append(p)
     if not curves:
