@@ -43,6 +43,9 @@ def add_parser(sub):
                    "names and are judged against the unchanged baselines)")
     p.add_argument("--only", action="append", default=[], metavar="GLOB",
                    help="run only jobs whose name matches, e.g. --only 'cornell/*' (repeatable)")
+    p.add_argument("--timing-repeats", type=int, default=None, metavar="N",
+                   help="timed frames per job instead of the suite's gate.timing_repeats (quick checks; the cost "
+                   "baselines were measured with the suite's value, so fewer repeats make cost verdicts noisier)")
     p.add_argument("--no-report", action="store_true", help="do not write the HTML report")
     return p
 
@@ -80,7 +83,7 @@ def run(args) -> int:
     from harness.gate.run import DEFAULT_OUT, run_gate
     from harness.gate.suite import load_suite
 
-    suite = load_suite(args.suite, sets=parse_sets(args.set), only=args.only)
+    suite = load_suite(args.suite, sets=parse_sets(args.set), only=args.only, timing_repeats=args.timing_repeats)
     result = run_gate(suite, out_dir=args.out or DEFAULT_OUT, update=args.update,
                       rebuild_references=args.rebuild_references, progress=_progress)
     print(format_table(result.checks))

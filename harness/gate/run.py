@@ -107,6 +107,24 @@ def _fresh_run_dir(store) -> None:
     write_json(root / GATE_FILE, {"state": "running"})
 
 
+def _scenes_for_only(suite: GateSuite):
+    """The suite's run config without the scenes ``--only`` rules out (they are not even loaded).
+
+    A shipped scene is named in the config as it is named in job names; a scene given by file path
+    is kept (its name is only known once loaded) and filtered after planning.
+    """
+    import dataclasses
+
+    from scenes.loader import shipped_scenes
+
+    if not suite.only:
+        return suite.run
+    shipped = set(shipped_scenes())
+    keep = tuple(s for s in suite.run.scenes
+                 if s.source not in shipped or any(suite.selected(job_name(s.name, r)) for r in suite.renderer_names()))
+    return dataclasses.replace(suite.run, scenes=keep) if keep else suite.run
+
+
 def _cost_ms(renderer, scene, knobs: dict, clock: str) -> float:
     """Milliseconds one frame costs: process CPU time of ``render()`` (``cpu``) or its frame time (``frame``).
 
@@ -154,7 +172,7 @@ def run_gate(suite: GateSuite, *, out_dir: Path | str = DEFAULT_OUT, update: boo
     from harness.references import write_reference_dir
 
     t_start = time.perf_counter()
-    cfg = suite.run
+    cfg = _scenes_for_only(suite)
     plan = plan_run(cfg)
     warnings = list(plan.warnings)
     for w in warnings:

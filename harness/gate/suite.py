@@ -127,7 +127,8 @@ def _apply_sets(data: dict, sets: dict[str, str], source: str) -> None:
         spec.setdefault("knobs", {})[knob_name] = parse_value(text)
 
 
-def load_suite(path: Path | str, *, sets: dict[str, str] | None = None, only: list[str] | None = None) -> GateSuite:
+def load_suite(path: Path | str, *, sets: dict[str, str] | None = None, only: list[str] | None = None,
+               timing_repeats: int | None = None) -> GateSuite:
     """Read and validate a suite file.
 
     Parameters
@@ -138,6 +139,8 @@ def load_suite(path: Path | str, *, sets: dict[str, str] | None = None, only: li
         ``{"lrsm.occlusion": "false"}`` knob overrides (``--set``), validated by the renderer's Config.
     only : list of str, keyword-only
         Job-name globs (``--only 'cornell/*'``).
+    timing_repeats : int, keyword-only, optional
+        Overrides ``gate.timing_repeats`` (``--timing-repeats``).
 
     Raises
     ------
@@ -151,11 +154,12 @@ def load_suite(path: Path | str, *, sets: dict[str, str] | None = None, only: li
         data = tomllib.loads(p.read_text(encoding="utf-8"))
     except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
         raise ConfigError(str(p), None, f"not valid TOML: {exc}") from exc
-    return parse_suite(data, source=str(p), base_dir=p.resolve().parent, sets=sets, only=only)
+    return parse_suite(data, source=str(p), base_dir=p.resolve().parent, sets=sets, only=only,
+                       timing_repeats=timing_repeats)
 
 
 def parse_suite(data: dict, *, source: str, base_dir: Path, sets: dict[str, str] | None = None,
-                only: list[str] | None = None) -> GateSuite:
+                only: list[str] | None = None, timing_repeats: int | None = None) -> GateSuite:
     """Validate an already-parsed suite mapping (see :func:`load_suite`)."""
     from harness.batch.config import parse_run_config
 
@@ -189,9 +193,10 @@ def parse_suite(data: dict, *, source: str, base_dir: Path, sets: dict[str, str]
     clock = gate.get("cost_clock", "cpu")
     if clock not in COST_CLOCKS:
         raise ConfigError(source, "gate.cost_clock", f"expected one of {', '.join(COST_CLOCKS)}, got {clock!r}")
-    reps = gate.get("timing_repeats", 3)
+    reps = gate.get("timing_repeats", 3) if timing_repeats is None else timing_repeats
     if isinstance(reps, bool) or not isinstance(reps, int) or not 1 <= reps <= MAX_TIMING_REPEATS:
-        raise ConfigError(source, "gate.timing_repeats", f"expected an integer 1..{MAX_TIMING_REPEATS}, got {reps!r}")
+        raise ConfigError(source, "gate.timing_repeats" if timing_repeats is None else "--timing-repeats",
+                          f"expected an integer 1..{MAX_TIMING_REPEATS}, got {reps!r}")
 
     metrics_t = gate.get("metrics", {})
     if not isinstance(metrics_t, dict) or not metrics_t:

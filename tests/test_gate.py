@@ -1,0 +1,331 @@
+"""The CI regression gate (``lrsm gate``, issue 8).
+
+* verdicts, tolerances and the baseline file (pure, fast);
+* the z-test of a fresh reference against the committed one (synthetic, then a real Mitsuba render);
+* committed references: staleness is detected with the exact message, in the library and the CLI;
+* the gate end to end on the committed suite, restricted with ``--only`` to keep CI short:
+  it is stable (two runs, identical verdicts) and it fails (exit 1, metric named) on deliberately
+  broken variants: occlusion off, the smallest cone count, one march step, flipped normals.
+
+The gate's full-suite running time is a benchmark figure (``lrsm gate gate/suite.toml`` prints it),
+not a timed test.
+"""
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+import shutil
+import sys
+import tomllib
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from harness import cli
+from harness.gate import baselines as bl
+from harness.gate import statistics as st
+from harness.gate.references import (STALE_MESSAGE, StaleReferenceError, load_committed, reference_dir,
+                                     render_reference)
+from harness.gate.suite import load_suite, parse_suite
+from harness.gate.verdict import FAIL, IMPROVED, NO_BASELINE, NOT_MEASURED, PASS, Tolerance, judge, sort_checks
+from scenes.errors import ConfigError
+
+ROOT = Path(__file__).resolve().parent.parent
+SUITE = ROOT / "gate" / "suite.toml"
+#: Where the consistency test leaves its images when it fails (fresh, committed, z-map).
+OUTPUT = ROOT / "tests" / "output" / "gate"
+REGENERATE = "lrsm gate gate/suite.toml --rebuild-references --update"
+
+
+# -- verdicts --------------------------------------------------------------------------------------
+
+def test_tolerance_is_direction_aware():
+    ssim = Tolerance(better="higher", abs=0.01)
+    assert judge("j", "total.ssim", 0.90, 0.895, ssim).verdict == PASS
+    assert judge("j", "total.ssim", 0.90, 0.889, ssim).verdict == FAIL
+    assert judge("j", "total.ssim", 0.90, 0.95, ssim).verdict == IMPROVED
+    rel = Tolerance(better="lower", rel=0.10, abs=1e-4)
+    assert rel.slack(0.01) == pytest.approx(0.0011)
+    assert judge("j", "total.relmse", 0.01, 0.0110, rel).verdict == PASS
+    assert judge("j", "total.relmse", 0.01, 0.0112, rel).verdict == FAIL
+    assert judge("j", "total.relmse", 0.01, 0.0080, rel).verdict == IMPROVED
+    # a dropping SSIM is a regression, a dropping relMSE is not
+    assert judge("j", "m", 1.0, 0.5, Tolerance(better="higher", abs=0.1)).failed
+    assert not judge("j", "m", 1.0, 0.5, Tolerance(better="lower", abs=0.1)).failed
+
+
+def test_missing_values_fail_and_undefined_baselines_must_stay_undefined():
+    tol = Tolerance(better="lower", abs=0.01)
+    assert judge("j", "m", None, 0.3, None).verdict == NO_BASELINE
+    assert judge("j", "m", 0.2, math.nan, tol).verdict == NOT_MEASURED
+    assert judge("j", "m", 0.2, None, tol).verdict == NOT_MEASURED
+    assert judge("j", "m", math.nan, math.nan, tol).verdict == PASS
+    assert judge("j", "m", math.nan, 0.1, tol).verdict == FAIL
+    checks = sort_checks([judge("b", "m", 0.2, 0.2, tol), judge("a", "m", 0.2, 0.5, tol),
+                          judge("c", "m", 0.2, 0.0, tol)])
+    assert [c.verdict for c in checks] == [FAIL, IMPROVED, PASS]  # failures first
+
+
+def test_tolerance_validation_names_the_key():
+    with pytest.raises(ConfigError, match=r"t\.better"):
+        Tolerance.from_mapping({"better": "up", "abs": 0.1}, source="f.toml", key="t")
+    with pytest.raises(ConfigError, match="zero"):
+        Tolerance.from_mapping({"better": "lower"}, source="f.toml", key="t")
+    with pytest.raises(ConfigError, match=r"t\.rel"):
+        Tolerance.from_mapping({"better": "lower", "rel": -1}, source="f.toml", key="t")
+
+
+# -- baseline file ---------------------------------------------------------------------------------
+
+def _sample_baselines():
+    ssim = Tolerance(better="higher", abs=0.01)
+    rel = Tolerance(better="lower", rel=0.1, abs=1e-4)
+    return {
+        "occluder/lrsm": {"total.ssim": (0.8123456789, ssim), "indirect.leak_fraction": (math.nan, rel)},
+        "cornell/lrsm": {"total.relmse": (0.00724866123, rel), "total.ssim": (0.926155, ssim)},
+    }
+
+
+def test_baselines_roundtrip_sorted_and_byte_stable(tmp_path):
+    text = bl.render_baselines(_sample_baselines(), meta={"suite": "gate"})
+    # stable ordering: jobs and metrics sorted
+    assert text.index('[jobs."cornell/lrsm"]') < text.index('[jobs."occluder/lrsm"]')
+    assert text.index('"total.relmse"') < text.index('"total.ssim"')
+    path = tmp_path / "baselines.toml"
+    bl.write_baselines(path, text)
+    back, meta = bl.read_baselines(path)
+    assert meta == {"suite": "gate"}
+    assert back["cornell/lrsm"]["total.relmse"][0] == pytest.approx(0.00724866, rel=1e-6)
+    assert back["cornell/lrsm"]["total.relmse"][1] == Tolerance(better="lower", rel=0.1, abs=1e-4)
+    assert math.isnan(back["occluder/lrsm"]["indirect.leak_fraction"][0])
+    # re-rendering what was read gives the same bytes: --update on unchanged code shows no diff
+    again = bl.render_baselines(back, meta=meta)
+    assert again == text
+    assert bl.diff_text(text, again, path="b.toml") == ""
+
+
+def test_baselines_diff_shows_the_changed_value():
+    old = bl.render_baselines(_sample_baselines())
+    changed = _sample_baselines()
+    changed["cornell/lrsm"]["total.ssim"] = (0.5, changed["cornell/lrsm"]["total.ssim"][1])
+    diff = bl.diff_text(old, bl.render_baselines(changed), path="gate/baselines.toml")
+    minus = [ln for ln in diff.splitlines() if ln.startswith("-") and not ln.startswith("---")]
+    plus = [ln for ln in diff.splitlines() if ln.startswith("+") and not ln.startswith("+++")]
+    assert len(minus) == 1 and "0.926155" in minus[0]
+    assert len(plus) == 1 and "value = 0.5," in plus[0]
+
+
+def test_bad_baseline_file_is_a_config_error(tmp_path):
+    p = tmp_path / "b.toml"
+    p.write_text('[jobs."a/b"]\n"total.ssim" = { value = "x", better = "higher", abs = 0.1 }\n')
+    with pytest.raises(ConfigError, match=r'total\.ssim.*value'):
+        bl.read_baselines(p)
+
+
+# -- statistics ------------------------------------------------------------------------------------
+
+def _noisy(truth, sigma, rng):
+    """Two independent halves and their mean, per-pixel noise sigma (relative to truth)."""
+    a = truth * (1 + sigma * rng.standard_normal(truth.shape))
+    b = truth * (1 + sigma * rng.standard_normal(truth.shape))
+    return (a + b) / 2, (a, b)
+
+
+def test_consistency_test_on_synthetic_images():
+    rng = np.random.default_rng(5)
+    y, x = np.mgrid[0:64, 0:64] / 64.0
+    truth = np.stack([0.2 + x, 0.3 + y, 0.5 + x * y], axis=-1)
+    fresh, fh = _noisy(truth, 0.1, rng)  # ~7 % noise per pixel of the mean
+    committed, ch = _noisy(truth, 0.02, rng)
+    ok = st.consistency_test(fresh, fh, committed, ch)
+    assert ok.passed, ok.summary()
+    assert 0.8 < ok.mean_z2 < 1.6
+    # a global 10 % bias is caught by the mean z^2 (chi-square) criterion
+    biased = st.consistency_test(fresh * 1.10, tuple(h * 1.10 for h in fh), committed, ch)
+    assert not biased.passed and biased.mean_z2 > st.MAX_MEAN_Z2
+    # a local change (a bright 12x12 patch) is caught by the outlier fraction
+    patched = fresh.copy()
+    patched[10:22, 10:22] *= 3.0
+    local = st.consistency_test(patched, fh, committed, ch)
+    assert not local.passed and local.outlier_fraction > st.MAX_OUTLIER_FRACTION
+    # exact match of noiseless pixels: z = 0, no division by zero
+    zero = np.zeros((16, 16, 3))
+    assert st.consistency_test(zero, (zero, zero), zero, (zero, zero)).passed
+
+
+def _write_failure_images(name, fresh, committed, z, exposure):
+    from harness.imageio import write_exr, write_png, write_preview
+
+    OUTPUT.mkdir(parents=True, exist_ok=True)
+    write_exr(OUTPUT / f"{name}.fresh.exr", fresh)
+    write_exr(OUTPUT / f"{name}.committed.exr", committed)
+    write_preview(OUTPUT / f"{name}.fresh.png", fresh, exposure)
+    write_preview(OUTPUT / f"{name}.committed.png", committed, exposure)
+    zmax = np.max(np.abs(z), axis=-1)
+    write_png(OUTPUT / f"{name}.zmap.png", np.clip(zmax / (2 * st.Z_OUTLIER), 0, 1))
+
+
+#: Fresh reference of the consistency test: few samples and a seed different from the committed one.
+FRESH_SPP = 64
+FRESH_SEED = 12345
+
+
+def test_committed_reference_agrees_with_a_fresh_render_within_noise():
+    suite = load_suite(SUITE)
+    ref = suite.run.reference
+    spec = next(s for s in suite.run.scenes if s.name == "cornell")
+    from scenes.loader import load_scene
+
+    scene = load_scene(spec.source, size=spec.size)
+    committed, prov = load_committed(suite.references, scene, spp=ref.spp, seed=ref.seed)
+    assert FRESH_SEED != ref.seed
+    fresh = render_reference(scene, spp=FRESH_SPP, seed=FRESH_SEED, variant=ref.variant)
+    failures = []
+    for comp in ("total", "indirect"):
+        res = st.consistency_test(fresh.images[comp], fresh.aux["halves"][comp],
+                                  committed.images[comp], committed.aux["halves"][comp])
+        if not res.passed:
+            _write_failure_images(f"cornell.{comp}", fresh.images[comp], committed.images[comp], res.z,
+                                  scene.exposure)
+            failures.append(f"{comp}: {res.summary()}; " + "; ".join(res.reasons))
+    assert not failures, (
+        "the committed Cornell reference disagrees with a fresh Mitsuba render beyond its noise: "
+        + " | ".join(failures) + f". Images (fresh, committed, z-map) are in {OUTPUT}. If the change is "
+        f"intended (Mitsuba or scene builder changed), regenerate with `{REGENERATE}` and review the diff.")
+
+
+# -- staleness -------------------------------------------------------------------------------------
+
+def test_changed_scene_makes_the_committed_reference_stale():
+    suite = load_suite(SUITE)
+    ref = suite.run.reference
+    spec = next(s for s in suite.run.scenes if s.name == "cornell")
+    from scenes.loader import load_scene
+
+    scene = load_scene(spec.source, size=spec.size)
+    load_committed(suite.references, scene, spp=ref.spp, seed=ref.seed)  # current: fine
+    light = dataclasses.replace(scene.light, intensity=tuple(1.1 * c for c in scene.light.intensity))
+    with pytest.raises(StaleReferenceError) as exc:
+        load_committed(suite.references, scene.with_light(light), spp=ref.spp, seed=ref.seed)
+    assert STALE_MESSAGE in str(exc.value) and "cornell" in str(exc.value)
+    other = load_scene(spec.source, size=(spec.size[0] * 2, spec.size[1]))  # another resolution
+    with pytest.raises(StaleReferenceError, match="size"):
+        load_committed(suite.references, other, spp=ref.spp, seed=ref.seed)
+
+
+def _copy_gate_folder(tmp_path) -> Path:
+    dst = tmp_path / "gate"
+    shutil.copytree(ROOT / "gate", dst)
+    return dst / "suite.toml"
+
+
+def test_cli_fails_with_the_exact_stale_message(tmp_path, capsys):
+    suite = _copy_gate_folder(tmp_path)
+    prov_path = reference_dir(suite.parent / "references", "cornell") / "provenance.json"
+    prov = json.loads(prov_path.read_text())
+    prov["scene_hash"] = "0" * 64  # as if the scene had changed since the reference was committed
+    prov_path.write_text(json.dumps(prov))
+    rc = cli.main(["gate", str(suite), "--only", "cornell/direct", "--out", str(tmp_path / "out"), "--no-report"])
+    err = capsys.readouterr().err
+    assert rc == 2
+    assert "reference is stale, run `lrsm gate --rebuild-references`" in err
+    assert "scene 'cornell'" in err
+    assert not (tmp_path / "out" / "gate" / "jobs").exists()  # nothing was rendered
+
+
+def test_suite_errors_name_the_key():
+    data = tomllib.loads(SUITE.read_text())
+    bad = json.loads(json.dumps(data))
+    bad["gate"]["tolerence"] = {}
+    with pytest.raises(ConfigError, match=r"gate\.tolerence.*did you mean 'tolerances'"):
+        parse_suite(bad, source="s.toml", base_dir=SUITE.parent)
+    bad = json.loads(json.dumps(data))
+    bad["gate"]["metrics"]["default"] = ["total.psnr"]
+    with pytest.raises(ConfigError, match="total.psnr' has no tolerance"):
+        parse_suite(bad, source="s.toml", base_dir=SUITE.parent)
+    with pytest.raises(ConfigError, match="renderer 'lrsn' is not in the suite.*did you mean 'lrsm'"):
+        parse_suite(data, source="s.toml", base_dir=SUITE.parent, sets={"lrsn.cones": "5"})
+    with pytest.raises(ConfigError, match="cones"):
+        parse_suite(data, source="s.toml", base_dir=SUITE.parent, sets={"lrsm.cones": "1"})  # not a cone count
+
+
+# -- the gate end to end ---------------------------------------------------------------------------
+
+def _gate(args, tmp, capsys):
+    rc = cli.main(["gate", str(SUITE), "--out", str(tmp), "--no-report", *args])
+    out = capsys.readouterr().out
+    verdicts = json.loads((Path(tmp) / "gate" / "gate.json").read_text())["checks"]
+    return rc, out, {(c["job"], c["metric"]): c for c in verdicts}
+
+
+@pytest.fixture(scope="module")
+def clean_runs(tmp_path_factory):
+    """Two consecutive gate runs of the Cornell LRSM job (and its direct-only cost base) on the current code."""
+    runs = []
+    for i in range(2):
+        out = tmp_path_factory.mktemp(f"gate{i}")
+        rc = cli.main(["gate", str(SUITE), "--only", "cornell/lrsm", "--out", str(out), "--no-report"])
+        verdicts = json.loads((out / "gate" / "gate.json").read_text())["checks"]
+        runs.append((rc, {(c["job"], c["metric"]): c for c in verdicts}))
+    return runs
+
+
+def test_gate_is_stable(clean_runs):
+    (rc1, v1), (rc2, v2) = clean_runs
+    assert rc1 == rc2
+    assert set(v1) == set(v2) and len(v1) >= 5
+    assert {k: c["verdict"] for k, c in v1.items()} == {k: c["verdict"] for k, c in v2.items()}
+    for k, c in v1.items():  # quality metrics are deterministic, bit for bit
+        if not k[1].startswith("cost."):
+            m1, m2 = c["measured"], v2[k]["measured"]
+            assert (m1 is None and m2 is None) or m1 == m2 or (math.isnan(m1) and math.isnan(m2)), k
+
+
+#: The broken variants are judged on quality metrics only: one timed frame is enough.
+QUICK = ["--timing-repeats", "1"]
+
+
+def _assert_breaks(clean_runs, rc, out, verdicts, job, metrics):
+    _, clean = clean_runs[0]
+    assert rc == 1, out
+    failed = {m for (j, m), c in verdicts.items() if j == job and c["verdict"].startswith("FAIL")}
+    for m in metrics:
+        assert clean[(job, m)]["verdict"] != FAIL, f"{job} {m} already fails on the unbroken code"
+        assert m in failed, f"{job} {m} did not fail: {verdicts.get((job, m))}"
+        assert any(line.startswith(job) and m in line and "FAIL" in line for line in out.splitlines()), out
+    assert "GATE FAILED" in out
+
+
+@pytest.mark.parametrize("override, metrics", [
+    ("lrsm.occlusion=false", ["total.relmse", "indirect.relmse"]),
+    ("lrsm.cones=5", ["total.relmse", "indirect.relmse"]),      # the smallest cone set the knob allows
+    ("lrsm.max_steps=1", ["total.ssim", "total.relmse", "indirect.relmse"]),
+])
+def test_gate_fails_on_broken_knobs(clean_runs, tmp_path, capsys, override, metrics):
+    rc, out, verdicts = _gate(["--only", "cornell/lrsm", "--set", override, *QUICK], tmp_path, capsys)
+    _assert_breaks(clean_runs, rc, out, verdicts, "cornell/lrsm", metrics)
+
+
+def _flipped_normals_renderer():
+    """The registered LRSM renderer, but every mesh's shading normals point the wrong way."""
+    from renderers.registry import renderer_class
+
+    base = renderer_class("lrsm")
+
+    class FlippedNormals(base):
+        def _render(self, scene, camera, config):
+            meshes = tuple(dataclasses.replace(m, normals=-m.normals) for m in scene.meshes)
+            return super()._render(dataclasses.replace(scene, meshes=meshes), camera, config)
+
+    return FlippedNormals
+
+
+def test_gate_fails_on_flipped_normals(clean_runs, tmp_path, capsys, monkeypatch):
+    from renderers import registry
+
+    monkeypatch.setattr(sys.modules[__name__], "FlippedNormals", _flipped_normals_renderer(), raising=False)
+    monkeypatch.setitem(registry.RENDERERS, "lrsm", f"{__name__}:FlippedNormals")
+    rc, out, verdicts = _gate(["--only", "cornell/lrsm", *QUICK], tmp_path, capsys)
+    _assert_breaks(clean_runs, rc, out, verdicts, "cornell/lrsm", ["total.ssim", "total.relmse"])
