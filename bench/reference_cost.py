@@ -39,10 +39,11 @@ def _parse_case(text: str) -> tuple[str, int, int, int]:
         raise argparse.ArgumentTypeError(f"case must look like SCENE:WxH:SPP, got {text!r}") from None
 
 
-def _render(renderer, scene, spp: int, variant: str) -> tuple[float, object]:
-    t0 = time.perf_counter()
+def _render(renderer, scene, spp: int, variant: str) -> tuple[float, float, object]:
+    """Wall seconds, CPU seconds of this process (all threads) and the frame of one reference render."""
+    t0, c0 = time.perf_counter(), time.process_time()
     frame = renderer.render(scene, config={"spp": spp, "seed": 0, "variant": variant})
-    return time.perf_counter() - t0, frame
+    return time.perf_counter() - t0, time.process_time() - c0, frame
 
 
 def run_case(name: str, w: int, h: int, spp: int, *, variant: str, budget_s: float, fallback_spp: int) -> dict:
@@ -53,17 +54,20 @@ def run_case(name: str, w: int, h: int, spp: int, *, variant: str, budget_s: flo
     scene = load_scene(name, size=(w, h))
     load_s = time.perf_counter() - t0
     with MitsubaRenderer() as r:
-        warm_s, frame = _render(r, scene, 2, variant)  # scene build + JIT compile + 2 spp
+        warm_s, _, frame = _render(r, scene, 2, variant)  # scene build + JIT compile + 2 spp
         build_s = frame.timings_ms["build_scene"] / 1e3
-        probe_s, _ = _render(r, scene, PROBE_SPP, variant)
+        probe_s, _, _ = _render(r, scene, PROBE_SPP, variant)
         projected = probe_s * spp / PROBE_SPP
         measured_spp = spp if projected <= budget_s else min(spp, fallback_spp)
-        render_s, frame = _render(r, scene, measured_spp, variant)
+        load0 = os.getloadavg()[0]
+        render_s, cpu_s, frame = _render(r, scene, measured_spp, variant)
+        load1 = os.getloadavg()[0]
     full_s = render_s * spp / measured_spp
     return {
         "scene": name, "size": f"{w}x{h}", "spp": spp, "measured_spp": measured_spp,
         "variant": frame.device, "integrator": frame.stats["integrator"], "triangles": scene.triangle_count,
         "load_s": load_s, "build_s": build_s, "warmup_s": warm_s, "render_s": render_s, "full_s": full_s,
+        "cpu_s": cpu_s, "cpu_full_s": cpu_s * spp / measured_spp, "loadavg": (load0, load1),
         "msamples_per_s": w * h * measured_spp * 2 / render_s / 1e6,  # direct + total renders
         "extrapolated": measured_spp != spp,
     }
@@ -85,22 +89,25 @@ def main(argv=None) -> int:
     print(f"# Mitsuba reference cost: mitsuba {mitsuba.__version__}, drjit {drjit.__version__}, "
           f"{platform.processor() or platform.machine()}, {os.cpu_count()} CPUs, python {platform.python_version()}")
     print("# render = direct (max_depth 2) + total (max_depth 3) over both halves, after a 2-spp warm-up "
-          "(scene build + JIT compile); Msamples/s counts camera samples of both renders")
+          "(scene build + JIT compile); Msamples/s counts camera samples of both renders;")
+    print(f"# CPU s = CPU time of all render threads (load-independent); on an idle machine wall ~ CPU s / "
+          f"{os.cpu_count()} cores. loadavg = 1-min load before/after the timed render (others' jobs inflate wall)")
     rows = []
     for name, w, h, spp in args.cases:
         print(f"# timing {name} {w}x{h} {spp} spp ...", file=sys.stderr, flush=True)
         rows.append(run_case(name, w, h, spp, variant=args.variant, budget_s=args.budget_s,
                              fallback_spp=args.fallback_spp))
     head = ("scene", "size", "spp", "variant", "integrator", "load s", "build s", "warm-up s", "measured",
-            "render s", "Msamples/s", "time at spp")
+            "render s", "CPU s", "loadavg", "Msamples/s", "wall at spp", "CPU s at spp")
     print("| " + " | ".join(head) + " |")
     print("|" + "|".join("---" for _ in head) + "|")
     for r in rows:
         measured = f"{r['measured_spp']} spp"
         full = f"{r['full_s']:.1f} s" + (" (linear extrapolation)" if r["extrapolated"] else "")
         print(f"| {r['scene']} | {r['size']} | {r['spp']} | {r['variant']} | {r['integrator']} | {r['load_s']:.1f} | "
-              f"{r['build_s']:.1f} | {r['warmup_s']:.1f} | {measured} | {r['render_s']:.1f} | "
-              f"{r['msamples_per_s']:.2f} | {full} |")
+              f"{r['build_s']:.1f} | {r['warmup_s']:.1f} | {measured} | {r['render_s']:.1f} | {r['cpu_s']:.1f} | "
+              f"{r['loadavg'][0]:.1f}/{r['loadavg'][1]:.1f} | {r['msamples_per_s']:.2f} | {full} | "
+              f"{r['cpu_full_s']:.1f} |")
     return 0
 
 
