@@ -6,7 +6,6 @@ used by ``tests/test_report_browser.py``.
 """
 from __future__ import annotations
 
-import json
 import re
 from html.parser import HTMLParser
 from pathlib import Path
@@ -243,7 +242,7 @@ def test_best_configuration_table(report):
 
 def test_claims_verdicts(report):
     run, index = report
-    from harness.report.claims import NOT_MEASURABLE, NOT_MEASURED, SUPPORTED, evaluate_claims
+    from harness.report.claims import NOT_MEASURED, SUPPORTED, evaluate_claims
     from harness.report.model import load_run
 
     model = load_run(run)
