@@ -149,3 +149,19 @@ def test_renders_sponza(rsm):
         pytest.skip("Crytek Sponza asset not found")
     f = rsm.render(scene, config={"samples": 32, "rsm_size": 256})
     assert np.isfinite(f.images["indirect"]).all() and f.images["indirect"].mean() > 0.0
+
+
+def test_interpolation_matches_full_gather(rsm):
+    # the paper's screen-space interpolation: most pixels blended from the 1/4-resolution gather,
+    # the rest gathered; the image stays close to the full-resolution gather
+    scene = load_scene("cornell", size=(96, 96))
+    cfg = {"samples": 128, "rsm_size": 256, "supersample": 1}
+    full = rsm.render(scene, config=cfg).images["indirect"]
+    f = rsm.render(scene, config={**cfg, "interpolate": True})
+    part = f.images["indirect"]
+    assert {"rsm.gather_low", "rsm.interpolate", "rsm.gather"} <= set(f.timings_ms)
+    assert 0.5 < f.stats["rsm_interpolated_fraction"] < 1.0  # measured 0.73
+    assert part.mean() == pytest.approx(full.mean(), rel=0.01)  # measured 1.0005
+    # relative error energy, measured 0.029 (blending smooths the corner peaks of the 1/d^2 term)
+    assert np.mean((part - full) ** 2) / np.mean(full ** 2) < 0.05
+    assert not np.array_equal(part, full)

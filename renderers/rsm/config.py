@@ -30,6 +30,13 @@ class RSMConfig(GLConfig):
     weighting : str
         ``'paper'`` (xi1^2) or ``'unbiased'`` (xi1); weights are normalised to sum 1 and scaled
         by the number of RSM texels in the disc.
+    interpolate : bool
+        The paper's screen-space interpolation: gather on a G-buffer ``interp_factor`` times smaller
+        per axis, blend the (at least 3 of 4) low-resolution results whose normal and position are
+        within ``interp_cos_tolerance`` / ``interp_distance`` of the pixel's, and gather the other
+        pixels at full resolution.
+    interp_factor, interp_cos_tolerance, interp_distance
+        See ``interpolate``.
     min_distance : float
         Distances below this fraction of the scene's bounding-box diagonal are clamped in the
         1/d^2 term (the usual VPL singularity clamp; without it texels next to the receiver blow up).
@@ -40,5 +47,11 @@ class RSMConfig(GLConfig):
     rsm_size: int = knob(512, lo=16, hi=4096, doc="RSM width = height in texels")
     seed: int = knob(1, lo=0, hi=2**31 - 1, doc="seed of the fixed polar sample pattern")
     weighting: str = knob("paper", choices=WEIGHTINGS, doc="sample weight: paper (xi1^2) or unbiased (xi1)")
+    interpolate: bool = knob(False, doc="gather at 1/interp_factor resolution and interpolate (paper Sec. 4)")
+    interp_factor: int = knob(4, lo=2, hi=16, doc="low-resolution gather is this many times smaller per axis")
+    interp_cos_tolerance: float = knob(0.9, lo=-1.0, hi=1.0,
+                                       doc="smallest normal cosine of a low-resolution sample used")
+    interp_distance: float = knob(0.1, lo=0.0, hi=1.0,
+                                  doc="largest position distance of a sample used, fraction of the scene diagonal")
     min_distance: float = knob(0.01, lo=0.0, hi=1.0,
                                doc="1/d^2 clamp distance, fraction of the scene bounding-box diagonal")

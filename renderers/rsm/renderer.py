@@ -6,10 +6,11 @@ from typing import ClassVar
 import numpy as np
 
 from renderers.gl.base import FrameInputs, GLRenderer
+from renderers.gl.passes.targets import TargetSet
 from renderers.gl.lights import light_view
 
 from .config import RSMConfig
-from .passes import RSMGatherPass, RSMMapPass
+from .passes import RSMGatherPass, RSMInterpolatePass, RSMMapPass
 from .pattern import sample_pattern
 
 __all__ = ["RSMRenderer"]
@@ -19,7 +20,9 @@ class RSMRenderer(GLRenderer):
     """Dachsbacher & Stamminger (2005) reflective shadow maps.
 
     Passes (``Frame.timings_ms``): ``rsm.map`` (flux / normal / position from the light) and
-    ``rsm.gather`` (S VPLs per pixel around the pixel's projection into the map).
+    ``rsm.gather`` (S VPLs per pixel around the pixel's projection into the map); with
+    ``interpolate``: ``rsm.gather_low`` (low-resolution G-buffer + gather) and ``rsm.interpolate``,
+    and ``rsm.gather`` then only gathers the pixels that could not be interpolated.
     The RSM holds the *diffuse* reflected flux only; glossy lobes receive and send no RSM light.
 
     Parameters
@@ -34,6 +37,9 @@ class RSMRenderer(GLRenderer):
         super().__init__(gl_context)
         self.map_pass = RSMMapPass(gl_context, objects=self.objects)
         self.gather_pass = RSMGatherPass(gl_context, objects=self.objects)
+        self.interpolate_pass = RSMInterpolatePass(gl_context, objects=self.objects)
+        self._low_gbuffer_targets = self.gbuffer_pass.new_targets()
+        self._low_gather_targets = TargetSet(self.objects, [(4, "f4")], depth=False)
         self._last_stats: dict = {}
 
     def _indirect(self, inputs: FrameInputs):
@@ -45,11 +51,29 @@ class RSMRenderer(GLRenderer):
         pattern = sample_pattern(samples=cfg.samples, radius=cfg.radius, rsm_size=cfg.rsm_size,
                                  seed=cfg.seed, weighting=cfg.weighting)
         lo, hi = scene.bounds()
-        min_dist = cfg.min_distance * float(np.linalg.norm(hi - lo))
-        with inputs.timer("rsm.gather"):
-            out = self.gather_pass.run(inputs.gbuffer, maps, pattern, min_dist2=min_dist * min_dist)
+        diag = float(np.linalg.norm(hi - lo))
+        min_dist2 = (cfg.min_distance * diag) ** 2
         self._last_stats = {"rsm_bytes": 3 * 16 * cfg.rsm_size ** 2 + 4 * cfg.rsm_size ** 2,
                             "rsm_density_texels": pattern.density}
+        interpolated = None
+        if cfg.interpolate:
+            cam = inputs.camera
+            low_cam = cam.with_size(max(1, cam.width // cfg.interp_factor), max(1, cam.height // cfg.interp_factor))
+            with inputs.timer("rsm.gather_low"):
+                low_g = self.gbuffer_pass.run(inputs.resources, low_cam, width=low_cam.width,
+                                              height=low_cam.height, targets=self._low_gbuffer_targets)
+                low = self.gather_pass.run(low_g, maps, pattern, min_dist2=min_dist2,
+                                           targets=self._low_gather_targets)
+            with inputs.timer("rsm.interpolate"):
+                interpolated = self.interpolate_pass.run(inputs.gbuffer, low_g, low,
+                                                         cos_tolerance=cfg.interp_cos_tolerance,
+                                                         max_dist=cfg.interp_distance * diag)
+        with inputs.timer("rsm.gather"):
+            out = self.gather_pass.run(inputs.gbuffer, maps, pattern, min_dist2=min_dist2, interpolated=interpolated)
+        if interpolated is not None:
+            w, h = interpolated.size
+            alpha = np.frombuffer(interpolated.read(), dtype=np.float32).reshape(h, w, 4)[..., 3]
+            self._last_stats["rsm_interpolated_fraction"] = float(alpha.mean())
         return out
 
     def _stats(self, inputs: FrameInputs) -> dict:

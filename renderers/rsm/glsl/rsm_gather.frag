@@ -19,11 +19,17 @@ uniform mat4 u_rsm_view_proj;
 uniform int u_sample_count;
 uniform float u_density;          // RSM texels in the sampling disc
 uniform float u_min_dist2;        // clamp of |x - x_k|^2, world units^2
+uniform int u_use_interpolated;   // 1: copy pixels rsm_interpolate.frag could interpolate (alpha 1)
+uniform sampler2D u_interpolated;
 
 in vec2 v_uv;
 layout(location = 0) out vec4 o_indirect;
 
 void main() {
+    if (u_use_interpolated == 1) {
+        vec4 ip = texture(u_interpolated, v_uv);
+        if (ip.a > 0.5) { o_indirect = vec4(ip.rgb, 1.0); return; }
+    }
     vec4 gp = texture(u_g_position, v_uv);
     if (gp.w < 0.5) { o_indirect = vec4(0.0); return; }
     vec3 x = gp.xyz;

@@ -38,7 +38,8 @@ class RSMGatherPass:
             self._ssbo = self.objs.buffer(data.tobytes())
             self._pattern_key = key
 
-    def run(self, gbuffer, maps: RSMMaps, pattern: SamplePattern, *, min_dist2: float):
+    def run(self, gbuffer, maps: RSMMaps, pattern: SamplePattern, *, min_dist2: float, targets=None,
+            interpolated=None):
         """Gather indirect radiance for every G-buffer pixel.
 
         Parameters
@@ -48,6 +49,10 @@ class RSMGatherPass:
         pattern : SamplePattern
         min_dist2 : float, keyword-only
             Squared clamp distance of the 1/d^2 term, world units^2.
+        targets : TargetSet, keyword-only, optional
+            Render into these instead of the pass's own (e.g. a low-resolution gather).
+        interpolated : moderngl.Texture, keyword-only, optional
+            Output of :class:`RSMInterpolatePass`: its alpha-1 pixels are copied, not gathered.
 
         Returns
         -------
@@ -58,20 +63,24 @@ class RSMGatherPass:
 
         ctx = self.gl.ctx
         self._upload_pattern(pattern)
-        fbo = self.targets.ensure(gbuffer.width, gbuffer.height)
+        ts = targets or self.targets
+        fbo = ts.ensure(gbuffer.width, gbuffer.height)
         fbo.use()
         ctx.enable_only(moderngl.NOTHING)
         fbo.clear(0.0, 0.0, 0.0, 0.0)
         p = self.program
         unit = gbuffer.use(p, first_unit=0)
         units = {"u_rsm_flux": maps.flux, "u_rsm_normal": maps.normal, "u_rsm_position": maps.position}
+        if interpolated is not None:
+            units["u_interpolated"] = interpolated
         for i, (name, t) in enumerate(units.items(), start=unit):
             t.use(location=i)
             if name in p:
                 p[name].value = i
+        set_uniforms(p, {"u_use_interpolated": int(interpolated is not None)})
         self._ssbo.bind_to_storage_buffer(0)
         p["u_rsm_view_proj"].write(mat_bytes(maps.light_view.view_proj))
         set_uniforms(p, {"u_sample_count": len(pattern.weights), "u_density": float(pattern.density),
                          "u_min_dist2": float(min_dist2)})
         self.vao.render(moderngl.TRIANGLES, vertices=3)
-        return self.targets.textures[0]
+        return ts.textures[0]
