@@ -323,6 +323,9 @@ def test_job_page_content(report):
                    "red: technique brighter", "linear-gradient(to right, rgb(", "radiance difference",
                    "Own exposure", "indirect-ref.png", "indirect-tech.png", "class=\"tbar\"", "cones"):
         assert needle in text, needle
+    # the job's own metrics with their noise floors at the top
+    assert re.search(r'<div class="k">total.relmse</div><div class="v">[0-9.]+</div><div class="floor">floor 0.002</div>',
+                     text)
     # maps in display order (total first, signed error first), the legend-less one with a fallback bar
     names = re.findall(r'<figcaption><b>([a-z_.]+)</b>', text)
     assert names == ["total.signed_error", "total.ssim", "total.stripes", "indirect.leak"]

@@ -337,6 +337,9 @@ def _job_context(model: RunModel, job: JobView, img_dir: Path, cache: dict) -> d
     maps = [{"name": m.name, "src": src(m.src), "description": m.description or "no description recorded",
              "summary": m.summary, "legend": _legend(m.legend, m.name, m.values)} for m in job.maps]
     row_items = [(k, _fmt(v)) for k, v in job.row.items() if not k.startswith("cfg.")]
+    metrics = [{"key": c, "value": _fmt(job.row.get(c)), "dir": metric_direction(c),
+                "floor": _fmt(job.row.get(f"noise.{c}")) if is_number(job.row.get(f"noise.{c}")) else ""}
+               for c in overview_columns(model.columns, model.rows) if is_number(job.row.get(c))]
     return {
         "job": job,
         "title": f"{job.scene} · {job.renderer}",
@@ -351,6 +354,7 @@ def _job_context(model: RunModel, job: JobView, img_dir: Path, cache: dict) -> d
         "bars": _timing_bars(job),
         "config": [(k, _fmt(v)) for k, v in sorted(job.config.items())],
         "row_items": row_items,
+        "metrics": metrics,
         "notes": notes,
         "back": prefix + "index.html",
     }
