@@ -202,9 +202,9 @@ def test_timings_and_gpu_bytes(cornell_frame):
         assert k in t and t[k] >= 0.0
     assert t["lrsm.gather"] > 0.0
     st = cornell_frame.stats
-    # 6 RGBA16F directional texels + one RGBA32F moments texel per layer, full mip chain
+    # 6 RGBA16F directional texels + one RGBA32F moments texel + one RGBA16F glossy texel per layer, mips
     texels = sum((RSM_SIZE >> i) ** 2 for i in range(9)) * 5
-    assert st["lrsm_gpu_bytes"] == texels * (6 * 8 + 16)
+    assert st["lrsm_gpu_bytes"] == texels * (6 * 8 + 16 + 8)
     assert st["gpu_bytes"] >= st["lrsm_gpu_bytes"]
     b = st["lrsm_layer_bounds"]
     assert len(b) == 6 and all(b2 > b1 for b1, b2 in zip(b, b[1:]))
@@ -271,6 +271,19 @@ def test_glossy_cone_adds_reflection(lrsm):
     diff = on.images["indirect"] - off.images["indirect"]
     assert np.all(np.abs(diff[~glossy]) < 1e-6)
     assert diff[glossy].mean() > 0.0 and (diff[glossy] > 0).mean() > 0.3
+
+
+def test_glossy_senders_light_the_ceiling(lrsm):
+    # cornell-glossy: the spot's mirror-like reflection off the glossy floor lights the ceiling
+    scene = load_scene("cornell-glossy", size=(64, 64))
+    cfg = {"rsm_size": 128, "supersample": 1}
+    on = lrsm.render(scene, config=cfg, capture_buffers=True)
+    off = lrsm.render(scene, config={**cfg, "glossy_senders": False})
+    ceiling = on.aux["buffers"]["position"][..., 1] > 0.99
+    assert ceiling.sum() > 50
+    gain = on.images["indirect"][ceiling].mean() / off.images["indirect"][ceiling].mean()
+    print(f"cornell-glossy ceiling indirect, glossy senders on / off: {gain:.2f}")
+    assert gain > 1.3
 
 
 def test_debug_views_written(lrsm, cornell, tmp_path):

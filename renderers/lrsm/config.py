@@ -71,6 +71,8 @@ class LRSMConfig(GLConfig):
     min_sigma: float = knob(1e-3, lo=0.0, hi=0.1, doc="smallest depth std-dev in a texel, fraction of the scene "
                                                       "diagonal (a flat texel has sigma = 0)")
     glossy: bool = knob(True, doc="trace one reflection cone for glossy materials")
+    glossy_senders: bool = knob(True, doc="glossy surfaces in the RSM also send their GGX lobe towards each receiver "
+                                          "(false: only their diffuse lobe, as a plain RSM)")
     blur: int = knob(2, lo=0, hi=32, doc="blur radius in pixels of the indirect image (0 disables)")
     blur_mode: str = knob("bilateral", choices=("gaussian", "bilateral"),
                           doc="plain separable Gaussian or depth- and normal-aware (bilateral) blur")

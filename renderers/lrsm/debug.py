@@ -103,11 +103,12 @@ def write_debug_views(debug_dir, renderer, inputs, rsm, settings, indirect: np.n
     _png(files[-1], np.where((pos[..., 3] > 0)[..., None], cam, 0.0))
     cam_pos = inputs.camera.position
     for c in range(settings.cones):
-        tex = renderer.gather_pass.run(inputs.gbuffer, rsm, settings, camera_position=cam_pos, only_cone=c)
+        tex = renderer.gather_pass.run(inputs.gbuffer, rsm, settings, light=inputs.scene.light,
+                                       camera_position=cam_pos, only_cone=c)
         files.append(out / f"cone{c}.png")
         _png(files[-1], linear_to_srgb(read_rgb(tex) * exposure))
     if settings.glossy and any(m.is_glossy for m in inputs.scene.materials):
-        tex = renderer.gather_pass.run(inputs.gbuffer, rsm, settings, camera_position=cam_pos,
+        tex = renderer.gather_pass.run(inputs.gbuffer, rsm, settings, light=inputs.scene.light, camera_position=cam_pos,
                                        only_cone=settings.cones)
         files.append(out / "cone.glossy.png")
         _png(files[-1], linear_to_srgb(read_rgb(tex) * exposure))

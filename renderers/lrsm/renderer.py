@@ -86,7 +86,7 @@ class LRSMRenderer(GLRenderer):
         settings = GatherSettings.from_config(cfg, diagonal)
         cam_pos = inputs.camera.position
         with timer("lrsm.gather"):
-            out = self.gather_pass.run(inputs.gbuffer, rsm, settings, camera_position=cam_pos)
+            out = self.gather_pass.run(inputs.gbuffer, rsm, settings, light=scene.light, camera_position=cam_pos)
         with timer("lrsm.blur"):
             out = self.blur_pass.run(out, inputs.gbuffer, radius=cfg.blur, mode=cfg.blur_mode, camera_position=cam_pos)
         self.last_rsm = rsm

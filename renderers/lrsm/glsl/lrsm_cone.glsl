@@ -25,14 +25,23 @@
 //       only surfaces facing the receiver occlude unless u_backface_occlusion (then + G min(B, 1)):
 //           a receiver never occludes itself;
 //       front-to-back:  L_cone += (1 - A) alpha_f W(d) L,  A += (1 - A) alpha;
+//   * glossy senders (u_glossy_senders): their GGX lobe is evaluated towards the cone apex at the
+//     surface point p_s on the light ray through q at the texel's mean depth, with the lobe widened by
+//     the cone (alpha_eff^2 = alpha^2 + (tan(a)/2)^2: the cone's spread in half-vector angle) so the
+//     value stands for the lobe's average over the cone instead of a point sample of a sharp peak;
+//     L += w E_perp lit ggx(n_s, to apex, to light) on top of the diffuse L_exit;
 //   * stop when A >= ALPHA_DONE, d >= u_d_max or after u_max_steps samples.
 // The result is the radiance arriving along the cone (same units as L_exit: W m^-2 sr^-1).
 #include "common.glsl"
+#include "brdf.glsl"
+#include "light.glsl"
 #include "lrsm_lightspace.glsl"
 #include "lrsm_layers.glsl"
 
 uniform sampler2DArray u_rsm_directional; // layer 6 l + 2 i + s: rgb a_i L_exit, a = a_i (see lrsm_rsm.frag)
-uniform sampler2DArray u_rsm_moments;  // x z' c, y z'^2 c, z = c  (z' = z - b_layer)
+uniform sampler2DArray u_rsm_moments;  // x z' c, y z'^2 c, z = c  (z' = z - b_layer), w = GGX alpha c of glossy senders
+uniform sampler2DArray u_rsm_glossy;   // rgb glossy weight * E_perp * lit * c, a = glossy coverage
+uniform bool u_glossy_senders;
 uniform float u_rsm_max_lod;
 
 uniform float u_start;         // first sample distance, world units
@@ -74,6 +83,12 @@ float depthShare(float d1, float d2, float mu, float sigma) {
     if (!u_occlusion) return 1.0;
     if (u_g_form == 0) return clamp(normal_cdf(d2, mu, sigma) - normal_cdf(d1, mu, sigma), 0.0, 1.0);
     return clamp(abs(normal_pdf(d1, mu, sigma) - normal_pdf(d2, mu, sigma)), 0.0, 1.0);
+}
+
+// World point on the light ray through q at linear light depth zs.
+vec3 onLightRay(vec3 q, float z, float zs) {
+    if (u_shadow_ortho == 1) return q + u_light_direction * (zs - z);
+    return u_light_position + (q - u_light_position) * (zs / max(z, 1e-20));
 }
 
 vec3 traceCone(vec3 o, vec3 dir, float tan_half) {
@@ -125,6 +140,25 @@ vec3 traceCone(vec3 o, vec3 dir, float tan_half) {
                     alpha_f = clamp(g * fa, 0.0, 1.0);
                     le = fa > 0.0 ? frgb / fa : vec3(0.0);
                     alpha = u_backface_occlusion ? clamp(alpha_f + g * ba, 0.0, 1.0) : alpha_f;
+                    if (u_glossy_senders && fa > 0.0) {
+                        vec4 gt = textureLod(u_rsm_glossy, vec3(uv, float(l)), lod);
+                        if (gt.a > COVERAGE_EPS) {
+                            // sender normal from the surfaces facing the cone: along axis ax they face -sign(dir)
+                            vec3 ns = vec3(0.0);
+                            for (int ax = 0; ax < 3; ++ax) {
+                                int fs = dir[ax] > 0.0 ? 1 : 0;
+                                float a_ax = textureLod(u_rsm_directional, vec3(uv, float(6 * l + 2 * ax + fs)), lod).a;
+                                ns[ax] = (fs == 1) ? -a_ax : a_ax;
+                            }
+                            ns = normalize(ns);
+                            vec3 ps = onLightRay(q, z, mu + b);
+                            vec3 to_l = (u_light_type == LIGHT_DIRECTIONAL) ? -u_light_direction : normalize(u_light_position - ps);
+                            vec3 to_r = normalize(o - ps);
+                            float ag = m.w / gt.a;
+                            float a_eff = sqrt(ag * ag + 0.25 * tan_half * tan_half);
+                            le += (gt.rgb / c) * ggx_eval(ns, to_r, to_l, a_eff);
+                        }
+                    }
                 } else {
                     // paper: mean normal facing test, light-space coverage as the opacity
                     bool front = fa > ba;

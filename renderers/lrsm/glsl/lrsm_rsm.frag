@@ -12,7 +12,11 @@
 //           area and L_exit = (1-w) albedo E_light / pi * lit the Lambertian exitant radiance.  The mip
 //           average of a_i projected on a direction gives the share of the footprint the surfaces
 //           cover seen from there, separately for surfaces facing either way (as anisotropic voxels).
-//       moments (rgba32f): x = z', y = z'^2, z = 1 (coverage), with z' = z - b_k (depth inside the layer)
+//       moments (rgba32f): x = z', y = z'^2, z = 1 (coverage), with z' = z - b_k (depth inside the layer),
+//           w = GGX alpha of a glossy sender (0 otherwise)
+//       glossy (rgba16f, K layers): rgb = w_glossy * E_perp * lit (the incident term I f / d^2 or E of a
+//           glossy surface lit from its front side), a = 1 for a glossy sender: the gather evaluates
+//           the GGX lobe towards each receiver (lrsm_cone.glsl)
 //   Everything is premultiplied by coverage (= 1 here) so mip-maps average it correctly; a texel
 //   no surface reaches stays 0 (coverage 0).  "lit": nearest surface along the light ray, tested
 //   with the core's shadow map (u_lit_test == 0) or with the layers themselves (1: no nearer layer
@@ -30,6 +34,7 @@ in vec2 v_uv;
 layout(std430, binding = 0) buffer DepthSlots { uint slots[]; };
 layout(rgba16f, binding = 0) uniform writeonly image2DArray u_img_directional;
 layout(rgba32f, binding = 1) uniform writeonly image2DArray u_img_moments;
+layout(rgba16f, binding = 2) uniform writeonly image2DArray u_img_glossy;
 
 uniform int u_pass;
 uniform int u_rsm_size;
@@ -76,5 +81,8 @@ void main() {
         imageStore(u_img_directional, ivec3(t, 6 * layer + 2 * i), vec4(l_exit * ap, ap));
         imageStore(u_img_directional, ivec3(t, 6 * layer + 2 * i + 1), vec4(l_exit * am, am));
     }
-    imageStore(u_img_moments, ivec3(t, layer), vec4(zr, zr * zr, 1.0, 0.0));
+    bool glossy = u_glossy_weight > 0.0;
+    imageStore(u_img_moments, ivec3(t, layer), vec4(zr, zr * zr, 1.0, glossy ? u_glossy_alpha : 0.0));
+    vec3 e_glossy = (glossy && cos_l > 0.0) ? u_glossy_weight * e * lit : vec3(0.0);
+    imageStore(u_img_glossy, ivec3(t, layer), vec4(e_glossy, glossy ? 1.0 : 0.0));
 }

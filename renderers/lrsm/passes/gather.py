@@ -12,7 +12,7 @@ from renderers.gl.cones import cone_set
 from renderers.gl.objects import GLObjects
 from renderers.gl.passes.targets import TargetSet
 from renderers.gl.shaders import SHARED_GLSL_DIR, load_program
-from renderers.gl.lights import mat_bytes, set_uniforms
+from renderers.gl.lights import mat_bytes, set_light_uniforms, set_uniforms
 
 from ..config import MAX_LAYERS
 from .common import glsl
@@ -56,6 +56,7 @@ class GatherSettings:
     min_sigma: float       # world units
     glossy: bool
     coverage: str
+    glossy_senders: bool
 
     @classmethod
     def from_config(cls, cfg, diagonal: float) -> "GatherSettings":
@@ -63,7 +64,8 @@ class GatherSettings:
         half = math.radians(cfg.aperture) if cfg.aperture > 0 else cs.half_angle
         return cls(cfg.cones, cfg.arrangement, half, cfg.start * diagonal, cfg.d_max * diagonal, cfg.step,
                    cfg.max_steps, cfg.falloff, cfg.g_form, cfg.occlusion, cfg.backface_occlusion,
-                   cfg.overlap_layers, cfg.min_sigma * diagonal, cfg.glossy, cfg.coverage)
+                   cfg.overlap_layers, cfg.min_sigma * diagonal, cfg.glossy, cfg.coverage,
+                   cfg.glossy_senders)
 
 
 class GatherPass:
@@ -80,20 +82,24 @@ class GatherPass:
         self.vao = objects.vertex_array(self.program, [])
         self.targets = TargetSet(objects, [(4, "f4")], depth=False)
 
-    def run(self, gbuffer, rsm: LayeredRSM, settings: GatherSettings, *, camera_position, only_cone: int = -1):
-        """Gather into a (W, H) RGBA32F texture (GL orientation); ``only_cone`` >= 0 keeps one cone (debug)."""
+    def run(self, gbuffer, rsm: LayeredRSM, settings: GatherSettings, *, light, camera_position, only_cone: int = -1):
+        """Gather into a (W, H) RGBA32F texture (GL orientation); ``only_cone`` >= 0 keeps one cone (debug).
+
+        ``light`` is the scene's light (glossy senders evaluate their lobe towards the receiver)."""
         import moderngl
 
         ctx = self.gl.ctx
         fbo = self.targets.ensure(gbuffer.width, gbuffer.height)
         p = self.program
         gbuffer.use(p, first_unit=0)
-        for i, (name, tex) in enumerate((("u_rsm_directional", rsm.directional), ("u_rsm_moments", rsm.moments))):
+        for i, (name, tex) in enumerate((("u_rsm_directional", rsm.directional), ("u_rsm_moments", rsm.moments),
+                                         ("u_rsm_glossy", rsm.glossy))):
             if name in p:
                 tex.use(location=self.RSM_UNIT + i)
                 p[name].value = self.RSM_UNIT + i
         cs = cone_set(settings.cones, settings.arrangement)
         lv = rsm.light
+        set_light_uniforms(p, light)
         p["u_light_view"].write(mat_bytes(lv.view))
         p["u_light_proj"].write(mat_bytes(lv.proj))
         if "u_cones" in p:
@@ -110,7 +116,7 @@ class GatherPass:
             "u_falloff": _FALLOFF.index(settings.falloff), "u_g_form": _G_FORMS.index(settings.g_form),
             "u_occlusion": settings.occlusion, "u_backface_occlusion": settings.backface_occlusion,
             "u_overlap_layers": settings.overlap_layers, "u_min_sigma": settings.min_sigma,
-            "u_coverage": _COVERAGE.index(settings.coverage), "u_only_cone": int(only_cone), "u_glossy": settings.glossy,
+            "u_coverage": _COVERAGE.index(settings.coverage), "u_glossy_senders": settings.glossy_senders, "u_only_cone": int(only_cone), "u_glossy": settings.glossy,
             "u_glossy_spread": GLOSSY_SPREAD, "u_glossy_min_half": math.radians(GLOSSY_MIN_HALF_DEG),
             "u_glossy_max_half": math.radians(GLOSSY_MAX_HALF_DEG),
             "u_camera_position": tuple(float(c) for c in camera_position),

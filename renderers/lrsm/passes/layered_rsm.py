@@ -34,8 +34,9 @@ __all__ = ["LayeredRSM", "LayeredRSMPass", "LIT_TESTS", "SHADOW_UNIT"]
 LIT_TESTS = ("shadow_map", "layers")
 #: Texture unit of the core's shadow map during the attribute pass (0 and 1 are the material textures).
 SHADOW_UNIT = 2
-#: Bytes per RSM texel and layer: 6 directional RGBA16F texels + one RGBA32F moments texel.
-_TEXEL_BYTES = 6 * 8 + 16
+#: Bytes per RSM texel and layer: 6 directional RGBA16F texels + one RGBA32F moments texel + one
+#: RGBA16F glossy-sender texel.
+_TEXEL_BYTES = 6 * 8 + 16 + 8
 #: Array layers of the directional texture per RSM layer (+x, -x, +y, -y, +z, -z).
 DIRECTIONS = 6
 
@@ -50,7 +51,10 @@ class LayeredRSM:
         ``size x size x 6 layers`` RGBA16F, mip-mapped: layer ``6 l + 2 i + s`` holds the area of layer
         ``l``'s surfaces facing ``(-1)^s`` along axis ``i`` (alpha) and that area times their radiance (rgb).
     moments : moderngl.TextureArray
-        ``size x size x layers`` RGBA32F, mip-mapped: depth inside the layer, its square, coverage.
+        ``size x size x layers`` RGBA32F, mip-mapped: depth inside the layer, its square, coverage,
+        GGX alpha of glossy senders.
+    glossy : moderngl.TextureArray
+        ``size x size x layers`` RGBA16F, mip-mapped: glossy weight x incident term x lit, glossy coverage.
     split : LayerSplit
         Depth boundaries of the layers.
     light : LightView
@@ -61,6 +65,7 @@ class LayeredRSM:
 
     directional: object
     moments: object
+    glossy: object
     split: LayerSplit
     light: LightView
     size: int
@@ -103,7 +108,7 @@ class LayeredRSMPass:
         self.objs = objects
         self.program = objects.track(load_program(gl.ctx, vertex=glsl("lrsm_scene.vert"), fragment=glsl("lrsm_rsm.frag")))
         self._key = None
-        self.directional = self.moments = None
+        self.directional = self.moments = self.glossy = None
         self.slots = None
         self.clear_fbos = ()
         self.raster_fbo = None
@@ -113,19 +118,20 @@ class LayeredRSMPass:
 
         if self._key == (size, layers):
             return
-        for o in (*self.clear_fbos, self.raster_fbo, self.directional, self.moments, self.slots):
+        for o in (*self.clear_fbos, self.raster_fbo, self.directional, self.moments, self.glossy, self.slots):
             self.objs.release(o)
         ctx = self.gl.ctx
         self.directional = self.objs.texture_array((size, size, DIRECTIONS * layers), 4, dtype="f2")
         self.moments = self.objs.texture_array((size, size, layers), 4, dtype="f4")
-        for t in (self.directional, self.moments):
+        self.glossy = self.objs.texture_array((size, size, layers), 4, dtype="f2")
+        for t in (self.directional, self.moments, self.glossy):
             t.repeat_x = t.repeat_y = False
             t.filter = (moderngl.LINEAR_MIPMAP_LINEAR, moderngl.LINEAR)
             t.build_mipmaps()
         self.slots = self.objs.buffer(reserve=4 * size * size * layers)
         # one layered framebuffer per array: with both in one, Mesa clears only as many layers as the
         # array with the fewest has (the moments' K of the directional array's 6K)
-        self.clear_fbos = (self.objs.framebuffer([self.directional]), self.objs.framebuffer([self.moments]))
+        self.clear_fbos = tuple(self.objs.framebuffer([t]) for t in (self.directional, self.moments, self.glossy))
         self.raster_fbo = self.objs.track(ctx.empty_framebuffer((size, size)))
         self._key = (size, layers)
 
@@ -167,16 +173,17 @@ class LayeredRSMPass:
         self.slots.bind_to_storage_buffer(0)
         self.directional.bind_to_image(0, read=False, write=True)
         self.moments.bind_to_image(1, read=False, write=True)
+        self.glossy.bind_to_image(2, read=False, write=True)
         self.raster_fbo.use()
         ctx.enable_only(0)
         for pass_index in (0, 1):
             p["u_pass"].value = pass_index
             resources.draw(p)
             ctx.memory_barrier()
-        return LayeredRSM(self.directional, self.moments, split, lv, size)
+        return LayeredRSM(self.directional, self.moments, self.glossy, split, lv, size)
 
     @staticmethod
     def build_mipmaps(rsm: LayeredRSM) -> None:
-        """Box-filter every layer of both arrays down to 1x1."""
-        for t in (rsm.directional, rsm.moments):
+        """Box-filter every layer of the three arrays down to 1x1."""
+        for t in (rsm.directional, rsm.moments, rsm.glossy):
             t.build_mipmaps()
