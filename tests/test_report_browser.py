@@ -41,8 +41,8 @@ def _launch(p):
 class _Page:
     """A page with its console errors, page errors, dialogs and failed requests recorded."""
 
-    def __init__(self, browser):
-        self.page = browser.new_page(viewport=VIEWPORT)
+    def __init__(self, browser, viewport=None):
+        self.page = browser.new_page(viewport=viewport or VIEWPORT)
         self.console_errors, self.page_errors, self.dialogs, self.failed = [], [], [], []
         self.page.on("console", lambda m: self.console_errors.append(m.text) if m.type == "error" else None)
         self.page.on("pageerror", lambda e: self.page_errors.append(str(e)))
@@ -189,8 +189,15 @@ def test_missing_pieces_render_without_errors(browser_report):
         page.close()
 
 
+#: Viewport of the documentation screenshots (taller than the tests': shows more of each page).
+DOC_VIEWPORT = {"width": 1400, "height": 1400}
+
+
 def take_screenshots(run_dir: Path, out_dir: Path, job_id: str | None = None) -> list[Path]:
-    """Screenshot a run's overview and one job page (default: the best LRSM job) as PNG."""
+    """Screenshot a run's overview and one job page (default: the best LRSM job) as PNG.
+
+    Raises AssertionError if a page logs a console error or has an image that did not load.
+    """
     from playwright.sync_api import sync_playwright
 
     run_dir, out_dir = Path(run_dir), Path(out_dir)
@@ -208,8 +215,10 @@ def take_screenshots(run_dir: Path, out_dir: Path, job_id: str | None = None) ->
     with sync_playwright() as p:
         browser = _launch(p)
         for page_path, name in ((run_dir / "index.html", "overview.png"), (job, "job.png")):
-            pg = _Page(browser)
+            pg = _Page(browser, DOC_VIEWPORT)
             page = pg.open(page_path)
+            assert pg.broken_images() == [], pg.broken_images()
+            pg.assert_clean()
             out = out_dir / name
             page.screenshot(path=str(out), full_page=False)
             outs.append(out)
