@@ -45,6 +45,7 @@ class VoxelGrid:
         return int(np.log2(self.resolution)) + 1
 
     def uniforms(self) -> dict:
+        """The ``u_vox_*`` uniforms of ``glsl/voxel_grid.glsl``."""
         return {"u_vox_origin": tuple(float(c) for c in self.origin), "u_vox_size": float(self.voxel_size),
                 "u_vox_res": int(self.resolution)}
 
@@ -69,7 +70,8 @@ class GridStorage:
         self.texture = None
         self.aniso: list = []
 
-    def ensure(self, resolution: int):
+    def ensure(self, resolution: int) -> None:
+        """Allocate the SSBO and the seven 3D textures (with mip chains) for ``resolution``^3 voxels."""
         import moderngl
 
         if resolution == self.resolution:

@@ -10,7 +10,7 @@ from renderers.gl.shaders import load_compute
 
 from .grid import GLSL_DIR, GridStorage, VoxelGrid
 
-__all__ = ["InjectPass", "FLUX_HEADROOM_TEXELS"]
+__all__ = ["InjectPass", "FLUX_HEADROOM_TEXELS", "flux_scale"]
 
 #: The fixed-point flux scale is chosen so that this many map texels of the largest possible
 #: texel flux (albedo 1, peak intensity, largest texel) fit in one 32-bit voxel accumulator.
@@ -34,6 +34,8 @@ class InjectPass:
         self.resolve = objects.track(load_compute(gl.ctx, GLSL_DIR / "resolve.comp"))
 
     def run(self, maps, scene, grid: VoxelGrid, storage: GridStorage) -> None:
+        """Inject ``maps`` (an :class:`renderers.rsm.passes.RSMMaps`) into the voxelized ``storage``
+        and write level 0 of its textures (isotropic + six directions)."""
         ctx = self.gl.ctx
         scale = flux_scale(scene, maps.light_view)
         storage.ssbo.bind_to_storage_buffer(0)

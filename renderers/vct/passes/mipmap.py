@@ -28,6 +28,7 @@ class MipmapPass:
         self.program = objects.track(load_compute(gl.ctx, GLSL_DIR / "mipmap_aniso.comp"))
 
     def run(self, storage: GridStorage, *, mode: str) -> None:
+        """Fill levels 1.. of ``storage``'s textures; ``mode`` is one of :data:`MIPMAP_MODES`."""
         if mode == "isotropic":
             storage.texture.build_mipmaps()
             return

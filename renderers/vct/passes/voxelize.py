@@ -22,6 +22,17 @@ class VoxelizePass:
         self._raster = 0
 
     def run(self, resources, grid: VoxelGrid, storage: GridStorage, *, supersample: int) -> None:
+        """Clear ``storage.ssbo`` and rasterise every batch of ``resources`` into it.
+
+        Parameters
+        ----------
+        resources : SceneResources
+        grid : VoxelGrid
+        storage : GridStorage
+            Already sized for ``grid.resolution``.
+        supersample : int, keyword-only
+            Raster pixels per voxel along each axis (1..4).
+        """
         import moderngl
 
         ctx = self.gl.ctx
