@@ -140,7 +140,8 @@ def _plot_sweeps(cases, rows, path: Path):
         ax.plot(x, [p[1]["total_ms"] for p in pts], "-o", color=TECHNIQUE_COLORS.get(t), label="frame")
         ax.plot(x, [indirect_ms(p[1], t) for p in pts], "--s", color=TECHNIQUE_COLORS.get(t), alpha=0.6,
                 label=f"{t}.* passes")
-        ax.set_xlabel(f"{knob}" + (f" ({SWEEP_SIZE_OF[knob][0]} on the fit)" if knob in SWEEP_SIZE_OF else ""))
+        fit_label = SWEEP_SIZE_OF.get(knob, (knob,))[0]
+        ax.set_xlabel(knob if fit_label == knob else f"{knob} (exponent fitted vs {fit_label})")
         ax.set_ylabel("ms (median)")
         sc = items[0][0]
         ax.set_title(f"{t} {knob} ({sc.scene} {sc.size_text})", fontsize=9)
