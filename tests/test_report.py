@@ -113,8 +113,13 @@ def make_run(root: Path, *, with_tables: bool = True) -> Path:
         row["time.composite_ms"] = 0.1 * m["ms"]
         row["time.total_ms"] = m["ms"]
         row["gl_renderer"] = "llvmpipe (LLVM 15.0.6, 256 bits)"
-        row["eq.spp"] = 16.0 * 0.05 / m["relmse"] if m["relmse"] < 0.8 else float("nan")
-        row["eq.speedup"] = row["eq.spp"] * 100.0 / m["ms"]
+        if m["relmse"] >= 0.05:
+            row["eq.spp"] = 16.0 * 0.05 / m["relmse"]
+            row["eq.speedup"] = row["eq.spp"] * 100.0 / m["ms"]
+            row["eq.note"], row["eq.speedup_bound"] = "", float("nan")
+        else:  # better than the curve's 16-spp cap: no number, a one-sided bound
+            row["eq.spp"], row["eq.speedup"] = float("nan"), float("nan")
+            row["eq.note"], row["eq.speedup_bound"] = ">16", 1600.0 / m["ms"]
         rows.append(row)
         folder = run / "jobs" / job_id
         _write_components(folder, rng, scale=1.0 + m["relmse"])
@@ -226,6 +231,10 @@ def test_overview_worst_first_with_colour_and_noise_floor(report):
     assert re.search(rf'data-sort="{best!r}" style="background: hsl\(120,', body)
     assert 'aria-sort="descending"' in text
     assert 'data-key="total.flip"' not in text  # an all-empty column is left out
+    # beyond the spp curve: the note and the one-sided speed-up bound instead of a number
+    lrsm9 = re.search(r'<tr data-job="cornell-lrsm-0006">.*?</tr>', body, re.S).group(0)
+    assert '<td data-sort="">&gt;16</td>' in lrsm9
+    assert f'<td data-sort="">≥ {1600.0 / 315.0:.4g}</td>' in lrsm9  # 1600 / frame ms
 
 
 def test_best_configuration_table(report):

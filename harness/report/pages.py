@@ -106,6 +106,24 @@ def _fmt(v) -> str:
     return str(v)
 
 
+def _cell_text(row: dict, col: str) -> str:
+    """Display text of ``row[col]``; an out-of-range equal-quality value shows its one-sided bound.
+
+    ``eq.spp`` is NaN with ``eq.note`` ``"<1"`` / ``">CAP"`` outside the measured spp curve, and
+    ``eq.speedup`` is then NaN with ``eq.speedup_bound`` (see :mod:`harness.equal_quality`).
+    """
+    v = row.get(col)
+    if is_number(v):
+        return _fmt(v)
+    note = str(row.get("eq.note") or "")
+    if col == "eq.spp" and note:
+        return note
+    bound = row.get("eq.speedup_bound")
+    if col == "eq.speedup" and note and is_number(bound):
+        return ("≤ " if note.startswith("<") else "≥ ") + _fmt(float(bound))
+    return _fmt(v)
+
+
 def _badness(values: list, direction: str) -> list:
     """Rank-based badness in [0, 1] (1 = worst) for each value; None stays None."""
     nums = sorted({v for v in values if is_number(v)})
@@ -180,12 +198,10 @@ def _overview(model: RunModel) -> tuple[list[dict], list[OverviewRow]]:
         for c in metric_cols:
             v = job.row.get(c)
             floor = job.row.get(f"noise.{c}")
-            cell = Cell(_fmt(v), repr(float(v)) if is_number(v) else "", bg=_bg(bads[c][i]))
+            cell = Cell(_cell_text(job.row, c), repr(float(v)) if is_number(v) else "", bg=_bg(bads[c][i]))
             if is_number(floor):
                 cell.floor = _fmt(float(floor))
                 cell.title = f"reference noise floor of {c}: {_fmt(float(floor))}"
-            if c == "eq.spp" and not is_number(v) and job.row.get("eq.note"):
-                cell.text = f"{job.row['eq.note']}"
             orow.cells.append(cell)
         rows.append(orow)
     if DEFAULT_SORT in metric_cols:  # worst first
@@ -213,7 +229,7 @@ def _best_table(model: RunModel) -> tuple[list[str], list[dict]]:
         best = min(scored, key=lambda j: j.row[DEFAULT_SORT])
         out.append({"scene": scene, "renderer": tech, "href": _job_href(best), "n": len(jobs),
                     "config": _config_summary(best, varying.get(tech, [])),
-                    "cells": [_fmt(best.row.get(c)) for c in cols]})
+                    "cells": [_cell_text(best.row, c) for c in cols]})
     return cols, out
 
 
@@ -337,9 +353,10 @@ def _job_context(model: RunModel, job: JobView, img_dir: Path, cache: dict) -> d
     maps = [{"name": m.name, "src": src(m.src), "description": m.description or "no description recorded",
              "summary": m.summary, "legend": _legend(m.legend, m.name, m.values)} for m in job.maps]
     row_items = [(k, _fmt(v)) for k, v in job.row.items() if not k.startswith("cfg.")]
-    metrics = [{"key": c, "value": _fmt(job.row.get(c)), "dir": metric_direction(c),
+    metrics = [{"key": c, "value": _cell_text(job.row, c), "dir": metric_direction(c),
                 "floor": _fmt(job.row.get(f"noise.{c}")) if is_number(job.row.get(f"noise.{c}")) else ""}
-               for c in overview_columns(model.columns, model.rows) if is_number(job.row.get(c))]
+               for c in overview_columns(model.columns, model.rows)
+               if is_number(job.row.get(c)) or _cell_text(job.row, c) != "–"]
     return {
         "job": job,
         "title": f"{job.scene} · {job.renderer}",
