@@ -378,3 +378,70 @@ def test_default_config_is_the_paper_evaluation():
     assert 128 <= cfg.reference.spp <= 256
     for s in cfg.scenes:
         assert s.size[0] * s.size[1] <= 200 * 120
+
+
+def test_spp_override_lowers_the_curve_cap(tmp_path):
+    cfg = write_config(tmp_path)  # reference 16 spp, cap 4
+    assert load_run_config(cfg, spp=8).equal_quality.max_spp == 2
+    assert load_run_config(cfg, spp=64).equal_quality.max_spp == 4  # not raised
+    from scenes.errors import ConfigError
+
+    with pytest.raises(ConfigError, match="too few for the equal-quality curve"):
+        load_run_config(cfg, spp=4)
+
+
+# -- failing jobs --------------------------------------------------------------------------------
+
+from dataclasses import dataclass  # noqa: E402
+
+import numpy as np  # noqa: E402
+
+from renderers.base import Renderer  # noqa: E402
+from renderers.config import KnobConfig, knob  # noqa: E402
+from renderers.frame import Frame  # noqa: E402
+
+
+@dataclass(frozen=True)
+class FlakyConfig(KnobConfig):
+    fail: bool = knob(False, doc="raise instead of rendering")
+
+
+class FlakyRenderer(Renderer):
+    """Test-only technique: black images, or an exception when ``fail``."""
+
+    name = "flaky"
+    Config = FlakyConfig
+
+    def _render(self, scene, camera, config):
+        if config.fail:
+            raise RuntimeError("flaky renderer failed on purpose")
+        z = np.zeros((camera.height, camera.width, 3), np.float32)
+        return Frame(images={"direct": z, "indirect": z, "total": z}, timings_ms={"all": 1.0},
+                     config=config.to_dict(), renderer=self.name, device="none")
+
+
+def test_failed_job_is_recorded_and_retried(tmp_path, shared_cache, monkeypatch):
+    from harness.batch import BatchError
+    from renderers import registry
+
+    monkeypatch.setitem(registry.RENDERERS, "flaky", f"{__name__}:FlakyRenderer")
+    text = QUICK.format(name="flaky", scene="cornell", cache=shared_cache.as_posix()).split("[renderers.direct]")[0]
+    cfg = write_config(tmp_path, text=text + "[renderers.flaky]\n[[renderers.flaky.sweep]]\nfail = [true]\n")
+    out = tmp_path / "out"
+    with pytest.raises(BatchError, match="1 of 2 jobs failed") as ei:
+        run_batch(load_run_config(cfg), out_dir=out)
+    res = ei.value.result
+    assert len(res.computed) == 1 and len(res.failed) == 1
+    err = (res.run_dir / "jobs" / res.failed[0] / "error.json")
+    assert "flaky renderer failed on purpose" in err.read_text()
+    df = pd.read_parquet(res.run_dir / "results.parquet")
+    assert list(df["job_id"]) == res.computed  # the table holds the finished job
+    from harness.imageio import read_exr
+
+    ref = read_exr(res.run_dir / "references" / "cornell" / "total.exr").astype(np.float64)
+    # a black image's relMSE is mean(r^2 / (r^2 + eps)) over the reference written beside the jobs
+    assert df["total.relmse"].iloc[0] == pytest.approx(np.mean(ref**2 / (ref**2 + 0.01)), rel=1e-5)
+    # rerun: the finished job is skipped, the failed one retried (and fails again)
+    with pytest.raises(BatchError) as ei2:
+        run_batch(load_run_config(cfg), out_dir=out)
+    assert ei2.value.result.skipped == res.computed and ei2.value.result.failed == res.failed

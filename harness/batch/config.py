@@ -261,6 +261,13 @@ def parse_run_config(data: dict, *, source: str = "<run config>", base_dir: Path
     comparison = _comparison(r, data.get("comparison", {}))
     from harness.equal_quality import MIN_REFERENCE_TO_CAP_RATIO as ratio
 
+    if spp is not None and eq.enabled and eq.max_spp * ratio > reference.spp:
+        # --spp lowered the reference below what the config's cap needs: lower the cap with it
+        cap = 1 << max(0, (reference.spp // ratio).bit_length() - 1)
+        if cap < 2:
+            raise r.err("--spp", f"{spp} spp is too few for the equal-quality curve (needs >= {2 * ratio})",
+                        f"use --spp {2 * ratio} or more, or set equal_quality.enabled = false")
+        eq = EqualQualitySpec(enabled=True, max_spp=cap, seed=eq.seed)
     if eq.enabled and eq.max_spp * ratio > reference.spp:
         raise r.err("equal_quality.max_spp",
                     f"cap {eq.max_spp} spp is too close to the reference's {reference.spp} spp "

@@ -7,6 +7,11 @@ dict (defaults included, so changing a renderer's default changes the id),
 the resolution, the reference's spp / seed / variant and the comparison
 options.  A finished job whose id is unchanged is skipped on a rerun.
 
+The code version is deliberately *not* part of the id (every commit would
+otherwise discard every result): a renderer change that adds or re-defaults
+a knob changes the ids by itself; after any other change to a renderer's
+code, rerun with ``--force``.  Each row records ``git_commit``.
+
 Equal-quality columns are *not* part of the id: they are recomputed from the
 stored error and time whenever the table is rebuilt (see
 :mod:`harness.equal_quality`), so changing the spp-curve cap never forces a

@@ -8,6 +8,11 @@ runs the scene's unfinished jobs through an executor, writing each job's
 record as soon as the job finishes.  Finally the results table is rebuilt
 from the job records.
 
+A run folder is identified by the run's name: rerunning a changed config
+under the same name keeps every job whose id is unchanged, computes the new
+ones, and lists only the current config's jobs in the table (records of
+jobs no longer in the config stay on disk, unused).
+
 Progress is reported through an optional callback ``progress(event, info)``
 (the CLI turns it into a tqdm bar); this module never prints.  Events:
 ``plan`` (``jobs``, ``done``, ``scenes``), ``warning`` (``message``),
@@ -248,7 +253,7 @@ def run_batch(config: RunConfig, *, out_dir: Path | str = "reports", force: bool
     progress : callable, keyword-only, optional
         ``progress(event, info)``, see the module docstring.
     fail_fast : bool, keyword-only
-        Stop at the first failed job (default: record it and go on).
+        Stop at the first failed job (default: record it and go on); the table is still written.
 
     Raises
     ------
@@ -294,7 +299,7 @@ def run_batch(config: RunConfig, *, out_dir: Path | str = "reports", force: bool
                                 "traceback": "".join(traceback.format_exception(outcome))})
                     _emit(progress, "job_failed", job=j, error=outcome)
                     if fail_fast:
-                        raise outcome
+                        break
                     continue
                 outcome["row"].update(_eq_columns(outcome["row"], curve))
                 outcome["row"] = {k: (None if isinstance(v, float) and not math.isfinite(v) else v)
@@ -307,6 +312,8 @@ def run_batch(config: RunConfig, *, out_dir: Path | str = "reports", force: bool
                     gl_renderer = outcome["row"]["gl_renderer"]
                 computed.append(j.job_id)
                 _emit(progress, "job_done", job=j, record=outcome)
+            if failed and fail_fast:
+                break
     finally:
         STATE.close()
         executor.close()
@@ -314,6 +321,9 @@ def run_batch(config: RunConfig, *, out_dir: Path | str = "reports", force: bool
     df = build_table(store.rows([j.job_id for j in plan.jobs]), curves)
     write_table(df, store)
     _emit(progress, "table", path=store.results_parquet)
+    if gl_renderer == provenance.UNKNOWN and "gl_renderer" in df.columns:  # all jobs skipped: from the records
+        known = [g for g in df["gl_renderer"] if isinstance(g, str) and g]
+        gl_renderer = known[0] if known else gl_renderer
     prov.update(gl_renderer=gl_renderer, mitsuba_variant=str(variant))
     _write_run_json(store, config, plan, prov, {"state": "finished", "computed": len(computed),
                                                 "skipped": len(skipped), "failed": failed})

@@ -29,7 +29,8 @@ def add_parser(sub):
                    help="output root; the run goes to DIR/<name>/ (default: reports/ in the current folder)")
     p.add_argument("--name", default=None, help="run name (default: the config's 'name')")
     add_size_arg(p)
-    p.add_argument("--spp", type=int, default=None, metavar="N", help="reference samples per pixel (overrides the config)")
+    p.add_argument("--spp", type=int, default=None, metavar="N", help="reference samples per pixel (overrides the config; the equal-quality cap is lowered to "
+                   "spp/4 when it would be higher)")
     p.add_argument("--force", action="store_true", help="recompute finished jobs and spp curves")
     p.add_argument("--cache-dir", default=None, metavar="DIR",
                    help="reference cache folder (default: the config's reference.cache_dir, $LRSM_CACHE, "
