@@ -283,7 +283,7 @@ def test_claims_not_supported_and_not_measurable():
     ]
     fps, vct, rsm, stripes, glossy = evaluate_claims(rows)
     assert fps.verdict == NOT_MEASURABLE and "software rasterizer" in fps.measured and "0.20 fps" in fps.measured
-    assert vct.verdict == NOT_SUPPORTED
+    assert vct.verdict == NOT_SUPPORTED and vct.measured.endswith("→ worse")
     assert rsm.verdict == NOT_SUPPORTED  # leak is worse even though relMSE is better
     assert stripes.verdict == NOT_SUPPORTED  # 0.10 vs 0.095: blur barely changes the score
     # on the paper's GPU and resolution the fps claim becomes decidable

@@ -125,7 +125,7 @@ def _claim_vct(rows) -> Claim:
         ok, text = _similar(a, b)
         if ok is None:
             continue
-        texts.append(f"{s}: {text} (LRSM vs VCT)")
+        texts.append(f"{s}: {text} (LRSM vs VCT) → {'similar or better' if ok else 'worse'}")
         oks.append(ok)
     if not oks:
         return Claim(claim, "no scene has both LRSM and VCT results (add renderers lrsm and vct to the run "
@@ -203,7 +203,8 @@ def _claim_glossy(rows) -> Claim:
     ok, text = _similar(a, b)
     if ok is None:
         return Claim(claim, "quality columns missing", NOT_MEASURED, basis)
-    return Claim(claim, f"{GLOSSY_SCENE}: {text} (LRSM vs VCT)", SUPPORTED if ok else NOT_SUPPORTED, basis)
+    return Claim(claim, f"{GLOSSY_SCENE}: {text} (LRSM vs VCT) → {'similar or better' if ok else 'worse'}",
+                 SUPPORTED if ok else NOT_SUPPORTED, basis)
 
 
 def _resolution(row: dict, run_info: dict) -> tuple[int, int] | None:
