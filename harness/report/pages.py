@@ -68,6 +68,13 @@ PREFERRED_COLUMNS = (
     "indirect.de2000_mean", "indirect.de2000_p95", "indirect.leak_fraction",
     "time.total_ms", "eq.spp", "eq.seconds", "eq.speedup",
 )
+#: Cell colour scale (CSS hsl): hue 120 (green) for the best value of a column down to 0 (red) for the
+#: worst, pale enough to keep black text readable; the worst cells are also a little darker.
+BEST_HUE, WORST_HUE = 120.0, 0.0
+CELL_SATURATION = 65
+CELL_LIGHTNESS_BEST, CELL_LIGHTNESS_WORST = 88, 80
+#: Numbers outside [SCIENTIFIC_BELOW, SCIENTIFIC_ABOVE) in magnitude are shown in scientific notation.
+SCIENTIFIC_BELOW, SCIENTIFIC_ABOVE = 1e-3, 1e5
 #: Column name endings where a higher value is better (everything else: lower is better).
 _HIGHER_BETTER = (".psnr", ".ssim", "eq.spp", "eq.seconds", "eq.speedup")
 _METRIC_PREFIXES = ("total.", "indirect.", "direct.")
@@ -100,7 +107,7 @@ def _fmt(v) -> str:
     if isinstance(v, float):
         if not math.isfinite(v):
             return "–"
-        if v != 0 and (abs(v) >= 1e5 or abs(v) < 1e-3):
+        if v != 0 and (abs(v) >= SCIENTIFIC_ABOVE or abs(v) < SCIENTIFIC_BELOW):
             return f"{v:.3e}"
         return f"{v:.4g}"
     return str(v)
@@ -137,11 +144,15 @@ def _bg(bad: float | None) -> str:
     """Green (best) .. red (worst) background as an ``hsl()`` CSS colour."""
     if bad is None:
         return ""
-    return f"hsl({120.0 * (1.0 - bad):.0f}, 65%, {88 - 8 * bad:.0f}%)"
+    hue = BEST_HUE + (WORST_HUE - BEST_HUE) * bad
+    light = CELL_LIGHTNESS_BEST + (CELL_LIGHTNESS_WORST - CELL_LIGHTNESS_BEST) * bad
+    return f"hsl({hue:.0f}, {CELL_SATURATION}%, {light:.0f}%)"
 
 
 @dataclass
 class Cell:
+    """One overview cell: display text, sort key (``repr`` of the number, "" = missing), colour, floor."""
+
     text: str
     sort: str
     bg: str = ""
@@ -152,6 +163,8 @@ class Cell:
 
 @dataclass
 class OverviewRow:
+    """One overview row: the job, the link to its page, its cells and its notes (missing pieces)."""
+
     job_id: str
     href: str
     cells: list = field(default_factory=list)
