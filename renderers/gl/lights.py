@@ -8,8 +8,8 @@ import numpy as np
 
 from scenes.model import DirectionalLight, Scene, SpotLight
 
-__all__ = ["LightView", "light_view", "set_light_uniforms", "look_at", "perspective", "orthographic",
-           "MAX_SPOT_FOV_DEG"]
+__all__ = ["LightView", "light_view", "set_light_uniforms", "set_uniforms", "mat_bytes", "look_at", "perspective",
+           "orthographic", "MAX_SPOT_FOV_DEG", "RECEIVER_PAD"]
 
 #: A single perspective shadow map cannot cover a cone of half-angle >= 90 deg; the map's full fov
 #: (2 x cutoff) is clamped to this many degrees (the loader allows cutoff up to 90).
