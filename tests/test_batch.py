@@ -382,8 +382,8 @@ def test_default_config_is_the_paper_evaluation():
 
 def test_spp_override_lowers_the_curve_cap(tmp_path):
     cfg = write_config(tmp_path)  # reference 16 spp, cap 4
-    assert load_run_config(cfg, spp=8).equal_quality.max_spp == 2
-    assert load_run_config(cfg, spp=64).equal_quality.max_spp == 4  # not raised
+    assert load_run_config(cfg, spp=8).scenes[0].max_spp == 2
+    assert load_run_config(cfg, spp=64).scenes[0].max_spp == 4  # not raised
     from scenes.errors import ConfigError
 
     with pytest.raises(ConfigError, match="too few for the equal-quality curve"):
@@ -445,3 +445,19 @@ def test_failed_job_is_recorded_and_retried(tmp_path, shared_cache, monkeypatch)
     with pytest.raises(BatchError) as ei2:
         run_batch(load_run_config(cfg), out_dir=out)
     assert ei2.value.result.skipped == res.computed and ei2.value.result.failed == res.failed
+
+
+def test_per_scene_reference_spp_and_cap(tmp_path):
+    text = QUICK.format(name="ps", scene="cornell", cache="c").replace(
+        '[[scenes]]\nname = "cornell"\n', '[[scenes]]\nname = "cornell"\nspp = 64\nmax_spp = 16\n'
+        '[[scenes]]\nname = "occluder"\n')
+    cfg = load_run_config(write_config(tmp_path, text=text))
+    assert [(s.name, s.spp, s.max_spp) for s in cfg.scenes] == [("cornell", 64, 16), ("occluder", 16, 4)]
+    assert cfg.reference_for(cfg.scenes[0]).spp == 64 and cfg.reference_for(cfg.scenes[1]).seed == 3
+    over = load_run_config(write_config(tmp_path, text=text), spp=32)  # --spp wins, caps follow it
+    assert [(s.spp, s.max_spp) for s in over.scenes] == [(32, 8), (32, 4)]
+    from scenes.errors import ConfigError
+
+    bad = text.replace("max_spp = 16\n", "max_spp = 32\n")
+    with pytest.raises(ConfigError, match="scenes\\[0\\].max_spp.*too close"):
+        load_run_config(write_config(tmp_path, text=bad))

@@ -42,7 +42,7 @@ MAX_WARMUP = 10
 _REFERENCE = {"spp", "seed", "variant", "cache_dir"}
 _EQ = {"enabled", "max_spp", "seed"}
 _COMPARISON = {"flip", "maps"}
-_SCENE = {"name", "size", "optional"}
+_SCENE = {"name", "size", "optional", "spp", "max_spp"}
 _RENDERER = {"knobs", "sweep", "include_base"}
 #: Largest image side accepted from a run config (pixels); larger is surely a typo on this hardware.
 MAX_SIZE = 8192
@@ -64,12 +64,18 @@ class SceneSpec:
         Render resolution (width, height) in pixels.
     optional : bool
         Skip the scene with a warning (instead of failing) when an asset it needs is missing.
+    spp : int
+        Reference samples per pixel for this scene (``[[scenes]] spp``, else ``reference.spp``).
+    max_spp : int
+        Equal-quality curve cap for this scene (``[[scenes]] max_spp``, else ``equal_quality.max_spp``).
     """
 
     name: str
     source: str
     size: tuple[int, int]
     optional: bool = False
+    spp: int = 256
+    max_spp: int = 64
 
 
 @dataclass(frozen=True)
@@ -144,6 +150,11 @@ class RunConfig:
     equal_quality: EqualQualitySpec = field(default_factory=EqualQualitySpec)
     comparison: ComparisonSpec = field(default_factory=ComparisonSpec)
     timing: TimingSpec = field(default_factory=TimingSpec)
+
+    def reference_for(self, scene: SceneSpec) -> ReferenceSpec:
+        """The reference settings of ``scene`` (its own spp, the run's seed, variant and cache)."""
+        return ReferenceSpec(spp=scene.spp, seed=self.reference.seed, variant=self.reference.variant,
+                             cache_dir=self.reference.cache_dir)
 
     def to_dict(self) -> dict:
         """JSON-able form (written to ``run.json``)."""
@@ -259,25 +270,11 @@ def parse_run_config(data: dict, *, source: str = "<run config>", base_dir: Path
     reference = _reference(r, data.get("reference", {}), spp)
     eq = _equal_quality(r, data.get("equal_quality", {}))
     comparison = _comparison(r, data.get("comparison", {}))
-    from harness.equal_quality import MIN_REFERENCE_TO_CAP_RATIO as ratio
-
-    if spp is not None and eq.enabled and eq.max_spp * ratio > reference.spp:
-        # --spp lowered the reference below what the config's cap needs: lower the cap with it
-        cap = 1 << max(0, (reference.spp // ratio).bit_length() - 1)
-        if cap < 2:
-            raise r.err("--spp", f"{spp} spp is too few for the equal-quality curve (needs >= {2 * ratio})",
-                        f"use --spp {2 * ratio} or more, or set equal_quality.enabled = false")
-        eq = EqualQualitySpec(enabled=True, max_spp=cap, seed=eq.seed)
-    if eq.enabled and eq.max_spp * ratio > reference.spp:
-        raise r.err("equal_quality.max_spp",
-                    f"cap {eq.max_spp} spp is too close to the reference's {reference.spp} spp "
-                    f"(the reference must have at least {ratio}x the cap's samples)",
-                    f"lower max_spp to {max(2, 1 << max(1, (reference.spp // ratio).bit_length() - 1))} "
-                    "or raise reference.spp")
     tt = r.table(data.get("timing", {}), "timing")
     r.keys(tt, _TIMING, "timing")
     timing = TimingSpec(warmup=r.integer(tt.get("warmup", TimingSpec.warmup), "timing.warmup", lo=0, hi=MAX_WARMUP))
-    scenes = _scenes(r, data.get("scenes"), default_size, size, base_dir)
+    scenes = _scenes(r, data.get("scenes"), default_size, size, base_dir, reference=reference, eq=eq,
+                     spp_override=spp)
     renderers = _renderers(r, data.get("renderers"))
     return RunConfig(file=source, name=run_name, description=description, scenes=scenes,
                      renderers=renderers, reference=reference, equal_quality=eq, comparison=comparison,
@@ -308,11 +305,16 @@ def _equal_quality(r: _Reader, t) -> EqualQualitySpec:
     r.keys(t, _EQ, "equal_quality")
     d = EqualQualitySpec()
     enabled = r.boolean(t.get("enabled", d.enabled), "equal_quality.enabled")
-    max_spp = r.integer(t.get("max_spp", d.max_spp), "equal_quality.max_spp", lo=2)
-    if max_spp & (max_spp - 1):
-        raise r.err("equal_quality.max_spp", f"expected a power of two (the curve doubles spp), got {max_spp}")
+    max_spp = _power_of_two(r, t.get("max_spp", d.max_spp), "equal_quality.max_spp")
     seed = r.integer(t.get("seed", d.seed), "equal_quality.seed", lo=0)
     return EqualQualitySpec(enabled=enabled, max_spp=max_spp, seed=seed)
+
+
+def _power_of_two(r: _Reader, value, key: str) -> int:
+    v = r.integer(value, key, lo=2)
+    if v & (v - 1):
+        raise r.err(key, f"expected a power of two (the curve doubles spp), got {v}")
+    return v
 
 
 def _comparison(r: _Reader, t) -> ComparisonSpec:
@@ -323,8 +325,28 @@ def _comparison(r: _Reader, t) -> ComparisonSpec:
                           maps=r.boolean(t.get("maps", d.maps), "comparison.maps"))
 
 
-def _scenes(r: _Reader, items, default_size, size_override, base_dir) -> tuple[SceneSpec, ...]:
+def _fit_cap(r: _Reader, spp: int, cap: int, *, key: str, lower: bool) -> int:
+    """Check the curve cap against the reference spp; with ``lower`` (``--spp`` given) lower it instead."""
+    from harness.equal_quality import MIN_REFERENCE_TO_CAP_RATIO as ratio
+
+    if cap * ratio <= spp:
+        return cap
+    best = 1 << max(0, (spp // ratio).bit_length() - 1)  # largest power of two <= spp / ratio
+    if lower:
+        if best < 2:
+            raise r.err("--spp", f"{spp} spp is too few for the equal-quality curve (needs >= {2 * ratio})",
+                        f"use --spp {2 * ratio} or more, or set equal_quality.enabled = false")
+        return best
+    raise r.err(key, f"cap {cap} spp is too close to the reference's {spp} spp "
+                f"(the reference must have at least {ratio}x the cap's samples)",
+                f"lower max_spp to {max(2, best)} or raise the reference spp")
+
+
+def _scenes(r: _Reader, items, default_size, size_override, base_dir, *, reference: ReferenceSpec,
+            eq: EqualQualitySpec, spp_override: int | None) -> tuple[SceneSpec, ...]:
     from scenes.loader import shipped_scenes
+
+    mitsuba = _renderer_class(r, "mitsuba", "reference")
 
     if items is None:
         raise r.err("scenes", "missing: the run needs at least one scene",
@@ -360,7 +382,20 @@ def _scenes(r: _Reader, items, default_size, size_override, base_dir) -> tuple[S
         else:
             raise r.err(f"{key}.size", "no resolution given", "set size = [w, h] at the top or per scene")
         optional = r.boolean(t.get("optional", False), f"{key}.optional")
-        out.append(SceneSpec(name=nm, source=src, size=sz, optional=optional))
+        if spp_override is not None:
+            spp = spp_override
+        elif "spp" in t:
+            spp = r.integer(t["spp"], f"{key}.spp", lo=2)
+            _validate_knobs(r, mitsuba, {"spp": spp}, f"{key}.spp")
+        else:
+            spp = reference.spp
+        cap = eq.max_spp
+        if "max_spp" in t:
+            cap = _power_of_two(r, t["max_spp"], f"{key}.max_spp")
+        if eq.enabled:
+            cap_key = f"{key}.max_spp" if "max_spp" in t else "equal_quality.max_spp"
+            cap = _fit_cap(r, spp, cap, key=cap_key, lower=spp_override is not None)
+        out.append(SceneSpec(name=nm, source=src, size=sz, optional=optional, spp=spp, max_spp=cap))
     return tuple(out)
 
 

@@ -107,10 +107,10 @@ def job_hash(*, scene_hash: str, renderer: str, knobs: dict, size: tuple[int, in
 
 def expand_jobs(config: RunConfig, scenes: list[PlannedScene]) -> list[JobSpec]:
     """Every job of the run, scene by scene, renderer by renderer, in config order."""
-    ref = asdict(config.reference)
     comp = asdict(config.comparison)
     jobs: list[JobSpec] = []
     for ps in scenes:
+        ref = asdict(config.reference_for(ps.spec))
         for rs in config.renderers:
             for knobs in rs.configs:
                 h = job_hash(scene_hash=ps.content_hash, renderer=rs.name, knobs=knobs,

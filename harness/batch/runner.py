@@ -124,7 +124,7 @@ def _reference(plan: RunPlan, ps: PlannedScene, store: RunStore, cache_dir: Path
     """Fetch/render the scene's reference, write it under ``references/<scene>/``, prime the worker cache."""
     from harness.references import get_reference, write_reference_dir
 
-    ref = plan.config.reference
+    ref = plan.config.reference_for(ps.spec)
     t0 = time.perf_counter()
     frame, prov, hit = get_reference(ps.scene, spp=ref.spp, seed=ref.seed, variant=ref.variant,
                                      cache_dir=cache_dir, renderer=STATE.renderer("mitsuba"))
@@ -144,9 +144,9 @@ def _curve(plan: RunPlan, ps: PlannedScene, ref_frame, store: RunStore, force: b
 
     from harness.equal_quality import SppCurve, measure_spp_curve
 
-    eq, ref = plan.config.equal_quality, plan.config.reference
+    eq, ref, cap = plan.config.equal_quality, plan.config.reference_for(ps.spec), ps.spec.max_spp
     ident = {"scene_hash": ps.content_hash, "reference_spp": ref.spp, "reference_seed": ref.seed,
-             "variant": ref.variant, "max_spp": eq.max_spp, "seed": eq.seed}
+             "variant": ref.variant, "max_spp": cap, "seed": eq.seed}
     path = store.reference_dir(ps.key) / "spp_curve.json"
     if path.is_file() and not force:
         try:
@@ -155,7 +155,7 @@ def _curve(plan: RunPlan, ps: PlannedScene, ref_frame, store: RunStore, force: b
                 return c
         except (ValueError, KeyError, TypeError):
             pass  # unreadable or old: measure again
-    curve = measure_spp_curve(ps.scene, ref_frame, max_spp=eq.max_spp, seed=eq.seed, variant=ref.variant,
+    curve = measure_spp_curve(ps.scene, ref_frame, max_spp=cap, seed=eq.seed, variant=ref.variant,
                               renderer=STATE.renderer("mitsuba"), identity=ident,
                               progress=lambda d, n: _emit(progress, "curve", scene=ps.name, done=d, total=n))
     write_json(path, curve.to_dict())
