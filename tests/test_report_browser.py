@@ -43,10 +43,13 @@ class _Page:
 
     def __init__(self, browser, viewport=None):
         self.page = browser.new_page(viewport=viewport or VIEWPORT)
-        self.console_errors, self.page_errors, self.dialogs, self.failed = [], [], [], []
+        self.console_errors, self.page_errors, self.dialogs, self.failed, self.external = [], [], [], [], []
         self.page.on("console", lambda m: self.console_errors.append(m.text) if m.type == "error" else None)
         self.page.on("pageerror", lambda e: self.page_errors.append(str(e)))
         self.page.on("requestfailed", lambda r: self.failed.append(r.url))
+        # the report must not touch the network: every request is a local file (or inline data)
+        self.page.on("request", lambda r: None if r.url.startswith(("file:", "data:", "blob:"))
+                     else self.external.append(r.url))
 
         def on_dialog(d):
             self.dialogs.append(d.message)
@@ -68,6 +71,7 @@ class _Page:
         assert self.page_errors == [], self.page_errors
         assert self.dialogs == [], f"a dialog opened (injected script ran?): {self.dialogs}"
         assert self.failed == [], f"failed requests: {self.failed}"
+        assert self.external == [], f"non-local requests: {self.external}"
 
 
 @pytest.fixture(scope="module")
