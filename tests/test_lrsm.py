@@ -249,7 +249,7 @@ def test_knobs_change_the_image(lrsm, cornell):
     base = {"rsm_size": 128, "supersample": 1}
     ref = lrsm.render(cornell, config=base).images["indirect"]
     for change in ({"g_form": "paper"}, {"cones": 16}, {"layers": 1}, {"split": "even"}, {"falloff": "linear"},
-                   {"coverage": "light"}, {"lit_test": "layers"}):
+                   {"coverage": "light"}, {"lit_test": "shadow_map"}):
         img = lrsm.render(cornell, config={**base, **change}).images["indirect"]
         assert np.isfinite(img).all() and img.min() >= 0.0, change
         assert not np.array_equal(img, ref), change
@@ -271,6 +271,38 @@ def test_glossy_cone_adds_reflection(lrsm):
     diff = on.images["indirect"] - off.images["indirect"]
     assert np.all(np.abs(diff[~glossy]) < 1e-6)
     assert diff[glossy].mean() > 0.0 and (diff[glossy] > 0).mean() > 0.3
+
+
+def _sun_scene():
+    from scenes.loader import load_scene_dict
+
+    # a sunlit floor and a wall facing it, half of the floor under a roof: indirect on the wall
+    return load_scene_dict({
+        "name": "sun-wall",
+        "camera": {"position": [0.0, 1.2, 4.0], "target": [0.0, 0.6, 0.0], "up": [0.0, 1.0, 0.0],
+                   "fov": 60.0, "resolution": [64, 48]},
+        "light": {"type": "directional", "direction": [0.4, -1.0, -0.3], "irradiance": [3.0, 3.0, 3.0]},
+        "materials": {"white": {"albedo": [0.8, 0.8, 0.8]}, "red": {"albedo": [0.8, 0.2, 0.1]}},
+        "shapes": [
+            {"name": "floor", "type": "rectangle", "material": "red",
+             "to_world": [{"scale": [2.0, 2.0, 1.0]}, {"rotate": [1, 0, 0, -90]}]},
+            {"name": "wall", "type": "rectangle", "material": "white",
+             "to_world": [{"scale": [2.0, 1.0, 1.0]}, {"translate": [0.0, 1.0, -2.0]}]},
+            {"name": "roof", "type": "rectangle", "material": "white",
+             "to_world": [{"scale": [1.0, 2.0, 1.0]}, {"rotate": [1, 0, 0, 90]}, {"translate": [-1.0, 1.5, 0.0]}]},
+        ],
+    })
+
+
+def test_directional_light_units_against_mitsuba(lrsm, ref_cache):
+    scene = _sun_scene()
+    ref = get_reference(scene, spp=256, seed=0, cache_dir=ref_cache)[0].images["indirect"]
+    img = lrsm.render(scene, config={"rsm_size": RSM_SIZE}).images["indirect"]
+    ratio = float(img.mean() / ref.mean())
+    print(f"sun-wall: indirect mean ratio {ratio:.3f}, relMSE {_relmse(img, ref):.5f}")
+    assert MEAN_RATIO_RANGE[0] < ratio < MEAN_RATIO_RANGE[1]
+    # the wall gets red light bounced off the floor, in both
+    assert (ref[..., 0] - ref[..., 1]).mean() > 0 and (img[..., 0] - img[..., 1]).mean() > 0
 
 
 def test_glossy_senders_light_the_ceiling(lrsm):

@@ -39,9 +39,10 @@ class LRSMConfig(GLConfig):
     split: str = knob("quantile", choices=SPLIT_MODES,
                       doc="layer boundaries: quantiles of the light-depth histogram, 1-D k-means on it, or even")
     histogram_bins: int = knob(256, lo=8, hi=4096, doc="bins of the light-depth histogram the split is derived from")
-    lit_test: str = knob("shadow_map", choices=("shadow_map", "layers"),
-                         doc="which RSM texels carry flux: those the core's shadow map sees lit, or those with "
-                             "no surface in a nearer layer")
+    lit_test: str = knob("layers", choices=("layers", "shadow_map"),
+                         doc="which RSM texels carry flux: those with no surface in a nearer layer (exact at RSM "
+                             "resolution), or those the core's shadow map sees lit (its directional map is fitted "
+                             "to the camera's view: outside it everything counts as lit)")
     cones: int = knob(9, choices=CONE_COUNTS, doc="diffuse cones per pixel, including the one along the normal")
     arrangement: str = knob("rings", choices=ARRANGEMENTS, doc="cone layout on the hemisphere (renderers/gl/cones.py)")
     aperture: float = knob(0.0, lo=0.0, hi=60.0,

@@ -87,7 +87,7 @@ float depthShare(float d1, float d2, float mu, float sigma) {
 
 // World point on the light ray through q at linear light depth zs.
 vec3 onLightRay(vec3 q, float z, float zs) {
-    if (u_shadow_ortho == 1) return q + u_light_direction * (zs - z);
+    if (u_rsm_ortho == 1) return q + u_light_direction * (zs - z);
     return u_light_position + (q - u_light_position) * (zs / max(z, 1e-20));
 }
 

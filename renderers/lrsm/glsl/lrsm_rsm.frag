@@ -74,7 +74,7 @@ void main() {
     }
     vec3 albedo = material_albedo(v_uv) * (1.0 - u_glossy_weight);
     vec3 l_exit = albedo * e * (max(cos_l, 0.0) * lit * INV_PI);
-    vec3 ray = (u_shadow_ortho == 1) ? u_light_direction : normalize(v_world - u_light_position);
+    vec3 ray = (u_rsm_ortho == 1) ? u_light_direction : normalize(v_world - u_light_position);
     float area = min(1.0 / max(abs(dot(n, ray)), 1e-6), u_max_area);
     for (int i = 0; i < 3; ++i) {
         float ap = area * max(n[i], 0.0), am = area * max(-n[i], 0.0);

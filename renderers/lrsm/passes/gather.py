@@ -12,10 +12,10 @@ from renderers.gl.cones import cone_set
 from renderers.gl.objects import GLObjects
 from renderers.gl.passes.targets import TargetSet
 from renderers.gl.shaders import SHARED_GLSL_DIR, load_program
-from renderers.gl.lights import mat_bytes, set_light_uniforms, set_uniforms
+from renderers.gl.lights import set_light_uniforms, set_uniforms
 
 from ..config import MAX_LAYERS
-from .common import glsl
+from .common import glsl, set_rsm_light_uniforms
 from .layered_rsm import LayeredRSM
 
 __all__ = ["GatherPass", "GatherSettings", "GLOSSY_SPREAD", "GLOSSY_MIN_HALF_DEG", "GLOSSY_MAX_HALF_DEG",
@@ -100,23 +100,21 @@ class GatherPass:
         cs = cone_set(settings.cones, settings.arrangement)
         lv = rsm.light
         set_light_uniforms(p, light)
-        p["u_light_view"].write(mat_bytes(lv.view))
-        p["u_light_proj"].write(mat_bytes(lv.proj))
+        set_rsm_light_uniforms(p, lv)
         if "u_cones" in p:
             p["u_cones"].write(cs.uniform_array().tobytes())
         if "u_layer_bounds" in p:
             p["u_layer_bounds"].write(rsm.split.uniform_array(MAX_LAYERS).tobytes())
         set_uniforms(p, {
             "u_cone_count": cs.n, "u_cone_tan_half": math.tan(settings.half_angle),
-            "u_shadow_ortho": int(lv.ortho), "u_shadow_near": float(lv.near),
-            "u_rsm_texel_scale": float(lv.texel_scale), "u_rsm_max_lod": float(rsm.max_lod),
-            "u_layer_count": rsm.layers,
+            "u_rsm_max_lod": float(rsm.max_lod), "u_layer_count": rsm.layers,
             "u_start": settings.start, "u_normal_offset": settings.start, "u_d_max": settings.d_max,
             "u_step": settings.step, "u_max_steps": settings.max_steps,
             "u_falloff": _FALLOFF.index(settings.falloff), "u_g_form": _G_FORMS.index(settings.g_form),
             "u_occlusion": settings.occlusion, "u_backface_occlusion": settings.backface_occlusion,
             "u_overlap_layers": settings.overlap_layers, "u_min_sigma": settings.min_sigma,
-            "u_coverage": _COVERAGE.index(settings.coverage), "u_glossy_senders": settings.glossy_senders, "u_only_cone": int(only_cone), "u_glossy": settings.glossy,
+            "u_coverage": _COVERAGE.index(settings.coverage), "u_glossy_senders": settings.glossy_senders,
+            "u_only_cone": int(only_cone), "u_glossy": settings.glossy,
             "u_glossy_spread": GLOSSY_SPREAD, "u_glossy_min_half": math.radians(GLOSSY_MIN_HALF_DEG),
             "u_glossy_max_half": math.radians(GLOSSY_MAX_HALF_DEG),
             "u_camera_position": tuple(float(c) for c in camera_position),

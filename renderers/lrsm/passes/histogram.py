@@ -3,11 +3,11 @@ from __future__ import annotations
 
 import numpy as np
 
-from renderers.gl.lights import LightView, mat_bytes, set_uniforms
+from renderers.gl.lights import LightView, set_uniforms
 from renderers.gl.objects import GLObjects
 from renderers.gl.shaders import load_program
 
-from .common import glsl
+from .common import glsl, set_rsm_light_uniforms
 
 __all__ = ["HistogramPass", "HISTOGRAM_MAP_SIZE", "depth_range"]
 
@@ -46,10 +46,8 @@ class HistogramPass:
         self.buffer.bind_to_storage_buffer(0)
         lo, hi = depth_range(lv)
         p = self.program
-        p["u_light_view"].write(mat_bytes(lv.view))
-        p["u_light_proj"].write(mat_bytes(lv.proj))
-        set_uniforms(p, {"u_shadow_ortho": int(lv.ortho), "u_shadow_near": float(lv.near),
-                         "u_bins": int(bins), "u_depth_range": (lo, hi)})
+        set_rsm_light_uniforms(p, lv)
+        set_uniforms(p, {"u_bins": int(bins), "u_depth_range": (lo, hi)})
         self.fbo.use()
         ctx.enable_only(0)
         resources.draw(p)

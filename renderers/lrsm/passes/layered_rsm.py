@@ -20,13 +20,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from renderers.gl.lights import LightView, mat_bytes, set_light_uniforms, set_uniforms
+from renderers.gl.lights import LightView, set_light_uniforms, set_uniforms
 from renderers.gl.objects import GLObjects
 from renderers.gl.shaders import load_program
 
 from ..config import MAX_LAYERS
 from ..layers import LayerSplit
-from .common import glsl
+from .common import glsl, set_rsm_light_uniforms
 
 __all__ = ["LayeredRSM", "LayeredRSMPass", "LIT_TESTS", "SHADOW_UNIT"]
 
@@ -161,11 +161,9 @@ class LayeredRSMPass:
         p = self.program
         if lit_test == "shadow_map":
             shadow_inputs.shadow_uniforms(p, unit=SHADOW_UNIT)
-        p["u_light_view"].write(mat_bytes(lv.view))
-        p["u_light_proj"].write(mat_bytes(lv.proj))
+        set_rsm_light_uniforms(p, lv)
         set_light_uniforms(p, scene.light)
-        set_uniforms(p, {"u_shadow_ortho": int(lv.ortho), "u_shadow_near": float(lv.near),
-                         "u_rsm_texel_scale": float(lv.texel_scale), "u_rsm_size": size,
+        set_uniforms(p, {"u_rsm_size": size,
                          "u_layer_count": layers, "u_lit_test": LIT_TESTS.index(lit_test),
                          "u_max_area": float(max_area)})
         if "u_layer_bounds" in p:
