@@ -1,14 +1,14 @@
-"""Light leaking on the ``occluder`` scene: a spot lights a red floor left of a tall wall; the
-receiver (floor right of the wall and the wall at x = 2) sees no lit surface, so Mitsuba's one-bounce
+"""Light leaking on the ``occluder`` scene: a spot high on the left lights a red floor and the
+left face of a tall wall; the receiver (floor right of the wall and the wall at x = 2) lies in the
+wall's shadow but INSIDE the light's frustum, and sees no lit surface, so Mitsuba's one-bounce
 indirect there is exactly 0.  Each technique's leak is its mean indirect radiance over the receiver
-pixels, compared with what the receiver gets when the wall is removed (``unoccluded``).
+pixels, compared with what it gives when the wall is removed (``*_open``).
 
-Measured at 160x90 (llvmpipe, this commit): unoccluded Mitsuba 2.2e-3; with the wall: Mitsuba 0,
-rsm (default r_max 0.5) 0 -- its gather never reaches the lit floor from the receiver, whose
-projection falls outside the spot's map --, rsm with r_max 1.0 1.5e-6, vct 5.3e-4 (vct without
-the wall 6.3e-4), lrsm 6.4e-3.  So the measured ordering is lrsm > vct > rsm > reference: the
-plain RSM does not leak much here because it cannot gather from far outside its map, not because
-of any visibility.
+Measured at 160x90 (llvmpipe, reference 32 spp): Mitsuba 0 (unoccluded 1.59e-2); rsm 1.45e-3
+(open 6.45e-3, 22 %), rsm with r_max 1.0 7.2e-4; vct 5.0e-4 (open 6.5e-3, 8 %); lrsm 2.5e-3
+(open 1.16e-2, 22 %), lrsm with occlusion off 4.8e-3.  Measured ordering of the absolute leak:
+lrsm > rsm > vct > reference; relative to their own unoccluded light, lrsm ~ rsm > vct.  The
+LRSM's depth-distribution occlusion halves its leak but does not beat plain RSM here.
 """
 from __future__ import annotations
 
@@ -58,7 +58,7 @@ def measured():
             ("vct_iso", "vct", {"mipmap": "isotropic"})]
     try:
         importlib.import_module("renderers.lrsm.renderer")
-        runs.append(("lrsm", "lrsm", {}))
+        runs += [("lrsm", "lrsm", {}), ("lrsm_noocc", "lrsm", {"occlusion": False})]
     except ImportError:
         pass
     receiver = lit = None
@@ -69,8 +69,8 @@ def measured():
                 receiver, lit = _masks(r, scene)
             out[key] = float(img[receiver].mean())
             out[key + "_lit"] = float(img[lit].mean())
-            if key == "vct":
-                out["vct_open"] = float(r.render(open_scene, config=cfg).images["indirect"][receiver].mean())
+            if key in ("rsm", "vct"):
+                out[key + "_open"] = float(r.render(open_scene, config=cfg).images["indirect"][receiver].mean())
     out["ref"], out["ref_lit"] = float(ref[receiver].mean()), float(ref[lit].mean())
     out["unoccluded"] = float(ref_open[receiver].mean())
     out["pixels"] = int(receiver.sum())
@@ -83,31 +83,30 @@ def test_reference_receiver_is_dark(measured):
     assert measured["unoccluded"] > 1e-3  # without the wall the receiver does get light
 
 
-def test_rsm_leaks_when_its_gather_reaches_the_lit_floor(measured):
+def test_rsm_leaks_through_the_wall(measured):
     floor = LEAK_FLOOR * measured["unoccluded"]
-    assert measured["rsm_r1"] > floor > measured["ref"]
-    assert measured["rsm"] <= measured["rsm_r1"]
+    assert measured["rsm"] > floor > measured["ref"]
+    assert measured["rsm"] > 0.1 * measured["rsm_open"]  # measured 22 % of its unoccluded light
+    assert measured["rsm_r1"] > floor
 
 
-def test_vct_occludes_only_partly_and_leaks_more_than_rsm(measured):
-    # measured ordering: vct's coarse cone samples average the wall away (anisotropic voxels let
-    # light pass "around" the wall through the y-direction composites)
-    assert measured["vct"] > measured["rsm_r1"]
-    assert measured["vct"] < 0.95 * measured["vct_open"]  # the wall does remove some of it
-    assert measured["vct"] < 0.5 * measured["unoccluded"]
+def test_vct_leaks_less_than_rsm(measured):
+    assert measured["vct"] < 0.6 * measured["rsm"]  # measured 0.34x
+    assert measured["vct"] < 0.2 * measured["vct_open"]  # the wall removes most of it (measured 92 %)
 
 
-def test_vct_one_sided_voxels_avoid_self_illumination(measured):
-    # lit side: isotropic voxels light the red floor with itself (measured ~40x the reference),
-    # one-sided directional voxels do not (measured ~0.4x)
-    assert measured["vct_iso_lit"] > 10.0 * measured["ref_lit"]
-    assert measured["vct_lit"] < 3.0 * measured["ref_lit"]
+def test_vct_isotropic_voxels_add_self_illumination(measured):
+    # lit side: isotropic voxels light a surface with itself; measured 2.9x the one-sided voxels' light
+    assert measured["vct_iso_lit"] > 1.5 * measured["vct_lit"]
 
 
 def test_lrsm_leak_ordering(measured):
     if "lrsm" not in measured:
         pytest.skip("renderers.lrsm does not import")
     assert np.isfinite(measured["lrsm"])
+    # occlusion (the depth distribution approximation) measurably reduces the LRSM's leak ...
+    assert measured["lrsm_noocc"] > 1.3 * measured["lrsm"]
+    # ... but the LRSM still leaks more than VCT (measured 5x)
     assert measured["lrsm"] > measured["vct"], (
         f"measured ordering changed: lrsm {measured['lrsm']:.3g} vs vct {measured['vct']:.3g} "
         "(update this test and the README numbers)")
