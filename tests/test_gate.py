@@ -329,3 +329,28 @@ def test_gate_fails_on_flipped_normals(clean_runs, tmp_path, capsys, monkeypatch
     monkeypatch.setitem(registry.RENDERERS, "lrsm", f"{__name__}:FlippedNormals")
     rc, out, verdicts = _gate(["--only", "cornell/lrsm", *QUICK], tmp_path, capsys)
     _assert_breaks(clean_runs, rc, out, verdicts, "cornell/lrsm", ["total.ssim", "total.relmse"])
+
+
+def test_update_rewrites_only_the_run_jobs_and_prints_the_diff(tmp_path, capsys):
+    suite = _copy_gate_folder(tmp_path)
+    path = suite.parent / "baselines.toml"
+    before = path.read_text()
+    rc = cli.main(["gate", str(suite), "--only", "cornell/lrsm", "--set", "lrsm.cones=5", "--update",
+                   "--out", str(tmp_path / "out"), "--no-report", *QUICK])
+    out = capsys.readouterr().out
+    assert rc == 0
+    after = path.read_text()
+    assert after != before
+    assert "--- " in out and "+++ " in out and "(committed)" in out  # the unified diff
+    new, _ = bl.read_baselines(path)
+    old, _ = bl.read_baselines(ROOT / "gate" / "baselines.toml")
+    measured = json.loads((tmp_path / "out" / "gate" / "gate.json").read_text())["checks"]
+    got = {c["metric"]: c["measured"] for c in measured if c["job"] == "cornell/lrsm"}
+    assert new["cornell/lrsm"]["total.relmse"][0] == pytest.approx(got["total.relmse"], rel=1e-5)
+    assert new["cornell/lrsm"]["total.relmse"][0] != pytest.approx(old["cornell/lrsm"]["total.relmse"][0], rel=1e-3)
+    for job in old:  # every other job is kept exactly
+        if job != "cornell/lrsm":
+            assert new[job].keys() == old[job].keys()
+            for m, (v, tol) in old[job].items():
+                assert (math.isnan(v) and math.isnan(new[job][m][0])) or new[job][m][0] == v
+                assert new[job][m][1] == tol

@@ -91,14 +91,16 @@ def run(args) -> int:
         print(f"job {name} failed: {err}")
     n_fail = len(result.failed)
     if not args.no_report:
+        from harness.gate.html import write_gate_page
+
         try:
             from harness.report import write_report
         except ImportError:
             index = None
         else:
             index = write_report(result.run_dir)
-        if index is not None:
-            print(f"report: {index}")
+        page = write_gate_page(result, suite_file=suite.file, baselines=suite.baselines, report_index=index)
+        print(f"report: {page}" + (f" (quality report: {index})" if index is not None else ""))
     print(f"run folder: {result.run_dir}")
     if args.update:
         print(result.diff if result.diff else f"{suite.baselines}: unchanged")

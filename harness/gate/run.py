@@ -62,6 +62,8 @@ class GateResult:
         E.g. an optional scene skipped because its asset is missing.
     job_errors : dict
         Job name -> error text, for jobs that raised.
+    job_ids, scene_keys : dict
+        Job name -> batch job id (its folder under ``jobs/``) and scene key (under ``references/``).
     diff : str
         The unified diff of the baseline file (``update`` only; empty when unchanged).
     updated : bool
@@ -80,6 +82,8 @@ class GateResult:
     updated: bool = False
     rebuilt: list[str] = field(default_factory=list)
     seconds: float = 0.0
+    job_ids: dict = field(default_factory=dict)
+    scene_keys: dict = field(default_factory=dict)
 
     @property
     def failed(self) -> list[Check]:
@@ -291,7 +295,9 @@ def run_gate(suite: GateSuite, *, out_dir: Path | str = DEFAULT_OUT, update: boo
 
     old_text = suite.baselines.read_text(encoding="utf-8") if suite.baselines.is_file() else ""
     baselines, meta = bl.read_baselines(suite.baselines)
-    result = GateResult(checks=[], run_dir=store.root, warnings=warnings, job_errors=errors, rebuilt=rebuilt)
+    result = GateResult(checks=[], run_dir=store.root, warnings=warnings, job_errors=errors, rebuilt=rebuilt,
+                        job_ids={name_of[j.job_id]: j.job_id for j in jobs},
+                        scene_keys={name_of[j.job_id]: j.scene_key for j in jobs})
     if update:
         new = {k: v for k, v in baselines.items() if k not in measured}
         for name, vals in measured.items():
