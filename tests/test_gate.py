@@ -260,13 +260,17 @@ def _gate(args, tmp, capsys):
     return rc, out, {(c["job"], c["metric"]): c for c in verdicts}
 
 
+#: The jobs the stability test and the broken variants use (with their direct-only cost bases).
+CLEAN_JOBS = ["--only", "cornell/lrsm", "--only", "occluder/lrsm"]
+
+
 @pytest.fixture(scope="module")
 def clean_runs(tmp_path_factory):
-    """Two consecutive gate runs of the Cornell LRSM job (and its direct-only cost base) on the current code."""
+    """Two consecutive gate runs of the LRSM jobs of Cornell and the occluder scene on the current code."""
     runs = []
     for i in range(2):
         out = tmp_path_factory.mktemp(f"gate{i}")
-        rc = cli.main(["gate", str(SUITE), "--only", "cornell/lrsm", "--out", str(out), "--no-report"])
+        rc = cli.main(["gate", str(SUITE), *CLEAN_JOBS, "--out", str(out), "--no-report"])
         verdicts = json.loads((out / "gate" / "gate.json").read_text())["checks"]
         runs.append((rc, {(c["job"], c["metric"]): c for c in verdicts}))
     return runs
@@ -275,7 +279,7 @@ def clean_runs(tmp_path_factory):
 def test_gate_is_stable(clean_runs):
     (rc1, v1), (rc2, v2) = clean_runs
     assert rc1 == rc2
-    assert set(v1) == set(v2) and len(v1) >= 5
+    assert set(v1) == set(v2) and {j for j, _ in v1} == {"cornell/lrsm", "occluder/lrsm"}
     assert {k: c["verdict"] for k, c in v1.items()} == {k: c["verdict"] for k, c in v2.items()}
     for k, c in v1.items():  # quality metrics are deterministic, bit for bit
         if not k[1].startswith("cost."):
@@ -298,14 +302,15 @@ def _assert_breaks(clean_runs, rc, out, verdicts, job, metrics):
     assert "GATE FAILED" in out
 
 
-@pytest.mark.parametrize("override, metrics", [
-    ("lrsm.occlusion=false", ["total.relmse", "indirect.relmse"]),
-    ("lrsm.cones=5", ["total.relmse", "indirect.relmse"]),      # the smallest cone set the knob allows
-    ("lrsm.max_steps=1", ["total.ssim", "total.relmse", "indirect.relmse"]),
+@pytest.mark.parametrize("job, override, metrics", [
+    # the occluder scene is built so that light without a visibility test reaches the shadowed receiver
+    ("occluder/lrsm", "lrsm.occlusion=false", ["total.relmse", "indirect.relmse", "total.ssim"]),
+    ("cornell/lrsm", "lrsm.cones=5", ["total.relmse", "indirect.relmse"]),  # the smallest cone set allowed
+    ("cornell/lrsm", "lrsm.max_steps=1", ["total.ssim", "total.relmse", "indirect.relmse"]),
 ])
-def test_gate_fails_on_broken_knobs(clean_runs, tmp_path, capsys, override, metrics):
-    rc, out, verdicts = _gate(["--only", "cornell/lrsm", "--set", override, *QUICK], tmp_path, capsys)
-    _assert_breaks(clean_runs, rc, out, verdicts, "cornell/lrsm", metrics)
+def test_gate_fails_on_broken_knobs(clean_runs, tmp_path, capsys, job, override, metrics):
+    rc, out, verdicts = _gate(["--only", job, "--set", override, *QUICK], tmp_path, capsys)
+    _assert_breaks(clean_runs, rc, out, verdicts, job, metrics)
 
 
 def _flipped_normals_renderer():

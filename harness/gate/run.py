@@ -36,7 +36,7 @@ from scenes.errors import ConfigError
 
 from . import baselines as bl
 from .references import load_committed, render_reference, write_committed
-from .suite import COST_PREFIX, GateSuite, job_name
+from .suite import GateSuite, job_name
 from .verdict import Check, judge_all, sort_checks
 
 __all__ = ["GateResult", "run_gate", "GATE_FILE", "DEFAULT_OUT"]
@@ -172,7 +172,7 @@ def run_gate(suite: GateSuite, *, out_dir: Path | str = DEFAULT_OUT, update: boo
     from harness.batch.executors import InProcessExecutor
     from harness.batch.runner import build_table, plan_run, write_table
     from harness.batch.store import RunStore
-    from harness.batch.worker import STATE, WorkerState, WorkItem, execute_job
+    from harness.batch.worker import STATE, WorkItem, execute_job
     from harness.references import write_reference_dir
 
     t_start = time.perf_counter()

@@ -201,7 +201,7 @@ def parse_suite(data: dict, *, source: str, base_dir: Path, sets: dict[str, str]
     metrics_t = gate.get("metrics", {})
     if not isinstance(metrics_t, dict) or not metrics_t:
         raise ConfigError(source, "gate.metrics", "expected a table renderer -> [metric names]",
-                          f'e.g. default = ["total.ssim", "total.relmse"]')
+                          'e.g. default = ["total.ssim", "total.relmse"]')
     metrics = {}
     for rname, lst in metrics_t.items():
         if rname != DEFAULT_METRICS_KEY and rname not in names:
