@@ -34,16 +34,21 @@ __all__ = ["GLConfig", "GLRenderer", "FrameInputs", "check_size"]
 class GLConfig(KnobConfig):
     """Knobs shared by every GL renderer (subclass it to add a technique's own knobs).
 
-    ``shadow='hard'`` with ``supersample=2`` is the parity mode against Mitsuba.
+    ``shadow='hard'`` with ``supersample=2`` is the parity mode against Mitsuba.  The bias defaults
+    (depth 0.5, normal 0.25, slope 1.0 texels) were chosen by sweeping ``lrsm parity`` at 640x360 on
+    cornell and sponza: less normal offset leaks less light through thin Sponza geometry, the
+    slope term removes the acne on grazing Cornell walls that a small constant bias leaves.
     """
 
     shadow: str = knob("hard", choices=("hard", "pcf"),
                        doc="direct-light shadows: 'hard' (one shadow-map tap; parity mode) or 'pcf' (soft)")
     shadow_map_size: int = knob(2048, lo=64, hi=16384, doc="shadow-map resolution, texels per side")
-    shadow_depth_bias: float = knob(1.5, lo=0.0, hi=64.0,
+    shadow_depth_bias: float = knob(0.5, lo=0.0, hi=64.0,
                                     doc="constant depth bias, in shadow-map texels of world size at the receiver")
-    shadow_normal_bias: float = knob(1.0, lo=0.0, hi=64.0,
+    shadow_normal_bias: float = knob(0.25, lo=0.0, hi=64.0,
                                      doc="receiver offset along its geometric normal, in shadow-map texels")
+    shadow_slope_bias: float = knob(1.0, lo=0.0, hi=64.0,
+                                    doc="extra depth bias in texels per unit tan(angle between normal and light)")
     shadow_fit: str = knob("view", choices=("view", "scene"),
                            doc="directional shadow map x/y extent: fitted to the camera's visible points "
                                "('view', finer texels) or to the whole scene ('scene')")
@@ -127,7 +132,7 @@ class FrameInputs:
         """Bind the shadow map with the config's bias knobs (hard shadows) to ``program``."""
         c = self.config
         self.shadow.set_uniforms(program, unit=unit, depth_bias=c.shadow_depth_bias,
-                                 normal_bias=c.shadow_normal_bias, pcf=False)
+                                 normal_bias=c.shadow_normal_bias, slope_bias=c.shadow_slope_bias, pcf=False)
 
 
 def _visible_points(g: GBuffer) -> np.ndarray:
@@ -234,7 +239,7 @@ class GLRenderer(Renderer):
         with timer("direct"):
             d_ss = self.direct_pass.run(g_ss, shadow, scene, camera, shadow_mode=cfg.shadow,
                                         depth_bias=cfg.shadow_depth_bias, normal_bias=cfg.shadow_normal_bias,
-                                        pcf_radius=cfg.pcf_radius)
+                                        slope_bias=cfg.shadow_slope_bias, pcf_radius=cfg.pcf_radius)
             direct_tex = self.downsample_pass.run(d_ss, ss) if ss > 1 else d_ss
         inputs = FrameInputs(self.gl, timer, self.objects, scene, self.resources, camera, cfg, g, g_ss, shadow, direct_tex)
         ind = self._indirect(inputs)

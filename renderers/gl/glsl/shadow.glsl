@@ -9,6 +9,7 @@ uniform int u_shadow_ortho;        // 1 for a directional (orthographic) map
 uniform float u_shadow_texel_scale;// world size of one texel: ortho: constant; perspective: times depth
 uniform float u_shadow_depth_bias; // in texels
 uniform float u_shadow_normal_bias;// in texels, along the geometric normal
+uniform float u_shadow_slope_bias; // in texels per unit tan(angle between normal and light)
 uniform float u_shadow_near;       // light near plane (world units; subtracted for ortho depth)
 uniform int u_shadow_pcf;          // 0: hard, 1: PCF
 uniform float u_shadow_pcf_radius; // PCF kernel radius in texels
@@ -37,13 +38,13 @@ float shadow_visibility(vec3 p, vec3 ng) {
     vec3 ndc = clip.xyz / clip.w;
     vec2 uv = ndc.xy * 0.5 + 0.5;
     if (any(lessThan(uv, vec2(0.0))) || any(greaterThan(uv, vec2(1.0)))) return 1.0;
-    float d = shadow_linear_depth(pv) - u_shadow_depth_bias * texel;
-    if (u_shadow_pcf == 0) {
-        return (d <= texture(u_shadow_map, uv).r) ? 1.0 : 0.0;
-    }
     vec3 to_light_v = (u_shadow_ortho == 1) ? vec3(0.0, 0.0, 1.0) : normalize(-pv);
     float c = abs(dot(normalize(mat3(u_light_view) * ng), to_light_v));
     float slope = min(sqrt(max(1.0 - c * c, 0.0)) / max(c, 1e-4), SHADOW_MAX_SLOPE);
+    float d = shadow_linear_depth(pv) - (u_shadow_depth_bias + u_shadow_slope_bias * slope) * texel;
+    if (u_shadow_pcf == 0) {
+        return (d <= texture(u_shadow_map, uv).r) ? 1.0 : 0.0;
+    }
     vec2 ts = 1.0 / vec2(textureSize(u_shadow_map, 0));
     float r = max(u_shadow_pcf_radius, 0.5);
     int n = int(ceil(r));

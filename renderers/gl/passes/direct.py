@@ -24,7 +24,7 @@ class DirectPass:
         self.targets = TargetSet(objects, [(4, "f4")], depth=False)
 
     def run(self, gbuffer, shadow, scene, camera, *, shadow_mode: str, depth_bias: float, normal_bias: float,
-            pcf_radius: float):
+            slope_bias: float, pcf_radius: float):
         """Evaluate direct light; returns the RGBA32F texture (GL orientation) at the G-buffer size."""
         import moderngl
 
@@ -35,7 +35,7 @@ class DirectPass:
         fbo.clear(0.0, 0.0, 0.0, 0.0)
         unit = gbuffer.use(self.program, first_unit=0)
         shadow.set_uniforms(self.program, unit=unit, depth_bias=depth_bias, normal_bias=normal_bias,
-                            pcf=(shadow_mode == "pcf"), pcf_radius=pcf_radius)
+                            slope_bias=slope_bias, pcf=(shadow_mode == "pcf"), pcf_radius=pcf_radius)
         set_light_uniforms(self.program, scene.light)
         self.program["u_camera_position"].value = tuple(float(c) for c in camera.position)
         self.vao.render(moderngl.TRIANGLES, vertices=3)

@@ -45,7 +45,7 @@ class ShadowMap:
     def proj(self) -> np.ndarray:
         return self.light.proj
 
-    def set_uniforms(self, program, *, unit: int, depth_bias: float, normal_bias: float,
+    def set_uniforms(self, program, *, unit: int, depth_bias: float, normal_bias: float, slope_bias: float = 0.0,
                      pcf: bool = False, pcf_radius: float = 1.0) -> None:
         """Bind the map to texture ``unit`` and set the ``u_shadow_*`` uniforms of ``glsl/shadow.glsl``."""
         if "u_shadow_map" in program:
@@ -59,6 +59,7 @@ class ShadowMap:
             "u_shadow_texel_scale": float(self.light.texel_scale),
             "u_shadow_depth_bias": float(depth_bias),
             "u_shadow_normal_bias": float(normal_bias),
+            "u_shadow_slope_bias": float(slope_bias),
             "u_shadow_near": float(self.light.near),
             "u_shadow_pcf": int(bool(pcf)),
             "u_shadow_pcf_radius": float(pcf_radius),
