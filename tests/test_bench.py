@@ -322,3 +322,27 @@ def test_cli_parses_sizes_and_rejects_bad_ones():
     parser, handlers = build_parser()
     args = parser.parse_args(["bench", "--quick", "--repeats", "2", "--sizes", "64x36"])
     assert "bench" in handlers and args.quick and args.repeats == 2
+
+
+def test_suite_large_scene_sizes_and_eq_size_must_be_measured():
+    s = build_suite(sizes=[(320, 180), (1280, 720)], large_sizes=[(1280, 720)], sweeps=False, triangles=False,
+                    eq_scene="sponza", eq_size=(1280, 720))
+    assert {c.size for c in s.cases if c.scene == "sponza"} == {(1280, 720)}
+    assert s.equal_quality[0].scene == "sponza" and s.equal_quality[0].size == (1280, 720)
+    with pytest.raises(ConfigError, match="--eq-size"):
+        build_suite(sizes=[(160, 90)], eq_size=(640, 360))
+
+
+def test_equal_quality_error_is_compare_frames_total_relmse():
+    from harness.comparison import compare_frames
+    from harness.metrics import relmse
+    from renderers.frame import Frame
+
+    rng = np.random.default_rng(3)
+    ref_img = rng.uniform(0.0, 2.0, (12, 16, 3)).astype(np.float32)
+    tst_img = np.clip(ref_img + rng.normal(0.0, 0.1, ref_img.shape), 0.0, None).astype(np.float32)
+    z = np.zeros_like(ref_img)
+    ref = Frame(images={"direct": z, "indirect": ref_img, "total": ref_img})
+    tst = Frame(images={"direct": z, "indirect": tst_img, "total": tst_img})
+    full = compare_frames(ref, tst, exposure=1.0, flip=False, components=("total",), noise_floor=False)
+    assert relmse(ref_img, tst_img).value == pytest.approx(full.metrics["total.relmse"], rel=1e-12)

@@ -6,7 +6,8 @@ closed when the run moves to the next scene (so Sponza's textures are held by
 one technique at a time).  Each case renders ``warmup`` discarded frames, then
 timed frames (:func:`harness.bench.measure.measure_renderer`).  The Mitsuba
 reference is timed per spp; the equal-quality curve places each technique's
-error (``total.relmse`` of :func:`harness.comparison.compare_frames`) on the
+error (``total.relmse`` of :func:`harness.comparison.compare_frames`, i.e.
+:func:`harness.metrics.relmse` of the linear total images) on the
 reference's error-vs-spp curve (:mod:`harness.equal_quality`).
 
 Library code: no printing; progress goes through the ``progress`` callback.
@@ -302,8 +303,8 @@ def _time_mitsuba(mc: MitsubaCase, scenes: _Scenes, options: RunOptions) -> dict
 
 
 def _equal_quality(ec: EqualQualityCase, scenes: _Scenes, options: RunOptions, frames: dict) -> tuple[list, dict]:
-    from harness.comparison import compare_frames
     from harness.equal_quality import equal_quality, measure_spp_curve
+    from harness.metrics import relmse
     from harness.references import get_reference
 
     scene = scenes.get(ec.scene, ec.size)
@@ -312,9 +313,9 @@ def _equal_quality(ec: EqualQualityCase, scenes: _Scenes, options: RunOptions, f
     curve = measure_spp_curve(scene, ref, max_spp=ec.max_spp, seed=EQ_CURVE_SEED, variant=options.mitsuba_variant)
     rows = []
     for tech, (frame, total_ms) in frames.items():
-        cmp = compare_frames(ref, frame, exposure=scene.exposure, flip=False, components=("total",),
-                             noise_floor=False)
-        err = float(cmp.metrics["total.relmse"])
+        # the metric of compare_frames' ``total.relmse`` and of the curve, called directly (the full
+        # comparison would also need FLIP and colour-science, which the GPU machines lack)
+        err = float(relmse(ref.images["total"], frame.images["total"]).value)
         eq = equal_quality(curve, err, total_ms / 1e3)
         rows.append({"scene": ec.scene, "size": f"{ec.size[0]}x{ec.size[1]}", "technique": tech,
                      "relmse": err, "frame_s": total_ms / 1e3, **eq.columns(),

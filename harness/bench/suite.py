@@ -30,7 +30,7 @@ __all__ = [
     "BenchCase", "MitsubaCase", "EqualQualityCase", "Suite", "build_suite",
     "TECHNIQUES", "DEFAULT_SIZES", "QUICK_SIZES", "SWEEPS", "QUICK_SWEEPS", "SUBDIVISION_LEVELS",
     "QUICK_SUBDIVISION_LEVELS", "TRIANGLE_TECHNIQUES", "SPONZA_SIZE_COUNT", "MITSUBA_CASES",
-    "QUICK_MITSUBA_CASES", "EQ_MAX_SPP", "EQ_REFERENCE_SPP", "QUICK_EQ_MAX_SPP", "QUICK_EQ_REFERENCE_SPP",
+    "QUICK_MITSUBA_CASES", "SPONZA_MITSUBA_CASE", "EQ_MAX_SPP", "EQ_REFERENCE_SPP", "QUICK_EQ_MAX_SPP", "QUICK_EQ_REFERENCE_SPP",
     "BASE_SCENE", "LARGE_SCENE",
 ]
 
@@ -64,6 +64,8 @@ TRIANGLE_TECHNIQUES = ("direct", "vct", "lrsm")
 #: Mitsuba seconds-per-spp cases: (scene, (w, h), spp).
 MITSUBA_CASES = ((BASE_SCENE, (160, 90), 64),)
 QUICK_MITSUBA_CASES = ((BASE_SCENE, (64, 36), 16),)
+#: Added to the default Mitsuba cases when Sponza is benchmarked (~0.2 s/spp there at 160x90 with LLVM).
+SPONZA_MITSUBA_CASE = (LARGE_SCENE, (160, 90), 16)
 #: Equal-quality curve cap (spp) and reference spp (>= 4 x the cap, harness.equal_quality's rule).
 EQ_MAX_SPP = 64
 EQ_REFERENCE_SPP = 1024
@@ -180,7 +182,8 @@ def build_suite(*, sizes: Sequence[tuple] | None = None, quick: bool = False,
                 large_scene_available: bool = True, sweeps: bool = True, triangles: bool = True,
                 mitsuba: bool = True, equal_quality: bool = True,
                 mitsuba_cases: Sequence[tuple] | None = None, eq_scene: str | None = None,
-                eq_max_spp: int | None = None, eq_reference_spp: int | None = None) -> Suite:
+                eq_size: tuple | None = None, eq_max_spp: int | None = None, eq_reference_spp: int | None = None,
+                large_sizes: Sequence[tuple] | None = None) -> Suite:
     """The cases of a run (see the module docstring).
 
     Parameters
@@ -202,10 +205,14 @@ def build_suite(*, sizes: Sequence[tuple] | None = None, quick: bool = False,
     mitsuba_cases : sequence of (scene, (w, h), spp), keyword-only, optional
         Overrides :data:`MITSUBA_CASES`.
     eq_scene : str, keyword-only, optional
-        Scene of the equal-quality curve (default :data:`BASE_SCENE`; must be among ``scenes``),
-        at the smallest size.
+        Scene of the equal-quality curve (default :data:`BASE_SCENE`; must be among ``scenes``).
+    eq_size : (w, h), keyword-only, optional
+        Size of the curve (default the smallest size); the technique frames at this scene and size
+        with default knobs are placed on it, so it must be one of the measured sizes of that scene.
     eq_max_spp, eq_reference_spp : int, keyword-only, optional
         Override :data:`EQ_MAX_SPP` / :data:`EQ_REFERENCE_SPP`.
+    large_sizes : sequence of (w, h), keyword-only, optional
+        Sizes of :data:`LARGE_SCENE` (default the first :data:`SPONZA_SIZE_COUNT` of ``sizes``).
 
     Returns
     -------
@@ -233,7 +240,10 @@ def build_suite(*, sizes: Sequence[tuple] | None = None, quick: bool = False,
     cases: dict = {}
     smallest = sizes[0]
     for scene in scenes:
-        scene_sizes = sizes[:SPONZA_SIZE_COUNT] if scene == LARGE_SCENE else sizes
+        scene_sizes = sizes
+        if scene == LARGE_SCENE:
+            scene_sizes = (tuple(tuple(int(v) for v in s) for s in large_sizes) if large_sizes
+                           else sizes[:SPONZA_SIZE_COUNT])
         group = "resolution" if scene == BASE_SCENE else "scene"
         for t in techniques:
             for s in scene_sizes:
@@ -268,7 +278,12 @@ def build_suite(*, sizes: Sequence[tuple] | None = None, quick: bool = False,
     if equal_quality and eq_scene in scenes:
         cap = eq_max_spp or (QUICK_EQ_MAX_SPP if quick else EQ_MAX_SPP)
         ref_spp = eq_reference_spp or (QUICK_EQ_REFERENCE_SPP if quick else EQ_REFERENCE_SPP)
-        eq = (EqualQualityCase(eq_scene, smallest, int(cap), int(ref_spp)),)
+        size = tuple(int(v) for v in eq_size) if eq_size else smallest
+        measured = {c.size for c in cases.values() if c.scene == eq_scene and not c.knobs and not c.subdivide}
+        if size not in measured:
+            raise ConfigError("--eq-size", f"{size[0]}x{size[1]}", f"the equal-quality size is not a measured size "
+                              f"of '{eq_scene}'", "use one of " + ", ".join(f"{w}x{h}" for w, h in sorted(measured)))
+        eq = (EqualQualityCase(eq_scene, size, int(cap), int(ref_spp)),)
     return Suite(cases=tuple(ordered), mitsuba=m_cases, equal_quality=eq, notes=tuple(notes))
 
 

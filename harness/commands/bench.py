@@ -68,6 +68,8 @@ def add_parser(sub):
                    help="seconds after which a case stops at --min-repeats frames (default 8; 0 = no limit)")
     p.add_argument("--sizes", type=str, default=None, metavar="WxH,...",
                    help="resolutions (default 160x90,320x180,640x360)")
+    p.add_argument("--sponza-sizes", type=str, default=None, metavar="WxH,...",
+                   help="Sponza resolutions (default: the smallest of --sizes)")
     p.add_argument("--scenes", type=str, default=None, metavar="A,B",
                    help="scenes (default cornell,sponza; --quick: cornell)")
     p.add_argument("--techniques", type=str, default=",".join(TECHNIQUES), metavar="A,B",
@@ -82,6 +84,8 @@ def add_parser(sub):
     p.add_argument("--mitsuba-variant", default="auto",
                    help="Mitsuba variant: auto, llvm_ad_rgb, cuda_ad_rgb, scalar_rgb (default auto)")
     p.add_argument("--eq-scene", default=None, help="scene of the equal-quality curve (default cornell)")
+    p.add_argument("--eq-size", type=parse_size, default=None, metavar="WxH",
+                   help="size of the equal-quality curve (default: the smallest size)")
     p.add_argument("--eq-max-spp", type=int, default=None, metavar="N", help="curve cap (default 64; 16 quick)")
     p.add_argument("--eq-reference-spp", type=int, default=None, metavar="N",
                    help="reference spp, >= 4 x the cap (default 1024; 64 quick)")
@@ -90,13 +94,13 @@ def add_parser(sub):
     return p
 
 
-def _mitsuba_cases(text: str | None, scenes: list[str], sizes, quick: bool):
-    from harness.bench.suite import LARGE_SCENE, MITSUBA_CASES, QUICK_MITSUBA_CASES
+def _mitsuba_cases(text: str | None, scenes: list[str], quick: bool):
+    from harness.bench.suite import LARGE_SCENE, MITSUBA_CASES, QUICK_MITSUBA_CASES, SPONZA_MITSUBA_CASE
 
     if text is None:
         cases = list(QUICK_MITSUBA_CASES if quick else MITSUBA_CASES)
         if LARGE_SCENE in scenes and not quick:
-            cases.append((LARGE_SCENE, (160, 90), 16))
+            cases.append(SPONZA_MITSUBA_CASE)
         return cases
     out = []
     for part in parse_list(text):
@@ -140,8 +144,10 @@ def run(args) -> int:
                         large_scene_available=large_ok, sweeps=not args.no_sweeps, triangles=not args.no_triangles,
                         mitsuba=not args.no_mitsuba, equal_quality=not args.no_eq,
                         mitsuba_cases=_mitsuba_cases(args.mitsuba, scenes if large_ok else
-                                                     [s for s in scenes if s != LARGE_SCENE], sizes, quick),
-                        eq_scene=args.eq_scene, eq_max_spp=args.eq_max_spp, eq_reference_spp=args.eq_reference_spp)
+                                                     [s for s in scenes if s != LARGE_SCENE], quick),
+                        eq_scene=args.eq_scene, eq_size=args.eq_size, eq_max_spp=args.eq_max_spp,
+                        eq_reference_spp=args.eq_reference_spp,
+                        large_sizes=parse_sizes(args.sponza_sizes) if args.sponza_sizes else None)
     out = args.out or Path("reports") / f"bench-{time.strftime('%Y-%m-%d', time.gmtime())}"
     opts = RunOptions(warmup=args.warmup, repeats=repeats, min_repeats=min_repeats,
                       case_budget_s=args.case_budget if args.case_budget and args.case_budget > 0 else None,
