@@ -131,7 +131,10 @@ def test_frame_contents(renderer, cornell):
     for k in ("upload", "shadow", "gbuffer", "direct"):
         assert f.timings_ms[k] > 0.0
     assert set(DirectRenderer.Config.knobs()) <= set(f.config)
-    assert f.stats["gpu_bytes"] > 0
+    # scene: 34 triangles; the G-buffers alone hold 4 RGBA32F targets at 2x and 1x
+    w2, h2 = 2 * SIZE[0], 2 * SIZE[1]
+    assert f.stats["gpu_bytes"] > 4 * 16 * (w2 * h2 + SIZE[0] * SIZE[1])
+    assert f.stats["scene_gpu_bytes"] == sum(m.positions.shape[0] * 32 + m.faces.size * 4 for m in cornell.meshes)
     assert np.all(f.images["indirect"] == 0)
     assert np.array_equal(f.images["total"], f.images["direct"])
     d = f.images["direct"]
@@ -187,11 +190,13 @@ def test_resources_reupload_only_changed_meshes(renderer, cornell):
     n = renderer.resources.uploads
     renderer.render(cornell)
     assert renderer.resources.uploads == n
-    moved = dataclasses.replace(cornell, meshes=(cornell.meshes[0].transformed(np.diag([1, 1, 1, 1.0]) + np.eye(4) * 0
-                                                 + np.array([[0, 0, 0, 0.01], [0, 0, 0, 0], [0, 0, 0, 0],
-                                                             [0, 0, 0, 0]])),) + cornell.meshes[1:])
+    shift = np.eye(4)
+    shift[0, 3] = 0.01
+    moved = dataclasses.replace(cornell, meshes=(cornell.meshes[0].transformed(shift),) + cornell.meshes[1:])
+    live = renderer.objects.live_count()
     renderer.render(moved)
     assert renderer.resources.uploads == n + 1
+    assert renderer.objects.live_count() == live      # the old copy of the moved mesh was released
 
 
 @pytest.mark.parametrize("size", [(0, 10), (-4, 10), (20000, 10), (9000, 10)])

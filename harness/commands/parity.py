@@ -69,7 +69,7 @@ def run(args) -> int:
     print(hdr)
     print("-" * len(hdr))
     for r in results:
-        bars = ", ".join(f"{m} {b['value']:.4f} {b['op']} {b['threshold']} {'PASS' if b['pass'] else 'FAIL'}"
+        bars = ", ".join(f"{m} {b['value']:.4g} {b['op']} {b['threshold']} {'PASS' if b['pass'] else 'FAIL'}"
                          for m, b in r.bars.items()) or "(none)"
         print(f"{r.scene:16s} {f'{r.width}x{r.height}':>9s} {r.spp:5d} {r.relmse:9.2e} {r.relmse_masked:9.2e} "
               f"{r.ssim:7.4f} {r.ssim_masked:7.4f} {100 * r.edge_fraction:6.1f}  {bars}")

@@ -5,7 +5,7 @@ trivially complete (``release_all``).
 """
 from __future__ import annotations
 
-__all__ = ["GLObjects"]
+__all__ = ["GLObjects", "nbytes"]
 
 
 class GLObjects:
@@ -72,29 +72,35 @@ class GLObjects:
         return len(self._live)
 
     def gpu_bytes(self) -> int:
-        """Approximate bytes held by owned textures and buffers."""
-        total = 0
-        for o in self._live.values():
-            if hasattr(o, "size") and isinstance(getattr(o, "size"), int):  # Buffer
-                total += o.size
-            elif hasattr(o, "components") and hasattr(o, "width"):
-                depth = getattr(o, "layers", None) or getattr(o, "depth", None) or 1
-                if isinstance(depth, tuple):
-                    depth = 1
-                bpc = _DTYPE_BYTES.get(getattr(o, "dtype", "f1"), 4)
-                comps = 1 if getattr(o, "depth", None) is True else o.components
-                total += int(o.width * o.height * depth * comps * bpc * (4 / 3 if _has_mips(o) else 1))
-        return total
+        """Approximate bytes held by owned textures and buffers (mip chains included when mipmapped)."""
+        return int(sum(nbytes(o) for o in self._live.values()))
 
 
+#: Bytes per component of moderngl dtypes.
 _DTYPE_BYTES = {"f1": 1, "u1": 1, "i1": 1, "f2": 2, "u2": 2, "i2": 2, "f4": 4, "u4": 4, "i4": 4}
+#: Storage factor of a full mip chain: 2D / arrays 4/3, 3D 8/7.
+_MIP_FACTOR_2D, _MIP_FACTOR_3D = 4.0 / 3.0, 8.0 / 7.0
 
 
-def _has_mips(tex) -> bool:
+def nbytes(obj) -> int:
+    """Approximate GPU bytes of one moderngl buffer or texture (0 for programs, VAOs, framebuffers)."""
+    import moderngl
+
+    if isinstance(obj, moderngl.Buffer):
+        return int(obj.size)
+    if not isinstance(obj, (moderngl.Texture, moderngl.TextureArray, moderngl.Texture3D)):
+        return 0
+    n = obj.width * obj.height * obj.components * _DTYPE_BYTES.get(obj.dtype, 4)
+    three_d = isinstance(obj, moderngl.Texture3D)
+    if isinstance(obj, moderngl.TextureArray):
+        n *= obj.layers
+    elif three_d:
+        n *= obj.depth
+    mip_filters = (moderngl.LINEAR_MIPMAP_LINEAR, moderngl.LINEAR_MIPMAP_NEAREST,
+                   moderngl.NEAREST_MIPMAP_LINEAR, moderngl.NEAREST_MIPMAP_NEAREST)
     try:
-        import moderngl
-
-        return tex.filter[0] in (moderngl.LINEAR_MIPMAP_LINEAR, moderngl.LINEAR_MIPMAP_NEAREST,
-                                 moderngl.NEAREST_MIPMAP_LINEAR, moderngl.NEAREST_MIPMAP_NEAREST)
-    except Exception:
-        return False
+        if obj.filter[0] in mip_filters:
+            n *= _MIP_FACTOR_3D if three_d else _MIP_FACTOR_2D
+    except Exception:  # depth textures have no filter on some drivers
+        pass
+    return int(n)

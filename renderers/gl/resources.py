@@ -12,7 +12,7 @@ import numpy as np
 
 from scenes.model import Material, Mesh, Scene, Texture
 
-from .objects import GLObjects
+from .objects import GLObjects, nbytes
 
 __all__ = ["SceneResources", "DrawBatch", "MATERIAL_TEXTURE_UNITS", "VERTEX_FORMAT", "VERTEX_ATTRIBUTES"]
 
@@ -91,17 +91,21 @@ class SceneResources:
     # -- upload -----------------------------------------------------------------------------------
     def sync(self, scene: Scene) -> None:
         """Make the GPU copy match ``scene`` (re-uploads changed meshes and new textures only)."""
-        old = {m.digest: m for m in self._meshes}
+        old: dict[str, list[_MeshGPU]] = {}
+        for g in self._meshes:
+            old.setdefault(g.digest, []).append(g)
         new: list[_MeshGPU] = []
         for mesh in scene.meshes:
-            d = mesh.digest()
-            g = old.pop(d, None)
-            if g is None:
+            same = old.get(mesh.digest())
+            if same:
+                g = same.pop()
+            else:
                 g = _MeshGPU(self.objs, mesh)
                 self.uploads += 1
             new.append(g)
-        for g in old.values():
-            g.release(self.objs)
+        for gs in old.values():
+            for g in gs:
+                g.release(self.objs)
         self._meshes = new
         keep: dict[int, tuple[Texture, object]] = {}
         for mat in scene.materials:
@@ -212,10 +216,7 @@ class SceneResources:
     def gpu_bytes(self) -> int:
         """Bytes of vertex, index and texture data uploaded."""
         total = sum(g.vbo.size + g.ibo.size for g in self._meshes)
-        for tex, t in self._textures.values():
-            mips = 4 / 3 if t.components == 4 else 1.0
-            total += int(t.width * t.height * t.components * 2 * mips)
-        return total
+        return int(total + sum(nbytes(t) for _, t in self._textures.values()))
 
     def release(self) -> None:
         """Release every GL object of the scene copy.  Idempotent."""
