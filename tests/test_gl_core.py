@@ -303,3 +303,53 @@ def test_cli_render_rejects_oversized_image(tmp_path, capsys):
     rc = main(["render", "--scene", "cornell", "--size", "9000x100", "--out", str(tmp_path)])
     assert rc == 2
     assert "GL_MAX_TEXTURE_SIZE" in capsys.readouterr().err
+
+
+@dataclasses.dataclass(frozen=True)
+class _DebugConfig(DirectRenderer.Config):
+    debug_dir: str = ""
+
+
+class _DebugRenderer(DirectRenderer):
+    """A direct renderer with a ``debug_dir`` knob that writes a marker file there."""
+
+    name = "dbg"
+    Config = _DebugConfig
+
+    def __init__(self):
+        super().__init__(GLContext.shared())
+
+    def _indirect(self, inputs):
+        if inputs.config.debug_dir:
+            from pathlib import Path
+
+            Path(inputs.config.debug_dir).mkdir(parents=True, exist_ok=True)
+            (Path(inputs.config.debug_dir) / "marker.txt").write_text("debug")
+        return None
+
+
+def test_cli_render_passes_debug_dir(tmp_path, monkeypatch):
+    from harness.cli import main
+    from renderers import registry
+
+    monkeypatch.setitem(registry.RENDERERS, "dbg", "test_gl_core:_DebugRenderer")
+    rc = main(["render", "--scene", "cornell", "--renderer", "dbg", "--size", "32x24", "--out", str(tmp_path / "o"),
+               "--debug", str(tmp_path / "dbg")])
+    assert rc == 0
+    assert (tmp_path / "dbg" / "marker.txt").read_text() == "debug"
+    assert json.loads((tmp_path / "o" / "frame.json").read_text())["config"]["debug_dir"] == str(tmp_path / "dbg")
+
+
+def test_cli_parity_writes_results(tmp_path, reference_cache, capsys):
+    from harness.cli import main
+
+    out = tmp_path / "p"
+    rc = main(["parity", "--scene", "cornell", "--size", "96x96", "--spp", "16", "--out", str(out)])
+    text = capsys.readouterr().out
+    res = json.loads((out / "parity.json").read_text())["results"][0]
+    assert res["scene"] == "cornell" and res["width"] == 96 and res["spp"] == 16
+    assert rc == (0 if res["passed"] else 1)
+    assert res["passed"], text
+    for f in ("gl_direct.exr", "ref_direct.exr", "absdiff.png", "edge_mask.png"):
+        assert (out / "cornell" / f).is_file()
+    assert "ssim_masked" in text and "PASS" in text
