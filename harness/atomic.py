@@ -9,6 +9,9 @@ from pathlib import Path
 
 __all__ = ["atomic_path", "write_bytes", "write_text", "write_json"]
 
+_UMASK = os.umask(0)
+os.umask(_UMASK)
+
 
 @contextlib.contextmanager
 def atomic_path(path: Path, suffix: str | None = None):
@@ -21,6 +24,7 @@ def atomic_path(path: Path, suffix: str | None = None):
         yield Path(tmp)
         with open(tmp, "rb+") as fh:
             os.fsync(fh.fileno())
+        os.chmod(tmp, 0o666 & ~_UMASK)  # mkstemp creates 0600; give the file normal permissions
         os.replace(tmp, path)
     except BaseException:
         with contextlib.suppress(FileNotFoundError):

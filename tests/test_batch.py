@@ -461,3 +461,24 @@ def test_per_scene_reference_spp_and_cap(tmp_path):
     bad = text.replace("max_spp = 16\n", "max_spp = 32\n")
     with pytest.raises(ConfigError, match="scenes\\[0\\].max_spp.*too close"):
         load_run_config(write_config(tmp_path, text=bad))
+
+
+def test_run_without_maps_records_maps_without_files(tmp_path, shared_cache):
+    """``[comparison] maps = false``: no map PNGs, but the record still has each map's summary."""
+    text = QUICK.format(name="nomaps", scene="cornell", cache=shared_cache.as_posix()).replace(
+        "[comparison]\nflip = false", "[comparison]\nflip = false\nmaps = false").replace(
+        "shadow_map_size = [128, 256, 512]", "shadow_map_size = [256]")
+    cfg = write_config(tmp_path, text=text)
+    result = run_batch(load_run_config(cfg), out_dir=tmp_path / "out")
+    rec_files = list((tmp_path / "out").glob("*/jobs/*/job.json"))
+    assert rec_files
+    import json
+
+    for f in rec_files:
+        rec = json.loads(f.read_text())
+        assert rec["maps"], "map summaries are kept even without files"
+        assert all(m["path"] is None for m in rec["maps"].values())
+    assert not list((tmp_path / "out").rglob("maps/*.png"))
+    leak = rec["maps"]["indirect.leak"]["summary"]
+    assert all(v is None or isinstance(v, (int, float)) for v in leak.values())  # strict JSON: NaN -> null
+    assert result is not None

@@ -157,6 +157,15 @@ def _json_safe(v):
     return v
 
 
+def _json_safe_tree(v):
+    """:func:`_json_safe` applied through dicts and lists (map legends, summaries)."""
+    if isinstance(v, dict):
+        return {k: _json_safe_tree(x) for k, x in v.items()}
+    if isinstance(v, (list, tuple)):
+        return [_json_safe_tree(x) for x in v]
+    return _json_safe(v)
+
+
 def execute_job(item: WorkItem) -> dict:
     """Render the job, write its images and maps, compare with the reference; return its record.
 
@@ -183,13 +192,16 @@ def execute_job(item: WorkItem) -> dict:
                             flip=bool(job.comparison.get("flip", True)))
     maps = {}
     for name, info in (result.maps or {}).items():
-        p = Path(getattr(info, "path", ""))
-        try:
-            rel = str(p.resolve().relative_to(folder.resolve()))
-        except ValueError:
-            rel = str(p)
-        maps[name] = {"path": rel, "description": getattr(info, "description", ""),
-                      "summary": getattr(info, "summary", None)}
+        rel = None
+        if info.path is not None:
+            p = Path(info.path)
+            try:
+                rel = str(p.resolve().relative_to(folder.resolve()))
+            except ValueError:
+                rel = str(p)
+        maps[name] = {"path": rel, "description": info.description,
+                      "summary": {k: _json_safe(v) for k, v in (info.summary or {}).items()},
+                      "legend": _json_safe_tree(getattr(info, "legend", None))}
     row = build_row(job, frame, result.metrics, ref_frame=ref_frame, ref_prov=ref_prov)
     return {
         "row": {k: _json_safe(v) for k, v in row.items()},
@@ -200,5 +212,5 @@ def execute_job(item: WorkItem) -> dict:
         "device": frame.device,
         "images": images,
         "maps": maps,
-        "params": dict(getattr(result, "params", {}) or {}),
+        "params": _json_safe_tree(dict(result.params or {})),
     }
