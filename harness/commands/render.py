@@ -6,10 +6,7 @@ scene's exposure) for every component of the Frame, and ``frame.json``
 """
 from __future__ import annotations
 
-import dataclasses
 from pathlib import Path
-
-from scenes.errors import ConfigError
 
 from .common import add_size_arg, parse_sets
 

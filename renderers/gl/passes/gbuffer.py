@@ -9,7 +9,7 @@ import numpy as np
 from ..lights import mat_bytes
 from ..objects import GLObjects
 from ..shaders import load_program
-from .targets import TargetSet, read_rgb
+from .targets import TargetSet
 
 __all__ = ["GBuffer", "GBufferPass", "camera_clip_planes"]
 
