@@ -276,15 +276,28 @@ def clean_runs(tmp_path_factory):
     return runs
 
 
+#: Largest relative difference of a cost ratio between two consecutive runs: half the suite's 50 %
+#: tolerance (measured run to run: about +-10 % under a load average of 8-10 on 2 cores).
+COST_REPEATABILITY = 0.25
+
+
 def test_gate_is_stable(clean_runs):
     (rc1, v1), (rc2, v2) = clean_runs
-    assert rc1 == rc2
     assert set(v1) == set(v2) and {j for j, _ in v1} == {"cornell/lrsm", "occluder/lrsm"}
-    assert {k: c["verdict"] for k, c in v1.items()} == {k: c["verdict"] for k, c in v2.items()}
-    for k, c in v1.items():  # quality metrics are deterministic, bit for bit
-        if not k[1].startswith("cost."):
-            m1, m2 = c["measured"], v2[k]["measured"]
-            assert (m1 is None and m2 is None) or m1 == m2 or (math.isnan(m1) and math.isnan(m2)), k
+    quality = [k for k in v1 if not k[1].startswith("cost.")]
+    assert {k: v1[k]["verdict"] for k in quality} == {k: v2[k]["verdict"] for k in quality}
+    for k in quality:  # quality metrics are deterministic, bit for bit
+        m1, m2 = v1[k]["measured"], v2[k]["measured"]
+        assert (m1 is None and m2 is None) or m1 == m2 or (math.isnan(m1) and math.isnan(m2)), k
+    committed, _ = bl.read_baselines(ROOT / "gate" / "baselines.toml")
+    for k in set(v1) - set(quality):  # cost ratios are timings: they repeat within a fraction of their tolerance
+        m1, m2 = v1[k]["measured"], v2[k]["measured"]
+        assert abs(m1 - m2) <= COST_REPEATABILITY * max(m1, m2), (k, m1, m2)
+        if v1[k]["verdict"] != v2[k]["verdict"]:  # possible only when the threshold lies between the two
+            base, tol = committed[k[0]][k[1]]
+            assert min(m1, m2) <= base + tol.slack(base) <= max(m1, m2), (k, m1, m2, base)
+    if all(v1[k]["verdict"] == v2[k]["verdict"] for k in v1):
+        assert rc1 == rc2
 
 
 #: The broken variants are judged on quality metrics only: one timed frame is enough.
@@ -338,9 +351,13 @@ def test_gate_fails_on_flipped_normals(clean_runs, tmp_path, capsys, monkeypatch
 
 def test_update_rewrites_only_the_run_jobs_and_prints_the_diff(tmp_path, capsys):
     suite = _copy_gate_folder(tmp_path)
+    text = suite.read_text()
+    paper = "knobs = { layers = 5, cones = 9, occlusion = true }"
+    assert paper in text
+    suite.write_text(text.replace(paper, "knobs = { layers = 5, cones = 5, occlusion = true }"))
     path = suite.parent / "baselines.toml"
     before = path.read_text()
-    rc = cli.main(["gate", str(suite), "--only", "cornell/lrsm", "--set", "lrsm.cones=5", "--update",
+    rc = cli.main(["gate", str(suite), "--only", "cornell/lrsm", "--update",
                    "--out", str(tmp_path / "out"), "--no-report", *QUICK])
     out = capsys.readouterr().out
     assert rc == 0
@@ -359,3 +376,31 @@ def test_update_rewrites_only_the_run_jobs_and_prints_the_diff(tmp_path, capsys)
             for m, (v, tol) in old[job].items():
                 assert (math.isnan(v) and math.isnan(new[job][m][0])) or new[job][m][0] == v
                 assert new[job][m][1] == tol
+
+
+def test_update_refuses_a_set_variant(tmp_path, capsys):
+    rc = cli.main(["gate", str(SUITE), "--update", "--set", "lrsm.cones=5", "--out", str(tmp_path)])
+    assert rc == 2
+    assert "--set variant" in capsys.readouterr().err
+
+
+class _Raises:
+    """A renderer class whose construction fails (stands in for a crashing technique)."""
+
+    name = "lrsm"
+
+    def __init__(self, *args, **kwargs):
+        raise RuntimeError("boom: renderer could not be created")
+
+
+def test_a_crashing_renderer_fails_the_gate(tmp_path, capsys, monkeypatch):
+    from renderers import registry
+    from renderers.registry import renderer_class
+
+    _Raises.Config = renderer_class("lrsm").Config
+    monkeypatch.setattr(sys.modules[__name__], "RaisingLRSM", _Raises, raising=False)
+    monkeypatch.setitem(registry.RENDERERS, "lrsm", f"{__name__}:RaisingLRSM")
+    rc, out, verdicts = _gate(["--only", "cornell/lrsm", *QUICK], tmp_path, capsys)
+    assert rc == 1
+    assert "job cornell/lrsm failed: RuntimeError: boom" in out
+    assert all(c["verdict"] == NOT_MEASURED for (j, _), c in verdicts.items() if j == "cornell/lrsm")

@@ -13,7 +13,7 @@ from .common import parse_sets
 
 __all__ = ["add_parser", "run", "format_table", "GateFailure"]
 
-from scenes.errors import LrsmError
+from scenes.errors import ConfigError, LrsmError
 
 
 class GateFailure(LrsmError):
@@ -83,6 +83,9 @@ def run(args) -> int:
     from harness.gate.run import DEFAULT_OUT, run_gate
     from harness.gate.suite import load_suite
 
+    if args.update and args.set:
+        raise ConfigError("--update", None, "refusing to record baselines of a --set variant the suite does not run",
+                          "change the knobs in the suite file instead, then run --update")
     suite = load_suite(args.suite, sets=parse_sets(args.set), only=args.only, timing_repeats=args.timing_repeats)
     result = run_gate(suite, out_dir=args.out or DEFAULT_OUT, update=args.update,
                       rebuild_references=args.rebuild_references, progress=_progress)

@@ -314,7 +314,7 @@ def run_gate(suite: GateSuite, *, out_dir: Path | str = DEFAULT_OUT, update: boo
             bl.write_baselines(suite.baselines, text)
             result.updated = True
         baselines = new
-    result.checks = sort_checks(judge_all(measured, baselines, jobs=gated_jobs))
+    result.checks = sort_checks(judge_all(measured, baselines, jobs=gated_jobs, failed_jobs=set(errors)))
 
     # job records with their verdicts; the table lists jobs with a failing check first (so does the report)
     failing = {c.job for c in result.checks if c.failed} | set(errors)

@@ -161,7 +161,7 @@ def judge(job: str, metric: str, baseline: float | None, measured: float | None,
 
 
 def judge_all(measured: dict[str, dict[str, float]], baselines: dict[str, dict[str, tuple[float, Tolerance]]],
-              *, jobs: list[str]) -> list[Check]:
+              *, jobs: list[str], failed_jobs=()) -> list[Check]:
     """Checks for every job in ``jobs``: each baseline metric, plus gated metrics without a baseline.
 
     Parameters
@@ -172,13 +172,18 @@ def judge_all(measured: dict[str, dict[str, float]], baselines: dict[str, dict[s
         job -> metric -> (baseline value, tolerance), as read from the baseline file.
     jobs : list of str
         The jobs this run covers (a baseline job outside it is not judged).
+    failed_jobs : collection of str, keyword-only
+        Jobs that raised: each of their metrics is :data:`NOT_MEASURED`, whatever its baseline.
     """
     checks = []
     for job in jobs:
         base = baselines.get(job, {})
         got = measured.get(job, {})
         for metric in sorted(set(base) | set(got)):
-            if metric in base:
+            if job in failed_jobs:
+                value, tol = base.get(metric, (None, None))
+                checks.append(Check(job, metric, value, None, tol, NOT_MEASURED))
+            elif metric in base:
                 value, tol = base[metric]
                 checks.append(judge(job, metric, value, got.get(metric), tol))
             else:
