@@ -331,3 +331,16 @@ def test_debug_views_written(lrsm, cornell, tmp_path):
 
     cam = np.asarray(Image.open(tmp_path / "layers.camera.png"))
     assert cam.shape == (48, 48, 3) and len({tuple(c) for c in cam.reshape(-1, 3)}) >= 3
+
+
+def test_cli_render_with_sets(tmp_path):
+    from harness.cli import main
+
+    out, dbg = tmp_path / "out", tmp_path / "debug"
+    rc = main(["render", "--scene", "cornell", "--renderer", "lrsm", "--size", "48x48", "--out", str(out),
+               "--set", "cones=16", "--set", "layers=3", "--set", "rsm_size=64", "--set", "supersample=1",
+               "--debug", str(dbg)])
+    assert rc == 0
+    assert (out / "indirect.exr").is_file() and (out / "total.png").is_file()
+    assert (dbg / "cone15.png").is_file() and (dbg / "layer2.depth.png").is_file()
+    assert main(["render", "--scene", "cornell", "--renderer", "lrsm", "--out", str(out), "--set", "layers=40"]) == 2
