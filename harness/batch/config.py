@@ -28,6 +28,7 @@ __all__ = [
     "TimingSpec",
     "load_run_config",
     "parse_run_config",
+    "resolve_frames",
     "DEFAULT_CONFIG",
 ]
 
@@ -42,7 +43,7 @@ MAX_WARMUP = 10
 _REFERENCE = {"spp", "seed", "variant", "cache_dir"}
 _EQ = {"enabled", "max_spp", "seed"}
 _COMPARISON = {"flip", "maps"}
-_SCENE = {"name", "size", "optional", "spp", "max_spp"}
+_SCENE = {"name", "size", "optional", "spp", "max_spp", "frames", "stride"}
 _RENDERER = {"knobs", "sweep", "include_base"}
 #: Largest image side accepted from a run config (pixels); larger is surely a typo on this hardware.
 MAX_SIZE = 8192
@@ -68,6 +69,14 @@ class SceneSpec:
         Reference samples per pixel for this scene (``[[scenes]] spp``, else ``reference.spp``).
     max_spp : int
         Equal-quality curve cap for this scene (``[[scenes]] max_spp``, else ``equal_quality.max_spp``).
+    frames : tuple of int, optional
+        Animation frames to run (``[[scenes]] frames = [0, 3, 7]``); None: every frame of an
+        animated scene (thinned by ``stride``), the one frame of a still scene.  Checked against the
+        scene's frame count by :func:`resolve_frames` once the scene is loaded.
+    stride : int
+        Every ``stride``-th frame when ``frames`` is not given (``[[scenes]] stride``, >= 1).
+    index : int
+        Position in ``[[scenes]]`` (for error messages naming ``scenes[i]``).
     """
 
     name: str
@@ -76,6 +85,9 @@ class SceneSpec:
     optional: bool = False
     spp: int = 256
     max_spp: int = 64
+    frames: tuple[int, ...] | None = None
+    stride: int = 1
+    index: int = 0
 
 
 @dataclass(frozen=True)
@@ -395,8 +407,61 @@ def _scenes(r: _Reader, items, default_size, size_override, base_dir, *, referen
         if eq.enabled:
             cap_key = f"{key}.max_spp" if "max_spp" in t else "equal_quality.max_spp"
             cap = _fit_cap(r, spp, cap, key=cap_key, lower=spp_override is not None)
-        out.append(SceneSpec(name=nm, source=src, size=sz, optional=optional, spp=spp, max_spp=cap))
+        frames = None
+        if "frames" in t:
+            fv = t["frames"]
+            if not isinstance(fv, list) or not fv:
+                raise r.err(f"{key}.frames", f"expected a non-empty array of frame indices, got {fv!r}",
+                            "e.g. frames = [0, 3, 7], or leave it out for every frame")
+            frames = tuple(r.integer(v, f"{key}.frames[{k}]", lo=0) for k, v in enumerate(fv))
+            if len(set(frames)) != len(frames):
+                raise r.err(f"{key}.frames", f"frame indices listed twice in {list(frames)}")
+            if frames != tuple(sorted(frames)):
+                raise r.err(f"{key}.frames", f"frame indices must increase, got {list(frames)}",
+                            f"write frames = {sorted(frames)}")
+        stride = r.integer(t.get("stride", 1), f"{key}.stride", lo=1)
+        if frames is not None and "stride" in t:
+            raise r.err(f"{key}.stride", "give either frames or stride, not both")
+        out.append(SceneSpec(name=nm, source=src, size=sz, optional=optional, spp=spp, max_spp=cap,
+                             frames=frames, stride=stride, index=i))
     return tuple(out)
+
+
+def resolve_frames(config: RunConfig, spec: SceneSpec, frame_count: int, *, animated: bool) -> tuple[int, ...] | None:
+    """The animation frames to run for ``spec``, or None for a still scene (one job per renderer config).
+
+    Parameters
+    ----------
+    config : RunConfig
+        For the error message's file name.
+    spec : SceneSpec
+        The scene entry (its ``frames`` / ``stride``).
+    frame_count : int
+        ``Scene.frame_count`` of the loaded scene (>= 1).
+    animated : bool, keyword-only
+        Whether the scene has an ``[animation]`` table.
+
+    Raises
+    ------
+    ConfigError
+        Naming ``scenes[i].frames`` / ``.stride`` when frames are asked of a still scene or lie
+        outside ``0 .. frame_count - 1``.
+    """
+    key = f"scenes[{spec.index}]"
+    if not animated:
+        if spec.frames is not None or spec.stride != 1:
+            raise ConfigError(config.file, f"{key}.frames" if spec.frames is not None else f"{key}.stride",
+                              f"scene '{spec.name}' is not animated (no [animation] table)",
+                              "remove frames/stride, or name a sequence (e.g. cornell-spot-sweep)")
+        return None
+    if spec.frames is None:
+        return tuple(range(0, frame_count, spec.stride))
+    bad = [f for f in spec.frames if f >= frame_count]
+    if bad:
+        raise ConfigError(config.file, f"{key}.frames",
+                          f"frames {bad} are outside scene '{spec.name}''s animation (frames 0..{frame_count - 1})",
+                          f"use indices below {frame_count}")
+    return tuple(spec.frames)
 
 
 def _renderer_class(r: _Reader, name: str, key: str):

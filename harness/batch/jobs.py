@@ -42,10 +42,17 @@ class PlannedScene:
     key: str
     content_hash: str
     scene: object  # scenes.model.Scene (kept out of job specs, which stay plain data)
+    frame: int | None = None  # animation frame of a sequence entry (``scene`` is then that frame's scene)
 
     @property
     def name(self) -> str:
-        return self.scene.name
+        """Display name: the scene's, or ``<sequence>-f<frame>`` (= the folder key) for a sequence frame."""
+        return self.scene.name if self.frame is None else self.key
+
+    @property
+    def sequence(self) -> str | None:
+        """The sequence (animated scene) name of a frame, else None."""
+        return self.scene.name if self.frame is not None else None
 
 
 @dataclass(frozen=True)
@@ -70,6 +77,10 @@ class JobSpec:
         ``{"spp", "seed", "variant", "cache_dir"}`` of the reference the job is compared with.
     comparison : dict
         ``{"flip", "maps"}``.
+    frame : int, optional
+        Animation frame of a sequence scene (the worker renders ``scene.at_frame(frame)``); None: still.
+    sequence : str, optional
+        The sequence's scene name when ``frame`` is set.
     """
 
     job_id: str
@@ -82,6 +93,8 @@ class JobSpec:
     knobs: dict
     reference: dict
     comparison: dict
+    frame: int | None = None
+    sequence: str | None = None
 
     def to_dict(self) -> dict:
         d = asdict(self)
@@ -90,8 +103,12 @@ class JobSpec:
 
 
 def job_hash(*, scene_hash: str, renderer: str, knobs: dict, size: tuple[int, int],
-             reference: dict, comparison: dict) -> str:
-    """sha256 (first :data:`HASH_LENGTH` hex digits) of the job's identity, as canonical JSON."""
+             reference: dict, comparison: dict, frame: int | None = None) -> str:
+    """sha256 (first :data:`HASH_LENGTH` hex digits) of the job's identity, as canonical JSON.
+
+    ``frame`` (a sequence frame's index) is part of the identity only when given, so the
+    ids of still-scene jobs are unchanged by it.
+    """
     ident = {
         "schema": JOB_SCHEMA,
         "scene": scene_hash,
@@ -101,6 +118,8 @@ def job_hash(*, scene_hash: str, renderer: str, knobs: dict, size: tuple[int, in
         "reference": {k: reference[k] for k in ("spp", "seed", "variant")},
         "comparison": comparison,
     }
+    if frame is not None:
+        ident["frame"] = int(frame)
     blob = json.dumps(ident, sort_keys=True, separators=(",", ":"))
     return hashlib.sha256(blob.encode("utf-8")).hexdigest()[:HASH_LENGTH]
 
@@ -114,9 +133,10 @@ def expand_jobs(config: RunConfig, scenes: list[PlannedScene]) -> list[JobSpec]:
         for rs in config.renderers:
             for knobs in rs.configs:
                 h = job_hash(scene_hash=ps.content_hash, renderer=rs.name, knobs=knobs,
-                             size=ps.spec.size, reference=ref, comparison=comp)
+                             size=ps.spec.size, reference=ref, comparison=comp, frame=ps.frame)
                 jobs.append(JobSpec(
                     job_id=f"{ps.key}-{safe_name(rs.name)}-{h}", scene=ps.name, scene_key=ps.key,
                     scene_source=ps.spec.source, size=tuple(ps.spec.size), scene_hash=ps.content_hash,
-                    renderer=rs.name, knobs=dict(knobs), reference=ref, comparison=comp))
+                    renderer=rs.name, knobs=dict(knobs), reference=ref, comparison=comp,
+                    frame=ps.frame, sequence=ps.sequence))
     return jobs

@@ -33,7 +33,7 @@ from harness import provenance
 from harness.atomic import atomic_path, write_json
 from scenes.errors import AssetNotFoundError, ConfigError, LrsmError
 
-from .config import RunConfig
+from .config import RunConfig, resolve_frames
 from .executors import Executor, InProcessExecutor
 from .jobs import JobSpec, PlannedScene, expand_jobs
 from .store import RunStore, safe_name
@@ -113,7 +113,16 @@ def plan_run(config: RunConfig) -> RunPlan:
         while key in keys:
             key, n = f"{base}-{n}", n + 1
         keys.add(key)
-        scenes.append(PlannedScene(spec=spec, key=key, content_hash=scene.content_hash(), scene=scene))
+        frames = resolve_frames(config, spec, scene.frame_count, animated=scene.animation is not None)
+        if frames is None:
+            scenes.append(PlannedScene(spec=spec, key=key, content_hash=scene.content_hash(), scene=scene))
+            continue
+        STATE.scenes[STATE.scene_key(spec.source, spec.size)] = scene  # workers derive frames from it
+        for t in frames:  # a sequence: one planned scene (own reference, own jobs) per frame
+            st = scene.at_frame(t)
+            fkey = f"{key}-f{t:03d}"
+            keys.add(fkey)
+            scenes.append(PlannedScene(spec=spec, key=fkey, content_hash=st.content_hash(), scene=st, frame=t))
     if not scenes:
         raise ConfigError(config.file, "scenes", "no scene left to run: " + "; ".join(warnings),
                           "make the scene's assets available")
@@ -133,7 +142,7 @@ def _reference(plan: RunPlan, ps: PlannedScene, store: RunStore, cache_dir: Path
                                         "variant_requested": ref.variant}, exposure=ps.scene.exposure)
     key = (ps.content_hash, ref.spp, ref.seed, ref.variant)
     STATE.references[key] = (frame, prov)
-    STATE.scenes[(ps.spec.source, tuple(ps.spec.size))] = ps.scene
+    STATE.scenes[STATE.scene_key(ps.spec.source, ps.spec.size, ps.frame)] = ps.scene
     _emit(progress, "reference", scene=ps.name, hit=bool(hit), seconds=time.perf_counter() - t0)
     return frame, prov
 
@@ -321,6 +330,10 @@ def run_batch(config: RunConfig, *, out_dir: Path | str = "reports", force: bool
     df = build_table(store.rows([j.job_id for j in plan.jobs]), curves)
     write_table(df, store)
     _emit(progress, "table", path=store.results_parquet)
+    if any(j.frame is not None for j in plan.jobs):  # sequences: frame-to-frame metrics (temporal.csv)
+        from harness.temporal import write_temporal_tables
+
+        _emit(progress, "temporal", path=write_temporal_tables(store, df))
     if gl_renderer == provenance.UNKNOWN and "gl_renderer" in df.columns:  # all jobs skipped: from the records
         known = [g for g in df["gl_renderer"] if isinstance(g, str) and g]
         gl_renderer = known[0] if known else gl_renderer

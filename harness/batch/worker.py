@@ -40,18 +40,28 @@ class WorkItem:
 
 @dataclass
 class WorkerState:
-    """Per-process caches: scenes by (source, size), references by job reference identity, renderers by name."""
+    """Per-process caches: scenes by :meth:`scene_key`, references by job reference identity, renderers by name."""
 
     scenes: dict = field(default_factory=dict)
     references: dict = field(default_factory=dict)
     renderers: dict = field(default_factory=dict)
 
-    def scene(self, job: JobSpec):
-        key = (job.scene_source, tuple(job.size))
-        if key not in self.scenes:
-            from scenes.loader import load_scene
+    @staticmethod
+    def scene_key(source: str, size, frame: int | None = None) -> tuple:
+        """Cache key of a scene: ``(source, (w, h))``, plus the frame index for a sequence frame."""
+        return (source, tuple(size)) if frame is None else (source, tuple(size), int(frame))
 
-            self.scenes[key] = load_scene(job.scene_source, size=tuple(job.size))
+    def scene(self, job: JobSpec):
+        """The job's scene (a sequence job: the scene at ``job.frame``; the base scene is loaded once)."""
+        key = self.scene_key(job.scene_source, job.size, job.frame)
+        if key not in self.scenes:
+            base_key = self.scene_key(job.scene_source, job.size)
+            if base_key not in self.scenes:
+                from scenes.loader import load_scene
+
+                self.scenes[base_key] = load_scene(job.scene_source, size=tuple(job.size))
+            if job.frame is not None:
+                self.scenes[key] = self.scenes[base_key].at_frame(job.frame)
         return self.scenes[key]
 
     @staticmethod
@@ -120,7 +130,8 @@ def _variant(ref_frame, ref_prov) -> str:
 def build_row(job: JobSpec, frame, metrics: dict, *, ref_frame, ref_prov: dict) -> dict:
     """One table row: identity, knobs, metrics, per-pass times, reference, versions, devices.
 
-    Columns: ``job_id, scene, renderer, width, height, cfg.<knob>...``, every metric key of
+    Columns: ``job_id, scene, renderer, width, height`` (sequence frames add ``sequence, frame,
+    scene_key``), ``cfg.<knob>...``, every metric key of
     compare_frames (``total.psnr``, ``indirect.relmse``, ``noise.total.psnr``, ...),
     ``time.<pass>_ms`` and ``time.total_ms`` (milliseconds), ``stats.<name>``, ``ref.spp``,
     ``ref.seed``, ``ref.variant``, ``ver.<package>``, ``gl_renderer``, ``mitsuba_variant``,
@@ -130,6 +141,8 @@ def build_row(job: JobSpec, frame, metrics: dict, *, ref_frame, ref_prov: dict) 
 
     row = {"job_id": job.job_id, "scene": job.scene, "renderer": job.renderer,
            "width": int(job.size[0]), "height": int(job.size[1])}
+    if job.frame is not None:  # a sequence frame: harness.temporal groups rows by sequence and orders by frame
+        row.update(sequence=job.sequence, frame=int(job.frame), scene_key=job.scene_key)
     for k, v in job.knobs.items():
         row[f"cfg.{k}"] = v
     for k, v in metrics.items():
