@@ -84,6 +84,9 @@ class LRSMRenderer(GLRenderer):
         with timer("lrsm.mipmaps"):
             self.rsm_pass.build_mipmaps(rsm)
         settings = GatherSettings.from_config(cfg, diagonal)
+        if not any(m.is_glossy for m in scene.materials):
+            # no glossy sender can exist: skip the glossy texel fetch (same image, less work)
+            settings = dataclasses.replace(settings, glossy_senders=False)
         cam_pos = inputs.camera.position
         with timer("lrsm.gather"):
             out = self.gather_pass.run(inputs.gbuffer, rsm, settings, light=scene.light, camera_position=cam_pos)
