@@ -1,12 +1,16 @@
 """``lrsm run`` as a library call: plan, references, spp curves, jobs, table.
 
 :func:`run_batch` validates the whole config (:mod:`harness.batch.config`),
-loads every scene and expands the jobs before anything is rendered; then,
-scene by scene, it renders (or fetches from the cache) the reference, writes
-it under ``references/<scene>/``, measures the equal-quality spp curve, and
-runs the scene's unfinished jobs through an executor, writing each job's
-record as soon as the job finishes.  Finally the results table is rebuilt
-from the job records.
+loads every scene and expands the jobs before anything is rendered; then it
+hands an executor (:mod:`harness.batch.executors`) a task graph: per scene a
+reference task (render or fetch from the cache, write ``references/<scene>/``),
+a task measuring the equal-quality spp curve, and the scene's unfinished jobs,
+which depend on the reference task (:mod:`harness.batch.scene_tasks`).  The
+in-process executor runs them scene by scene in that order; pool and Dask
+executors run them in parallel.  Each job's record is written as soon as the
+job finishes.  Finally the results table is rebuilt from the job records
+(the ``eq.*`` columns always from the scene's curve, which a parallel
+executor may finish after some of the scene's jobs).
 
 A run folder is identified by the run's name: rerunning a changed config
 under the same name keeps every job whose id is unchanged, computes the new
@@ -23,10 +27,9 @@ Progress is reported through an optional callback ``progress(event, info)``
 from __future__ import annotations
 
 import math
-import time
 import traceback
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
 from harness import provenance
@@ -34,10 +37,11 @@ from harness.atomic import atomic_path, write_json
 from scenes.errors import AssetNotFoundError, ConfigError, LrsmError
 
 from .config import RunConfig, resolve_frames
-from .executors import Executor, InProcessExecutor
+from .executors import Executor, InProcessExecutor, Task
 from .jobs import JobSpec, PlannedScene, expand_jobs
 from .store import RunStore, safe_name
-from .worker import STATE, WorkItem, _variant, execute_job
+from .scene_tasks import SceneItem, curve_task, reference_task
+from .worker import STATE, WorkItem, execute_job
 
 __all__ = ["run_batch", "plan_run", "RunPlan", "RunResult", "BatchError", "build_table", "write_table",
            "CACHE_SUBDIR"]
@@ -129,46 +133,32 @@ def plan_run(config: RunConfig) -> RunPlan:
     return RunPlan(config=config, scenes=scenes, jobs=expand_jobs(config, scenes), warnings=warnings)
 
 
-def _reference(plan: RunPlan, ps: PlannedScene, store: RunStore, cache_dir: Path, progress):
-    """Fetch/render the scene's reference, write it under ``references/<scene>/``, prime the worker cache."""
-    from harness.references import get_reference, write_reference_dir
+def _task_graph(plan: RunPlan, store: RunStore, cache_dir: Path, done: set, force: bool):
+    """The run's tasks: per scene a reference task, a curve task and the unfinished jobs, both after the reference.
 
-    ref = plan.config.reference_for(ps.spec)
-    t0 = time.perf_counter()
-    frame, prov, hit = get_reference(ps.scene, spp=ref.spp, seed=ref.seed, variant=ref.variant,
-                                     cache_dir=cache_dir, renderer=STATE.renderer("mitsuba"))
-    folder = store.reference_dir(ps.key)
-    write_reference_dir(folder, frame, {**prov, "run_scene_key": ps.key, "cache_hit": bool(hit),
-                                        "variant_requested": ref.variant}, exposure=ps.scene.exposure)
-    key = (ps.content_hash, ref.spp, ref.seed, ref.variant)
-    STATE.references[key] = (frame, prov)
-    STATE.scenes[STATE.scene_key(ps.spec.source, ps.spec.size, ps.frame)] = ps.scene
-    _emit(progress, "reference", scene=ps.name, hit=bool(hit), seconds=time.perf_counter() - t0)
-    return frame, prov
-
-
-def _curve(plan: RunPlan, ps: PlannedScene, ref_frame, store: RunStore, force: bool, progress):
-    """The scene's spp curve: reused from ``spp_curve.json`` when its identity matches, else measured."""
-    import json
-
-    from harness.equal_quality import SppCurve, measure_spp_curve
-
-    eq, ref, cap = plan.config.equal_quality, plan.config.reference_for(ps.spec), ps.spec.max_spp
-    ident = {"scene_hash": ps.content_hash, "reference_spp": ref.spp, "reference_seed": ref.seed,
-             "variant": ref.variant, "max_spp": cap, "seed": eq.seed}
-    path = store.reference_dir(ps.key) / "spp_curve.json"
-    if path.is_file() and not force:
-        try:
-            c = SppCurve.from_dict(json.loads(path.read_text()))
-            if c.identity == ident:
-                return c
-        except (ValueError, KeyError, TypeError):
-            pass  # unreadable or old: measure again
-    curve = measure_spp_curve(ps.scene, ref_frame, max_spp=cap, seed=eq.seed, variant=ref.variant,
-                              renderer=STATE.renderer("mitsuba"), identity=ident,
-                              progress=lambda d, n: _emit(progress, "curve", scene=ps.name, done=d, total=n))
-    write_json(path, curve.to_dict())
-    return curve
+    Returns ``(tasks, scene_of)``; ``scene_of`` maps reference and curve task keys to their PlannedScene.
+    The scenes loaded here prime this process's worker cache (used by the in-process executor).
+    """
+    config = plan.config
+    tasks, scene_of = [], {}
+    for ps in plan.scenes:
+        STATE.scenes[STATE.scene_key(ps.spec.source, ps.spec.size, ps.frame)] = ps.scene
+        item = SceneItem(scene=ps.name, scene_key=ps.key, scene_source=ps.spec.source, size=tuple(ps.spec.size),
+                         frame=ps.frame, scene_hash=ps.content_hash, reference=asdict(config.reference_for(ps.spec)),
+                         out_dir=str(store.out_dir), run_name=config.name, cache_dir=str(cache_dir),
+                         max_spp=ps.spec.max_spp, curve_seed=config.equal_quality.seed, force=force)
+        ref_key = f"reference/{ps.key}"
+        tasks.append(Task(key=ref_key, fn=reference_task, arg=item, kind="reference"))
+        scene_of[ref_key] = ps
+        if config.equal_quality.enabled:
+            tasks.append(Task(key=f"curve/{ps.key}", fn=curve_task, arg=item, deps=(ref_key,), kind="curve"))
+            scene_of[f"curve/{ps.key}"] = ps
+        for j in plan.jobs:
+            if j.scene_key == ps.key and j.job_id not in done:
+                tasks.append(Task(key=j.job_id, fn=execute_job, deps=(ref_key,), kind="job",
+                                  arg=WorkItem(job=j, out_dir=str(store.out_dir), run_name=config.name,
+                                               cache_dir=str(cache_dir), warmup=config.timing.warmup)))
+    return tasks, scene_of
 
 
 def _eq_columns(row: dict, curve) -> dict:
@@ -285,47 +275,54 @@ def run_batch(config: RunConfig, *, out_dir: Path | str = "reports", force: bool
     executor = executor or InProcessExecutor()
     computed, skipped, failed, curves = [], [], [], {}
     gl_renderer, variant = provenance.UNKNOWN, provenance.UNKNOWN
+    tasks, scene_of = _task_graph(plan, store, cache_dir, done, force)
+    for j in plan.jobs:
+        if j.job_id in done:
+            skipped.append(j.job_id)
+            _emit(progress, "job_skip", job=j)
     try:
-        for ps in plan.scenes:
-            jobs = [j for j in plan.jobs if j.scene_key == ps.key]
-            ref_frame, ref_prov = _reference(plan, ps, store, cache_dir, progress)
-            variant = _variant(ref_frame, ref_prov)
-            curve = (_curve(plan, ps, ref_frame, store, force, progress)
-                     if config.equal_quality.enabled else None)
-            curves[ps.name] = curve
-            for j in jobs:
-                if j.job_id in done:
-                    skipped.append(j.job_id)
-                    _emit(progress, "job_skip", job=j)
-            todo = [WorkItem(job=j, out_dir=str(store.out_dir), run_name=config.name,
-                             cache_dir=str(cache_dir), warmup=config.timing.warmup) for j in jobs if j.job_id not in done]
-            for item, outcome in executor.map_unordered(execute_job, todo):
-                j = item.job
+        for task, outcome in executor.run(tasks):
+            if task.kind != "job":  # a scene's reference or curve: its failure stops the run, as before
+                ps = scene_of[task.key]
                 if isinstance(outcome, BaseException):
-                    failed.append(j.job_id)
-                    write_json(store.job_dir(j.job_id) / "error.json",
-                               {"job": j.to_dict(), "error": f"{type(outcome).__name__}: {outcome}",
-                                "traceback": "".join(traceback.format_exception(outcome))})
-                    _emit(progress, "job_failed", job=j, error=outcome)
-                    if fail_fast:
-                        break
-                    continue
-                outcome["row"].update(_eq_columns(outcome["row"], curve))
-                outcome["row"] = {k: (None if isinstance(v, float) and not math.isfinite(v) else v)
-                                  for k, v in outcome["row"].items()}
-                store.write_job(j.job_id, outcome)
-                stale = store.job_dir(j.job_id) / "error.json"
-                if stale.is_file():
-                    stale.unlink()
-                if outcome["row"].get("gl_renderer"):
-                    gl_renderer = outcome["row"]["gl_renderer"]
-                computed.append(j.job_id)
-                _emit(progress, "job_done", job=j, record=outcome)
-            if failed and fail_fast:
-                break
+                    raise outcome
+                if task.kind == "reference":
+                    variant = outcome["variant"]
+                    _emit(progress, "reference", scene=ps.name, hit=outcome["hit"], seconds=outcome["seconds"])
+                else:
+                    from harness.equal_quality import SppCurve
+
+                    curves[ps.name] = SppCurve.from_dict(outcome)
+                    n = len(curves[ps.name].spp)
+                    _emit(progress, "curve", scene=ps.name, done=n, total=n)
+                continue
+            j = task.arg.job
+            if isinstance(outcome, BaseException):
+                failed.append(j.job_id)
+                write_json(store.job_dir(j.job_id) / "error.json",
+                           {"job": j.to_dict(), "error": f"{type(outcome).__name__}: {outcome}",
+                            "traceback": "".join(traceback.format_exception(outcome))})
+                _emit(progress, "job_failed", job=j, error=outcome)
+                if fail_fast:
+                    break
+                continue
+            # the curve may still be running on another worker: then the table (rebuilt below) fills eq.*
+            outcome["row"].update(_eq_columns(outcome["row"], curves.get(scene_of[task.deps[0]].name)))
+            outcome["row"] = {k: (None if isinstance(v, float) and not math.isfinite(v) else v)
+                              for k, v in outcome["row"].items()}
+            store.write_job(j.job_id, outcome)
+            stale = store.job_dir(j.job_id) / "error.json"
+            if stale.is_file():
+                stale.unlink()
+            if outcome["row"].get("gl_renderer"):
+                gl_renderer = outcome["row"]["gl_renderer"]
+            computed.append(j.job_id)
+            _emit(progress, "job_done", job=j, record=outcome)
     finally:
         STATE.close()
         executor.close()
+    if not config.equal_quality.enabled:
+        curves = {ps.name: None for ps in plan.scenes}
 
     df = build_table(store.rows([j.job_id for j in plan.jobs]), curves)
     write_table(df, store)
