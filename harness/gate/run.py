@@ -126,7 +126,10 @@ def _scenes_for_only(suite: GateSuite):
     shipped = set(shipped_scenes())
     keep = tuple(s for s in suite.run.scenes
                  if s.source not in shipped or any(suite.selected(job_name(s.name, r)) for r in suite.renderer_names()))
-    return dataclasses.replace(suite.run, scenes=keep) if keep else suite.run
+    if not keep:
+        raise ConfigError("--only", ",".join(suite.only), "no job of the suite matches",
+                          "jobs are named <scene>/<renderer>, e.g. --only 'cornell/*'")
+    return dataclasses.replace(suite.run, scenes=keep)
 
 
 def _cost_ms(renderer, scene, knobs: dict, clock: str) -> float:
