@@ -49,7 +49,8 @@ class LRSMConfig(GLConfig):
                            doc="diffuse cone half-angle in degrees; 0 = automatic acos(1 - 1/N) (cones tile the "
                                "hemisphere: 27.3 deg for N = 9)")
     step: float = knob(1.0, lo=0.05, hi=4.0,
-                       doc="march step as a multiple of the current footprint diameter (1 = the paper's d += 2U)")
+                       doc="march step as a multiple of the current footprint diameter (1 = the paper's d += 2U; "
+                           "other values get the opacity correction 1 - (1 - alpha)^step)")
     max_steps: int = knob(24, lo=1, hi=256, doc="most samples per cone")
     start: float = knob(0.004, lo=1e-5, hi=0.5, doc="first sample distance and apex offset along the normal, "
                                                     "fraction of the scene diagonal (avoids self-hits)")

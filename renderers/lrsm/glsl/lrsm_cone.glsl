@@ -167,6 +167,13 @@ vec3 traceCone(vec3 o, vec3 dir, float tan_half) {
                     alpha_f = front ? alpha : 0.0;
                     le = (frgb + brgb) / max(fa + ba, 1e-20);
                 }
+                if (u_step != 1.0 && alpha > 0.0) {
+                    // opacity correction (as in volume rendering): the opacities above hold for spheres that
+                    // just touch (step 1); at step s a sample stands for s diameters: 1 - (1 - alpha)^s
+                    float corrected = 1.0 - pow(max(1.0 - alpha, 0.0), u_step);
+                    alpha_f *= corrected / alpha;
+                    alpha = corrected;
+                }
                 L += (1.0 - A) * alpha_f * w * le;
                 A += (1.0 - A) * alpha;
             }
