@@ -344,3 +344,11 @@ def test_cli_render_with_sets(tmp_path):
     assert (out / "indirect.exr").is_file() and (out / "total.png").is_file()
     assert (dbg / "cone15.png").is_file() and (dbg / "layer2.depth.png").is_file()
     assert main(["render", "--scene", "cornell", "--renderer", "lrsm", "--out", str(out), "--set", "layers=40"]) == 2
+
+
+def test_step_is_a_cost_knob_not_a_bias(lrsm, cornell):
+    # with the opacity correction, halving the step adds samples but not energy (without it: +41 %)
+    base = {"rsm_size": 128, "supersample": 1}
+    coarse = lrsm.render(cornell, config={**base, "step": 1.0}).images["indirect"].mean()
+    fine = lrsm.render(cornell, config={**base, "step": 0.5}).images["indirect"].mean()
+    assert fine / coarse == pytest.approx(1.0, abs=0.1)
