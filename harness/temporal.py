@@ -207,7 +207,7 @@ def temporal_rows(store, table) -> tuple[list[dict], list[dict]]:
         by_frame = {s["frame"]: s for s in series}
         for r in grp:
             out = {"sequence": seq, "renderer": renderer, "config": cfg, "frame": int(r["frame"]),
-                   "job_id": r["job_id"]}
+                   "job_id": r["job_id"], "scene_key": r["scene_key"]}
             pm = by_frame.get(int(r["frame"]), {})
             out["prev_frame"] = pm.get("prev_frame")
             for k in PAIR_METRICS:
@@ -253,7 +253,7 @@ def write_temporal_tables(store, table) -> Path:
 
     ``temporal.csv`` has one row per sequence frame and (renderer, configuration):
     ``sequence, renderer, config`` (an 8-hex-digit id of the ``cfg.*`` knobs), ``frame, job_id,
-    prev_frame``, the :data:`PAIR_METRICS` of the pair ``prev_frame -> frame`` (NaN on the first
+    scene_key`` (the frame's reference folder), ``prev_frame``, the :data:`PAIR_METRICS` of the pair ``prev_frame -> frame`` (NaN on the first
     listed frame), the :data:`FRAME_COLUMNS` error metrics, every ``time.*`` column (ms) and the
     :data:`RESOURCE_STATS` counters.  ``temporal_summary.csv`` has one row per (sequence, renderer,
     configuration): ``frames``, the knobs, :func:`summarize_series`, mean errors, first/last frame time

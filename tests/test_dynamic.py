@@ -176,6 +176,33 @@ def test_lrsm_run_sequence_jobs_and_temporal_tables(tmp_path):
     # a rerun skips every frame's job (the frame index is part of the job's identity)
     again = run_batch(cfg, out_dir=tmp_path)
     assert sorted(again.skipped) == sorted(df["job_id"]) and not again.computed
+    _check_sequence_page(res.run_dir)
+
+
+def _check_sequence_page(run_dir):
+    """The report's sequence page: an animated PNG [technique | reference] x [total, indirect] per technique
+    with one frame per sequence frame, and the per-frame plot."""
+    from PIL import Image
+
+    from harness.report.sequence import GAP_PX, write_sequence_page
+
+    page = write_sequence_page(run_dir, run_name="seq")
+    html = page.read_text(encoding="utf-8")
+    assert "cornell-spot-sweep" in html and "frames 0, 3, 7" in html
+    anims = sorted((run_dir / "report" / "sequences").glob("cornell-spot-sweep-lrsm-*.png"))
+    assert len(anims) == 1 and f"sequences/{anims[0].name}" in html
+    with Image.open(anims[0]) as im:
+        assert getattr(im, "n_frames", 1) == 3
+        assert im.size == (2 * 32 + GAP_PX, 2 * 32 + GAP_PX)
+        im.seek(0)
+        first = np.asarray(im.convert("RGB"))
+        im.seek(2)
+        last = np.asarray(im.convert("RGB"))
+    assert not np.array_equal(first, last)  # the light moved
+    # top-right panel of the first frame is the reference's own preview
+    ref_png = np.asarray(Image.open(run_dir / "references" / "cornell-spot-sweep-f000" / "total.png").convert("RGB"))
+    np.testing.assert_array_equal(first[:32, 32 + GAP_PX:], ref_png)
+    assert (run_dir / "report" / "sequences" / "cornell-spot-sweep-plots.png").is_file()
 
 
 def test_frames_validation():
