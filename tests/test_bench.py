@@ -190,7 +190,9 @@ def test_default_suite_shares_cases_between_groups_and_checks_knobs():
     assert {"resolution", "sweep:cones", "sweep:layers", "sweep:rsm_size", "triangles"} <= set(base[0].groups)
     cones = sorted(dict(c.knobs).get("cones", 9) for c in s.cases if "sweep:cones" in c.groups)
     assert cones == [5, 9, 16]
-    assert {c.subdivide for c in s.cases if c.technique == "vct" and "triangles" in c.groups} == {0, 3, 6}
+    from harness.bench.suite import SUBDIVISION_LEVELS
+
+    assert {c.subdivide for c in s.cases if c.technique == "vct" and "triangles" in c.groups} == {0, *SUBDIVISION_LEVELS}
     sponza = [c for c in s.cases if c.scene == "sponza"]
     assert {c.technique for c in sponza} == {"direct", "rsm", "vct", "lrsm"}
     # scene order: every cornell case before every sponza case (one upload per technique per scene)

@@ -31,8 +31,6 @@ TECHNIQUE_BYTES_KEYS = {"lrsm": "lrsm_gpu_bytes", "vct": "voxel_bytes", "rsm": "
 SHARED_PASSES = ("upload", "gbuffer", "shadow", "gbuffer_gather", "direct", "readback")
 #: Seed of the equal-quality curve's first image (independent of the reference's seed 0).
 EQ_CURVE_SEED = 1000
-#: Warm-up spp of a Mitsuba timing case (JIT compilation and scene build, discarded).
-MITSUBA_WARMUP_SPP = 2
 
 
 @dataclass(frozen=True)
@@ -60,7 +58,7 @@ class RunOptions:
     warmup: int = 1
     repeats: int = 5
     min_repeats: int = 3
-    case_budget_s: float | None = 8.0
+    case_budget_s: float | None = 6.0
     mitsuba_variant: str = "auto"
     mitsuba_repeats: int = 3
     reference_cache: str | None = None
@@ -107,7 +105,7 @@ def case_row(case: BenchCase, m: Measurement, *, triangles: int) -> dict:
     """The table row of one case: identity, total/wall median + IQR + MAD, per-pass medians and IQRs, memory.
 
     Columns: ``technique, scene, size, width, height, pixels, triangles, knobs, groups, repeats,
-    total_ms, total_q1_ms, total_q3_ms, total_iqr_ms, total_mad_ms, wall_ms, wall_iqr_ms,
+    total_ms, total_q1_ms, total_q3_ms, total_iqr_ms, total_mad_ms, total_min_ms, wall_ms, wall_iqr_ms,
     warmup_ms, gpu_mb, technique_mb, pass.<name>_ms, pass.<name>_iqr_ms`` (milliseconds; MB = 1e6 bytes).
     """
     t, w = m.passes[TOTAL], m.passes[WALL]
@@ -119,6 +117,7 @@ def case_row(case: BenchCase, m: Measurement, *, triangles: int) -> dict:
         "width": case.size[0], "height": case.size[1], "pixels": case.pixels, "triangles": int(triangles),
         "knobs": case.knob_text, "groups": " ".join(case.groups), "repeats": t.n,
         "total_ms": t.median, "total_q1_ms": t.q1, "total_q3_ms": t.q3, "total_iqr_ms": t.iqr, "total_mad_ms": t.mad,
+        "total_min_ms": t.min,
         "wall_ms": w.median, "wall_iqr_ms": w.iqr,
         "warmup_ms": sum(m.warmup_ms),
         "gpu_mb": st.get("gpu_bytes", math.nan) / 1e6 if "gpu_bytes" in st else math.nan,
@@ -277,13 +276,17 @@ def run_suite(suite: Suite, *, options: RunOptions = RunOptions(), gl_context=No
 
 
 def _time_mitsuba(mc: MitsubaCase, scenes: _Scenes, options: RunOptions) -> dict:
-    """Seconds per spp of the reference's total (one-bounce) image, after a discarded warm-up render."""
+    """Seconds per spp of the reference's total (one-bounce) image, after a discarded warm-up render.
+
+    The warm-up uses the case's own spp, so scene building and every kernel the timed renders
+    run (Dr.Jit compiles per launch shape) are done before the clock starts.
+    """
     from harness.equal_quality import render_seconds
     from renderers.registry import create_renderer
 
     scene = scenes.get(mc.scene, mc.size)
     with create_renderer("mitsuba") as r:
-        cfg = {"spp": MITSUBA_WARMUP_SPP, "seed": 0, "variant": options.mitsuba_variant}
+        cfg = {"spp": mc.spp, "seed": 0, "variant": options.mitsuba_variant}
         t0 = time.perf_counter()
         r.render(scene, config=cfg)
         warm_s = time.perf_counter() - t0

@@ -45,7 +45,7 @@ BASE_SCENE = "cornell"
 #: The large scene (skipped with a note when its asset is missing).
 LARGE_SCENE = "sponza"
 #: Sponza is measured at this many of the smallest sizes (a Sponza frame is ~3-8 s at 160x90 here).
-SPONZA_SIZE_COUNT = 2
+SPONZA_SIZE_COUNT = 1
 #: Knob sweeps at the smallest size on the base scene: technique -> knob -> values (the default is included).
 SWEEPS: Mapping[str, Mapping[str, tuple]] = {
     "lrsm": {"cones": (5, 9, 16), "layers": (1, 3, 5, 8), "rsm_size": (256, 512, 1024)},
@@ -57,7 +57,7 @@ QUICK_SWEEPS: Mapping[str, Mapping[str, tuple]] = {
     "vct": {"resolution": (32, 64)},
 }
 #: 1-to-4 splits of the base scene for the triangle series (34 -> 2176 -> 139264 triangles).
-SUBDIVISION_LEVELS = (3, 6)
+SUBDIVISION_LEVELS = (3, 5)
 QUICK_SUBDIVISION_LEVELS = (3,)
 #: Techniques of the triangle series (the baseline, the voxelizing one, the paper's).
 TRIANGLE_TECHNIQUES = ("direct", "vct", "lrsm")
@@ -65,9 +65,9 @@ TRIANGLE_TECHNIQUES = ("direct", "vct", "lrsm")
 MITSUBA_CASES = ((BASE_SCENE, (160, 90), 64),)
 QUICK_MITSUBA_CASES = ((BASE_SCENE, (64, 36), 16),)
 #: Added to the default Mitsuba cases when Sponza is benchmarked (~0.2 s/spp there at 160x90 with LLVM).
-SPONZA_MITSUBA_CASE = (LARGE_SCENE, (160, 90), 16)
+SPONZA_MITSUBA_CASE = (LARGE_SCENE, (160, 90), 8)
 #: Equal-quality curve cap (spp) and reference spp (>= 4 x the cap, harness.equal_quality's rule).
-EQ_MAX_SPP = 64
+EQ_MAX_SPP = 128
 EQ_REFERENCE_SPP = 1024
 QUICK_EQ_MAX_SPP = 16
 QUICK_EQ_REFERENCE_SPP = 64

@@ -28,7 +28,8 @@ __all__ = ["write_outputs", "format_table", "main_table", "derived_table", "mits
 MAIN_COLUMNS = (
     ("technique", "technique", "{}"), ("scene", "scene", "{}"), ("size", "size", "{}"),
     ("triangles", "tris", "{:d}"), ("knobs", "knobs", "{}"), ("repeats", "n", "{:d}"),
-    ("total_ms", "frame ms", "{:.1f}"), ("total_iqr_ms", "IQR", "{:.1f}"), ("wall_ms", "wall ms", "{:.1f}"),
+    ("total_ms", "frame ms", "{:.1f}"), ("total_iqr_ms", "IQR", "{:.1f}"), ("total_min_ms", "min", "{:.1f}"),
+    ("wall_ms", "wall ms", "{:.1f}"),
     ("top_pass", "slowest pass", "{}"), ("gpu_mb", "GPU MB", "{:.1f}"), ("technique_mb", "tech MB", "{:.1f}"),
 )
 

@@ -64,8 +64,8 @@ def add_parser(sub):
     p.add_argument("--min-repeats", type=int, default=None, metavar="N",
                    help="fewest timed frames per case (default 3; 2 with --quick)")
     p.add_argument("--warmup", type=int, default=1, metavar="N", help="discarded frames per case (default 1)")
-    p.add_argument("--case-budget", type=float, default=8.0, metavar="S",
-                   help="seconds after which a case stops at --min-repeats frames (default 8; 0 = no limit)")
+    p.add_argument("--case-budget", type=float, default=6.0, metavar="S",
+                   help="seconds after which a case stops at --min-repeats frames (default 6; 0 = no limit)")
     p.add_argument("--sizes", type=str, default=None, metavar="WxH,...",
                    help="resolutions (default 160x90,320x180,640x360)")
     p.add_argument("--sponza-sizes", type=str, default=None, metavar="WxH,...",
@@ -79,14 +79,14 @@ def add_parser(sub):
     p.add_argument("--no-mitsuba", action="store_true", help="skip the Mitsuba seconds-per-spp cases")
     p.add_argument("--no-eq", action="store_true", help="skip the equal-quality curve")
     p.add_argument("--mitsuba", type=str, default=None, metavar="SCENE:WxH:SPP,...",
-                   help="Mitsuba timing cases (default cornell:160x90:64, plus sponza:160x90:16 when Sponza is "
+                   help="Mitsuba timing cases (default cornell:160x90:64, plus sponza:160x90:8 when Sponza is "
                    "benchmarked)")
     p.add_argument("--mitsuba-variant", default="auto",
                    help="Mitsuba variant: auto, llvm_ad_rgb, cuda_ad_rgb, scalar_rgb (default auto)")
     p.add_argument("--eq-scene", default=None, help="scene of the equal-quality curve (default cornell)")
     p.add_argument("--eq-size", type=parse_size, default=None, metavar="WxH",
                    help="size of the equal-quality curve (default: the smallest size)")
-    p.add_argument("--eq-max-spp", type=int, default=None, metavar="N", help="curve cap (default 64; 16 quick)")
+    p.add_argument("--eq-max-spp", type=int, default=None, metavar="N", help="curve cap (default 128; 16 quick)")
     p.add_argument("--eq-reference-spp", type=int, default=None, metavar="N",
                    help="reference spp, >= 4 x the cap (default 1024; 64 quick)")
     p.add_argument("--cache-dir", default=None, metavar="DIR",
