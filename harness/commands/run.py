@@ -35,7 +35,14 @@ def add_parser(sub):
     p.add_argument("--cache-dir", default=None, metavar="DIR",
                    help="reference cache folder (default: the config's reference.cache_dir, $LRSM_CACHE, "
                    "else OUT/.cache/references)")
-    p.add_argument("--executor", default="inprocess", help="where jobs run (default: inprocess)")
+    p.add_argument("--executor", default="inprocess", choices=("inprocess", "pool", "dask"),
+                   help="where jobs run: inprocess (default), pool (local worker processes) or dask (Dask "
+                   "distributed: a local cluster, or the scheduler given by --scheduler; see docs/CLUSTER.md)")
+    p.add_argument("--workers", type=int, default=None, metavar="N",
+                   help="worker processes of --executor pool or of the local Dask cluster (default: CPU count)")
+    p.add_argument("--scheduler", default=None, metavar="tcp://HOST:PORT",
+                   help="with --executor dask: address of a running Dask scheduler (its workers started with "
+                   "--nthreads 1) instead of a local cluster")
     p.add_argument("--fail-fast", action="store_true", help="stop at the first failed job")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     return p
@@ -91,7 +98,8 @@ def run(args) -> int:
     failed = None
     try:
         result = run_batch(config, out_dir=Path(args.out), force=args.force,
-                           executor=create_executor(args.executor), cache_dir=args.cache_dir,
+                           executor=create_executor(args.executor, workers=args.workers, scheduler=args.scheduler),
+                           cache_dir=args.cache_dir,
                            progress=bar, fail_fast=args.fail_fast)
     except BatchError as exc:
         failed, result = exc, exc.result
