@@ -15,7 +15,9 @@ Library code: no printing; progress goes through the ``progress`` callback.
 from __future__ import annotations
 
 import math
+import os
 import platform
+import subprocess
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
@@ -159,8 +161,6 @@ class _Scenes:
 
 
 def _environment(gl) -> dict:
-    import os
-
     env = {"gl_renderer": gl.renderer_string, "gl_vendor": getattr(gl, "vendor_string", ""),
            "gl_software": bool(gl.is_software), "python": platform.python_version(),
            "machine": platform.machine(), "processor": platform.processor() or platform.machine(),
@@ -170,8 +170,6 @@ def _environment(gl) -> dict:
     except OSError:
         pass
     try:
-        import subprocess
-
         rev = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True, timeout=5,
                              cwd=os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__)))))
         if rev.returncode == 0:
@@ -267,8 +265,6 @@ def run_suite(suite: Suite, *, options: RunOptions = RunOptions(), gl_context=No
     res.environment["finished"] = time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())
     res.environment["wall_s"] = clock() - t_start
     try:
-        import os
-
         res.environment["load_average_end"] = list(os.getloadavg())
     except OSError:
         pass

@@ -124,15 +124,16 @@ def run(args) -> int:
     sizes = parse_sizes(args.sizes) if args.sizes else None
     scenes = parse_list(args.scenes) if args.scenes else ([BASE_SCENE] if quick else [BASE_SCENE, LARGE_SCENE])
     techniques = parse_list(args.techniques)
-    repeats = args.repeats if args.repeats is not None else (3 if quick else 5)
-    min_repeats = args.min_repeats if args.min_repeats is not None else (QUICK_MIN_REPEATS if quick else 3)
+    defaults = RunOptions()
+    repeats = args.repeats if args.repeats is not None else (QUICK_REPEATS if quick else defaults.repeats)
+    min_repeats = (args.min_repeats if args.min_repeats is not None
+                   else (QUICK_MIN_REPEATS if quick else defaults.min_repeats))
     if repeats < 1 or min_repeats < 1 or args.warmup < 0:
         raise ConfigError("--repeats", str(repeats), "repeats and --min-repeats must be >= 1, --warmup >= 0",
                           "e.g. --repeats 5 --min-repeats 3")
     large_ok = True
     if LARGE_SCENE in scenes:
         try:
-            from scenes import load_scene_dict  # noqa: F401  (import check only)
             from scenes.assets import resolve_asset
             from scenes.loader import scene_path
 
