@@ -125,7 +125,9 @@ def test_sequence_is_stateless_and_does_not_leak(renderer, sequence):
     for k in RESOURCE_STATS:
         assert first[k] > 0
         assert [f.stats[k] for f in frames] == [first[k]] * len(frames), k
-    assert first == {**last, **{k: first[k] for k in first if k.endswith("layer_bounds")}}
+    # every other counter is unchanged too (the layers' depth bounds follow the scene, so they may differ)
+    stable = {k: v for k, v in first.items() if not k.endswith("layer_bounds")}
+    assert stable == {k: last[k] for k in stable}
     fresh = create_renderer(renderer)
     try:
         single = fresh.render(s.at_frame(s.frame_count - 1))
