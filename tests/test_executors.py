@@ -24,6 +24,7 @@ from harness.batch import BatchError, load_run_config, run_batch
 from harness.batch.executors import DependencyError, Task, WorkerLostError, check_graph, create_executor
 from harness.batch.store import JOB_FILE
 from harness.imageio import read_exr
+from renderers.gl.context import GLContext
 from scenes.errors import ConfigError
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -141,16 +142,32 @@ def test_default_executor_does_not_import_dask():
 
 # -- real runs -----------------------------------------------------------------------------------
 
-def test_dask_local_cluster_gives_the_in_process_table(tmp_path, inprocess_run):
+@pytest.fixture(scope="module")
+def dask_executor():
+    """One LocalCluster of 2 workers for the Dask tests (run_batch's close is deferred to the end)."""
     ex = create_executor("dask", workers=2)
+    close = ex.close
+    ex.close = lambda: None
+    yield ex
+    close()
+    assert ex.client is None
+
+
+def _gl_context_ids(ex) -> dict[str, int | None]:
+    """``{worker address: id of its GL context}`` (None: none created yet)."""
+    return ex.client.run(lambda: None if GLContext._shared is None else id(GLContext._shared))
+
+
+def test_dask_local_cluster_gives_the_in_process_table(tmp_path, inprocess_run, dask_executor):
+    ex = dask_executor
     assert ex.address.startswith("tcp://127.0.0.1:")
     assert all(addr.startswith("tcp://127.0.0.1:") for addr in ex.worker_pids())
     assert set(ex.client.nthreads().values()) == {1}
     events = []
     result = run_batch(tiny_config(tmp_path), out_dir=tmp_path / "out", executor=ex,
                        progress=lambda e, i: events.append(e))
-    assert ex.client is None  # run_batch closed the executor (and the cluster it started)
     assert len(result.computed) == N_JOBS and not result.failed
+    assert all(v is not None for v in _gl_context_ids(ex).values())  # each worker made its own, lazily
     assert events.count("reference") == 1 and events.count("curve") == 1 and events.count("job_done") == N_JOBS
     assert events.index("reference") < events.index("job_done")
     assert_same_results(result.run_dir, inprocess_run)
@@ -169,9 +186,10 @@ def _busy_worker(ex, *, prefix: str) -> str:
     raise AssertionError("no worker was busy with a job")
 
 
-def test_dask_run_survives_a_killed_worker_and_rerun_redoes_nothing(tmp_path, inprocess_run):
-    ex = create_executor("dask", workers=2)
+def test_dask_run_survives_a_killed_worker_and_rerun_redoes_nothing(tmp_path, inprocess_run, dask_executor):
+    ex = dask_executor
     killed = {}
+    contexts = _gl_context_ids(ex)
 
     def progress(event, info):
         if event == "job_done" and not killed:
@@ -182,17 +200,12 @@ def test_dask_run_survives_a_killed_worker_and_rerun_redoes_nothing(tmp_path, in
 
     cfg = tiny_config(tmp_path)
     run_dir = tmp_path / "out" / "tiny"
-    pids_after = {}
-    real_close = ex.close
-
-    def close():
-        pids_after.update(ex.worker_pids())
-        real_close()
-
-    ex.close = close
     result = run_batch(cfg, out_dir=tmp_path / "out", executor=ex, progress=progress)
     assert killed and killed["done"] < N_JOBS
-    assert killed["pid"] not in pids_after.values() and len(pids_after) == 2  # the nanny restarted it
+    ex.client.wait_for_workers(2, timeout=60)
+    assert killed["pid"] not in ex.worker_pids().values()  # the nanny started a fresh worker process
+    survivors = {a: c for a, c in _gl_context_ids(ex).items() if a in contexts and a != killed["addr"]}
+    assert survivors and all(contexts[a] == c for a, c in survivors.items())  # GL context reused across runs
     assert len(result.computed) == N_JOBS and not result.failed  # Dask ran the lost task again
     assert_same_results(result.run_dir, inprocess_run)
 
