@@ -109,6 +109,8 @@ def _fmt(v) -> str:
             return "–"
         if v != 0 and (abs(v) >= SCIENTIFIC_ABOVE or abs(v) < SCIENTIFIC_BELOW):
             return f"{v:.3e}"
+        if abs(v) >= 1000:  # e.g. 17037.5 ms: whole units (".4g" would switch to 1.704e+04)
+            return f"{v:.0f}"
         return f"{v:.4g}"
     return str(v)
 

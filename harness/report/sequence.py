@@ -54,7 +54,8 @@ PLOT_METRICS = (
 )
 #: Summary columns shown in the page's table, in this order when present.
 SUMMARY_COLUMNS = (
-    "frames", "flicker_mean", "flicker_max", "change_error_mean", "change_corr_mean", "change_corr_min",
+    "frames", "flicker_mean", "flicker_max", "flicker_floor_mean", "change_error_mean", "change_corr_mean",
+    "change_corr_min", "change_corr_ceiling_mean",
     "indirect.relmse_mean", "time.total_ms_first", "time.total_ms_last", "time.total_ms_max_over_median",
     "stats.gl_objects_growth", "stats.gpu_bytes_growth",
 )
