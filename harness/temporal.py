@@ -22,6 +22,11 @@ and ``R`` the reference's, the frame-to-frame changes are ``dT = T_b - T_a`` and
 A finite-spp reference has noise of its own, so even a perfect technique measures a
 ``flicker`` around the reference's noise between frames (the same seed is used for
 every frame, which keeps that noise correlated where the image does not change).
+That floor is estimated as in :mod:`harness.metrics.noise_floor`: the reference's
+first half-spp render ``A`` (``R - A = (B - A) / 2`` has the variance of ``R`` itself)
+plays the perfect technique, ``flicker_floor = flicker(A_a -> A_b vs R_a -> R_b)`` and
+``change_corr_ceiling`` its ``change_corr`` (what a noise-free technique would reach).
+The run writes ``A``'s indirect as ``references/<frame key>/half0.indirect.exr``.
 
 :func:`write_temporal_tables` builds, from a finished ``lrsm run`` folder, ``temporal.csv``
 (one row per sequence frame and technique configuration: the pair metrics with the
@@ -48,12 +53,15 @@ __all__ = [
     "write_temporal_tables",
     "TEMPORAL_CSV",
     "TEMPORAL_SUMMARY_CSV",
+    "REFERENCE_HALF_EXR",
     "PAIR_METRICS",
 ]
 
 #: File names in the run folder.
 TEMPORAL_CSV = "temporal.csv"
 TEMPORAL_SUMMARY_CSV = "temporal_summary.csv"
+#: The reference's first half-spp indirect image, next to its full one in ``references/<frame key>/``.
+REFERENCE_HALF_EXR = "half0.indirect.exr"
 #: Keys :func:`pair_metrics` returns.
 PAIR_METRICS = ("flicker", "change_error", "change_corr", "tech_change", "ref_change")
 #: Result-table columns copied per frame into temporal.csv (besides ``time.*`` and the ``stats.*`` below).
@@ -204,13 +212,18 @@ def temporal_rows(store, table) -> tuple[list[dict], list[dict]]:
         tech = [read_exr(store.job_dir(r["job_id"]) / "indirect.exr") for r in grp]
         ref = [read_exr(store.reference_dir(r["scene_key"]) / "indirect.exr") for r in grp]
         series = temporal_series(tech, ref, [int(r["frame"]) for r in grp])
+        halves = [store.reference_dir(r["scene_key"]) / REFERENCE_HALF_EXR for r in grp]
+        if all(p.is_file() for p in halves):  # the reference's own noise between frames: the floor
+            floor = temporal_series([read_exr(p) for p in halves], ref, [int(r["frame"]) for r in grp])
+            for s, f in zip(series, floor):
+                s["flicker_floor"], s["change_corr_ceiling"] = f["flicker"], f["change_corr"]
         by_frame = {s["frame"]: s for s in series}
         for r in grp:
             out = {"sequence": seq, "renderer": renderer, "config": cfg, "frame": int(r["frame"]),
                    "job_id": r["job_id"], "scene_key": r["scene_key"]}
             pm = by_frame.get(int(r["frame"]), {})
             out["prev_frame"] = pm.get("prev_frame")
-            for k in PAIR_METRICS:
+            for k in (*PAIR_METRICS, "flicker_floor", "change_corr_ceiling"):
                 out[k] = pm.get(k, math.nan)
             for k in FRAME_COLUMNS:
                 if k in r:
@@ -222,6 +235,9 @@ def temporal_rows(store, table) -> tuple[list[dict], list[dict]]:
         s = {"sequence": seq, "renderer": renderer, "config": cfg, "frames": len(grp),
              **{f"cfg.{k[4:]}": v for k, v in grp[0].items() if k.startswith("cfg.")},
              **summarize_series(series)}
+        for k in ("flicker_floor", "change_corr_ceiling"):
+            v = _finite(x.get(k) for x in series)
+            s[f"{k}_mean"] = float(np.mean(v)) if v else math.nan
         for k in FRAME_COLUMNS:
             v = _finite(r.get(k) for r in grp)
             if v:
@@ -254,9 +270,11 @@ def write_temporal_tables(store, table) -> Path:
     ``temporal.csv`` has one row per sequence frame and (renderer, configuration):
     ``sequence, renderer, config`` (an 8-hex-digit id of the ``cfg.*`` knobs), ``frame, job_id,
     scene_key`` (the frame's reference folder), ``prev_frame``, the :data:`PAIR_METRICS` of the pair ``prev_frame -> frame`` (NaN on the first
-    listed frame), the :data:`FRAME_COLUMNS` error metrics, every ``time.*`` column (ms) and the
+    listed frame), ``flicker_floor`` and ``change_corr_ceiling`` (NaN when the reference halves are
+    missing), the :data:`FRAME_COLUMNS` error metrics, every ``time.*`` column (ms) and the
     :data:`RESOURCE_STATS` counters.  ``temporal_summary.csv`` has one row per (sequence, renderer,
-    configuration): ``frames``, the knobs, :func:`summarize_series`, mean errors, first/last frame time
+    configuration): ``frames``, the knobs, :func:`summarize_series`, ``flicker_floor_mean``,
+    ``change_corr_ceiling_mean``, mean errors, first/last frame time
     and ``time.total_ms_max_over_median``, and ``<stat>_growth`` (last minus first frame; 0 = no leak).
 
     Returns

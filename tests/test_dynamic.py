@@ -171,6 +171,12 @@ def test_lrsm_run_sequence_jobs_and_temporal_tables(tmp_path):
     got = t[t["frame"] == 7].iloc[0]
     for k in ("flicker", "change_error", "change_corr"):
         assert got[k] == pytest.approx(want[k], rel=1e-9)
+    # the reference's own frame-to-frame noise: its half-spp render in the technique's place
+    half = {f: read_exr(res.run_dir / "references" / f"cornell-spot-sweep-f{f:03d}" / "half0.indirect.exr") for f in (3, 7)}
+    floor = pair_metrics(half[3], half[7], ref[3], ref[7])
+    assert got["flicker_floor"] == pytest.approx(floor["flicker"], rel=1e-9)
+    assert got["change_corr_ceiling"] == pytest.approx(floor["change_corr"], rel=1e-9)
+    assert got["flicker_floor"] > 0 and 0 < got["change_corr_ceiling"] <= 1  # 16 spp: the floor is far from 0
     assert "time.total_ms" in t.columns and (t["time.total_ms"] > 0).all()
     s = pd.read_csv(res.run_dir / "temporal_summary.csv")
     assert len(s) == 1 and s["pairs"].iloc[0] == 2

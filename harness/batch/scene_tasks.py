@@ -103,6 +103,12 @@ def reference_task(item: SceneItem) -> dict:
     write_reference_dir(folder, frame, {**prov, "run_scene_key": item.scene_key, "cache_hit": bool(hit),
                                         "variant_requested": item.reference["variant"]},
                         exposure=STATE.scene(item).exposure)
+    halves = (frame.aux or {}).get("halves", {})
+    if item.frame is not None and "indirect" in halves:  # a sequence frame: the flicker noise floor needs a half
+        from harness.imageio import write_exr
+        from harness.temporal import REFERENCE_HALF_EXR
+
+        write_exr(folder / REFERENCE_HALF_EXR, halves["indirect"][0])
     return {"hit": bool(hit), "seconds": time.perf_counter() - t0, "variant": _variant(frame, prov)}
 
 
