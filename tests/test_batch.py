@@ -83,7 +83,9 @@ DRIVER = textwrap.dedent("""
 
     def progress(event, info):
         if event == "job_done":
-            Path(sys.argv[3]).write_text(info["job"].job_id)
+            tmp = Path(sys.argv[3] + ".tmp")  # write then rename: the test must never read it half-written
+            tmp.write_text(info["job"].job_id)
+            tmp.rename(sys.argv[3])
             time.sleep(600)  # the test SIGKILLs us here, after the first job's record is written
 
     run_batch(load_run_config(sys.argv[1]), out_dir=sys.argv[2], progress=progress)
