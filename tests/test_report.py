@@ -304,7 +304,8 @@ def test_pareto_front():
 def test_plots_written(report):
     run, index = report
     plots = sorted(p.name for p in (run / "report" / "plots").glob("*.svg"))
-    assert "quality-vs-time.svg" in plots
+    assert {"quality-vs-time-cornell.svg", "quality-vs-time-occluder.svg"} <= set(plots)  # one per scene
+    assert sum(p.startswith("quality-vs-time-") for p in plots) == 3
     assert {"knob-lrsm-blur.svg", "knob-lrsm-cones.svg"} <= set(plots)
     assert sum(p.startswith("spp-") for p in plots) == 3
     for p in plots:
@@ -413,4 +414,4 @@ def test_a_failing_plot_is_a_note(tmp_path, monkeypatch):
     run = make_run(tmp_path)
     text = write_report(run).read_text(encoding="utf-8")
     assert "knob sweep plot failed: ValueError: cannot draw this" in text
-    assert "quality-vs-time.svg" in text  # the other plots are still there
+    assert "quality-vs-time-cornell.svg" in text  # the other plots are still there

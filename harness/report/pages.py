@@ -464,11 +464,16 @@ def write_pages(model: RunModel) -> Path:
             notes.append(f"{what} plot failed: {type(exc).__name__}: {exc}")
             return None
 
-    pv = attempt("quality-versus-time", plot_quality_vs_time, model.rows, rep / "plots" / "quality-vs-time.svg",
-                 run_dir=run_dir)
-    if pv:
-        plots.append(pv)
-    else:
+    by_scene: dict[str, list[dict]] = {}
+    for j in model.jobs:
+        by_scene.setdefault(j.scene, []).append(j.row)
+    for scene, scene_rows in by_scene.items():
+        fname = "quality-vs-time-" + job_folder_name(scene or "scene") + ".svg"
+        pv = attempt(f"quality-versus-time ({scene})", plot_quality_vs_time, scene_rows, rep / "plots" / fname,
+                     run_dir=run_dir, scene=scene)
+        if pv:
+            plots.append(pv)
+    if not any(p.title.startswith("Quality versus frame time") for p in plots):
         notes.append("quality-versus-time plot skipped: no job has both time.total_ms and total.relmse")
     plots.extend(attempt("knob sweep", plot_knob_sweeps, model.rows, rep / "plots", run_dir=run_dir) or [])
     for key, ref in model.references.items():

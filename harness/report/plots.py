@@ -96,8 +96,15 @@ def _colors(names):
     return {n: cmap(i % 10) for i, n in enumerate(names)}
 
 
-def plot_quality_vs_time(rows: list[dict], path: Path, *, run_dir: Path) -> PlotView | None:
-    """Error vs frame time for every job, coloured by technique, Pareto fronts as lines.
+def plot_quality_vs_time(rows: list[dict], path: Path, *, run_dir: Path, scene: str = "") -> PlotView | None:
+    """Error vs frame time for the jobs of one scene, coloured by technique, Pareto fronts as lines.
+
+    Parameters
+    ----------
+    rows : list of dict
+        The scene's result rows (errors and times of different scenes are not comparable).
+    scene : str, keyword-only
+        Scene name for the title.
 
     Returns None when no row has both :data:`TIME_COLUMN` and :data:`ERROR_METRIC`.
     """
@@ -123,9 +130,12 @@ def plot_quality_vs_time(rows: list[dict], path: Path, *, run_dir: Path) -> Plot
     ax.set_ylabel(f"{ERROR_METRIC} (log, lower is better)")
     ax.grid(True, which="both", alpha=0.25)
     ax.legend(fontsize=8, title="technique (ringed + line: Pareto front)", title_fontsize=8)
+    if scene:
+        ax.set_title(_txt(scene))
     _save(fig, path)
-    return PlotView("Quality versus frame time", Path(path).relative_to(run_dir).as_posix(),
-                    f"{ERROR_METRIC} against {TIME_COLUMN} for every job (all scenes). Ringed points joined by a "
+    return PlotView(f"Quality versus frame time: {scene}" if scene else "Quality versus frame time",
+                    Path(path).relative_to(run_dir).as_posix(),
+                    f"{ERROR_METRIC} against {TIME_COLUMN} for every job of the scene. Ringed points joined by a "
                     "line are each technique's Pareto front: no other configuration of it is both faster "
                     "and more accurate.")
 
