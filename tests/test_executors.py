@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import json
 import math
+import operator
 import os
 import signal
 import subprocess
@@ -21,7 +22,8 @@ import pandas as pd
 import pytest
 
 from harness.batch import BatchError, load_run_config, run_batch
-from harness.batch.executors import DependencyError, Task, WorkerLostError, check_graph, create_executor
+from harness.batch.executors import (DependencyError, Task, WorkerLostError, asset_dirs, check_graph, create_executor,
+                                     set_asset_dirs)
 from harness.batch.store import JOB_FILE
 from harness.imageio import read_exr
 from renderers.gl.context import GLContext
@@ -97,11 +99,24 @@ GRAPH = [Task("a", math.sqrt, 4.0), Task("b", math.sqrt, -1.0), Task("c", math.s
          Task("d", math.sqrt, 16.0, deps=("a",)), Task("e", math.sqrt, 25.0, deps=("c",))]
 
 
+#: An ``--assets`` folder set in the parent (need not exist): worker processes must search it too.
+PROBE_ASSETS = "/nonexistent/lrsm-assets-probe"
+
+
+@pytest.fixture
+def probe_assets():
+    saved = asset_dirs()
+    set_asset_dirs([PROBE_ASSETS])
+    yield
+    set_asset_dirs(saved)
+
+
 @pytest.mark.parametrize("name", ["inprocess", "pool"])
-def test_tasks_wait_for_prerequisites_and_failures_propagate(name):
+def test_tasks_wait_for_prerequisites_and_failures_propagate(name, probe_assets):
     options = {"workers": 2} if name == "pool" else {}
     with create_executor(name, **options) as ex:
-        out = {t.key: o for t, o in ex.run(GRAPH)}
+        out = {t.key: o for t, o in ex.run([*GRAPH, Task("assets", operator.call, asset_dirs)])}
+    assert out.pop("assets") == [PROBE_ASSETS]  # --assets reaches the worker processes
     assert sorted(out) == ["a", "b", "c", "d", "e"]  # every task yielded exactly once
     assert out["a"] == 2.0 and out["d"] == 4.0
     assert isinstance(out["b"], ValueError)
@@ -145,7 +160,12 @@ def test_default_executor_does_not_import_dask():
 @pytest.fixture(scope="module")
 def dask_executor():
     """One LocalCluster of 2 workers for the Dask tests (run_batch's close is deferred to the end)."""
-    ex = create_executor("dask", workers=2)
+    saved = asset_dirs()
+    set_asset_dirs([PROBE_ASSETS])
+    try:
+        ex = create_executor("dask", workers=2)
+    finally:
+        set_asset_dirs(saved)
     close = ex.close
     ex.close = lambda: None
     yield ex
@@ -163,6 +183,7 @@ def test_dask_local_cluster_gives_the_in_process_table(tmp_path, inprocess_run, 
     assert ex.address.startswith("tcp://127.0.0.1:")
     assert all(addr.startswith("tcp://127.0.0.1:") for addr in ex.worker_pids())
     assert set(ex.client.nthreads().values()) == {1}
+    assert list(ex.client.run(asset_dirs).values()) == [[PROBE_ASSETS]] * 2  # the client's --assets
     events = []
     result = run_batch(tiny_config(tmp_path), out_dir=tmp_path / "out", executor=ex,
                        progress=lambda e, i: events.append(e))
@@ -204,6 +225,7 @@ def test_dask_run_survives_a_killed_worker_and_rerun_redoes_nothing(tmp_path, in
     assert killed and killed["done"] < N_JOBS
     ex.client.wait_for_workers(2, timeout=60)
     assert killed["pid"] not in ex.worker_pids().values()  # the nanny started a fresh worker process
+    assert list(ex.client.run(asset_dirs).values()) == [[PROBE_ASSETS]] * 2  # the plugin set up the new one too
     survivors = {a: c for a, c in _gl_context_ids(ex).items() if a in contexts and a != killed["addr"]}
     assert survivors and all(contexts[a] == c for a, c in survivors.items())  # GL context reused across runs
     assert len(result.computed) == N_JOBS and not result.failed  # Dask ran the lost task again

@@ -45,7 +45,7 @@ from typing import Any
 from scenes.errors import ConfigError, LrsmError, suggest
 
 __all__ = ["Task", "DependencyError", "WorkerLostError", "Executor", "InProcessExecutor", "EXECUTORS",
-           "executor_class", "create_executor", "check_graph"]
+           "executor_class", "create_executor", "check_graph", "asset_dirs", "set_asset_dirs"]
 
 
 @dataclass(frozen=True)
@@ -100,6 +100,24 @@ def check_graph(tasks: Sequence[Task]) -> None:
         if missing:
             raise ValueError(f"task '{t.key}' depends on {missing}, which are not earlier in the list")
         seen.add(t.key)
+
+
+def asset_dirs() -> list[str]:
+    """The ``--assets`` folders set in this process (:func:`scenes.assets.set_extra_asset_dirs`), as strings.
+
+    Executors hand them to their worker processes (which do not inherit in-memory settings), so a scene's
+    assets resolve there as they do here; ``$LRSM_ASSETS`` travels in the environment by itself.
+    """
+    from scenes import assets
+
+    return [str(p) for p in assets._extra]
+
+
+def set_asset_dirs(dirs: list[str]) -> None:
+    """Apply :func:`asset_dirs` of the parent in a worker process (a pool initializer, a Dask worker plugin)."""
+    from scenes.assets import set_extra_asset_dirs
+
+    set_extra_asset_dirs(dirs)
 
 
 class Executor(abc.ABC):

@@ -29,7 +29,7 @@ import uuid
 
 from scenes.errors import ConfigError
 
-from .executors import DependencyError, Executor, WorkerLostError, check_graph
+from .executors import DependencyError, Executor, WorkerLostError, asset_dirs, check_graph, set_asset_dirs
 
 __all__ = ["DaskExecutor", "CONNECT_TIMEOUT_S", "LOCAL_HOST", "MAX_WORKERS"]
 
@@ -60,16 +60,20 @@ def _release_worker_state() -> None:
         GLContext._shared.release()
 
 
-def _worker_plugin(distributed):
-    """A ``WorkerPlugin`` releasing the worker's GL context and renderers when the worker closes."""
+def _worker_plugin(distributed, dirs: list[str]):
+    """A ``WorkerPlugin``: applies the client's ``--assets`` folders on each worker (also on workers that join
+    or are restarted later) and releases the worker's GL context and renderers when the worker closes."""
 
-    class ReleaseState(distributed.WorkerPlugin):
-        name = "lrsm-release-state"
+    class LrsmWorker(distributed.WorkerPlugin):
+        name = "lrsm-worker"
+
+        def setup(self, worker):
+            set_asset_dirs(dirs)
 
         def teardown(self, worker):
             _release_worker_state()
 
-    return ReleaseState()
+    return LrsmWorker()
 
 
 def _import_distributed():
@@ -142,7 +146,7 @@ class DaskExecutor(Executor):
                     n_workers=workers, processes=True, threads_per_worker=1, host=LOCAL_HOST,
                     dashboard_address=None, scheduler_port=0, silence_logs=LOCAL_LOG_LEVEL)
             self.client = distributed.Client(self._cluster)
-        self.client.register_plugin(_worker_plugin(distributed))
+        self.client.register_plugin(_worker_plugin(distributed, asset_dirs()))
         self._token = uuid.uuid4().hex[:8]
 
     @property

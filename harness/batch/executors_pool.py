@@ -22,7 +22,7 @@ from concurrent.futures.process import BrokenProcessPool
 
 from scenes.errors import ConfigError
 
-from .executors import DependencyError, Executor, WorkerLostError, check_graph
+from .executors import DependencyError, Executor, WorkerLostError, asset_dirs, check_graph, set_asset_dirs
 
 __all__ = ["PoolExecutor", "START_METHOD", "MAX_WORKERS"]
 
@@ -55,7 +55,8 @@ class PoolExecutor(Executor):
     def _get_pool(self) -> ProcessPoolExecutor:
         if self._pool is None:
             self._pool = ProcessPoolExecutor(max_workers=self.workers,
-                                             mp_context=multiprocessing.get_context(START_METHOD))
+                                             mp_context=multiprocessing.get_context(START_METHOD),
+                                             initializer=set_asset_dirs, initargs=(asset_dirs(),))
         return self._pool
 
     def run(self, tasks):
