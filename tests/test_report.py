@@ -415,3 +415,18 @@ def test_a_failing_plot_is_a_note(tmp_path, monkeypatch):
     text = write_report(run).read_text(encoding="utf-8")
     assert "knob sweep plot failed: ValueError: cannot draw this" in text
     assert "quality-vs-time-cornell.svg" in text  # the other plots are still there
+
+
+def test_rewriting_removes_stale_report_files(tmp_path):
+    from harness.report import write_report
+
+    run = make_run(tmp_path)
+    write_report(run)
+    stale_plot = run / "report" / "plots" / "quality-vs-time.svg"
+    stale_page = run / "report" / "jobs" / "gone-job.html"
+    stale_plot.write_text("<svg/>")
+    stale_page.write_text("<html></html>")
+    write_report(run)
+    assert not stale_plot.exists() and not stale_page.exists()
+    assert (run / "report" / "plots" / "quality-vs-time-cornell.svg").is_file()
+    assert len(list((run / "report" / "jobs").glob("*.html"))) == len(_jobs())

@@ -446,6 +446,16 @@ def _env():
     return env
 
 
+def _remove_stale(folder: Path, pattern: str, keep: set) -> None:
+    """Delete report files of an earlier report of this run (e.g. a job no longer in it) from ``folder``."""
+    if not folder.is_dir():
+        return
+    keep_resolved = {Path(k).resolve() for k in keep}
+    for f in folder.glob(pattern):
+        if f.resolve() not in keep_resolved:
+            f.unlink(missing_ok=True)
+
+
 def write_pages(model: RunModel) -> Path:
     """Write ``index.html`` and every job page of ``model``; returns the path of ``index.html``."""
     env = _env()
@@ -498,6 +508,8 @@ def write_pages(model: RunModel) -> Path:
     for job in model.jobs:
         ctx = _job_context(model, job, rep / "img", cache)
         write_text(run_dir / _job_href(job), job_tpl.render(run_name=model.name, **ctx))
+    _remove_stale(rep / "plots", "*.svg", {run_dir / p.src for p in plots + curves})
+    _remove_stale(rep / "jobs", "*.html", {run_dir / _job_href(j) for j in model.jobs})
     index = run_dir / "index.html"
     write_text(index, env.get_template("index.html").render(
         run_name=model.name, heads=heads, rows=rows, best_cols=best_cols, best_rows=best_rows, plots=plots, curves=curves, claims=claims,

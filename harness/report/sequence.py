@@ -57,6 +57,7 @@ SUMMARY_COLUMNS = (
     "frames", "flicker_mean", "flicker_max", "flicker_floor_mean", "change_error_mean", "change_corr_mean",
     "change_corr_min", "change_corr_ceiling_mean",
     "indirect.relmse_mean", "time.total_ms_first", "time.total_ms_last", "time.total_ms_max_over_median",
+    "time.total_ms_trend",
     "stats.gl_objects_growth", "stats.gpu_bytes_growth",
 )
 
