@@ -49,6 +49,7 @@ __all__ = [
     "pair_metrics",
     "temporal_series",
     "summarize_series",
+    "time_trend",
     "temporal_rows",
     "write_temporal_tables",
     "TEMPORAL_CSV",
@@ -169,6 +170,21 @@ def summarize_series(series: list[dict]) -> dict[str, float]:
             "change_corr_mean": agg("change_corr", np.mean), "change_corr_min": agg("change_corr", min)}
 
 
+def time_trend(frames, times) -> float:
+    """Least-squares slope of a per-frame time over the frame index, relative to its median (fraction per frame).
+
+    0 when the cost does not grow over the sequence; e.g. 0.01 = +1 % of the median per frame.
+    NaN with fewer than two finite points or a zero median.
+    """
+    pts = [(float(f), float(t)) for f, t in zip(frames, times)
+           if isinstance(f, (int, float)) and isinstance(t, (int, float)) and math.isfinite(float(t))]
+    if len(pts) < 2 or len({f for f, _ in pts}) < 2:
+        return math.nan
+    x, y = np.array(pts).T
+    med = float(np.median(y))
+    return float(np.polyfit(x, y, 1)[0] / med) if med > 0 else math.nan
+
+
 def _config_id(row: dict) -> str:
     knobs = {k: row[k] for k in sorted(row) if k.startswith("cfg.")}
     blob = json.dumps(knobs, sort_keys=True, default=str)
@@ -246,6 +262,8 @@ def temporal_rows(store, table) -> tuple[list[dict], list[dict]]:
         if t:
             s["time.total_ms_first"], s["time.total_ms_last"] = t[0], t[-1]
             s["time.total_ms_max_over_median"] = float(max(t) / np.median(t))
+        for k in sorted({k for r in grp for k in r if k.startswith("time.")}):
+            s[f"{k}_trend"] = time_trend([r.get("frame") for r in grp], [r.get(k) for r in grp])
         for k in RESOURCE_STATS:
             v = [r.get(k) for r in grp]
             if all(isinstance(x, (int, float)) for x in v):
@@ -275,7 +293,7 @@ def write_temporal_tables(store, table) -> Path:
     :data:`RESOURCE_STATS` counters.  ``temporal_summary.csv`` has one row per (sequence, renderer,
     configuration): ``frames``, the knobs, :func:`summarize_series`, ``flicker_floor_mean``,
     ``change_corr_ceiling_mean``, mean errors, first/last frame time
-    and ``time.total_ms_max_over_median``, and ``<stat>_growth`` (last minus first frame; 0 = no leak).
+    and ``time.total_ms_max_over_median``, ``<time column>_trend`` (:func:`time_trend`) per pass, and ``<stat>_growth`` (last minus first frame; 0 = no leak).
 
     Returns
     -------

@@ -4,7 +4,7 @@ import math
 import numpy as np
 import pytest
 
-from harness.temporal import pair_metrics, summarize_series, temporal_series
+from harness.temporal import pair_metrics, summarize_series, temporal_series, time_trend
 
 
 def _moving_light(n=6, h=24, w=32):
@@ -84,3 +84,10 @@ def test_series_uses_given_frame_indices_and_rejects_mismatch():
         temporal_series(ref, ref[:2])
     with pytest.raises(ValueError, match="shape"):
         pair_metrics(ref[0], ref[1][:, :-1], ref[0], ref[1])
+
+
+def test_time_trend_is_relative_slope():
+    assert time_trend([0, 1, 2, 3], [100.0, 100.0, 100.0, 100.0]) == pytest.approx(0.0, abs=1e-12)
+    # +10 ms a frame around a median of 115 ms
+    assert time_trend([0, 1, 2, 3], [100.0, 110.0, 120.0, 130.0]) == pytest.approx(10.0 / 115.0)
+    assert math.isnan(time_trend([0], [5.0])) and math.isnan(time_trend([0, 1], [None, 5.0]))
