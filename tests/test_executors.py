@@ -261,3 +261,19 @@ def test_pool_run_with_a_killed_worker_stops_clearly_and_rerun_completes(tmp_pat
     assert sorted(again.computed) == sorted(first.failed) and sorted(again.skipped) == sorted(first.computed)
     assert {j: (first.run_dir / "jobs" / j / JOB_FILE).stat().st_mtime_ns for j in first.computed} == mtimes
     assert_same_results(again.run_dir, inprocess_run)
+
+
+def test_cli_executor_options(tmp_path, capsys):
+    from harness.cli import main as cli_main
+
+    tiny_config(tmp_path)
+    cfg, out = str(tmp_path / "run.toml"), str(tmp_path / "out")
+    assert cli_main(["run", cfg, "--out", out, "--workers", "2", "--no-progress"]) == 2
+    assert "--workers does not apply to the 'inprocess' executor" in capsys.readouterr().err
+    assert cli_main(["run", cfg, "--out", out, "--executor", "pool", "--scheduler", "tcp://127.0.0.1:1",
+                     "--no-progress"]) == 2
+    assert "--scheduler does not apply to the 'pool' executor" in capsys.readouterr().err
+    with pytest.raises(SystemExit) as exit_:
+        cli_main(["run", cfg, "--executor", "threads"])
+    assert exit_.value.code == 2 and "invalid choice: 'threads'" in capsys.readouterr().err
+    assert not (tmp_path / "out").exists()  # refused before anything ran
