@@ -110,12 +110,13 @@ if command -v nvidia-smi >/dev/null 2>&1 && nvidia-smi -L >/dev/null 2>&1; then
     done
     [[ -f /usr/lib/x86_64-linux-gnu/libEGL.so.1 ]] && export GLCONTEXT_LINUX_LIBEGL=/usr/lib/x86_64-linux-gnu/libEGL.so.1
     [[ -f /usr/lib/x86_64-linux-gnu/libGL.so.1 ]] && export GLCONTEXT_LINUX_LIBGL=/usr/lib/x86_64-linux-gnu/libGL.so.1
-    if [[ -f .device/site.tar.xz ]]; then
-        mkdir -p "$SITE" && xz -dc .device/site.tar.xz | tar -C "$SITE" -xf -
-        export PYTHONPATH="$SITE:$ROOT${PYTHONPATH:+:$PYTHONPATH}"
-    else
-        export PYTHONPATH="$ROOT${PYTHONPATH:+:$PYTHONPATH}"
+    if [[ ! -f .device/site.tar.xz ]]; then
+        echo "gpu.sh: .device/site.tar.xz is missing: run 'bash bench/gpu.sh prepare' where pip works, then" \
+             "carry .device and .gl" >&2
+        exit 2
     fi
+    mkdir -p "$SITE" && xz -dc .device/site.tar.xz | tar -C "$SITE" -xf -
+    export PYTHONPATH="$SITE:$ROOT${PYTHONPATH:+:$PYTHONPATH}"
     if [[ -f .device/sponza.tar.xz ]]; then
         mkdir -p "$ASSETS" && xz -dc .device/sponza.tar.xz | tar -C "$ASSETS" -xf -
         export LRSM_ASSETS="$ASSETS${LRSM_ASSETS:+:$LRSM_ASSETS}"
