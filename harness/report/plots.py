@@ -28,6 +28,7 @@ __all__ = [
     "ERROR_METRIC",
     "TIME_COLUMN",
     "FIGSIZE",
+    "LOG_LABEL_SUBS",
 ]
 
 #: The error every plot shows (linear relative MSE of the total image; the equal-quality curve's metric).
@@ -90,6 +91,25 @@ def _txt(s) -> str:
     return str(s).replace("$", r"\$")
 
 
+#: Log-axis labels at 1, 2 and 5 times each power of ten, printed as plain numbers ("0.02", "500"):
+#: readable over ranges of less than a decade, where matplotlib's default labels overlap or vanish.
+LOG_LABEL_SUBS = (1.0, 2.0, 5.0)
+
+
+def _log_labels(axis) -> None:
+    from matplotlib.ticker import FuncFormatter, LogLocator, NullFormatter
+
+    axis.set_major_locator(LogLocator(base=10.0, subs=LOG_LABEL_SUBS))
+    axis.set_major_formatter(FuncFormatter(lambda v, _pos: f"{v:g}"))
+    axis.set_minor_formatter(NullFormatter())
+
+
+def _no_minor_labels(ax) -> None:
+    """Both (base-10 log) axes of ``ax`` labelled with :data:`LOG_LABEL_SUBS`."""
+    _log_labels(ax.xaxis)
+    _log_labels(ax.yaxis)
+
+
 def _colors(names):
     plt = _plt()
     cmap = plt.get_cmap("tab10")
@@ -126,6 +146,7 @@ def plot_quality_vs_time(rows: list[dict], path: Path, *, run_dir: Path, scene: 
                    edgecolors=col[t], linewidths=1.4)
     ax.set_xscale("log")
     ax.set_yscale("log")
+    _no_minor_labels(ax)
     ax.set_xlabel("frame time (ms, log)")
     ax.set_ylabel(f"{ERROR_METRIC} (log, lower is better)")
     ax.grid(True, which="both", alpha=0.25)
@@ -179,6 +200,7 @@ def plot_knob_sweeps(rows: list[dict], out_dir: Path, *, run_dir: Path) -> list[
             ax.set_xlabel(_txt(f"{t} knob '{name}'"))
             ax.set_ylabel(f"{ERROR_METRIC} (best over other knobs)")
             ax.set_yscale("log")
+            _log_labels(ax.yaxis)
             ax.grid(True, alpha=0.25)
             ax.legend(fontsize=8, title="scene", title_fontsize=8)
             fname = "".join(c if c.isalnum() or c in "._-" else "_" for c in f"knob-{t}-{name}") + ".svg"
@@ -221,6 +243,7 @@ def plot_spp_curve(scene: str, curve: dict, rows: list[dict], path: Path, *, run
         ax.axhline(float(best[metric]), color=col[t], ls="--", lw=1.2, label=lab)
     ax.set_xscale("log", base=2)
     ax.set_yscale("log")
+    _log_labels(ax.yaxis)
     ax.set_xlabel("Mitsuba samples per pixel (log2)")
     ax.set_ylabel(f"{metric} (log)")
     ax.set_title(_txt(scene))
