@@ -348,3 +348,17 @@ def test_equal_quality_error_is_compare_frames_total_relmse():
     tst = Frame(images={"direct": z, "indirect": tst_img, "total": tst_img})
     full = compare_frames(ref, tst, exposure=1.0, flip=False, components=("total",), noise_floor=False)
     assert relmse(ref_img, tst_img).value == pytest.approx(full.metrics["total.relmse"], rel=1e-12)
+
+
+def test_tables_csv_union_of_columns_and_markdown_escaping():
+    from harness.bench.tables import csv_text, format_table
+
+    rows = [{"a": 1, "b": 2.5}, {"a": 3, "c": "x|y"}]
+    parsed = list(csv.DictReader(csv_text(rows).splitlines()))
+    assert [list(r) for r in parsed] == [["a", "b", "c"]] * 2
+    assert parsed[1] == {"a": "3", "b": "", "c": "x|y"}
+    cols = (("a", "A", "{:d}"), ("b", "B", "{:.1f}"), ("c", "C", "{}"))
+    md = format_table(rows + [{"a": 4, "b": float("nan")}], cols, markdown=True).splitlines()
+    assert md[0] == "| A | B | C |" and md[3] == "| 3 |  | x\\|y |" and md[4] == "| 4 | n/a |  |"
+    text = format_table(rows, cols).splitlines()
+    assert text[0].split() == ["A", "B", "C"] and text[2].split() == ["1", "2.5"]
