@@ -417,11 +417,10 @@ def test_a_failing_plot_is_a_note(tmp_path, monkeypatch):
     assert "quality-vs-time-cornell.svg" in text  # the other plots are still there
 
 
-def test_rewriting_removes_stale_report_files(tmp_path):
+def test_rewriting_removes_stale_report_files(report):
     from harness.report import write_report
 
-    run = make_run(tmp_path)
-    write_report(run)
+    run, index = report  # rewriting the same run gives the same report: the shared fixture stays valid
     stale_plot = run / "report" / "plots" / "quality-vs-time.svg"
     stale_page = run / "report" / "jobs" / "gone-job.html"
     stale_plot.write_text("<svg/>")
