@@ -111,10 +111,13 @@ def probe_assets():
     set_asset_dirs(saved)
 
 
-@pytest.mark.parametrize("name", ["inprocess", "pool"])
-def test_tasks_wait_for_prerequisites_and_failures_propagate(name, probe_assets):
-    options = {"workers": 2} if name == "pool" else {}
-    with create_executor(name, **options) as ex:
+@pytest.mark.parametrize("name", ["inprocess", "pool", "dask"])
+def test_tasks_wait_for_prerequisites_and_failures_propagate(name, probe_assets, request):
+    if name == "dask":  # the module's LocalCluster (started with the probe --assets folder)
+        ex = request.getfixturevalue("dask_executor")
+    else:
+        ex = create_executor(name, **({"workers": 2} if name == "pool" else {}))
+    with ex:
         out = {t.key: o for t, o in ex.run([*GRAPH, Task("assets", operator.call, asset_dirs)])}
     assert out.pop("assets") == [PROBE_ASSETS]  # --assets reaches the worker processes
     assert sorted(out) == ["a", "b", "c", "d", "e"]  # every task yielded exactly once

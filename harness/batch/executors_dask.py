@@ -162,6 +162,7 @@ class DaskExecutor(Executor):
         check_graph(tasks)
         distributed = _import_distributed()
         futures, task_of = {}, {}
+        needed = {d for t in tasks for d in t.deps}
         for t in tasks:
             fut = self.client.submit(_call, t.fn, t.arg, *[futures[d] for d in t.deps],
                                      key=f"lrsm-{t.kind}-{t.key}-{self._token}", pure=False)
@@ -173,7 +174,7 @@ class DaskExecutor(Executor):
                 if fut.status == "finished":
                     result = fut.result()
                 else:
-                    bad = next((d for d in t.deps if futures[d].status != "finished"), None)
+                    bad = next((d for d in t.deps if futures[d].status == "error"), None)
                     try:
                         exc = fut.exception()
                     except distributed.client.FutureCancelledError as cancelled:
@@ -187,7 +188,7 @@ class DaskExecutor(Executor):
                     else:
                         result = exc if isinstance(exc, BaseException) else RuntimeError(str(exc))
                 yield t, result
-                if t.kind == "job":  # its record is written: drop it from the cluster's memory
+                if t.key not in needed:  # nothing waits for its result: drop it from the cluster's memory
                     futures.pop(t.key).release()
         except BaseException:
             self.client.cancel(list(futures.values()))
