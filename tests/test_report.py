@@ -282,6 +282,11 @@ def test_claims_not_supported_and_not_measurable():
                                                    "total.relmse": 0.3}),
     ]
     fps, vct, rsm, stripes, glossy = evaluate_claims(rows)
+    # no stripes at all (score 0 with and without blur): on Sponza the claim fails, elsewhere it is open
+    flat = [dict(r, **{"total.stripe_score": 0.0}) for r in rows]
+    assert evaluate_claims(flat)[3].verdict == NOT_SUPPORTED and "no stripes" in evaluate_claims(flat)[3].measured
+    flat_cornell = [dict(r, scene="cornell") for r in flat]
+    assert evaluate_claims(flat_cornell)[3].verdict == "not measured in this run"
     assert fps.verdict == NOT_MEASURABLE and "software rasterizer" in fps.measured and "0.20 fps" in fps.measured
     assert vct.verdict == NOT_SUPPORTED and vct.measured.endswith("→ worse")
     assert rsm.verdict == NOT_SUPPORTED  # leak is worse even though relMSE is better

@@ -30,6 +30,7 @@ __all__ = [
     "SIMILAR_SSIM_DELTA",
     "SIMILAR_RELMSE_RATIO",
     "STRIPE_REDUCTION_RATIO",
+    "STRIPE_PRESENT_SCORE",
     "SOFTWARE_GL_MARKERS",
 ]
 
@@ -50,6 +51,9 @@ SIMILAR_RELMSE_RATIO = 1.25
 #: "Blur needed against stripes" holds if the stripe score without blur is at least 1.25x the score
 #: with blur (a clear reduction rather than noise between two renders).
 STRIPE_REDUCTION_RATIO = 1.25
+#: "Stripes appear" needs a mean stripe score above 0.05 without blur (project choice: 5 % of the
+#: high-passed error energy in spectral peaks, see harness/maps/stripes.py; 0 = no peak found at all).
+STRIPE_PRESENT_SCORE = 0.05
 #: Substrings of a GL renderer string that identify a software rasterizer (fps not comparable to a GPU).
 SOFTWARE_GL_MARKERS = ("llvmpipe", "softpipe", "swiftshader", "lavapipe", "software")
 #: Scene names used as evidence (the shipped scenes, see scenes/data/*.toml).
@@ -171,7 +175,8 @@ def _blur_on(v) -> bool:
 def _claim_stripes(rows) -> Claim:
     claim = "Striped artifacts appear in complex scenes; a blur pass is needed to remove them"
     basis = (f"mean total.stripe_score of LRSM without blur vs with blur (scene '{COMPLEX_SCENE}' if run, "
-             f"else all scenes); supported if without >= {STRIPE_REDUCTION_RATIO}x with")
+             f"else all scenes); supported if without > {STRIPE_PRESENT_SCORE} (stripes appear) and "
+             f">= {STRIPE_REDUCTION_RATIO}x with (blur removes them)")
     knob = _blur_knob(rows)
     if knob is None:
         return Claim(claim, "LRSM has no blur knob in this run's results", NOT_MEASURED, basis)
@@ -185,6 +190,11 @@ def _claim_stripes(rows) -> Claim:
     m_off, m_on = sum(off) / len(off), sum(on) / len(on)
     text = (f"{where}: stripe score {_f(m_off)} without {knob[4:]} ({len(off)} job(s)), "
             f"{_f(m_on)} with ({len(on)} job(s))")
+    if m_off <= STRIPE_PRESENT_SCORE:
+        if where == COMPLEX_SCENE:
+            return Claim(claim, text + " — no stripes without blur", NOT_SUPPORTED, basis)
+        return Claim(claim, text + f" — no stripes in these scenes; '{COMPLEX_SCENE}' (the complex scene) "
+                     "was not run with a blur sweep", NOT_MEASURED, basis)
     return Claim(claim, text, SUPPORTED if m_off >= STRIPE_REDUCTION_RATIO * m_on else NOT_SUPPORTED, basis)
 
 
