@@ -6,7 +6,7 @@ from pathlib import Path
 
 from .errors import AssetNotFoundError
 
-__all__ = ["ENV_VAR", "search_path", "resolve_asset", "set_extra_asset_dirs"]
+__all__ = ["ENV_VAR", "search_path", "resolve_asset", "set_extra_asset_dirs", "extra_asset_dirs"]
 
 ENV_VAR = "LRSM_ASSETS"
 _PROJECT_ROOT = Path(__file__).resolve().parent.parent
@@ -16,6 +16,11 @@ _extra: list[Path] = []
 def set_extra_asset_dirs(dirs) -> None:
     """Asset folders given on the command line (``--assets``); searched before the environment."""
     _extra[:] = [Path(d) for d in dirs]
+
+
+def extra_asset_dirs() -> list[Path]:
+    """The folders set by :func:`set_extra_asset_dirs` (to hand them to worker processes)."""
+    return list(_extra)
 
 
 def search_path(scene_file: Path | None = None) -> list[Path]:

@@ -110,7 +110,7 @@ def asset_dirs() -> list[str]:
     """
     from scenes import assets
 
-    return [str(p) for p in assets._extra]
+    return [str(p) for p in assets.extra_asset_dirs()]
 
 
 def set_asset_dirs(dirs: list[str]) -> None:
