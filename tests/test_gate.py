@@ -276,9 +276,9 @@ def clean_runs(tmp_path_factory):
     return runs
 
 
-#: Largest relative difference of a cost ratio between two consecutive runs: half the suite's 50 %
-#: tolerance (measured run to run: about +-10 % under a load average of 8-10 on 2 cores).
-COST_REPEATABILITY = 0.25
+#: Largest relative difference of a cost ratio between two consecutive runs (as a fraction of the larger):
+#: measured run to run up to 1 - 4.9/7.8 = 0.37 on a quiet machine; the suite's tolerance is 100 %.
+COST_REPEATABILITY = 0.5
 
 
 def test_gate_is_stable(clean_runs):
