@@ -185,6 +185,11 @@ def test_lrsm_run_sequence_jobs_and_temporal_tables(tmp_path):
     again = run_batch(cfg, out_dir=tmp_path)
     assert sorted(again.skipped) == sorted(df["job_id"]) and not again.computed
     _check_sequence_page(res.run_dir)
+    # the quality report links its sequence page
+    from harness.report import write_report
+
+    index = write_report(res.run_dir).read_text(encoding="utf-8")
+    assert 'href="report/sequences.html"' in index
 
 
 def _check_sequence_page(run_dir):

@@ -510,9 +510,13 @@ def write_pages(model: RunModel) -> Path:
         write_text(run_dir / _job_href(job), job_tpl.render(run_name=model.name, **ctx))
     _remove_stale(rep / "plots", "*.svg", {run_dir / p.src for p in plots + curves})
     _remove_stale(rep / "jobs", "*.html", {run_dir / _job_href(j) for j in model.jobs})
+    from .sequence import write_sequence_page  # dynamic scenes (issue 9): report/sequences.html, when the run has sequences
+
+    seq_page = attempt("sequence page", write_sequence_page, run_dir, run_name=model.name)
     index = run_dir / "index.html"
     write_text(index, env.get_template("index.html").render(
         run_name=model.name, heads=heads, rows=rows, best_cols=best_cols, best_rows=best_rows, plots=plots, curves=curves, claims=claims,
         provenance=prov, config=cfg, notes=notes, n_jobs=len(model.jobs),
-        scenes=sorted({j.scene for j in model.jobs}), default_sort=DEFAULT_SORT))
+        scenes=sorted({j.scene for j in model.jobs}), default_sort=DEFAULT_SORT,
+        sequence_page=seq_page.relative_to(run_dir).as_posix() if seq_page else None))
     return index
