@@ -376,3 +376,36 @@ def test_sponza_renders_with_textures_and_masks(mitsuba_renderer):
     assert f.images["indirect"].min() >= 0.0
     # "most of the visible image is indirect light" (scenes/data/sponza.toml)
     assert f.images["indirect"].mean() > 0.3 * f.images["direct"].mean()
+
+
+def test_scalar_variant_renders_mesh_scenes_like_llvm():
+    """The scalar fallback (no libLLVM >= 16) builds meshes too; its direct image matches the JIT variant's.
+
+    Run in a subprocess: the Mitsuba variant is process-wide.  Direct light from a delta spot is
+    nearly noise-free (only the pixel-area integration is random), so the means agree closely.
+    """
+    import json
+    import subprocess
+    import sys
+
+    code = (
+        "import json, numpy as np\n"
+        "from scenes import load_scene\n"
+        "from renderers.registry import create_renderer\n"
+        "s = load_scene('cornell', size=(24, 24))\n"
+        "out = {}\n"
+        "for v in ('scalar_rgb', 'llvm_ad_rgb'):\n"
+        "    try:\n"
+        "        f = create_renderer('mitsuba').render(s, config={'spp': 8, 'variant': v})\n"
+        "    except Exception as exc:\n"
+        "        out[v] = repr(exc)\n"
+        "        continue\n"
+        "    out[v] = float(f.images['direct'].mean())\n"
+        "print(json.dumps(out))\n"
+    )
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr[-2000:]
+    out = json.loads(r.stdout.strip().splitlines()[-1])
+    assert isinstance(out["scalar_rgb"], float), out["scalar_rgb"]
+    if isinstance(out["llvm_ad_rgb"], float):
+        assert out["scalar_rgb"] == pytest.approx(out["llvm_ad_rgb"], rel=0.02)

@@ -94,10 +94,11 @@ def build_bsdf(mi, material: Material):
 def _mi_mesh(mi, name: str, positions, normals, uvs, faces, bsdf):
     mesh = mi.Mesh(name, len(positions), len(faces), has_vertex_normals=True, has_vertex_texcoords=True)
     params = mi.traverse(mesh)
-    params["vertex_positions"] = mi.Float(np.ascontiguousarray(positions, dtype=np.float32).ravel())
-    params["vertex_normals"] = mi.Float(np.ascontiguousarray(normals, dtype=np.float32).ravel())
-    params["vertex_texcoords"] = mi.Float(np.ascontiguousarray(uvs, dtype=np.float32).ravel())
-    params["faces"] = mi.UInt32(np.ascontiguousarray(faces, dtype=np.uint32).ravel())
+    # construct each buffer as the type the variant's mesh holds (a JIT array for llvm/cuda,
+    # drjit.scalar.ArrayX* for scalar_rgb, where mi.Float is a plain float)
+    for key, arr, dtype in (("vertex_positions", positions, np.float32), ("vertex_normals", normals, np.float32),
+                            ("vertex_texcoords", uvs, np.float32), ("faces", faces, np.uint32)):
+        params[key] = type(params[key])(np.ascontiguousarray(arr, dtype=dtype).ravel())
     params.update()
     mesh.set_bsdf(bsdf)
     return mesh
