@@ -3,9 +3,9 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from .fullscreen import fullscreen_program
 from ..lights import set_light_uniforms
 from ..objects import GLObjects
-from ..shaders import SHARED_GLSL_DIR, load_program
 from .targets import TargetSet
 
 __all__ = ["DirectPass"]
@@ -18,9 +18,7 @@ class DirectPass:
 
     def __init__(self, gl, objects: GLObjects):
         self.gl = gl
-        self.program = objects.track(load_program(gl.ctx, vertex=SHARED_GLSL_DIR / "fullscreen.vert",
-                                                  fragment=_HERE / "direct.frag"))
-        self.vao = objects.vertex_array(self.program, [])
+        self.program, self.vao = fullscreen_program(gl, objects, _HERE / "direct.frag")
         self.targets = TargetSet(objects, [(4, "f4")], depth=False)
 
     def run(self, gbuffer, shadow, scene, camera, *, shadow_mode: str, depth_bias: float, normal_bias: float,

@@ -3,8 +3,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from .fullscreen import fullscreen_program
 from ..objects import GLObjects
-from ..shaders import SHARED_GLSL_DIR, load_program
 from .targets import TargetSet
 
 __all__ = ["DownsamplePass"]
@@ -18,9 +18,7 @@ class DownsamplePass:
     def __init__(self, gl, objects: GLObjects):
         self.gl = gl
         self.objs = objects
-        self.program = objects.track(load_program(gl.ctx, vertex=SHARED_GLSL_DIR / "fullscreen.vert",
-                                                  fragment=_HERE / "downsample.frag"))
-        self.vao = objects.vertex_array(self.program, [])
+        self.program, self.vao = fullscreen_program(gl, objects, _HERE / "downsample.frag")
         self.targets = TargetSet(objects, [(4, "f4")], depth=False)
 
     def run(self, source, factor: int, *, targets: TargetSet | None = None):

@@ -1,10 +1,10 @@
 """Separable (Gaussian or bilateral) blur of the indirect image, two full-screen passes."""
 from __future__ import annotations
 
+from renderers.gl.passes.fullscreen import fullscreen_program
 from renderers.gl.lights import set_uniforms
 from renderers.gl.objects import GLObjects
 from renderers.gl.passes.targets import TargetSet
-from renderers.gl.shaders import SHARED_GLSL_DIR, load_program
 
 from .common import glsl
 
@@ -24,9 +24,7 @@ class BlurPass:
 
     def __init__(self, gl, objects: GLObjects):
         self.gl = gl
-        self.program = objects.track(load_program(gl.ctx, vertex=SHARED_GLSL_DIR / "fullscreen.vert",
-                                                  fragment=glsl("lrsm_blur.frag")))
-        self.vao = objects.vertex_array(self.program, [])
+        self.program, self.vao = fullscreen_program(gl, objects, glsl("lrsm_blur.frag"))
         self.targets = [TargetSet(objects, [(4, "f4")], depth=False) for _ in range(2)]
 
     def run(self, source, gbuffer, *, radius: int, mode: str, camera_position):

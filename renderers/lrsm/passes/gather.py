@@ -9,9 +9,9 @@ import math
 from dataclasses import dataclass
 
 from renderers.gl.cones import cone_set
+from renderers.gl.passes.fullscreen import fullscreen_program
 from renderers.gl.objects import GLObjects
 from renderers.gl.passes.targets import TargetSet
-from renderers.gl.shaders import SHARED_GLSL_DIR, load_program
 from renderers.gl.lights import set_light_uniforms, set_uniforms
 
 from ..config import MAX_LAYERS
@@ -77,9 +77,7 @@ class GatherPass:
     def __init__(self, gl, objects: GLObjects):
         self.gl = gl
         self.objs = objects
-        self.program = objects.track(load_program(gl.ctx, vertex=SHARED_GLSL_DIR / "fullscreen.vert",
-                                                  fragment=glsl("lrsm_gather.frag")))
-        self.vao = objects.vertex_array(self.program, [])
+        self.program, self.vao = fullscreen_program(gl, objects, glsl("lrsm_gather.frag"))
         self.targets = TargetSet(objects, [(4, "f4")], depth=False)
 
     def run(self, gbuffer, rsm: LayeredRSM, settings: GatherSettings, *, light, camera_position, only_cone: int = -1):

@@ -1,9 +1,9 @@
 """Per-pixel VPL gather from the RSM (no visibility), written to an RGBA32F indirect target."""
 from __future__ import annotations
 
+from renderers.gl.passes.fullscreen import fullscreen_program
 from renderers.gl.lights import mat_bytes, set_uniforms
 from renderers.gl.passes.targets import TargetSet
-from renderers.gl.shaders import SHARED_GLSL_DIR, load_program
 
 from ..pattern import SamplePattern
 from .rsm_map import GLSL_DIR, RSMMaps
@@ -23,9 +23,7 @@ class RSMGatherPass:
     def __init__(self, gl, *, objects):
         self.gl = gl
         self.objs = objects
-        self.program = objects.track(load_program(gl.ctx, vertex=SHARED_GLSL_DIR / "fullscreen.vert",
-                                                  fragment=GLSL_DIR / "rsm_gather.frag"))
-        self.vao = objects.track(gl.ctx.vertex_array(self.program, []))
+        self.program, self.vao = fullscreen_program(gl, objects, GLSL_DIR / "rsm_gather.frag")
         self._pattern_key = None
         self._ssbo = None
         self.targets = TargetSet(objects, [(4, "f4")], depth=False)

@@ -4,9 +4,9 @@ from __future__ import annotations
 import moderngl
 
 from renderers.gl.cones import ConeSet
+from renderers.gl.passes.fullscreen import fullscreen_program
 from renderers.gl.lights import set_uniforms
 from renderers.gl.passes.targets import TargetSet
-from renderers.gl.shaders import SHARED_GLSL_DIR, load_program
 
 from .grid import GLSL_DIR, GridStorage, VoxelGrid
 
@@ -18,9 +18,7 @@ class TracePass:
 
     def __init__(self, gl, *, objects):
         self.gl = gl
-        self.program = objects.track(load_program(gl.ctx, vertex=SHARED_GLSL_DIR / "fullscreen.vert",
-                                                  fragment=GLSL_DIR / "trace.frag"))
-        self.vao = objects.track(gl.ctx.vertex_array(self.program, []))
+        self.program, self.vao = fullscreen_program(gl, objects, GLSL_DIR / "trace.frag")
         self.targets = TargetSet(objects, [(4, "f4")], depth=False)
 
     def run(self, gbuffer, camera, grid: VoxelGrid, storage: GridStorage, cones: ConeSet, *,
