@@ -75,6 +75,10 @@ class LRSMConfig(GLConfig):
     glossy: bool = knob(True, doc="trace one reflection cone for glossy materials")
     glossy_senders: bool = knob(True, doc="glossy surfaces in the RSM also send their GGX lobe towards each receiver "
                                           "(false: only their diffuse lobe, as a plain RSM)")
+    gather_scale: int = knob(1, choices=(1, 2, 4),
+                             doc="run the cone gather on every n-th pixel's G-buffer sample (1/n resolution, ~n^2 "
+                                 "fewer gather pixels) and upsample with a depth- and normal-aware (joint bilateral) "
+                                 "filter; 1 = full resolution (the paper's)")
     blur: int = knob(2, lo=0, hi=32, doc="blur radius in pixels of the indirect image (0 disables)")
     blur_mode: str = knob("bilateral", choices=("gaussian", "bilateral"),
                           doc="plain separable Gaussian or depth- and normal-aware (bilateral) blur")

@@ -5,7 +5,9 @@ Per frame (nothing is precomputed per scene or light position, so a moved light 
 ``lrsm.layers``   light-depth histogram of all fragments -> layer split (layers.py) -> layered RSM
                   (flux, normal, depth moments per layer; passes/layered_rsm.py)
 ``lrsm.mipmaps``  box-filtered mip chains of the three texture arrays
-``lrsm.gather``   N diffuse cones (+ a glossy cone) per pixel (passes/gather.py)
+``lrsm.gather``   N diffuse cones (+ a glossy cone) per pixel (passes/gather.py); with gather_scale n > 1
+                  on every n-th pixel's G-buffer sample (passes/subsample.py)
+``lrsm.upsample`` (gather_scale > 1 only) joint bilateral upsample to full resolution (passes/upsample.py)
 ``lrsm.blur``     optional separable Gaussian / bilateral blur (passes/blur.py)
 ``compose``       total = direct (the core's) + indirect
 """
@@ -24,7 +26,7 @@ from scenes.model import SpotLight
 
 from .config import LRSMConfig
 from .layers import compute_split
-from .passes import BlurPass, GatherPass, GatherSettings, HistogramPass, LayeredRSMPass
+from .passes import BlurPass, GatherPass, GatherSettings, HistogramPass, LayeredRSMPass, SubsamplePass, UpsamplePass
 
 __all__ = ["LRSMRenderer", "MAX_RSM_HALF_ANGLE_DEG"]
 
@@ -66,6 +68,8 @@ class LRSMRenderer(GLRenderer):
         self.rsm_pass = LayeredRSMPass(gl_context, self.objects)
         self.gather_pass = GatherPass(gl_context, self.objects)
         self.blur_pass = BlurPass(gl_context, self.objects)
+        self.subsample_pass = SubsamplePass(gl_context, self.objects)
+        self.upsample_pass = UpsamplePass(gl_context, self.objects)
         self.debug_dir: str | None = None
         self.last_rsm = None
         self._last_stats: dict = {}
@@ -88,8 +92,13 @@ class LRSMRenderer(GLRenderer):
             # no glossy sender can exist: skip the glossy texel fetch (same image, less work)
             settings = dataclasses.replace(settings, glossy_senders=False)
         cam_pos = inputs.camera.position
+        scale = int(cfg.gather_scale)
         with timer("lrsm.gather"):
-            out = self.gather_pass.run(inputs.gbuffer, rsm, settings, light=scene.light, camera_position=cam_pos)
+            g_low = self.subsample_pass.run(inputs.gbuffer, scale=scale)
+            out = self.gather_pass.run(g_low, rsm, settings, light=scene.light, camera_position=cam_pos)
+        if scale > 1:
+            with timer("lrsm.upsample"):
+                out = self.upsample_pass.run(out, g_low, inputs.gbuffer, scale=scale, camera=inputs.camera)
         with timer("lrsm.blur"):
             out = self.blur_pass.run(out, inputs.gbuffer, radius=cfg.blur, mode=cfg.blur_mode, camera_position=cam_pos)
         self.last_rsm = rsm

@@ -1,7 +1,11 @@
-"""LRSM passes: depth histogram + layered RSM generation, mip-maps, cone gather, blur."""
+"""LRSM passes: depth histogram + layered RSM generation, mip-maps, cone gather (optionally at 1/gather_scale
+resolution: subsample + joint bilateral upsample), blur."""
 from .blur import BlurPass
 from .gather import GatherPass, GatherSettings
 from .histogram import HistogramPass
 from .layered_rsm import LayeredRSM, LayeredRSMPass
+from .subsample import SubsamplePass
+from .upsample import UpsamplePass
 
-__all__ = ["HistogramPass", "LayeredRSM", "LayeredRSMPass", "GatherPass", "GatherSettings", "BlurPass"]
+__all__ = ["HistogramPass", "LayeredRSM", "LayeredRSMPass", "GatherPass", "GatherSettings", "BlurPass",
+           "SubsamplePass", "UpsamplePass"]

@@ -1,0 +1,62 @@
+"""LRSM ``gather_scale``: the gather at 1/n resolution + joint bilateral upsample (renderers/lrsm/passes/upsample.py).
+
+Tolerances are relMSE (eps 1e-2, harness.metrics.relmse) of the scale-n indirect against the scale-1
+indirect on Cornell 96x96, RSM 256.  Measured when written (llvmpipe): 8.0e-5 at scale 2, 1.1e-3 at
+scale 4 (for scale: the indirect's own error against Mitsuba is 7.2e-3 there).  The bounds are
+2.5x those; a broken upsample (e.g. weights ignoring the surface, or a half-pixel misplacement of
+the samples) lands well above them.
+"""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from harness.metrics import relmse
+from renderers.lrsm.config import LRSMConfig
+from renderers.registry import create_renderer
+from scenes import load_scene
+from scenes.errors import ConfigError
+
+SIZE = (96, 96)
+RSM_SIZE = 256
+#: Largest indirect relMSE of gather_scale=2 against gather_scale=1 (measured 8.0e-5; 2.5x margin).
+MAX_RELMSE_SCALE2 = 2.0e-4
+#: Largest indirect relMSE of gather_scale=4 against gather_scale=1 (measured 1.1e-3; 2.5x margin).
+MAX_RELMSE_SCALE4 = 2.8e-3
+
+
+@pytest.fixture(scope="module")
+def frames():
+    scene = load_scene("cornell", size=SIZE)
+    r = create_renderer("lrsm")
+    try:
+        out = {s: r.render(scene, config={"rsm_size": RSM_SIZE, "gather_scale": s}) for s in (1, 2, 4)}
+        out["default"] = r.render(scene, config={"rsm_size": RSM_SIZE})
+    finally:
+        r.close()
+    return out
+
+
+def test_default_is_scale_one_bit_for_bit(frames):
+    assert LRSMConfig().gather_scale == 1
+    for key in ("direct", "indirect", "total"):
+        assert np.array_equal(frames["default"].images[key], frames[1].images[key])
+    assert "lrsm.upsample" not in frames["default"].timings_ms
+
+
+@pytest.mark.parametrize("scale,bound", [(2, MAX_RELMSE_SCALE2), (4, MAX_RELMSE_SCALE4)])
+def test_low_res_gather_close_to_full(frames, scale, bound):
+    full = frames[1].images["indirect"]
+    low = frames[scale].images["indirect"]
+    assert low.shape == full.shape
+    assert "lrsm.upsample" in frames[scale].timings_ms
+    # it really is a different (low-res) gather, not the full one
+    assert not np.array_equal(low, full)
+    err = relmse(full, low).value
+    assert err < bound, f"gather_scale={scale}: relMSE {err:.2e} vs scale 1 exceeds {bound:.1e}"
+
+
+def test_invalid_scale_rejected_naming_knob():
+    with pytest.raises(ConfigError) as info:
+        LRSMConfig.from_mapping({"gather_scale": 3})
+    assert "gather_scale" in str(info.value)
