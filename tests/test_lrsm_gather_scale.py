@@ -2,9 +2,11 @@
 
 Tolerances are relMSE (eps 1e-2, harness.metrics.relmse) of the scale-n indirect against the scale-1
 indirect on Cornell 96x96, RSM 256.  Measured when written (llvmpipe): 8.0e-5 at scale 2, 1.1e-3 at
-scale 4 (for scale: the indirect's own error against Mitsuba is 7.2e-3 there).  The bounds are
-2.5x those; a broken upsample (e.g. weights ignoring the surface, or a half-pixel misplacement of
-the samples) lands well above them.
+scale 4 (for scale: the indirect's own error against Mitsuba is 7.2e-3 there).  Two deliberately
+broken upsamples were measured too: surface weights off (position sigma 1e6, normal power 0)
+4.4e-4 / 1.9e-3 at scale 2 / 4, samples misplaced by half a low-res pixel (offset 0) 3.9e-4 /
+1.9e-3.  The bounds sit between: 2.5x the correct value at scale 2 (2.0e-4), 1.35x at scale 4
+(1.5e-3; the image is deterministic, so the small margin only has to absorb driver changes).
 """
 from __future__ import annotations
 
@@ -21,8 +23,8 @@ SIZE = (96, 96)
 RSM_SIZE = 256
 #: Largest indirect relMSE of gather_scale=2 against gather_scale=1 (measured 8.0e-5; 2.5x margin).
 MAX_RELMSE_SCALE2 = 2.0e-4
-#: Largest indirect relMSE of gather_scale=4 against gather_scale=1 (measured 1.1e-3; 2.5x margin).
-MAX_RELMSE_SCALE4 = 2.8e-3
+#: Largest indirect relMSE of gather_scale=4 against gather_scale=1 (measured 1.1e-3; broken upsamples 1.9e-3).
+MAX_RELMSE_SCALE4 = 1.5e-3
 
 
 @pytest.fixture(scope="module")
