@@ -5,9 +5,11 @@ environment error (bad suite, stale or missing reference, missing asset).
 """
 from __future__ import annotations
 
-import math
+import functools
 import sys
 from pathlib import Path
+
+from harness.gate.verdict import format_value
 
 from .common import parse_sets
 
@@ -50,12 +52,7 @@ def add_parser(sub):
     return p
 
 
-def _fmt(v) -> str:
-    if v is None:
-        return "-"
-    if isinstance(v, float) and math.isnan(v):
-        return "nan"
-    return f"{v:.6g}"
+_fmt = functools.partial(format_value, missing="-")
 
 
 def format_table(checks) -> str:

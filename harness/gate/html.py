@@ -6,10 +6,11 @@ from the file system.
 """
 from __future__ import annotations
 
-import math
+import functools
 from pathlib import Path
 
 from harness.atomic import write_text
+from harness.gate.verdict import format_value
 
 __all__ = ["write_gate_page", "GATE_PAGE", "TEMPLATE"]
 
@@ -17,12 +18,7 @@ GATE_PAGE = "gate.html"
 TEMPLATE = Path(__file__).resolve().parent / "templates" / "gate.html"
 
 
-def _fmt(v) -> str:
-    if v is None:
-        return "–"
-    if isinstance(v, float) and math.isnan(v):
-        return "nan"
-    return f"{v:.6g}"
+_fmt = functools.partial(format_value, missing="–")
 
 
 def write_gate_page(result, *, suite_file: Path, baselines: Path, report_index: Path | None = None) -> Path:

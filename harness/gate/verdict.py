@@ -34,7 +34,17 @@ __all__ = [
     "judge",
     "judge_all",
     "sort_checks",
+    "format_value",
 ]
+
+def format_value(v, *, missing: str = "-") -> str:
+    """A baseline or measured value for the gate's table and page: 6 significant digits, ``nan``, ``missing``."""
+    if v is None:
+        return missing
+    if isinstance(v, float) and math.isnan(v):
+        return "nan"
+    return f"{v:.6g}"
+
 
 PASS = "pass"
 IMPROVED = "improved"
