@@ -293,11 +293,7 @@ def _load_job(run_dir: Path, row: dict) -> JobView:
     job = JobView(job_id=job_id, scene=str(row.get("scene", "")), renderer=str(row.get("renderer", "")),
                   row=row, config=config, folder=folder, record=record, notes=notes)
     if folder is not None:
-        for comp in COMPONENTS:
-            png = _find_image(folder, comp, ".png")
-            job.images[comp] = _rel(run_dir, png) if png else None
-            job.exrs[comp] = _find_image(folder, comp, ".exr")
-        missing = [c for c in COMPONENTS if job.images[c] is None]
+        missing = _load_component_images(run_dir, folder, job.images, job.exrs)
         if missing:
             notes.append("missing component images: " + ", ".join(missing))
         job.maps = _load_maps(run_dir, folder, record, notes)
@@ -305,13 +301,18 @@ def _load_job(run_dir: Path, row: dict) -> JobView:
     return job
 
 
-def _load_reference(run_dir: Path, folder: Path) -> ReferenceView:
-    ref = ReferenceView(key=folder.name, folder=folder)
+def _load_component_images(run_dir: Path, folder: Path, images: dict, exrs: dict) -> list[str]:
+    """Fill ``images`` (PNG paths relative to ``run_dir``) and ``exrs`` per component; return the missing ones."""
     for comp in COMPONENTS:
         png = _find_image(folder, comp, ".png")
-        ref.images[comp] = _rel(run_dir, png) if png else None
-        ref.exrs[comp] = _find_image(folder, comp, ".exr")
-    missing = [c for c in COMPONENTS if ref.images[c] is None]
+        images[comp] = _rel(run_dir, png) if png else None
+        exrs[comp] = _find_image(folder, comp, ".exr")
+    return [c for c in COMPONENTS if images[c] is None]
+
+
+def _load_reference(run_dir: Path, folder: Path) -> ReferenceView:
+    ref = ReferenceView(key=folder.name, folder=folder)
+    missing = _load_component_images(run_dir, folder, ref.images, ref.exrs)
     if missing:
         ref.notes.append("missing reference images: " + ", ".join(missing))
     prov = _read_json(folder / "provenance.json", ref.notes, "reference provenance")
