@@ -13,10 +13,10 @@ import math
 import numpy as np
 import pytest
 
-from harness.bench.derived import derive_all, dominant_pass, fit_exponent, indirect_ms, ratio
-from harness.bench.geometry import subdivide_mesh, subdivide_scene
-from harness.bench.measure import TOTAL, WALL, measure_renderer, summarize
-from harness.bench.suite import BenchCase, build_suite
+from harness.perf.derived import derive_all, dominant_pass, fit_exponent, indirect_ms, ratio
+from harness.perf.geometry import subdivide_mesh, subdivide_scene
+from harness.perf.measure import TOTAL, WALL, measure_renderer, summarize
+from harness.perf.suite import BenchCase, build_suite
 from scenes.errors import ConfigError
 
 
@@ -190,7 +190,7 @@ def test_default_suite_shares_cases_between_groups_and_checks_knobs():
     assert {"resolution", "sweep:cones", "sweep:layers", "sweep:rsm_size", "triangles"} <= set(base[0].groups)
     cones = sorted(dict(c.knobs).get("cones", 9) for c in s.cases if "sweep:cones" in c.groups)
     assert cones == [5, 9, 16]
-    from harness.bench.suite import SUBDIVISION_LEVELS
+    from harness.perf.suite import SUBDIVISION_LEVELS
 
     assert {c.subdivide for c in s.cases if c.technique == "vct" and "triangles" in c.groups} == {0, *SUBDIVISION_LEVELS}
     sponza = [c for c in s.cases if c.scene == "sponza"]
@@ -210,7 +210,7 @@ def test_suite_without_large_scene_notes_it():
 def test_suite_rejects_unknown_technique_and_sweep_knob(monkeypatch):
     with pytest.raises(ConfigError, match="not a benchmarked technique"):
         build_suite(techniques=["lrsm", "voxels"])
-    import harness.bench.suite as suite_mod
+    import harness.perf.suite as suite_mod
 
     monkeypatch.setattr(suite_mod, "SWEEPS", {"lrsm": {"cone_count": (5, 9)}})
     with pytest.raises(ConfigError, match="cone_count"):
@@ -264,10 +264,10 @@ def test_indirect_ms_and_dominant_pass():
 
 # -- a tiny real run (GL + Mitsuba); checks structure, never speed -------------------------------------
 def test_tiny_run_writes_tables_and_plots(tmp_path, reference_cache):
-    from harness.bench.plots import write_plots
-    from harness.bench.runner import RunOptions, run_suite
-    from harness.bench.suite import EqualQualityCase, MitsubaCase, Suite
-    from harness.bench.tables import main_table, write_outputs
+    from harness.perf.plots import write_plots
+    from harness.perf.runner import RunOptions, run_suite
+    from harness.perf.suite import EqualQualityCase, MitsubaCase, Suite
+    from harness.perf.tables import main_table, write_outputs
 
     cases = (BenchCase("direct", "cornell", (32, 18), groups=("resolution", "triangles")),
              BenchCase("direct", "cornell", (48, 27), groups=("resolution",)),
@@ -351,7 +351,7 @@ def test_equal_quality_error_is_compare_frames_total_relmse():
 
 
 def test_tables_csv_union_of_columns_and_markdown_escaping():
-    from harness.bench.tables import csv_text, format_table
+    from harness.perf.tables import csv_text, format_table
 
     rows = [{"a": 1, "b": 2.5}, {"a": 3, "c": "x|y"}]
     parsed = list(csv.DictReader(csv_text(rows).splitlines()))

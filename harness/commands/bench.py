@@ -46,7 +46,7 @@ def parse_list(text: str) -> list[str]:
 
 
 def add_parser(sub):
-    from harness.bench.suite import TECHNIQUES
+    from harness.perf.suite import TECHNIQUES
 
     p = sub.add_parser(
         "bench", help="benchmark frame time, per-pass cost and memory of the techniques (prints tables)",
@@ -95,7 +95,7 @@ def add_parser(sub):
 
 
 def _mitsuba_cases(text: str | None, scenes: list[str], quick: bool):
-    from harness.bench.suite import LARGE_SCENE, MITSUBA_CASES, QUICK_MITSUBA_CASES, SPONZA_MITSUBA_CASE
+    from harness.perf.suite import LARGE_SCENE, MITSUBA_CASES, QUICK_MITSUBA_CASES, SPONZA_MITSUBA_CASE
 
     if text is None:
         cases = list(QUICK_MITSUBA_CASES if quick else MITSUBA_CASES)
@@ -113,11 +113,11 @@ def _mitsuba_cases(text: str | None, scenes: list[str], quick: bool):
 
 
 def run(args) -> int:
-    from harness.bench.derived import derive_all
-    from harness.bench.plots import write_plots
-    from harness.bench.runner import RunOptions, run_suite
-    from harness.bench.suite import BASE_SCENE, LARGE_SCENE, build_suite
-    from harness.bench.tables import derived_table, eq_table, main_table, mitsuba_table, write_outputs
+    from harness.perf.derived import derive_all
+    from harness.perf.plots import write_plots
+    from harness.perf.runner import RunOptions, run_suite
+    from harness.perf.suite import BASE_SCENE, LARGE_SCENE, build_suite
+    from harness.perf.tables import derived_table, eq_table, main_table, mitsuba_table, write_outputs
     from scenes.errors import AssetNotFoundError
 
     quick = bool(args.quick)

@@ -22,6 +22,8 @@ from harness.atomic import write_text
 
 from .claims import evaluate_claims
 from .model import JobView, RunModel, is_number, job_folder_name
+from .sequence import write_sequence_page
+from .templating import INDIRECT_DISPLAY_LEVEL, INDIRECT_PERCENTILE, environment
 from .plots import plot_knob_sweeps, plot_quality_vs_time, plot_spp_curve
 
 __all__ = [
@@ -42,10 +44,6 @@ _HERE = Path(__file__).resolve().parent
 REPORT_DIR = "report"
 #: Column the overview is sorted by at first (worst first): the equal-quality metric.
 DEFAULT_SORT = "total.relmse"
-#: The indirect component is shown with its own exposure: the reference indirect's 99th percentile
-#: (of the per-pixel max channel) is mapped to display level 0.9, so the brightest 1 % may clip.
-INDIRECT_PERCENTILE = 99.0
-INDIRECT_DISPLAY_LEVEL = 0.9
 #: Colour stops sampled from a map's colormap to draw its legend bar (CSS gradient).
 LEGEND_STOPS = 11
 #: Legend of each kind of artifact map (name suffix) for records that carry no ``legend``: the
@@ -427,23 +425,7 @@ def _provenance(info: dict) -> tuple[list, list]:
 
 # -- writing ---------------------------------------------------------------------------------------
 
-def _url(path: str) -> str:
-    """A relative file path as a URL path (percent-encoded; ``/`` and ``#`` anchors kept)."""
-    from urllib.parse import quote
-
-    return quote(str(path), safe="/#")
-
-
-def _env():
-    from jinja2 import Environment, FileSystemLoader, StrictUndefined
-    from markupsafe import Markup
-
-    env = Environment(loader=FileSystemLoader(str(_HERE / "templates")), autoescape=True,
-                      undefined=StrictUndefined, trim_blocks=True, lstrip_blocks=True)
-    env.filters["url"] = _url
-    env.globals["inline_css"] = Markup((_HERE / "static" / "report.css").read_text(encoding="utf-8"))
-    env.globals["inline_js"] = Markup((_HERE / "static" / "report.js").read_text(encoding="utf-8"))
-    return env
+_env = environment
 
 
 def _remove_stale(folder: Path, pattern: str, keep: set) -> None:
@@ -510,8 +492,6 @@ def write_pages(model: RunModel) -> Path:
         write_text(run_dir / _job_href(job), job_tpl.render(run_name=model.name, **ctx))
     _remove_stale(rep / "plots", "*.svg", {run_dir / p.src for p in plots + curves})
     _remove_stale(rep / "jobs", "*.html", {run_dir / _job_href(j) for j in model.jobs})
-    from .sequence import write_sequence_page  # dynamic scenes (issue 9): report/sequences.html, when the run has sequences
-
     seq_page = attempt("sequence page", write_sequence_page, run_dir, run_name=model.name)
     index = run_dir / "index.html"
     write_text(index, env.get_template("index.html").render(

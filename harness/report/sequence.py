@@ -9,8 +9,8 @@ this writes, inside the run folder::
     report/sequences/<seq>-plots.png            per-frame error, flicker and change correlation
 
 The indirect row uses ONE exposure for all frames and both columns (the reference's
-:data:`~harness.report.pages.INDIRECT_PERCENTILE` over the whole sequence mapped to
-:data:`~harness.report.pages.INDIRECT_DISPLAY_LEVEL`), so brightness changes between
+:data:`~harness.report.templating.INDIRECT_PERCENTILE` over the whole sequence mapped to
+:data:`~harness.report.templating.INDIRECT_DISPLAY_LEVEL`), so brightness changes between
 frames are real changes, not re-exposure.  The total row is the run's own previews
 (scene exposure).  Plots are matplotlib (Agg) PNG files.
 """
@@ -215,7 +215,7 @@ def _group_animation(run_dir: Path, g: SequenceGroup, exposure_cache: dict) -> t
     from harness.imageio import ImageReadError, read_exr
 
     from .model import job_folder_name
-    from .pages import INDIRECT_DISPLAY_LEVEL, INDIRECT_PERCENTILE
+    from .templating import INDIRECT_DISPLAY_LEVEL, INDIRECT_PERCENTILE
 
     tt, rt, ti, ri = [], [], [], []
     try:
@@ -256,7 +256,7 @@ def write_sequence_page(run_dir: Path | str, *, run_name: str = "") -> Path | No
     run_name : str, keyword-only
         Shown in the page header.
     """
-    from .pages import _env
+    from .templating import environment as _env
 
     run_dir = Path(run_dir)
     views = load_sequences(run_dir)

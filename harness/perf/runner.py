@@ -1,10 +1,10 @@
-"""Run a benchmark :class:`~harness.bench.suite.Suite`: one GL context, timed cases, table rows.
+"""Run a benchmark :class:`~harness.perf.suite.Suite`: one GL context, timed cases, table rows.
 
 Every GL technique is created once per scene through
 :func:`renderers.registry.create_renderer` on ONE :class:`GLContext` and
 closed when the run moves to the next scene (so Sponza's textures are held by
 one technique at a time).  Each case renders ``warmup`` discarded frames, then
-timed frames (:func:`harness.bench.measure.measure_renderer`).  The Mitsuba
+timed frames (:func:`harness.perf.measure.measure_renderer`).  The Mitsuba
 reference is timed per spp; the equal-quality curve places each technique's
 error (``total.relmse`` of :func:`harness.comparison.compare_frames`, i.e.
 :func:`harness.metrics.relmse` of the linear total images) on the
@@ -77,7 +77,7 @@ class BenchResult:
     cases : list of BenchCase
         The case of each row (same order).
     measurements : dict
-        Case key -> :class:`~harness.bench.measure.Measurement` (frames dropped).
+        Case key -> :class:`~harness.perf.measure.Measurement` (frames dropped).
     mitsuba : list of dict
         One row per Mitsuba case: seconds per spp of the total (one-bounce) image.
     equal_quality : list of dict
@@ -85,7 +85,7 @@ class BenchResult:
     curves : list of dict
         The error-vs-spp curves (``SppCurve.to_dict()`` plus scene and size).
     derived : list of Derived
-        Filled by :func:`harness.bench.derived.derive_all` (ratios, exponents).
+        Filled by :func:`harness.perf.derived.derive_all` (ratios, exponents).
     environment : dict
         GL renderer, Mitsuba variant, CPU, Python, start/end time, wall seconds.
     notes : list of str

@@ -185,7 +185,7 @@ def derive_all(cases: Sequence, rows: Sequence[dict], *, mitsuba: Sequence[dict]
     cases : sequence of BenchCase
         The case of each row.
     rows : sequence of dict
-        Rows of :func:`harness.bench.runner.case_row` (``total_ms`` is the median summed-pass time).
+        Rows of :func:`harness.perf.runner.case_row` (``total_ms`` is the median summed-pass time).
     mitsuba : sequence of dict, keyword-only
         Mitsuba timing rows (``ms_per_spp``).
     equal_quality : sequence of dict, keyword-only

@@ -163,7 +163,7 @@ def _check_knobs(technique: str, knobs: Iterable[str]) -> None:
     known = renderer_class(technique).Config.knobs()
     for k in knobs:
         if k not in known:
-            raise ConfigError("harness/bench/suite.py", f"SWEEPS.{technique}.{k}",
+            raise ConfigError("harness/perf/suite.py", f"SWEEPS.{technique}.{k}",
                               f"renderer '{technique}' has no knob '{k}'",
                               f"use one of {', '.join(sorted(known))}")
 

@@ -2,8 +2,8 @@
 
 Files written by :func:`write_outputs` into the run folder (atomically):
 
-``bench.csv``          one row per technique case (:func:`harness.bench.runner.case_row` columns)
-``derived.csv``        ratios, exponents, dominant passes, speed-ups (:class:`~harness.bench.derived.Derived`)
+``bench.csv``          one row per technique case (:func:`harness.perf.runner.case_row` columns)
+``derived.csv``        ratios, exponents, dominant passes, speed-ups (:class:`~harness.perf.derived.Derived`)
 ``mitsuba.csv``        reference seconds per spp
 ``equal_quality.csv``  each technique's error and equal-quality spp / seconds / speed-up
 ``bench.json``         all of the above plus the raw per-frame samples, the curves and the environment
