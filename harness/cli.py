@@ -3,7 +3,8 @@ and exposes ``add_parser(subparsers)`` and ``run(args) -> int``.
 
 The CLI is the only place that prints errors: library code raises
 :class:`~scenes.errors.LrsmError` and this module formats it (exit status 2 for
-usage and environment errors, 1 for a failed check such as a gate regression).
+usage and environment errors, 1 for a failed check such as a gate regression,
+3 when the file system refuses a write: full, read-only or not permitted).
 """
 from __future__ import annotations
 
@@ -13,7 +14,13 @@ import sys
 
 from scenes.errors import LrsmError
 
-__all__ = ["main", "build_parser"]
+__all__ = ["main", "build_parser", "EXIT_CODES"]
+
+#: exit statuses, shown by --help
+EXIT_CODES = ("exit status: 0 success; 1 a failed check (gate regression, failed jobs, report error); "
+              "2 bad input, usage or environment (the message names the file, the key and the fix); "
+              "3 the file system refused a write (no space left, read-only, permission denied: the message "
+              "names the path; free space or choose another --out, then rerun to resume); 130 interrupted.")
 
 #: subcommand modules, in --help order
 COMMANDS = ["scenes", "reference", "render", "parity", "run", "report", "gate", "bench"]
@@ -24,6 +31,7 @@ def build_parser() -> tuple[argparse.ArgumentParser, dict]:
         prog="lrsm",
         description="Validation harness for real-time indirect lighting (layered reflective shadow maps) "
         "against a Mitsuba 3 one-bounce reference.",
+        epilog=EXIT_CODES,
     )
     p.add_argument("--assets", action="append", default=[], metavar="DIR",
                    help="extra folder to search for scene assets (before $LRSM_ASSETS and ../shared/assets)")
@@ -55,6 +63,14 @@ def main(argv: list[str] | None = None) -> int:
     except LrsmError as exc:
         print(f"lrsm {args.command}: error: {exc}", file=sys.stderr)
         return exc.exit_code
+    except OSError as exc:  # a write refused by the file system outside harness.atomic (mkdir, a library)
+        from harness.atomic import disk_error
+
+        err = disk_error(exc, exc.filename or "?") if exc.errno is not None else None
+        if err is None:
+            raise
+        print(f"lrsm {args.command}: error: {err}", file=sys.stderr)
+        return err.exit_code
     except KeyboardInterrupt:
         print(f"lrsm {args.command}: interrupted; finished work is kept", file=sys.stderr)
         return 130

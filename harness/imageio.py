@@ -27,7 +27,9 @@ def _mi():
 
 def write_exr(path: Path, image: np.ndarray) -> None:
     """Write a float32 (H, W, 3) linear image as an EXR (atomic)."""
-    a = np.ascontiguousarray(image, dtype=np.float32)
+    # a real C-ordered copy: ascontiguousarray keeps a flipped 1-pixel-high view (negative stride, still
+    # flagged contiguous), which mi.Bitmap rejects
+    a = np.array(image, dtype=np.float32, order="C", copy=True)
     if a.ndim != 3 or a.shape[2] != 3:
         raise ValueError(f"write_exr expects (H, W, 3), got {a.shape}")
     mi = _mi()

@@ -34,7 +34,7 @@ from pathlib import Path
 import numpy as np
 
 from renderers.frame import COMPONENTS, Frame
-from scenes.errors import LrsmError
+from scenes.errors import DiskError, LrsmError
 from scenes.model import Camera, Scene
 
 from .atomic import write_json
@@ -268,9 +268,13 @@ def get_reference(scene: Scene, *, spp: int, seed: int = 0, variant: str = "auto
     resolved, _note = choose_variant(cfg.variant)
     key, inputs = reference_key(scene, spp=cfg.spp, seed=cfg.seed, variant=resolved)
     root = Path(cache_dir).expanduser() if cache_dir is not None else default_cache_dir()
-    if root.exists() and not root.is_dir():
-        raise ReferenceCacheError(f"{root}: the reference cache path exists but is not a folder "
-                                  f"(fix: pass another cache folder or set {CACHE_ENV})")
+    blocker = root
+    while not blocker.exists() and blocker != blocker.parent:  # $LRSM_CACHE naming a file: found before rendering
+        blocker = blocker.parent
+    if blocker.exists() and not blocker.is_dir():
+        via = f" (${CACHE_ENV}={os.environ[CACHE_ENV]})" if os.environ.get(CACHE_ENV) and cache_dir is None else ""
+        raise ReferenceCacheError(f"{root}{via}: the reference cache path cannot be a folder, {blocker} is a file "
+                                  f"(fix: pass another cache folder or set {CACHE_ENV} to a folder)")
     entry = root / key
     if use_cache and entry.exists():
         try:
@@ -292,6 +296,8 @@ def get_reference(scene: Scene, *, spp: int, seed: int = 0, variant: str = "auto
         return frame, prov, False
     try:
         prov = _write_entry(root, key, inputs, scene, frame)
+    except DiskError:
+        raise  # full / read-only / forbidden: names the file, exit status 3
     except OSError as exc:
         raise ReferenceCacheError(f"{root}: cannot write the reference cache ({exc}) "
                                   f"(fix: make it writable, or pass another folder / set {CACHE_ENV})") from exc

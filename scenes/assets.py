@@ -4,7 +4,7 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
-from .errors import AssetNotFoundError
+from .errors import AssetNotFoundError, SceneError
 
 __all__ = ["ENV_VAR", "search_path", "resolve_asset", "set_extra_asset_dirs", "extra_asset_dirs"]
 
@@ -43,17 +43,36 @@ def search_path(scene_file: Path | None = None) -> list[Path]:
     return uniq
 
 
+def _inside(path: Path, folder: Path) -> bool:
+    p, d = path.resolve(), folder.resolve()
+    return p == d or d in p.parents
+
+
 def resolve_asset(rel: str, *, scene_file: Path | None, key: str) -> Path:
-    """Return the first existing ``dir / rel`` along :func:`search_path`, or raise naming every place."""
+    """Return the first existing ``dir / rel`` along :func:`search_path`, or raise naming every place.
+
+    Assets are read only from the scene's folder and the asset folders: the file, with every
+    symlink resolved, must lie inside the folder it was found in (an absolute path: inside one of
+    them), else :class:`~scenes.errors.SceneError` names the file, the key and the escape.
+    """
     p = Path(rel)
+    folders = search_path(scene_file)
     if p.is_absolute():
         if p.is_file():
-            return p
+            if any(_inside(p, d) for d in folders):
+                return p
+            raise SceneError(scene_file, key, f"asset '{rel}' (resolves to {p.resolve()}) is outside the scene's "
+                             "folder and the asset folders", "copy it next to the scene or into an asset folder "
+                             "(LRSM_ASSETS / --assets) and give its relative path")
         raise AssetNotFoundError(scene_file, key, rel, [p])
     tried = []
-    for d in search_path(scene_file):
+    for d in folders:
         cand = d / p
         tried.append(cand)
         if cand.is_file():
+            if not _inside(cand, d):
+                raise SceneError(scene_file, key, f"asset '{rel}' resolves to {cand.resolve()}, outside the folder "
+                                 f"{d} it was found in ('..' or a symbolic link leaving it)",
+                                 "give a path inside the scene's folder or an asset folder (LRSM_ASSETS / --assets)")
             return cand
     raise AssetNotFoundError(scene_file, key, rel, tried)

@@ -14,6 +14,7 @@ __all__ = [
     "SceneError",
     "AssetNotFoundError",
     "ConfigError",
+    "DiskError",
     "suggest",
 ]
 
@@ -67,6 +68,26 @@ class ConfigError(LrsmError, ValueError):
         if fix:
             text += f" (fix: {fix})"
         super().__init__(text)
+
+
+class DiskError(LrsmError, OSError):
+    """Writing failed because of the file system: full (ENOSPC, EDQUOT), read-only (EROFS) or not
+    permitted (EACCES, EPERM).  Names the path and the fix; the CLI exits with status 3."""
+
+    #: Exit status of a full, read-only or forbidden output location.
+    exit_code = 3
+
+    def __init__(self, path, reason: str, fix: str):
+        self.path = str(path)
+        self.reason = reason
+        self.fix = fix
+        super().__init__(f"{self.path}: {reason} (fix: {fix})")
+
+    def __str__(self) -> str:  # OSError's own __str__ would print the args tuple
+        return f"{self.path}: {self.reason} (fix: {self.fix})"
+
+    def __reduce__(self):  # picklable across pool / Dask workers
+        return (type(self), (self.path, self.reason, self.fix))
 
 
 def suggest(name: str, choices: Iterable[str]) -> str:

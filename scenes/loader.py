@@ -6,6 +6,7 @@ the key and the fix; see ``scenes/data/*.toml`` for the format.
 from __future__ import annotations
 
 import math
+import os
 import tomllib
 from pathlib import Path
 
@@ -18,9 +19,12 @@ from .model import Camera, DirectionalLight, Material, Mesh, Scene, SpotLight, T
 from .obj import load_obj
 from .textures import load_rgba
 
-__all__ = ["load_scene", "load_scene_dict", "shipped_scenes", "scene_path", "DATA_DIR"]
+__all__ = ["load_scene", "load_scene_dict", "shipped_scenes", "scene_path", "DATA_DIR", "MAX_SIZE"]
 
 DATA_DIR = Path(__file__).resolve().parent / "data"
+#: Largest image side (pixels) any entry point accepts (render, reference, run, gate, bench): one
+#: cap for all, checked where every scene's resolution is set.  8192² float32 RGB is 0.8 GB a buffer.
+MAX_SIZE = 8192
 
 _TOP = {"name", "description", "exposure", "camera", "light", "materials", "shapes", "animation", "extends"}
 _CAMERA = {"position", "target", "up", "fov", "resolution"}
@@ -44,7 +48,20 @@ def scene_path(name_or_path: str | Path) -> Path:
     if s in shipped:
         return shipped[s]
     p = Path(s)
-    if p.suffix == ".toml" or p.exists():
+    if p.suffix == ".toml" or p.exists() or p.is_symlink():
+        if p.is_dir():
+            raise SceneError(p, None, "is a folder, not a scene file", "name the scene's .toml file inside it")
+        if p.is_symlink() and not p.exists():
+            try:
+                p.resolve(strict=True)
+            except RuntimeError:  # Python 3.11: "Symlink loop"
+                raise SceneError(p, None, "is a symbolic link loop", "point the link at a scene .toml file") from None
+            except OSError as exc:
+                if exc.errno == 40:  # ELOOP
+                    raise SceneError(p, None, "is a symbolic link loop",
+                                     "point the link at a scene .toml file") from None
+            raise SceneError(p, None, f"is a dangling symbolic link (to {os.readlink(p)})",
+                             "point the link at an existing scene .toml file")
         if not p.is_file():
             raise SceneError(p, None, "scene file does not exist", "check the path")
         return p
@@ -115,8 +132,12 @@ def _camera(r: _Reader, t: dict, size: tuple[int, int] | None) -> Camera:
     if not (isinstance(res, list) and len(res) == 2 and all(isinstance(x, int) and not isinstance(x, bool) for x in res)):
         raise r.err("camera.resolution", f"expected [width, height] integers, got {res!r}")
     w, h = size if size is not None else res
+    where = "camera.resolution" if size is None else "camera.resolution (from --size / the run's size)"
     if w <= 0 or h <= 0:
-        raise r.err("camera.resolution", f"resolution {w}x{h} must be positive")
+        raise r.err(where, f"resolution {w}x{h} must be positive")
+    if w > MAX_SIZE or h > MAX_SIZE:
+        raise r.err(where, f"resolution {w}x{h} is above the largest accepted side {MAX_SIZE} pixels",
+                    f"give at most {MAX_SIZE}x{MAX_SIZE}")
     return Camera(position=pos, target=tgt, up=up, fov=fov, width=int(w), height=int(h))
 
 
@@ -289,14 +310,28 @@ def _read_toml(path: Path, chain: tuple = ()) -> dict:
     if path.resolve() in chain:
         raise SceneError(path, "extends", "scene files extend each other in a cycle", "remove the cycle")
     try:
-        data = tomllib.loads(path.read_text())
+        data = tomllib.loads(path.read_text(encoding="utf-8"))
     except tomllib.TOMLDecodeError as exc:
         raise SceneError(path, None, f"invalid TOML: {exc}", "fix the syntax at the position given") from exc
+    except UnicodeDecodeError as exc:
+        raise SceneError(path, None, f"not UTF-8 text ({exc.reason} at byte {exc.start})",
+                         "save the file as UTF-8") from exc
+    except OSError as exc:
+        raise SceneError(path, None, f"cannot read the scene file ({exc.strerror})", "check the path") from exc
     if "extends" in data:
         ext = data.pop("extends")
         if not isinstance(ext, str) or not ext:
             raise SceneError(path, "extends", f"expected a scene file name, got {ext!r}")
-        base_path = (path.parent / ext) if (path.parent / ext).is_file() else scene_path(ext)
+        near = path.parent / ext  # relative to the child file, never to the working directory
+        if near.is_file():
+            base_path = near
+        elif ext in shipped_scenes():
+            base_path = shipped_scenes()[ext]
+        else:
+            raise SceneError(path, "extends", f"base scene '{ext}' not found (looked for {near.resolve()} and "
+                             f"the shipped scenes){suggest(ext, shipped_scenes())}",
+                             "give a path relative to this file or a shipped scene name "
+                             f"({', '.join(shipped_scenes())})")
         data = _merge(_read_toml(base_path, chain + (path.resolve(),)), data)
     return data
 

@@ -28,13 +28,21 @@ _SRGB_LUT = srgb_to_linear(np.arange(256, dtype=np.float32) / 255.0)
 
 @lru_cache(maxsize=64)
 def _decode(path: str, mtime_ns: int) -> tuple[np.ndarray, np.ndarray | None]:
+    import warnings
+
     from PIL import Image
 
     try:
-        with Image.open(path) as im:
-            has_alpha = im.mode in ("RGBA", "LA") or "transparency" in im.info
-            rgba = np.asarray(im.convert("RGBA"), dtype=np.uint8)
-    except OSError as exc:
+        with warnings.catch_warnings():
+            # PIL warns above MAX_IMAGE_PIXELS and raises above twice that: both are refused here
+            warnings.simplefilter("error", Image.DecompressionBombWarning)
+            with Image.open(path) as im:
+                has_alpha = im.mode in ("RGBA", "LA") or "transparency" in im.info
+                rgba = np.asarray(im.convert("RGBA"), dtype=np.uint8)
+    except (Image.DecompressionBombError, Image.DecompressionBombWarning) as exc:
+        raise SceneError(path, None, f"texture is too large to decode safely (a decompression bomb?): {exc}",
+                         f"use a texture of at most {Image.MAX_IMAGE_PIXELS} pixels") from exc
+    except (OSError, ValueError, SyntaxError) as exc:  # PIL raises SyntaxError for some malformed headers
         raise SceneError(path, None, f"cannot decode texture: {exc}", "re-export it as PNG or JPEG") from exc
     rgb = _SRGB_LUT[rgba[..., :3]]  # exact EOTF of each of the 256 codes
     alpha = rgba[..., 3].astype(np.float32) / 255.0 if has_alpha else None

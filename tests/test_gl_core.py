@@ -334,10 +334,14 @@ def test_cli_render_passes_debug_dir(tmp_path, monkeypatch):
 
     monkeypatch.setitem(registry.RENDERERS, "dbg", "test_gl_core:_DebugRenderer")
     rc = main(["render", "--scene", "cornell", "--renderer", "dbg", "--size", "32x24", "--out", str(tmp_path / "o"),
-               "--debug", str(tmp_path / "dbg")])
+               "--debug", "dbg"])  # relative to --out: debug views stay inside the output folder
     assert rc == 0
-    assert (tmp_path / "dbg" / "marker.txt").read_text() == "debug"
-    assert json.loads((tmp_path / "o" / "frame.json").read_text())["config"]["debug_dir"] == str(tmp_path / "dbg")
+    dbg = (tmp_path / "o" / "dbg").resolve()
+    assert (dbg / "marker.txt").read_text() == "debug"
+    assert json.loads((tmp_path / "o" / "frame.json").read_text())["config"]["debug_dir"] == str(dbg)
+    rc = main(["render", "--scene", "cornell", "--renderer", "dbg", "--size", "32x24", "--out", str(tmp_path / "o"),
+               "--debug", str(tmp_path / "elsewhere")])
+    assert rc == 2 and not (tmp_path / "elsewhere").exists()
 
 
 def test_cli_parity_writes_results(tmp_path, reference_cache, capsys):

@@ -6,6 +6,7 @@ used by ``tests/test_report_browser.py``.
 """
 from __future__ import annotations
 
+import json
 import re
 from html.parser import HTMLParser
 from pathlib import Path
@@ -430,7 +431,17 @@ def test_rewriting_removes_stale_report_files(report):
     stale_page = run / "report" / "jobs" / "gone-job.html"
     stale_plot.write_text("<svg/>")
     stale_page.write_text("<html></html>")
+    foreign = run / "report" / "jobs" / "not-written-by-the-report.html"  # not in the manifest: kept
+    foreign.write_text("<html>mine</html>")
+    manifest = run / "report" / "manifest.json"
+    listed = json.loads(manifest.read_text())["files"]
+    assert "report/plots/quality-vs-time.svg" not in listed
+    manifest.write_text(json.dumps({"files": listed + ["report/plots/quality-vs-time.svg",
+                                                       "report/jobs/gone-job.html"]}))
     write_report(run)
     assert not stale_plot.exists() and not stale_page.exists()
+    assert foreign.read_text() == "<html>mine</html>"
+    foreign.unlink()
+    assert sorted(json.loads(manifest.read_text())["files"]) == sorted(listed)
     assert (run / "report" / "plots" / "quality-vs-time-cornell.svg").is_file()
     assert len(list((run / "report" / "jobs").glob("*.html"))) == len(_jobs())

@@ -17,6 +17,7 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
 from scenes.errors import ConfigError, suggest
+from scenes.loader import MAX_SIZE  # largest image side accepted (pixels): one cap for every entry point
 
 __all__ = [
     "RunConfig",
@@ -45,8 +46,6 @@ _EQ = {"enabled", "max_spp", "seed"}
 _COMPARISON = {"flip", "maps"}
 _SCENE = {"name", "size", "optional", "spp", "max_spp", "frames", "stride"}
 _RENDERER = {"knobs", "sweep", "include_base"}
-#: Largest image side accepted from a run config (pixels); larger is surely a typo on this hardware.
-MAX_SIZE = 8192
 #: Largest number of jobs one renderer's sweep may expand to (a grid typo can explode combinatorially).
 MAX_CONFIGS_PER_RENDERER = 1000
 
@@ -480,11 +479,18 @@ def _renderer_class(r: _Reader, name: str, key: str):
 def _validate_knobs(r: _Reader, cls, values: dict, key: str) -> dict:
     """Validate ``values`` with the renderer's Config; return the complete knob dict."""
     try:
-        return cls.Config.from_mapping(dict(values), source=f"{r.source}: {key}").to_dict()
+        full = cls.Config.from_mapping(dict(values), source=f"{r.source}: {key}").to_dict()
     except ConfigError:
         raise
     except (TypeError, ValueError) as exc:
         raise r.err(key, f"invalid knob values {values!r}: {exc}") from exc
+    from harness.confine import WRITE_PATH_KNOBS, check_relative
+
+    for k in WRITE_PATH_KNOBS:  # folders a renderer writes: relative to the job's folder, never outside it
+        if isinstance(full.get(k), str) and full[k]:
+            check_relative(full[k], source=r.source, key=f"{key}.{k}" if not key.endswith(k) else key,
+                           base_label="the job's folder (jobs/<id>/)")
+    return full
 
 
 def _renderers(r: _Reader, t) -> tuple[RendererSpec, ...]:

@@ -33,7 +33,8 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
 from harness import provenance
-from harness.atomic import atomic_path, write_json
+from harness.atomic import atomic_path, disk_error, write_json
+from harness.confine import check_cache_dir, check_output_root
 from scenes.errors import AssetNotFoundError, ConfigError, LrsmError
 
 from .config import RunConfig, resolve_frames
@@ -44,7 +45,7 @@ from .scene_tasks import SceneItem, curve_task, reference_task
 from .worker import STATE, WorkItem, execute_job
 
 __all__ = ["run_batch", "plan_run", "RunPlan", "RunResult", "BatchError", "build_table", "write_table",
-           "CACHE_SUBDIR"]
+           "CACHE_SUBDIR", "check_cache_dir", "check_output_root"]
 
 #: Default reference cache, relative to the output root: shared by every run under the same ``--out``,
 #: so that a run writes nothing outside its output root.  ``$LRSM_CACHE`` (harness.references), the
@@ -204,10 +205,15 @@ def write_table(df, store: RunStore) -> None:
     missing vs string, ints stay ints), round-trips without parsing ambiguity and
     loads columns selectively.  Both hold the same rows.
     """
-    with atomic_path(store.results_csv, ".csv") as tmp:
-        df.to_csv(tmp, index=False)
-    with atomic_path(store.results_parquet, ".parquet") as tmp:
-        df.to_parquet(tmp, index=False, engine="pyarrow")
+    import contextlib
+
+    # both go to temp files first and are renamed only when both are written: a full disk leaves
+    # the previous pair in place, never one new table beside an old one
+    with contextlib.ExitStack() as stack:
+        csv_tmp = stack.enter_context(atomic_path(store.results_csv, ".csv"))
+        pq_tmp = stack.enter_context(atomic_path(store.results_parquet, ".parquet"))
+        df.to_csv(csv_tmp, index=False)
+        df.to_parquet(pq_tmp, index=False, engine="pyarrow")
 
 
 def _cache_dir(config: RunConfig, store: RunStore) -> Path:
@@ -231,9 +237,31 @@ def _write_run_json(store: RunStore, config: RunConfig, plan: RunPlan, prov: dic
                                 "jobs": [j.job_id for j in plan.jobs], "status": status})
 
 
+def _record_failure(store: RunStore, config: RunConfig, plan: RunPlan, prov: dict, state: str, exc) -> None:
+    """Best effort: run.json says the run failed and why (in place if a full disk refuses a temp file)."""
+    import json
+    import os
+
+    status = {"state": state, "error": f"{type(exc).__name__}: {exc}"}
+    try:
+        _write_run_json(store, config, plan, prov, status)
+    except OSError:
+        try:  # overwriting in place reuses the old file's blocks
+            info = json.loads(store.run_json.read_text(encoding="utf-8"))
+            info["status"] = status
+            with open(store.run_json, "r+", encoding="utf-8") as fh:
+                fh.write(json.dumps(info, indent=2, sort_keys=True, default=str) + "\n")
+                fh.truncate()
+                fh.flush()
+                os.fsync(fh.fileno())
+        except (OSError, ValueError):
+            pass
+
+
 def run_batch(config: RunConfig, *, out_dir: Path | str = "reports", force: bool = False,
               executor: Executor | None = None, cache_dir: Path | str | None = None,
-              progress: Progress | None = None, fail_fast: bool = False) -> RunResult:
+              progress: Progress | None = None, fail_fast: bool = False, lock: bool = True,
+              wait: bool = False) -> RunResult:
     """Run every job of ``config`` that is not finished yet; return the results.
 
     Parameters
@@ -253,6 +281,11 @@ def run_batch(config: RunConfig, *, out_dir: Path | str = "reports", force: bool
         ``progress(event, info)``, see the module docstring.
     fail_fast : bool, keyword-only
         Stop at the first failed job (default: record it and go on); the table is still written.
+    lock : bool, keyword-only
+        Hold the run folder's lock (:mod:`harness.batch.lock`) while running (default); false when
+        the caller holds it already.
+    wait : bool, keyword-only
+        With ``lock``: wait for another writer of the folder instead of failing.
 
     Raises
     ------
@@ -260,15 +293,44 @@ def run_batch(config: RunConfig, *, out_dir: Path | str = "reports", force: bool
         Before anything is rendered, for any problem in the config or its scenes.
     BatchError
         After the run (table written), when some jobs failed.
+    RunLockedError
+        Another live process writes the run folder (and ``wait`` is false).
+    DiskError
+        The output folder is full, read-only or not writable (run.json then says "failed" and why,
+        where it can still be written).
     """
+    import contextlib
+
+    from harness.atomic import remove_stale_temps
+
+    from .lock import run_lock
+
     store = RunStore(Path(out_dir), config.name)
+    check_output_root(Path(out_dir))
     plan = plan_run(config)
     for w in plan.warnings:
         _emit(progress, "warning", message=w)
-    cache_dir = Path(cache_dir) if cache_dir is not None else _cache_dir(config, store)
-    store.root.mkdir(parents=True, exist_ok=True)
-    prov = provenance.collect()
-    _write_run_json(store, config, plan, prov, {"state": "running"})
+    cache_dir = check_cache_dir(Path(cache_dir) if cache_dir is not None else _cache_dir(config, store))
+    with run_lock(store.root, wait=wait, note=lambda m: _emit(progress, "warning", message=m)) \
+            if lock else contextlib.nullcontext():
+        remove_stale_temps(store.root)  # temp files of killed writers (never a live writer's)
+        prov = provenance.collect()
+        _write_run_json(store, config, plan, prov, {"state": "running"})
+        try:
+            return _run_locked(config, plan, store, prov, cache_dir=cache_dir, force=force, executor=executor,
+                               progress=progress, fail_fast=fail_fast)
+        except BatchError:
+            raise
+        except KeyboardInterrupt as exc:
+            _record_failure(store, config, plan, prov, "interrupted", exc)
+            raise
+        except Exception as exc:
+            _record_failure(store, config, plan, prov, "failed", exc)
+            raise
+
+
+def _run_locked(config: RunConfig, plan: RunPlan, store: RunStore, prov: dict, *, cache_dir: Path, force: bool,
+                executor: Executor | None, progress: Progress | None, fail_fast: bool) -> RunResult:
     done = {j.job_id for j in plan.jobs if store.is_done(j.job_id)} if not force else set()
     _emit(progress, "plan", jobs=len(plan.jobs), done=len(done), scenes=[p.name for p in plan.scenes])
 
@@ -297,6 +359,8 @@ def run_batch(config: RunConfig, *, out_dir: Path | str = "reports", force: bool
                     _emit(progress, "curve", scene=ps.name, done=n, total=n)
                 continue
             j = task.arg.job
+            if isinstance(outcome, Exception) and disk_error(outcome, store.job_dir(j.job_id)) is not None:
+                raise disk_error(outcome, store.job_dir(j.job_id)) from outcome  # every later job would fail too
             if isinstance(outcome, BaseException):
                 failed.append(j.job_id)
                 write_json(store.job_dir(j.job_id) / "error.json",

@@ -126,8 +126,19 @@ class RunStore:
 
     # -- records -------------------------------------------------------------------------------
     def is_done(self, job_id: str) -> bool:
-        """True when the job's record exists (it is written atomically, last)."""
-        return self.job_file(job_id).is_file()
+        """True when the job's record exists and is readable (it is written atomically, last).
+
+        A record that cannot be read (truncated by hand or by a broken disk, not JSON, no ``row``)
+        counts as not finished: the job is recomputed and its record rewritten.
+        """
+        path = self.job_file(job_id)
+        if not path.is_file():
+            return False
+        try:
+            rec = json.loads(path.read_text(encoding="utf-8"))
+        except (OSError, ValueError):
+            return False
+        return isinstance(rec, dict) and isinstance(rec.get("row"), dict)
 
     def write_job(self, job_id: str, record: dict) -> Path:
         """Atomically write the job's record; this marks the job finished.
@@ -142,9 +153,12 @@ class RunStore:
         """The record of a finished job; :class:`StoreError` if it is unreadable."""
         path = self.job_file(job_id)
         try:
-            return json.loads(path.read_text())
+            rec = json.loads(path.read_text(encoding="utf-8"))
         except (OSError, ValueError) as exc:
-            raise StoreError(f"{path}: cannot read job record ({exc}); delete the folder to recompute it") from exc
+            raise StoreError(f"{path}: cannot read job record ({exc}); rerun `lrsm run` to recompute it") from exc
+        if not isinstance(rec, dict) or not isinstance(rec.get("row"), dict):
+            raise StoreError(f"{path}: job record has no 'row' table; rerun `lrsm run` to recompute it")
+        return rec
 
     def rows(self, job_ids) -> list[dict]:
         """The table rows of the finished jobs among ``job_ids``, in that order."""

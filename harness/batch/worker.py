@@ -23,7 +23,7 @@ from harness.imageio import write_exr, write_preview
 from .jobs import JobSpec
 from .store import RunStore
 
-__all__ = ["WorkItem", "WorkerState", "STATE", "execute_job", "build_row", "write_components"]
+__all__ = ["WorkItem", "WorkerState", "STATE", "execute_job", "build_row", "write_components", "confined_knobs"]
 
 
 @dataclass(frozen=True)
@@ -179,6 +179,22 @@ def _json_safe_tree(v):
     return _json_safe(v)
 
 
+def confined_knobs(job: JobSpec, folder: Path) -> dict:
+    """The job's knobs with every write-path knob (``debug_dir``) resolved inside the job's ``folder``.
+
+    Raises :class:`~scenes.errors.ConfigError` if one would leave it (checked again here, symlinks
+    resolved, although the run config was checked already).
+    """
+    from harness.confine import WRITE_PATH_KNOBS, confine
+
+    knobs = dict(job.knobs)
+    for k in WRITE_PATH_KNOBS:
+        if isinstance(knobs.get(k), str) and knobs[k]:
+            knobs[k] = str(confine(knobs[k], folder, source=f"job {job.job_id}", key=k,
+                                   base_label=f"the job's folder {folder}"))
+    return knobs
+
+
 def execute_job(item: WorkItem) -> dict:
     """Render the job, write its images and maps, compare with the reference; return its record.
 
@@ -196,9 +212,10 @@ def execute_job(item: WorkItem) -> dict:
     scene = STATE.scene(job)
     ref_frame, ref_prov = STATE.reference(job, item.cache_dir)
     renderer = STATE.renderer(job.renderer)
+    knobs = confined_knobs(job, folder)
     for _ in range(item.warmup):  # shader compilation, allocations: not part of the frame time
-        renderer.render(scene, config=dict(job.knobs))
-    frame = renderer.render(scene, config=dict(job.knobs))
+        renderer.render(scene, config=dict(knobs))
+    frame = renderer.render(scene, config=dict(knobs))
     images = write_components(folder, frame, scene.exposure)
     maps_dir = folder / "maps" if job.comparison.get("maps", True) else None
     result = compare_frames(ref_frame, frame, exposure=scene.exposure, maps_dir=maps_dir,

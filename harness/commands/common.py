@@ -10,13 +10,18 @@ __all__ = ["parse_size", "add_size_arg", "parse_sets"]
 
 
 def parse_size(text: str) -> tuple[int, int]:
-    """``"320x240"`` -> ``(320, 240)``; rejects zero/negative sizes."""
+    """``"320x240"`` -> ``(320, 240)``; rejects zero/negative sizes and sides above ``scenes.loader.MAX_SIZE``."""
     m = re.fullmatch(r"\s*(-?\d+)\s*[xX]\s*(-?\d+)\s*", text or "")
     if not m:
         raise argparse.ArgumentTypeError(f"size must look like WIDTHxHEIGHT (e.g. 320x240), got {text!r}")
     w, h = int(m.group(1)), int(m.group(2))
     if w <= 0 or h <= 0:
         raise argparse.ArgumentTypeError(f"size {w}x{h} must be positive")
+    from scenes.loader import MAX_SIZE
+
+    if w > MAX_SIZE or h > MAX_SIZE:
+        raise argparse.ArgumentTypeError(f"size {w}x{h} is above the largest accepted side {MAX_SIZE} "
+                                         f"(give at most {MAX_SIZE}x{MAX_SIZE})")
     return w, h
 
 

@@ -84,6 +84,10 @@ def run(args) -> int:
         raise ConfigError("--update", None, "refusing to record baselines of a --set variant the suite does not run",
                           "change the knobs in the suite file instead, then run --update")
     suite = load_suite(args.suite, sets=parse_sets(args.set), only=args.only, timing_repeats=args.timing_repeats)
+    if not args.update and not Path(suite.baselines).is_file():  # a misspelt name must not mean "no baselines"
+        raise ConfigError(str(suite.file), "gate.baselines", f"baseline file {suite.baselines} not found",
+                          f"check the name in {suite.file}, or record the baselines with "
+                          f"`lrsm gate {args.suite} --update`")
     result = run_gate(suite, out_dir=args.out or DEFAULT_OUT, update=args.update,
                       rebuild_references=args.rebuild_references, progress=_progress)
     print(format_table(result.checks))

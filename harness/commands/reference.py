@@ -66,6 +66,12 @@ def run(args) -> int:
 
     if args.exposure is not None and not args.exposure > 0:
         raise ConfigError("--exposure", "exposure", f"must be > 0, got {args.exposure}")
+    from harness.confine import check_cache_dir, check_output_root
+    from harness.references import default_cache_dir
+
+    check_output_root(args.out)
+    check_cache_dir(args.cache_dir if args.cache_dir is not None else default_cache_dir(),
+                    source="--cache-dir" if args.cache_dir is not None else "reference cache")
     scene = load_scene(args.scene, size=args.size)
     cam = scene.camera
     print(f"reference: {scene.name} {cam.width}x{cam.height}, {args.spp} spp, seed {args.seed}", file=sys.stderr)

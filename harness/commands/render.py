@@ -28,7 +28,8 @@ def add_parser(sub):
     p.add_argument("--set", action="append", default=[], metavar="KNOB=VALUE",
                    help="renderer knob, repeatable (e.g. --set supersample=1); unknown knobs are rejected")
     p.add_argument("--debug", type=Path, metavar="DIR", default=None,
-                   help="folder for the renderer's debug views (renderers with a 'debug_dir' knob or attribute)")
+                   help="folder for the renderer's debug views (renderers with a 'debug_dir' knob or attribute); "
+                   "relative to --out and inside it, like --set debug_dir=...")
     return p
 
 
@@ -38,9 +39,18 @@ def run(args) -> int:
     from renderers.registry import create_renderer, renderer_class
     from scenes import load_scene
 
+    from harness.confine import check_output_root
+    from harness.confine import WRITE_PATH_KNOBS, confine
+
     cls = renderer_class(args.renderer)  # unknown renderer -> ConfigError with a suggestion
+    check_output_root(args.out)
     knobs = parse_sets(args.set)
+    out_abs = args.out.resolve()
+    for k in WRITE_PATH_KNOBS:  # folders a renderer writes: inside --out (relative paths are taken from it)
+        if knobs.get(k):
+            knobs[k] = str(confine(knobs[k], out_abs, source="--set", key=k, base_label=f"--out {args.out}"))
     if args.debug is not None:
+        args.debug = confine(args.debug, out_abs, source="--debug", key=None, base_label=f"--out {args.out}")
         fields = cls.Config.knobs() if hasattr(cls.Config, "knobs") else {}
         if DEBUG_KNOB in fields:
             knobs[DEBUG_KNOB] = str(args.debug)

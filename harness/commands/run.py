@@ -44,6 +44,9 @@ def add_parser(sub):
                    help="with --executor dask: address of a running Dask scheduler (its workers started with "
                    "--nthreads 1) instead of a local cluster")
     p.add_argument("--fail-fast", action="store_true", help="stop at the first failed job")
+    p.add_argument("--wait", action="store_true",
+                   help="if another lrsm run writes the same run folder, wait for it to finish (default: refuse, "
+                   "naming its PID; a lock left by a killed run is taken over)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     return p
 
@@ -90,17 +93,26 @@ class _Bar:
 
 
 def run(args) -> int:
-    from harness.batch import BatchError, create_executor, load_run_config, run_batch
+    from harness.batch import BatchError, RunStore, create_executor, load_run_config, run_batch
+    from harness.batch.lock import run_lock
+    from harness.confine import check_output_root
 
     config = load_run_config(Path(args.config) if args.config else None, name=args.name,
                              size=args.size, spp=args.spp)
+    check_output_root(Path(args.out))
     bar = _Bar(enabled=not args.no_progress)
+    with run_lock(RunStore(Path(args.out), config.name).root, wait=args.wait,
+                  note=lambda m: bar.write(f"lrsm run: {m}")):  # held through the report below
+        return _run_locked(args, config, bar, BatchError, create_executor, run_batch)
+
+
+def _run_locked(args, config, bar, BatchError, create_executor, run_batch) -> int:
     failed = None
     try:
         result = run_batch(config, out_dir=Path(args.out), force=args.force,
                            executor=create_executor(args.executor, workers=args.workers, scheduler=args.scheduler),
                            cache_dir=args.cache_dir,
-                           progress=bar, fail_fast=args.fail_fast)
+                           progress=bar, fail_fast=args.fail_fast, lock=False)
     except BatchError as exc:
         failed, result = exc, exc.result
     finally:
@@ -117,6 +129,10 @@ def run(args) -> int:
             try:
                 print(f"report: {report.write_report(result.run_dir)}")
             except Exception as exc:  # the results above are written; a report bug must not hide them
+                from scenes.errors import DiskError
+
+                if isinstance(exc, DiskError):  # a full / read-only disk: exit status 3, path and fix named
+                    raise
                 print(f"lrsm run: error: the HTML report failed ({type(exc).__name__}: {exc}); the results "
                       f"are complete, run 'lrsm report {result.run_dir}' once it is fixed", file=sys.stderr)
                 status = 1

@@ -175,7 +175,7 @@ def run_gate(suite: GateSuite, *, out_dir: Path | str = DEFAULT_OUT, update: boo
     from harness.batch.executors import InProcessExecutor
     from harness.batch.runner import build_table, plan_run, write_table
     from harness.batch.store import RunStore
-    from harness.batch.worker import STATE, WorkItem, execute_job
+    from harness.batch.worker import STATE, WorkItem, confined_knobs, execute_job
     from harness.references import write_reference_dir
 
     t_start = time.perf_counter()
@@ -261,7 +261,8 @@ def run_gate(suite: GateSuite, *, out_dir: Path | str = DEFAULT_OUT, update: boo
                     if name_of[j.job_id] in errors:
                         continue
                     try:
-                        ms = _cost_ms(STATE.renderer(j.renderer), ps.scene, j.knobs, suite.cost_clock)
+                        ms = _cost_ms(STATE.renderer(j.renderer), ps.scene, confined_knobs(j, store.job_dir(j.job_id)),
+                                      suite.cost_clock)
                     except Exception as exc:  # a renderer that rendered once but not again is a failure
                         errors[name_of[j.job_id]] = f"timing: {type(exc).__name__}: {exc}"
                         continue

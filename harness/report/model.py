@@ -197,6 +197,63 @@ def _read_table(run_dir: Path, notes: list) -> list[dict] | None:
     return None
 
 
+def _same(a, b) -> bool:
+    """Table value ``a`` equals record value ``b`` (CSV round trip: 12 digits, "" read back as empty)."""
+    if a in (None, "") or b in (None, ""):
+        return a in (None, "") and b in (None, "")
+    if is_number(a) and is_number(b):
+        return math.isclose(float(a), float(b), rel_tol=1e-6, abs_tol=1e-12)
+    return str(a) == str(b)
+
+
+def _check_table(run_dir: Path, rows: list[dict], info: dict, notes: list) -> list[dict]:
+    """The table's rows, with every row that is torn or disagrees with its job record replaced by the
+    record's row (``eq.*`` columns, recomputed when the table is written, are not compared), and the
+    finished jobs of ``run.json``'s job list that the table lacks appended from their records.
+    Rows without a record are kept as they are."""
+    jobs_dir = run_dir / "jobs"
+    if not jobs_dir.is_dir():
+        return rows
+
+    def record(job_id):
+        if not isinstance(job_id, str) or not job_id:
+            return None
+        f = jobs_dir / job_folder_name(job_id) / "job.json"
+        if not f.is_file():
+            return None
+        try:
+            rec = json.loads(f.read_text(encoding="utf-8"))
+        except (OSError, ValueError):
+            return None
+        return {k: _clean(v) for k, v in rec["row"].items()} if isinstance(rec, dict) and \
+            isinstance(rec.get("row"), dict) else None
+
+    listed = info.get("jobs") if isinstance(info.get("jobs"), list) else []
+    out, fixed, seen = [], 0, set()
+    for row in rows:
+        if listed and row.get("job_id") not in listed:  # a torn id, or a row run.json does not know
+            fixed += 1
+            continue
+        rec = record(row.get("job_id"))
+        seen.add(row.get("job_id"))
+        if rec is not None and any(not k.startswith("eq.") and not _same(row.get(k), v) for k, v in rec.items()):
+            fixed += 1
+            row = {**rec, **{k: v for k, v in row.items() if k.startswith("eq.") and v is not None}}
+        out.append(row)
+    added = 0
+    for job_id in listed:
+        if job_id not in seen:
+            rec = record(job_id)
+            if rec is not None:
+                out.append(rec)
+                added += 1
+    if fixed or added:
+        notes.append(f"the results table disagreed with the job records ({fixed} torn or changed row(s), "
+                     f"{added} missing); the table shown was rebuilt from the records (rerun `lrsm run` to "
+                     "rewrite results.csv/.parquet)")
+    return out
+
+
 def _find_image(folder: Path, stem: str, ext: str) -> Path | None:
     p = folder / f"{stem}{ext}"
     return p if p.is_file() else None
@@ -369,6 +426,8 @@ def load_run(run_dir: Path | str) -> RunModel:
     info = info if isinstance(info, dict) else {}
     notes.extend(_run_notes(info))
     rows = _read_table(run_dir, notes)
+    if rows is not None:
+        rows = _check_table(run_dir, rows, info, notes)
     if rows is None:
         rows = []
         jobs_dir = run_dir / "jobs"

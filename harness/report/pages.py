@@ -428,14 +428,34 @@ def _provenance(info: dict) -> tuple[list, list]:
 _env = environment
 
 
-def _remove_stale(folder: Path, pattern: str, keep: set) -> None:
-    """Delete report files of an earlier report of this run (e.g. a job no longer in it) from ``folder``."""
-    if not folder.is_dir():
-        return
-    keep_resolved = {Path(k).resolve() for k in keep}
-    for f in folder.glob(pattern):
-        if f.resolve() not in keep_resolved:
+#: Files (job pages, plots) the last report wrote, relative to the run folder: the only files it removes.
+MANIFEST = "manifest.json"
+
+
+def _read_manifest(run_dir: Path) -> list[str]:
+    import json
+
+    try:
+        data = json.loads((run_dir / REPORT_DIR / MANIFEST).read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return []
+    files = data.get("files") if isinstance(data, dict) else None
+    return [f for f in files if isinstance(f, str)] if isinstance(files, list) else []
+
+
+def _remove_stale(run_dir: Path, keep: set) -> None:
+    """Delete the files an earlier report listed in its manifest and this one no longer writes (e.g. the
+    page of a job no longer in the run), then list ``keep``; nothing the report did not write is touched."""
+    import json
+
+    root = run_dir.resolve()
+    rep = (root / REPORT_DIR).resolve()
+    keep_rel = sorted({Path(k).resolve().relative_to(root).as_posix() for k in keep})
+    for rel in set(_read_manifest(run_dir)) - set(keep_rel):
+        f = (root / rel)
+        if f.suffix in (".html", ".svg") and rep in f.resolve().parents and not f.is_symlink():
             f.unlink(missing_ok=True)
+    write_text(run_dir / REPORT_DIR / MANIFEST, json.dumps({"files": keep_rel}, indent=1) + "\n")
 
 
 def write_pages(model: RunModel) -> Path:
@@ -490,8 +510,7 @@ def write_pages(model: RunModel) -> Path:
     for job in model.jobs:
         ctx = _job_context(model, job, rep / "img", cache)
         write_text(run_dir / _job_href(job), job_tpl.render(run_name=model.name, **ctx))
-    _remove_stale(rep / "plots", "*.svg", {run_dir / p.src for p in plots + curves})
-    _remove_stale(rep / "jobs", "*.html", {run_dir / _job_href(j) for j in model.jobs})
+    _remove_stale(run_dir, {run_dir / p.src for p in plots + curves} | {run_dir / _job_href(j) for j in model.jobs})
     seq_page = attempt("sequence page", write_sequence_page, run_dir, run_name=model.name)
     index = run_dir / "index.html"
     write_text(index, env.get_template("index.html").render(
