@@ -251,6 +251,8 @@ def load_run_config(path: Path | str | None = None, *, name: str | None = None,
         Naming the file and the key, for any problem.
     """
     p = Path(path) if path is not None else DEFAULT_CONFIG
+    if p.is_dir():
+        raise ConfigError(str(p), None, "is a folder, not a run config file", "give the path of a .toml run config")
     if not p.is_file():
         raise ConfigError(str(p), None, "run config file not found", "give the path of a .toml run config")
     try:
