@@ -34,11 +34,11 @@ DISK_ERRNOS = {errno.ENOSPC: "no space left on the device",
                errno.EROFS: "the file system is read-only",
                errno.EACCES: "permission denied",
                errno.EPERM: "operation not permitted"}
-_FIX = {errno.ENOSPC: "free space there or pass another output folder (--out)",
-        errno.EDQUOT: "free space there or pass another output folder (--out)",
-        errno.EROFS: "pass an output folder on a writable file system (--out)",
-        errno.EACCES: "make the folder writable for this user or pass another output folder (--out)",
-        errno.EPERM: "make the folder writable for this user or pass another output folder (--out)"}
+_FIX = {errno.ENOSPC: "free space there, or pass another output folder with --out",
+        errno.EDQUOT: "free space there, or pass another output folder with --out",
+        errno.EROFS: "pass an output folder on a writable file system with --out",
+        errno.EACCES: "make the folder writable for this user, or pass another output folder with --out",
+        errno.EPERM: "make the folder writable for this user, or pass another output folder with --out"}
 _TEMP = re.compile(r"^\.(?P<name>.+)\.(?P<pid>\d+)\.[A-Za-z0-9_]+\.tmp(\.[A-Za-z0-9]+)?$")
 
 

@@ -273,7 +273,7 @@ def get_reference(scene: Scene, *, spp: int, seed: int = 0, variant: str = "auto
         blocker = blocker.parent
     if blocker.exists() and not blocker.is_dir():
         via = f" (${CACHE_ENV}={os.environ[CACHE_ENV]})" if os.environ.get(CACHE_ENV) and cache_dir is None else ""
-        raise ReferenceCacheError(f"{root}{via}: the reference cache path cannot be a folder, {blocker} is a file "
+        raise ReferenceCacheError(f"{root}{via}: the reference cache path is not a folder ({blocker} is a file) "
                                   f"(fix: pass another cache folder or set {CACHE_ENV} to a folder)")
     entry = root / key
     if use_cache and entry.exists():

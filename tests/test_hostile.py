@@ -365,6 +365,8 @@ def run_check(ctx: Ctx, check: str) -> None:
     arg = ctx.fmt(arg)
     if kind == "exists":
         assert (ctx.d / arg).exists(), f"{arg} should exist"
+    elif kind == "glob":
+        assert list(ctx.d.glob(arg)), f"nothing matches {arg}"
     elif kind == "absent":
         assert not (ctx.d / arg).exists(), f"{arg} should not exist"
     elif kind == "state":

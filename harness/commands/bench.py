@@ -150,6 +150,9 @@ def run(args) -> int:
                         eq_reference_spp=args.eq_reference_spp,
                         large_sizes=parse_sizes(args.sponza_sizes) if args.sponza_sizes else None)
     out = args.out or Path("reports") / f"bench-{time.strftime('%Y-%m-%d', time.gmtime())}"
+    from harness.confine import check_output_root
+
+    check_output_root(out)  # a file named as --out: a message before any measuring
     opts = RunOptions(warmup=args.warmup, repeats=repeats, min_repeats=min_repeats,
                       case_budget_s=args.case_budget if args.case_budget and args.case_budget > 0 else None,
                       mitsuba_variant=args.mitsuba_variant, reference_cache=args.cache_dir)

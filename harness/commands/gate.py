@@ -84,6 +84,9 @@ def run(args) -> int:
         raise ConfigError("--update", None, "refusing to record baselines of a --set variant the suite does not run",
                           "change the knobs in the suite file instead, then run --update")
     suite = load_suite(args.suite, sets=parse_sets(args.set), only=args.only, timing_repeats=args.timing_repeats)
+    from harness.confine import check_output_root
+
+    check_output_root(Path(args.out or DEFAULT_OUT))
     if not args.update and not Path(suite.baselines).is_file():  # a misspelt name must not mean "no baselines"
         raise ConfigError(str(suite.file), "gate.baselines", f"baseline file {suite.baselines} not found",
                           f"check the name in {suite.file}, or record the baselines with "

@@ -45,6 +45,10 @@ def run(args) -> int:
         raise ConfigError("--spp", None, f"spp must be >= 2, got {args.spp}", "e.g. --spp 256")
     knobs = parse_sets(args.set)
     DirectRenderer.Config.from_mapping(knobs, source="--set")  # reject bad knobs before any work
+    if args.out is not None:
+        from harness.confine import check_output_root
+
+        check_output_root(args.out)
     renderer = create_renderer("direct")
     results = []
     try:

@@ -94,23 +94,28 @@ class _Bar:
 
 def run(args) -> int:
     from harness.batch import BatchError, RunStore, create_executor, load_run_config, run_batch
-    from harness.batch.lock import run_lock
+    from harness.batch.lock import RunLockedError, run_lock
+    from scenes.errors import DiskError
     from harness.confine import check_output_root
 
     config = load_run_config(Path(args.config) if args.config else None, name=args.name,
                              size=args.size, spp=args.spp)
     check_output_root(Path(args.out))
+    executor = create_executor(args.executor, workers=args.workers, scheduler=args.scheduler)  # options checked
     bar = _Bar(enabled=not args.no_progress)
-    with run_lock(RunStore(Path(args.out), config.name).root, wait=args.wait,
-                  note=lambda m: bar.write(f"lrsm run: {m}")):  # held through the report below
-        return _run_locked(args, config, bar, BatchError, create_executor, run_batch)
+    try:
+        with run_lock(RunStore(Path(args.out), config.name).root, wait=args.wait,
+                      note=lambda m: bar.write(f"lrsm run: {m}")):  # held through the report below
+            return _run_locked(args, config, bar, BatchError, executor, run_batch)
+    except (RunLockedError, DiskError):  # refused before run_batch took the executor over
+        executor.close()
+        raise
 
 
-def _run_locked(args, config, bar, BatchError, create_executor, run_batch) -> int:
+def _run_locked(args, config, bar, BatchError, executor, run_batch) -> int:
     failed = None
     try:
-        result = run_batch(config, out_dir=Path(args.out), force=args.force,
-                           executor=create_executor(args.executor, workers=args.workers, scheduler=args.scheduler),
+        result = run_batch(config, out_dir=Path(args.out), force=args.force, executor=executor,
                            cache_dir=args.cache_dir,
                            progress=bar, fail_fast=args.fail_fast, lock=False)
     except BatchError as exc:

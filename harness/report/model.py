@@ -295,7 +295,7 @@ def _load_maps(run_dir: Path, folder: Path, record: dict, notes: list) -> list[M
     maps_dir = folder / "maps"
     if maps_dir.is_dir():
         for p in sorted(maps_dir.glob("*.png")):
-            if p.stem not in seen:
+            if p.stem not in seen and not p.name.startswith("."):  # never a writer's in-flight temp file
                 out.append(MapView(p.stem, _rel(run_dir, p), "", ""))
     out.sort(key=_map_order)
     if not out:
