@@ -10,6 +10,7 @@ Renders are tiny (Cornell 16x16, 4 spp references from one shared cache, direct-
 from __future__ import annotations
 
 import contextlib
+import functools
 import hashlib
 import json
 import os
@@ -70,10 +71,22 @@ def _tiny(cache: Path, sizes=(128, 256)) -> str:
     return TINY.format(cache=cache.as_posix(), sizes=list(sizes))
 
 
+@functools.lru_cache(maxsize=1)
 def _can_mount() -> str | None:
+    """None when a small tmpfs can be mounted here (tried once), else why not."""
     if os.geteuid() != 0 or not shutil.which("mount"):
         return "mounting a tmpfs needs root and mount(8)"
-    return None
+    import tempfile
+
+    d = tempfile.mkdtemp(prefix="lrsm-tmpfs-probe-")
+    try:
+        r = subprocess.run(["mount", "-t", "tmpfs", "-o", "size=64k", "tmpfs", d], capture_output=True, text=True)
+        if r.returncode != 0:
+            return f"mount -t tmpfs failed here ({r.stderr.strip() or r.returncode}); e.g. an unprivileged container"
+        subprocess.run(["umount", d], check=False)
+        return None
+    finally:
+        os.rmdir(d)
 
 
 def _png_header(w: int, h: int) -> bytes:
