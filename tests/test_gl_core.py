@@ -300,7 +300,15 @@ def test_cli_render_rejects_unknown_knob(tmp_path, capsys):
 def test_cli_render_rejects_oversized_image(tmp_path, capsys):
     from harness.cli import main
 
-    rc = main(["render", "--scene", "cornell", "--size", "9000x100", "--out", str(tmp_path)])
+    with pytest.raises(SystemExit) as exc:  # above the one size cap of every entry point (scenes.loader.MAX_SIZE)
+        main(["render", "--scene", "cornell", "--size", "9000x100", "--out", str(tmp_path)])
+    assert exc.value.code == 2 and "largest accepted side 8192" in capsys.readouterr().err
+    # within the cap, but supersampled past the GL texture limit (16384 on llvmpipe): the GL check names it
+    from renderers.gl.context import GLContext
+
+    if 8000 * 4 <= GLContext.shared().max_texture_size:
+        pytest.skip("this GL's texture limit holds 8000 x supersample 4: the GL check is unreachable below the cap")
+    rc = main(["render", "--scene", "cornell", "--size", "8000x100", "--set", "supersample=4", "--out", str(tmp_path)])
     assert rc == 2
     assert "GL_MAX_TEXTURE_SIZE" in capsys.readouterr().err
 
