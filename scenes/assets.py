@@ -6,7 +6,8 @@ from pathlib import Path
 
 from .errors import AssetNotFoundError, SceneError
 
-__all__ = ["ENV_VAR", "search_path", "resolve_asset", "set_extra_asset_dirs", "extra_asset_dirs"]
+__all__ = ["ENV_VAR", "search_path", "resolve_asset", "check_asset_inside", "set_extra_asset_dirs",
+           "extra_asset_dirs"]
 
 ENV_VAR = "LRSM_ASSETS"
 _PROJECT_ROOT = Path(__file__).resolve().parent.parent
@@ -46,6 +47,19 @@ def search_path(scene_file: Path | None = None) -> list[Path]:
 def _inside(path: Path, folder: Path) -> bool:
     p, d = path.resolve(), folder.resolve()
     return p == d or d in p.parents
+
+
+def check_asset_inside(path: Path, folders, *, file, key: str | None) -> Path:
+    """Return ``path`` if, symlinks resolved, it lies inside one of ``folders``; else a SceneError naming
+    ``file`` and ``key``.  For files that assets name in turn (an OBJ's MTL, an MTL's textures): pass the
+    referring file's folder plus :func:`search_path`."""
+    folders = [Path(f) for f in folders]
+    if any(_inside(path, d) for d in folders):
+        return Path(path)
+    raise SceneError(file, key, f"'{path}' resolves to {Path(path).resolve()}, outside the allowed asset folders "
+                     f"({', '.join(str(d) for d in folders)})",
+                     "keep assets inside the scene's folder or an asset folder (LRSM_ASSETS / --assets); "
+                     "no '..' or symbolic links leaving them")
 
 
 def resolve_asset(rel: str, *, scene_file: Path | None, key: str) -> Path:

@@ -172,6 +172,11 @@ def test_assets_are_read_only_from_the_scene_and_asset_folders(tmp_path):
         with pytest.raises(SceneError, match="outside"):
             resolve_asset(rel, scene_file=f, key="materials.a.albedo_texture")
     assert resolve_asset(str(scene / "ok.png"), scene_file=f, key="k") == scene / "ok.png"
+    from scenes.assets import check_asset_inside
+
+    assert check_asset_inside(scene / "ok.png", [scene], file="m.mtl", key="map_Kd") == scene / "ok.png"
+    with pytest.raises(SceneError, match="m.mtl: key 'map_Kd'.*outside the allowed asset folders"):
+        check_asset_inside(scene / "link.png", [scene], file="m.mtl", key="map_Kd")
 
 
 def test_report_rebuilds_a_torn_table_from_the_records(tmp_path):
