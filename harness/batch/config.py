@@ -394,6 +394,12 @@ def _scenes(r: _Reader, items, default_size, size_override, base_dir, *, referen
             sz = default_size
         else:
             raise r.err(f"{key}.size", "no resolution given", "set size = [w, h] at the top or per scene")
+        from harness.comparison import MIN_IMAGE_PX
+
+        if min(sz) < MIN_IMAGE_PX:  # every job would render, then fail at the comparison
+            where = "--size" if size_override is not None else (f"{key}.size" if "size" in t else "size")
+            raise r.err(where, f"{sz[0]}x{sz[1]} is smaller than the {MIN_IMAGE_PX}x{MIN_IMAGE_PX} pixels the "
+                        "comparison metrics need", f"give at least {MIN_IMAGE_PX}x{MIN_IMAGE_PX}")
         optional = r.boolean(t.get("optional", False), f"{key}.optional")
         if spp_override is not None:
             spp = spp_override
