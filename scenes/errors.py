@@ -14,6 +14,7 @@ __all__ = [
     "SceneError",
     "AssetNotFoundError",
     "ConfigError",
+    "SceneWarning",
     "suggest",
 ]
 
@@ -42,7 +43,7 @@ class SceneError(LrsmError, ValueError):
 class AssetNotFoundError(SceneError, FileNotFoundError):
     """An asset referenced by a scene was not found in any search location."""
 
-    def __init__(self, file, key: str | None, asset: str, searched: Iterable[str]):
+    def __init__(self, file, key: str | None, asset: str, searched: Iterable[str], fix: str | None = None):
         self.asset = asset
         self.searched = [str(s) for s in searched]
         places = "\n  ".join(self.searched)
@@ -50,9 +51,16 @@ class AssetNotFoundError(SceneError, FileNotFoundError):
             file,
             key,
             f"asset '{asset}' not found; looked in:\n  {places}\n",
-            "put the asset in one of these places or set LRSM_ASSETS=/path/to/assets "
+            fix or "put the asset in one of these places or set LRSM_ASSETS=/path/to/assets "
             "(or pass --assets DIR)",
         )
+
+
+class SceneWarning(UserWarning):
+    """Something in a scene or asset file is not rendered, or approximated; names the file and the keys.
+
+    Loaders emit at most one per file (``warnings.warn``); ``lrsm inspect`` lists them all.
+    """
 
 
 class ConfigError(LrsmError, ValueError):

@@ -5,6 +5,7 @@ the key and the fix; see ``scenes/data/*.toml`` for the format.
 """
 from __future__ import annotations
 
+import dataclasses
 import math
 import tomllib
 from pathlib import Path
@@ -28,8 +29,12 @@ _SPOT = {"type", "position", "target", "cutoff_angle", "beam_width", "intensity"
 _DIRECTIONAL = {"type", "direction", "irradiance"}
 _MATERIAL = {"albedo", "albedo_texture", "glossy", "alpha_mask", "alpha_cutoff"}
 _GLOSSY = {"weight", "alpha"}
-_SHAPE = {"name", "type", "material", "file", "to_world"}
-_SHAPE_TYPES = ("rectangle", "cube", "obj")
+_SHAPE = {"name", "type", "material", "file", "to_world", "albedo", "glossy"}
+_SHAPE_TYPES = ("rectangle", "cube", "obj", "gltf")
+#: File suffixes read as a whole scene (geometry, materials, light and camera from one file).
+GLTF_SUFFIXES = (".gltf", ".glb")
+#: A table in a file that ``extends`` another replaces the base's table instead of merging when it holds this key.
+REPLACE_KEY = "replace"
 
 
 def shipped_scenes() -> dict[str, Path]:
@@ -44,9 +49,17 @@ def scene_path(name_or_path: str | Path) -> Path:
     if s in shipped:
         return shipped[s]
     p = Path(s)
-    if p.suffix == ".toml" or p.exists():
+    if p.suffix.lower() in (".toml",) + GLTF_SUFFIXES or p.exists():
         if not p.is_file():
             raise SceneError(p, None, "scene file does not exist", "check the path")
+        if p.suffix.lower() == ".xml":
+            raise SceneError(p, None, "Mitsuba XML scenes are not read",
+                             "export the scene as glTF 2.0 (.glb) or OBJ and pass the .glb, or a scene TOML "
+                             "(docs/SCENES.md)")
+        if p.suffix.lower() == ".obj":
+            raise SceneError(p, None, "an OBJ holds no camera or light, so it is not a whole scene",
+                             "write a scene TOML with [camera], [light] and a shape {type = \"obj\", file = ...} "
+                             "(docs/SCENES.md, 'Evaluate your own scene')")
         return p
     raise SceneError(s, None, f"unknown scene '{s}'{suggest(s, shipped)}",
                      f"use one of {', '.join(shipped)} or a path to a .toml file")
@@ -148,6 +161,34 @@ def _light(r: _Reader, t: dict):
                 "use 'spot' or 'directional'")
 
 
+def _overrides(r: _Reader, s: dict, key: str, kind: str, file_mats: list[Material], materials: list[Material],
+               mat_index: dict[str, int]) -> tuple[list[Material], int | None]:
+    """A file shape's ``material`` (one TOML material for every triangle) or ``albedo``/``glossy`` overrides."""
+    if "material" in s:
+        if "albedo" in s or "glossy" in s:
+            raise r.err(key + ".material", "'material' replaces every material of the file; it cannot be combined "
+                        "with 'albedo' or 'glossy'", "keep either material = ... or albedo/glossy")
+        mname = r.string(s["material"], key + ".material")
+        if mname not in mat_index:
+            raise r.err(key + ".material", f"unknown material '{mname}'{suggest(mname, mat_index)}",
+                        f"define [materials.{mname}] or use one of {', '.join(mat_index) or '(none defined)'}")
+        return file_mats, mat_index[mname]
+    out = list(file_mats)
+    if "albedo" in s:
+        albedo = r.vec3(s["albedo"], key + ".albedo", lo=0)
+        if max(albedo) > 1:
+            raise r.err(key + ".albedo", f"albedo {albedo} exceeds 1 (not energy conserving)", "use reflectances in [0, 1]")
+        # a constant albedo replaces the file's colours and colour textures; alpha masks stay
+        out = [dataclasses.replace(m, albedo=albedo, albedo_texture=None) for m in out]
+    if "glossy" in s:
+        g = s["glossy"]
+        r.check_keys(g, _GLOSSY, key + ".glossy")
+        gw = r.number(r.require(g, "weight", key + ".glossy"), key + ".glossy.weight", lo=0, hi=1)
+        ga = r.number(r.require(g, "alpha", key + ".glossy"), key + ".glossy.alpha", lo=0, hi=1, lo_open=True)
+        out = [dataclasses.replace(m, glossy_weight=gw, glossy_alpha=ga) for m in out]
+    return out, None
+
+
 def _texture(r: _Reader, rel, key: str, file: Path | None, *, alpha: bool) -> Texture:
     path = resolve_asset(r.string(rel, key), scene_file=file, key=key)
     rgb, a = load_rgba(path)
@@ -247,6 +288,10 @@ def load_scene_dict(data: dict, *, file: Path | str | None = None, size: tuple[i
         kind = r.require(s, "type", key)
         m = _transform(r, s.get("to_world", []), key + ".to_world")
         if kind in ("rectangle", "cube"):
+            for k in ("albedo", "glossy"):
+                if k in s:
+                    raise r.err(f"{key}.{k}", f"'{k}' overrides the materials of an obj/gltf file",
+                                "give a rectangle or cube a material = \"...\" and set albedo/glossy there")
             mname = r.string(r.require(s, "material", key), key + ".material")
             if mname not in mat_index:
                 raise r.err(key + ".material", f"unknown material '{mname}'{suggest(mname, mat_index)}",
@@ -254,13 +299,28 @@ def load_scene_dict(data: dict, *, file: Path | str | None = None, size: tuple[i
             p, n, uv, f = geometry.rectangle() if kind == "rectangle" else geometry.cube()
             mesh = Mesh(name=sname, positions=p, normals=n, uvs=uv, faces=f,
                         material_ids=np.full(len(f), mat_index[mname])).transformed(m)
-        elif kind == "obj":
-            obj = resolve_asset(r.string(r.require(s, "file", key), key + ".file"), scene_file=fpath, key=key + ".file")
-            mesh, obj_mats = load_obj(obj, name=sname)
-            offset = len(materials)
-            materials += obj_mats
-            mesh = Mesh(name=mesh.name, positions=mesh.positions, normals=mesh.normals, uvs=mesh.uvs,
-                        faces=mesh.faces, material_ids=mesh.material_ids + offset)
+        elif kind in ("obj", "gltf"):
+            rel = r.string(r.require(s, "file", key), key + ".file")
+            suffix = Path(rel.replace("\\", "/")).suffix.lower()
+            want = "gltf" if suffix in GLTF_SUFFIXES else "obj" if suffix == ".obj" else None
+            if want is not None and want != kind:
+                raise r.err(key + ".type", f"'{rel}' is a {suffix} file but the shape says type = '{kind}'",
+                            f"use type = \"{want}\"")
+            obj = resolve_asset(rel, scene_file=fpath, key=key + ".file")
+            if kind == "obj":
+                mesh, obj_mats = load_obj(obj, name=sname)
+            else:
+                from .gltf import load_gltf
+
+                content = load_gltf(obj, name=sname)
+                mesh, obj_mats = content.mesh, content.materials
+            obj_mats, single = _overrides(r, s, key, kind, obj_mats, materials, mat_index)
+            if single is not None:
+                ids = np.full(mesh.triangle_count, single, dtype=np.int32)
+            else:
+                ids = mesh.material_ids + len(materials)
+                materials += obj_mats
+            mesh = dataclasses.replace(mesh, material_ids=ids)
             if s.get("to_world"):
                 mesh = mesh.transformed(m)
         else:
@@ -277,12 +337,34 @@ def load_scene_dict(data: dict, *, file: Path | str | None = None, size: tuple[i
     return scene
 
 
-def _merge(base: dict, over: dict) -> dict:
-    """Tables merge recursively; any other value (arrays included) replaces the base's."""
+def _merge(base: dict, over: dict, *, file=None, prefix: str = "") -> dict:
+    """Tables merge recursively; any other value (arrays included) replaces the base's.
+
+    A table holding ``replace = true`` replaces the base's table of that name whole (the marker is
+    dropped), e.g. a spot ``[light]`` over a sun scene's ``[light]``.
+    """
     out = dict(base)
     for k, v in over.items():
-        out[k] = _merge(out[k], v) if isinstance(v, dict) and isinstance(out.get(k), dict) else v
+        key = f"{prefix}.{k}" if prefix else k
+        if isinstance(v, dict) and REPLACE_KEY in v:
+            flag = v[REPLACE_KEY]
+            if not isinstance(flag, bool):
+                raise SceneError(file, f"{key}.{REPLACE_KEY}", f"expected true or false, got {flag!r}",
+                                 f"write {REPLACE_KEY} = true to replace the base's [{key}] table")
+            v = {kk: vv for kk, vv in v.items() if kk != REPLACE_KEY}
+            if flag:
+                out[k] = _strip_replace(v)
+                continue
+        out[k] = _merge(out[k], v, file=file, prefix=key) if isinstance(v, dict) and isinstance(out.get(k), dict) \
+            else _strip_replace(v)
     return out
+
+
+def _strip_replace(v):
+    """``replace`` markers only mean something against a base; drop them from tables that have none."""
+    if isinstance(v, dict):
+        return {k: _strip_replace(x) for k, x in v.items() if not (k == REPLACE_KEY and isinstance(x, bool))}
+    return v
 
 
 def _read_toml(path: Path, chain: tuple = ()) -> dict:
@@ -297,7 +379,7 @@ def _read_toml(path: Path, chain: tuple = ()) -> dict:
         if not isinstance(ext, str) or not ext:
             raise SceneError(path, "extends", f"expected a scene file name, got {ext!r}")
         base_path = (path.parent / ext) if (path.parent / ext).is_file() else scene_path(ext)
-        data = _merge(_read_toml(base_path, chain + (path.resolve(),)), data)
+        data = _merge(_read_toml(base_path, chain + (path.resolve(),)), data, file=path)
     return data
 
 
@@ -315,4 +397,32 @@ def load_scene(name_or_path: str | Path, *, size: tuple[int, int] | None = None)
         Overrides ``camera.resolution``.
     """
     path = scene_path(name_or_path)
+    if path.suffix.lower() in GLTF_SUFFIXES:
+        return load_gltf_scene(path, size=size)
     return load_scene_dict(_read_toml(path), file=path, size=size)
+
+
+def load_gltf_scene(path: Path | str, *, size: tuple[int, int] | None = None) -> Scene:
+    """A ``.gltf``/``.glb`` file as a whole scene: its meshes, materials, first light and first camera.
+
+    See :mod:`scenes.gltf` for what is read; a file without a perspective camera or without a spot or
+    directional ``KHR_lights_punctual`` light is an error whose fix is a scene TOML that adds them.
+    """
+    from .gltf import load_gltf
+
+    path = Path(path)
+    content = load_gltf(path, name=path.stem, size=size)
+    wrap = (f"or write a scene TOML with that table and a shape {{type = \"gltf\", file = \"{path.name}\"}} "
+            "(docs/SCENES.md, 'Evaluate your own scene'); `lrsm inspect` prints the bounds to place it")
+    if content.camera is None:
+        raise SceneError(path, "cameras", "the file places no perspective camera in its scene, so there is no view "
+                         "to render", "add a perspective camera in the exporter, " + wrap.replace("that table",
+                                                                                                 "a [camera] table"))
+    if content.light is None:
+        raise SceneError(path, "extensions.KHR_lights_punctual", "the file places no spot or directional light "
+                         "(KHR_lights_punctual) in its scene", "add a spot or sun light in the exporter, "
+                         + wrap.replace("that table", "a [light] table"))
+    r = _Reader(path)
+    _check_mesh(r, content.mesh, "meshes")
+    return Scene(name=path.stem, meshes=(content.mesh,), materials=tuple(content.materials), light=content.light,
+                 camera=content.camera, exposure=1.0, source=path, description=f"glTF scene {path.name}")

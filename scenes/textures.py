@@ -8,7 +8,7 @@ import numpy as np
 
 from .errors import SceneError
 
-__all__ = ["srgb_to_linear", "linear_to_srgb", "load_rgba"]
+__all__ = ["srgb_to_linear", "linear_to_srgb", "load_rgba", "load_mask", "decode_rgba_bytes"]
 
 
 def srgb_to_linear(c: np.ndarray) -> np.ndarray:
@@ -51,3 +51,52 @@ def load_rgba(path: Path) -> tuple[np.ndarray, np.ndarray | None]:
     """
     p = Path(path)
     return _decode(str(p.resolve()), p.stat().st_mtime_ns)
+
+
+def decode_rgba_bytes(data: bytes) -> tuple[np.ndarray, np.ndarray | None]:
+    """Like :func:`load_rgba` for an encoded image held in memory (e.g. inside a ``.glb``).
+
+    Raises ``ValueError`` when the bytes are no image Pillow can decode.
+    """
+    import io
+
+    from PIL import Image, UnidentifiedImageError
+
+    try:
+        with Image.open(io.BytesIO(data)) as im:
+            has_alpha = im.mode in ("RGBA", "LA") or "transparency" in im.info
+            rgba = np.asarray(im.convert("RGBA"), dtype=np.uint8)
+    except (OSError, UnidentifiedImageError) as exc:
+        raise ValueError(str(exc)) from exc
+    rgb = _SRGB_LUT[rgba[..., :3]]
+    alpha = rgba[..., 3].astype(np.float32) / 255.0 if has_alpha else None
+    return rgb, alpha
+
+
+@lru_cache(maxsize=64)
+def _decode_mask(path: str, mtime_ns: int) -> tuple[np.ndarray, str]:
+    from PIL import Image
+
+    try:
+        with Image.open(path) as im:
+            if im.mode in ("RGBA", "LA", "PA") or "transparency" in im.info:
+                a, how = np.asarray(im.convert("RGBA"), dtype=np.uint8)[..., 3], "alpha"
+            else:
+                a, how = np.asarray(im.convert("L"), dtype=np.uint8), "grey"
+    except OSError as exc:
+        raise SceneError(path, None, f"cannot decode texture: {exc}", "re-export it as PNG or JPEG") from exc
+    out = a.astype(np.float32) / 255.0
+    out.setflags(write=False)
+    return out, how
+
+
+def load_mask(path: Path) -> tuple[np.ndarray, str]:
+    """An opacity mask (H, W) in [0, 1] from an image file, and which channel gave it.
+
+    The alpha channel when the image has one (``"alpha"``), else its grey value
+    (``"grey"``: luma of an RGB image, the value of a greyscale one), as MTL
+    ``map_d`` files are commonly written.  Values are used as stored (no sRGB
+    decoding: an opacity is not a colour).
+    """
+    p = Path(path)
+    return _decode_mask(str(p.resolve()), p.stat().st_mtime_ns)
