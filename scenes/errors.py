@@ -69,6 +69,7 @@ class ConfigError(LrsmError, ValueError):
     def __init__(self, source: str, key: str | None, message: str, fix: str | None = None):
         self.source = source
         self.key = key
+        self.message = message
         self.fix = fix
         where = source + (f": key '{key}'" if key else "")
         text = f"{where}: {message}"

@@ -465,11 +465,17 @@ def resolve_frames(config: RunConfig, spec: SceneSpec, frame_count: int, *, anim
 
 
 def _renderer_class(r: _Reader, name: str, key: str):
-    from renderers.registry import RENDERERS, renderer_class
+    from renderers.registry import RENDERERS, renderer_class, resolve
 
+    try:
+        resolve(name)  # built-in, installed entry point, or package.module:Class
+    except ConfigError as exc:
+        raise r.err(key, exc.message, exc.fix) from None
     if name not in RENDERERS:
-        raise r.err(key, f"unknown renderer '{name}'{suggest(name, RENDERERS)}",
-                    f"use one of {', '.join(RENDERERS)}")
+        try:
+            return renderer_class(name)
+        except ConfigError as exc:
+            raise r.err(key, exc.message, exc.fix) from None
     try:
         return renderer_class(name)
     except (ImportError, AttributeError) as exc:

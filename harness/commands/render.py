@@ -22,7 +22,9 @@ def add_parser(sub):
     p = sub.add_parser("render", help="render a scene with one renderer",
                        description="Render a scene and write <component>.exr/.png and frame.json into --out.")
     p.add_argument("--scene", required=True, help="shipped scene name or path to a scene .toml")
-    p.add_argument("--renderer", default="direct", help=f"one of: {', '.join(RENDERERS)} (default: direct)")
+    p.add_argument("--renderer", default="direct",
+                   help=f"one of: {', '.join(RENDERERS)}, an installed 'lrsm.renderers' entry point, or "
+                   "package.module:Class (docs/TECHNIQUES.md) (default: direct)")
     add_size_arg(p)
     p.add_argument("--out", required=True, type=Path, metavar="DIR", help="output folder (created)")
     p.add_argument("--set", action="append", default=[], metavar="KNOB=VALUE",
