@@ -50,6 +50,12 @@ def main(argv: list[str] | None = None) -> int:
     from scenes.assets import set_extra_asset_dirs
 
     set_extra_asset_dirs(args.assets)
+    import warnings
+
+    def show(message, category, filename, lineno, file=None, line=None):  # one line, no source excerpt
+        print(f"lrsm {args.command}: warning: {message}", file=sys.stderr)
+
+    warnings.showwarning = show
     try:
         return int(handlers[args.command](args) or 0)
     except LrsmError as exc:

@@ -29,6 +29,8 @@ from .tonemap import tonemap
 
 __all__ = [
     "BARS",
+    "DEFAULT_BARS",
+    "parse_bar",
     "ParityResult",
     "edge_mask",
     "compare_direct",
@@ -62,6 +64,31 @@ BARS: dict[str, dict[str, tuple[str, float]]] = {
     "sponza": {"ssim": (">=", 0.95)},
 }
 
+#: The bars of a scene without its own entry in :data:`BARS` (a user's scene): SSIM of the whole image
+#: and the image means agreeing within 3 % (``mean_rel_diff`` = the largest over R, G, B of
+#: ``|mean_gl - mean_ref| / mean_ref``).  ``lrsm parity --bar`` replaces them.
+DEFAULT_BARS: dict[str, tuple[str, float]] = {"ssim": (">=", 0.95), "mean_rel_diff": ("<=", 0.03)}
+
+#: Metrics a bar may name.
+BAR_METRICS = ("relmse", "relmse_masked", "ssim", "ssim_masked", "mean_rel_diff")
+
+
+def parse_bar(text: str) -> tuple[str, tuple[str, float]]:
+    """``"ssim>=0.97"`` -> ``("ssim", (">=", 0.97))``; ValueError naming the metrics on anything else."""
+    import re
+
+    m = re.fullmatch(r"\s*([a-z_]+)\s*(>=|<=)\s*([0-9.eE+-]+)\s*", text or "")
+    if not m or m.group(1) not in BAR_METRICS:
+        raise ValueError(f"expected METRIC>=VALUE or METRIC<=VALUE with METRIC one of {', '.join(BAR_METRICS)}, "
+                         f"got {text!r}")
+    try:
+        v = float(m.group(3))
+    except ValueError:
+        raise ValueError(f"{m.group(3)!r} is not a number") from None
+    if not math.isfinite(v):
+        raise ValueError(f"bar value must be finite, got {v}")
+    return m.group(1), (m.group(2), v)
+
 
 @dataclass
 class ParityResult:
@@ -81,6 +108,8 @@ class ParityResult:
         Fraction of pixels in the edge band.
     mean_gl, mean_ref : list of float
         Mean linear RGB of each image (a global brightness check).
+    mean_rel_diff : float
+        Largest over R, G, B of ``|mean_gl - mean_ref| / mean_ref``; 0 = same brightness.
     bars : dict
         metric -> {"op", "threshold", "value", "pass"} for the scene's bars (empty if none).
     gl_config : dict
@@ -99,6 +128,7 @@ class ParityResult:
     edge_fraction: float
     mean_gl: list
     mean_ref: list
+    mean_rel_diff: float = math.nan
     bars: dict = field(default_factory=dict)
     gl_config: dict = field(default_factory=dict)
     timings_ms: dict = field(default_factory=dict)
@@ -170,9 +200,10 @@ def edge_mask(buffers: dict, camera_position, *, width: int, height: int) -> np.
     return out
 
 
-def _bars(scene_name: str, values: dict) -> dict:
+def _bars(scene_name: str, values: dict, bars: dict | None = None) -> dict:
     out = {}
-    for metric, (op, thr) in BARS.get(scene_name, {}).items():
+    chosen = bars if bars is not None else BARS.get(scene_name, DEFAULT_BARS)
+    for metric, (op, thr) in chosen.items():
         v = values[metric]
         ok = v >= thr if op == ">=" else v <= thr
         out[metric] = {"op": op, "threshold": thr, "value": v, "pass": bool(ok)}
@@ -180,8 +211,13 @@ def _bars(scene_name: str, values: dict) -> dict:
 
 
 def compare_direct(scene: Scene, gl_direct: np.ndarray, ref_direct: np.ndarray, mask: np.ndarray, *,
-                   spp: int = 0, gl_config: dict | None = None, timings_ms: dict | None = None) -> ParityResult:
-    """Metrics of a GL direct image against a reference direct image, whole and outside ``mask``."""
+                   spp: int = 0, gl_config: dict | None = None, timings_ms: dict | None = None,
+                   bars: dict | None = None) -> ParityResult:
+    """Metrics of a GL direct image against a reference direct image, whole and outside ``mask``.
+
+    ``bars`` (metric -> (op, threshold)) replaces the scene's bars: :data:`BARS` for the shipped scenes,
+    :data:`DEFAULT_BARS` for any other.
+    """
     from .metrics import relmse, ssim
 
     keep = ~np.asarray(mask, dtype=bool)
@@ -192,17 +228,21 @@ def compare_direct(scene: Scene, gl_direct: np.ndarray, ref_direct: np.ndarray, 
     # relmse map is the per-pixel ratio averaged over channels, so its masked mean is the masked relMSE
     values = {"relmse": float(r.value), "relmse_masked": float(r.map[keep].mean()),
               "ssim": float(s.value), "ssim_masked": float(s.map[keep].mean())}
+    mg = gl_direct.reshape(-1, 3).astype(np.float64).mean(axis=0)
+    mr = ref_direct.reshape(-1, 3).astype(np.float64).mean(axis=0)
+    values["mean_rel_diff"] = float(np.max(np.abs(mg - mr) / np.maximum(mr, 1e-12)))
     h, w = gl_direct.shape[:2]
     return ParityResult(
         scene=scene.name, width=w, height=h, spp=int(spp), edge_fraction=float(1.0 - keep.mean()),
         mean_gl=[float(x) for x in gl_direct.reshape(-1, 3).mean(axis=0)],
         mean_ref=[float(x) for x in ref_direct.reshape(-1, 3).mean(axis=0)],
-        bars=_bars(scene.name, values), gl_config=dict(gl_config or {}), timings_ms=dict(timings_ms or {}),
+        bars=_bars(scene.name, values, bars), gl_config=dict(gl_config or {}), timings_ms=dict(timings_ms or {}),
         **values)
 
 
 def run_parity(scene: Scene, *, spp: int = DEFAULT_SPP, seed: int = 0, gl_config: dict | None = None,
-               renderer=None, cache_dir=None, use_cache: bool = True, progress=None, variant: str = "auto"):
+               renderer=None, cache_dir=None, use_cache: bool = True, progress=None, variant: str = "auto",
+               bars: dict | None = None):
     """Render GL ``direct`` and fetch (or render) the Mitsuba reference of ``scene``; compare them.
 
     Parameters
@@ -217,6 +257,8 @@ def run_parity(scene: Scene, *, spp: int = DEFAULT_SPP, seed: int = 0, gl_config
         GL renderer to reuse (default: a new ``direct`` on the shared context, closed afterwards).
     cache_dir, use_cache, progress, variant
         Passed to :func:`harness.references.get_reference`.
+    bars : dict, keyword-only, optional
+        Replaces the scene's bars (see :func:`compare_direct`).
 
     Returns
     -------
@@ -245,5 +287,5 @@ def run_parity(scene: Scene, *, spp: int = DEFAULT_SPP, seed: int = 0, gl_config
     cam = scene.camera
     mask = edge_mask(frame.aux["buffers"], cam.position, width=cam.width, height=cam.height)
     res = compare_direct(scene, frame.images["direct"], ref.images["direct"], mask, spp=spp,
-                         gl_config=frame.config, timings_ms=frame.timings_ms)
+                         gl_config=frame.config, timings_ms=frame.timings_ms, bars=bars)
     return res, {"gl": frame.images["direct"], "ref": ref.images["direct"], "edge_mask": mask}

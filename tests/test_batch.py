@@ -269,7 +269,7 @@ def test_safe_name_keeps_clean_names_and_separates_dirty_ones():
 
 
 def test_hostile_names_stay_inside_the_output_folder(tmp_path, shared_cache, monkeypatch):
-    monkeypatch.delenv("LRSM_CACHE", raising=False)
+    monkeypatch.setenv("LRSM_CACHE", str(tmp_path / "out" / "shared"))  # the one cache of every command
     scene_dir = tmp_path / "scenes"
     scene_dir.mkdir()
     text = shipped_scenes()["cornell"].read_text().replace('name = "cornell"', 'name = "../../<script>x</script>"')
@@ -286,7 +286,10 @@ def test_hostile_names_stay_inside_the_output_folder(tmp_path, shared_cache, mon
     assert "<" not in result.run_dir.name and ".." not in result.run_dir.name
     refs = list((result.run_dir / "references").iterdir())
     assert len(refs) == 1 and refs[0].name == safe_name("../../<script>x</script>")
-    assert (out / ".cache" / "references").is_dir()  # default reference cache: inside the output root
+    # default reference cache: the one `lrsm reference` and `lrsm parity` use
+    from harness.references import default_cache_dir
+
+    assert default_cache_dir() == out / "shared" / "references" and any(default_cache_dir().iterdir())
     assert set(result.table["scene"]) == {"../../<script>x</script>"}  # the table keeps the real name
 
 

@@ -112,7 +112,7 @@ class RendererSpec:
 
 @dataclass(frozen=True)
 class ReferenceSpec:
-    """The Mitsuba one-bounce reference: samples per pixel, seed, variant, cache folder (None: ``<out>/.cache/references``)."""
+    """The Mitsuba one-bounce reference: samples per pixel, seed, variant, cache folder (None: the shared cache, :func:`harness.references.default_cache_dir`)."""
 
     spp: int = 256
     seed: int = 1

@@ -46,9 +46,10 @@ from .worker import STATE, WorkItem, execute_job
 __all__ = ["run_batch", "plan_run", "RunPlan", "RunResult", "BatchError", "build_table", "write_table",
            "CACHE_SUBDIR"]
 
-#: Default reference cache, relative to the output root: shared by every run under the same ``--out``,
-#: so that a run writes nothing outside its output root.  ``$LRSM_CACHE`` (harness.references), the
-#: config's ``reference.cache_dir`` or ``--cache-dir`` choose another (e.g. the user-wide cache).
+#: Former default reference cache under the output root.  Runs now share the one reference cache of
+#: ``lrsm reference`` and ``lrsm parity`` (:func:`harness.references.default_cache_dir`), so a reference
+#: is rendered once whichever command asks first; the config's ``reference.cache_dir`` or ``--cache-dir``
+#: choose another folder (``OUT/.cache/references`` keeps a run self-contained).
 CACHE_SUBDIR = Path(".cache") / "references"
 
 Progress = Callable[[str, dict], None]
@@ -211,16 +212,12 @@ def write_table(df, store: RunStore) -> None:
 
 
 def _cache_dir(config: RunConfig, store: RunStore) -> Path:
-    import os
-
-    from harness.references import CACHE_ENV, default_cache_dir
+    from harness.references import default_cache_dir
 
     if config.reference.cache_dir:
         p = Path(config.reference.cache_dir).expanduser()
         return p if p.is_absolute() else Path(config.file).resolve().parent / p
-    if os.environ.get(CACHE_ENV):
-        return default_cache_dir()
-    return store.out_dir / CACHE_SUBDIR
+    return default_cache_dir()  # the cache `lrsm reference` and `lrsm parity` use ($LRSM_CACHE or ~/.cache/lrsm)
 
 
 def _write_run_json(store: RunStore, config: RunConfig, plan: RunPlan, prov: dict, status: dict) -> None:
@@ -247,8 +244,8 @@ def run_batch(config: RunConfig, *, out_dir: Path | str = "reports", force: bool
     executor : Executor, keyword-only, optional
         Default :class:`InProcessExecutor`.
     cache_dir : Path, keyword-only, optional
-        Reference cache; default ``config.reference.cache_dir`` (relative to the config file), else
-        ``$LRSM_CACHE/references`` when that variable is set, else ``out_dir/.cache/references``.
+        Reference cache; default ``config.reference.cache_dir`` (relative to the config file), else the
+        shared cache of every command (:func:`harness.references.default_cache_dir`).
     progress : callable, keyword-only, optional
         ``progress(event, info)``, see the module docstring.
     fail_fast : bool, keyword-only

@@ -9,23 +9,30 @@ __all__ = ["add_parser", "run"]
 
 
 def add_parser(sub):
-    from harness.parity import BARS, DEFAULT_SPP
+    from harness.parity import BAR_METRICS, BARS, DEFAULT_BARS, DEFAULT_SPP
 
     p = sub.add_parser("parity", help="compare GL direct light with Mitsuba's (acceptance bars)",
                        description="Render the GL 'direct' image (hard shadows, supersampled box filter) and the "
                        "Mitsuba direct reference (cached), report relMSE and SSIM with and without the edge band, "
                        "and check the bars: " + "; ".join(
                            f"{s}: " + ", ".join(f"{m} {op} {t}" for m, (op, t) in b.items()) for s, b in BARS.items())
-                       + ".  Exit status 1 when a bar fails.")
+                       + "; any other scene (yours): " + ", ".join(f"{m} {op} {t}" for m, (op, t) in DEFAULT_BARS.items())
+                       + " (mean_rel_diff = largest relative difference of the R, G, B image means), or the --bar "
+                       "given.  Exit status 1 when a bar fails.")
     p.add_argument("--scene", nargs="+", default=["cornell"], metavar="NAME",
                    help="scene name(s) or .toml path(s) (default: cornell)")
     add_size_arg(p)
     p.add_argument("--spp", type=int, default=DEFAULT_SPP, help=f"Mitsuba samples per pixel (default {DEFAULT_SPP})")
     p.add_argument("--seed", type=int, default=0, help="Mitsuba base seed (default 0)")
     p.add_argument("--set", action="append", default=[], metavar="KNOB=VALUE", help="GL direct renderer knob")
+    p.add_argument("--bar", action="append", default=[], metavar="METRIC>=VALUE",
+                   help="replace the scene's bars, repeatable; METRIC is one of " + ", ".join(BAR_METRICS)
+                   + " (e.g. --bar ssim>=0.97 --bar mean_rel_diff<=0.02)")
     p.add_argument("--out", type=Path, default=None, metavar="DIR",
                    help="write parity.json and gl/ref/diff/edge PNGs + EXRs per scene into DIR")
-    p.add_argument("--cache", type=Path, default=None, metavar="DIR", help="reference cache folder")
+    p.add_argument("--cache", type=Path, default=None, metavar="DIR",
+                   help="reference cache folder (default: the one `lrsm reference` and `lrsm run` share, "
+                   "$LRSM_CACHE/references or ~/.cache/lrsm/references)")
     p.add_argument("--no-cache", action="store_true", help="render the reference without the cache")
     return p
 
@@ -35,7 +42,7 @@ def run(args) -> int:
 
     from harness.atomic import write_json
     from harness.imageio import write_exr, write_png, write_preview
-    from harness.parity import run_parity
+    from harness.parity import BARS, DEFAULT_BARS, parse_bar, run_parity
     from renderers.gl.direct import DirectRenderer
     from renderers.registry import create_renderer
     from scenes import load_scene
@@ -43,6 +50,15 @@ def run(args) -> int:
 
     if args.spp < 2:
         raise ConfigError("--spp", None, f"spp must be >= 2, got {args.spp}", "e.g. --spp 256")
+    bars = None
+    if args.bar:
+        bars = {}
+        for b in args.bar:
+            try:
+                metric, rule = parse_bar(b)
+            except ValueError as exc:
+                raise ConfigError("--bar", b, str(exc), "e.g. --bar ssim>=0.95") from None
+            bars[metric] = rule
     knobs = parse_sets(args.set)
     DirectRenderer.Config.from_mapping(knobs, source="--set")  # reject bad knobs before any work
     renderer = create_renderer("direct")
@@ -51,7 +67,11 @@ def run(args) -> int:
         for name in args.scene:
             scene = load_scene(name, size=args.size)
             res, imgs = run_parity(scene, spp=args.spp, seed=args.seed, gl_config=knobs, renderer=renderer,
-                                   cache_dir=args.cache, use_cache=not args.no_cache)
+                                   cache_dir=args.cache, use_cache=not args.no_cache, bars=bars)
+            origin = ("--bar" if bars is not None else f"the '{scene.name}' bars" if scene.name in BARS
+                      else "the default bar for scenes without their own")
+            print(f"lrsm parity: {scene.name}: bar = {origin}: "
+                  + ", ".join(f"{m} {op} {t}" for m, (op, t) in (bars or BARS.get(scene.name, DEFAULT_BARS)).items()))
             results.append(res)
             if args.out is not None:
                 d = args.out / res.scene
@@ -65,15 +85,17 @@ def run(args) -> int:
                 write_png(d / "edge_mask.png", np.repeat(imgs["edge_mask"][..., None].astype(np.float32), 3, axis=2))
     finally:
         renderer.close()
-    hdr = f"{'scene':16s} {'size':>9s} {'spp':>5s} {'relMSE':>9s} {'relMSE*':>9s} {'SSIM':>7s} {'SSIM*':>7s} {'edge%':>6s}  bars"
+    hdr = (f"{'scene':16s} {'size':>9s} {'spp':>5s} {'relMSE':>9s} {'relMSE*':>9s} {'SSIM':>7s} {'SSIM*':>7s} "
+           f"{'mean%':>6s} {'edge%':>6s}  bars")
     print(hdr)
     print("-" * len(hdr))
     for r in results:
         bars = ", ".join(f"{m} {b['value']:.4g} {b['op']} {b['threshold']} {'PASS' if b['pass'] else 'FAIL'}"
                          for m, b in r.bars.items()) or "(none)"
         print(f"{r.scene:16s} {f'{r.width}x{r.height}':>9s} {r.spp:5d} {r.relmse:9.2e} {r.relmse_masked:9.2e} "
-              f"{r.ssim:7.4f} {r.ssim_masked:7.4f} {100 * r.edge_fraction:6.1f}  {bars}")
-    print("* = outside the edge band (silhouettes, creases, material and hard-shadow boundaries)")
+              f"{r.ssim:7.4f} {r.ssim_masked:7.4f} {100 * r.mean_rel_diff:6.2f} {100 * r.edge_fraction:6.1f}  {bars}")
+    print("* = outside the edge band (silhouettes, creases, material and hard-shadow boundaries); "
+          "mean% = largest relative difference of the R, G, B image means")
     if args.out is not None:
         write_json(args.out / "parity.json", {"results": [r.to_dict() for r in results]})
         print(f"wrote {args.out / 'parity.json'}")

@@ -33,8 +33,8 @@ def add_parser(sub):
                    "spp/4 when it would be higher)")
     p.add_argument("--force", action="store_true", help="recompute finished jobs and spp curves")
     p.add_argument("--cache-dir", default=None, metavar="DIR",
-                   help="reference cache folder (default: the config's reference.cache_dir, $LRSM_CACHE, "
-                   "else OUT/.cache/references)")
+                   help="reference cache folder (default: the config's reference.cache_dir, else the cache "
+                   "`lrsm reference` and `lrsm parity` share: $LRSM_CACHE/references or ~/.cache/lrsm/references)")
     p.add_argument("--executor", default="inprocess", choices=("inprocess", "pool", "dask"),
                    help="where jobs run: inprocess (default), pool (local worker processes) or dask (Dask "
                    "distributed: a local cluster, or the scheduler given by --scheduler; see docs/CLUSTER.md)")
