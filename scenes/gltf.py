@@ -14,7 +14,8 @@ Mitsuba reference draw the very same data.  What is read and how:
   project's convention, so it is passed unchanged);
 * materials: ``baseColorFactor`` x ``baseColorTexture`` (sRGB-decoded like every
   albedo texture) -> albedo; ``alphaMode: MASK`` with ``alphaCutoff`` -> alpha
-  mask (base-colour alpha x factor alpha); metallic-roughness -> our glossy lobe
+  mask (base-colour alpha x factor alpha; ``BLEND`` is approximated the same
+  way at 0.5); metallic-roughness -> our glossy lobe
   (see :func:`map_metallic_roughness`); everything else is dropped with one
   :class:`~scenes.errors.SceneWarning` per file naming what;
 * ``KHR_lights_punctual``: the first spot or directional light placed in the
@@ -308,11 +309,12 @@ def _material(rd: _Reader, mi: int | None, cache: dict) -> int:
         tex = Texture(name=tname, data=rgb * np.asarray(albedo, dtype=np.float32), source=str(rd.path))
     mode = (mat.alphaMode if mat is not None and mat.alphaMode else "OPAQUE").upper()
     cutoff = float(mat.alphaCutoff) if mat is not None and mat.alphaCutoff is not None else 0.5
+    if mode == "BLEND" and (alpha_img is not None or factor[3] < 1):
+        rd.note("alphaMode BLEND (approximated as MASK at alphaCutoff 0.5: cut-outs kept, partial transparency lost)")
+        mode, cutoff = "MASK", 0.5
     if mode == "MASK":
         a = alpha_img if alpha_img is not None else np.ones((1, 1), dtype=np.float32)
         mask = Texture(name=(tex.name if tex else name) + ":alpha", data=a * float(factor[3]), source=str(rd.path))
-    elif mode == "BLEND":
-        rd.note("alphaMode BLEND (rendered opaque)")
     if pbr is not None and pbr.metallicRoughnessTexture is not None:
         rd.note("metallicRoughnessTexture (the factors are used)")
     if mat is not None:

@@ -61,7 +61,8 @@ def _quad(size, y=0.0):
 def write_room(path, *, light: str = "spot", camera: bool = True, mesh: bool = True,
                required_extension: str | None = None, mode: int | None = None, external_buffer: bool = False,
                drop_buffer_file: bool = False, bad_texture: bool = False, mask: bool = True,
-               metallic: float = 0.8, roughness: float = 0.5, zero_normal: bool = False) -> Path:
+               metallic: float = 0.8, roughness: float = 0.5, zero_normal: bool = False,
+               blend: bool = False) -> Path:
     """Write the test room to ``path`` (``.glb``, or ``.gltf`` + ``.bin`` with ``external_buffer``)."""
     import pygltflib as G
 
@@ -109,7 +110,8 @@ def write_room(path, *, light: str = "spot", camera: bool = True, mesh: bool = T
                                                          metallicFactor=0.0, roughnessFactor=0.9)),
         G.Material(name="metal", pbrMetallicRoughness=pbr(baseColorFactor=[0.6, 0.6, 0.6, 1.0],
                                                           metallicFactor=metallic, roughnessFactor=roughness)),
-        G.Material(name="leaf", alphaMode="MASK" if mask else "OPAQUE", alphaCutoff=0.5,
+        G.Material(name="leaf", alphaMode="BLEND" if blend else "MASK" if mask else "OPAQUE",
+                   alphaCutoff=None if blend else 0.5,
                    pbrMetallicRoughness=pbr(baseColorFactor=[1.0, 1.0, 1.0, 1.0],
                                             baseColorTexture=G.TextureInfo(index=1),
                                             metallicFactor=0.0, roughnessFactor=1.0)),

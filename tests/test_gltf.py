@@ -189,3 +189,12 @@ def test_inspect_prints_counts_bounds_materials_and_writes_preview(room, tmp_pat
 
     im = np.asarray(Image.open(png))
     assert im.shape[:2] == (48, 64) and im.max() > 50  # lit, not black
+
+
+def test_blend_is_approximated_as_a_mask_and_opaque_has_none(tmp_path):
+    s, caught = _load(write_room(tmp_path / "b.glb", blend=True))
+    leaf = {m.name: m for m in s.materials}["leaf"]
+    assert leaf.alpha_mask is not None and leaf.alpha_cutoff == 0.5
+    assert any("alphaMode BLEND" in str(w.message) for w in caught)
+    s, _ = _load(write_room(tmp_path / "o.glb", mask=False))
+    assert {m.name: m for m in s.materials}["leaf"].alpha_mask is None
