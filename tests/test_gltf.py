@@ -198,3 +198,39 @@ def test_blend_is_approximated_as_a_mask_and_opaque_has_none(tmp_path):
     assert any("alphaMode BLEND" in str(w.message) for w in caught)
     s, _ = _load(write_room(tmp_path / "o.glb", mask=False))
     assert {m.name: m for m in s.materials}["leaf"].alpha_mask is None
+
+
+def test_interleaved_strided_accessors_and_data_uri_buffers(tmp_path):
+    import base64
+
+    import pygltflib as G
+
+    # one quad, POSITION and NORMAL interleaved in one bufferView (byteStride 24), ushort indices
+    p = np.array([[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0]], np.float32)
+    n = np.tile(np.array([0, 0, 1], np.float32), (4, 1))
+    inter = np.concatenate([p, n], axis=1).tobytes()
+    idx = np.array([0, 1, 2, 2, 3, 0], np.uint16).tobytes()
+    blob = inter + idx
+    g = G.GLTF2(asset=G.Asset(version="2.0"), scene=0, scenes=[G.Scene(nodes=[0])],
+                nodes=[G.Node(mesh=0, matrix=[2, 0, 0, 0, 0, 2, 0, 0, 0, 0, 2, 0, 5, 0, 0, 1])],
+                meshes=[G.Mesh(primitives=[G.Primitive(attributes=G.Attributes(POSITION=0, NORMAL=1), indices=2)])],
+                bufferViews=[G.BufferView(buffer=0, byteOffset=0, byteLength=len(inter), byteStride=24),
+                             G.BufferView(buffer=0, byteOffset=len(inter), byteLength=len(idx))],
+                accessors=[G.Accessor(bufferView=0, byteOffset=0, componentType=G.FLOAT, count=4, type="VEC3"),
+                           G.Accessor(bufferView=0, byteOffset=12, componentType=G.FLOAT, count=4, type="VEC3"),
+                           G.Accessor(bufferView=1, componentType=G.UNSIGNED_SHORT, count=6, type="SCALAR")],
+                buffers=[G.Buffer(byteLength=len(blob),
+                                  uri="data:application/octet-stream;base64," + base64.b64encode(blob).decode())])
+    path = tmp_path / "quad.gltf"
+    g.save_json(str(path))
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        c = load_gltf(path, name="q")
+    m = c.mesh
+    # column-major matrix: scale 2, then translate x by 5
+    np.testing.assert_allclose(m.positions[m.faces.ravel()].max(axis=0), [7, 2, 0])
+    np.testing.assert_allclose(m.normals, np.tile([0, 0, 1], (4, 1)), atol=1e-6)
+    assert m.triangle_count == 2 and c.camera is None and c.light is None
+    # no material: the spec's default (white, metallic 1, roughness 1), said in the warning
+    assert c.materials[0].albedo == (1.0, 1.0, 1.0) and c.materials[0].glossy_weight == 1.0
+    assert any("glTF default" in str(w.message) for w in caught)
