@@ -383,7 +383,8 @@ def _read_toml(path: Path, chain: tuple = ()) -> dict:
     return data
 
 
-def load_scene(name_or_path: str | Path, *, size: tuple[int, int] | None = None) -> Scene:
+def load_scene(name_or_path: str | Path, *, size: tuple[int, int] | None = None,
+               camera: dict | None = None) -> Scene:
     """Load a shipped scene by name or a scene file by path.
 
     A file may start with ``extends = "cornell.toml"``: its tables are merged
@@ -395,14 +396,20 @@ def load_scene(name_or_path: str | Path, *, size: tuple[int, int] | None = None)
         ``cornell``, ``cornell-glossy``, ``sponza``, ``occluder`` or a ``.toml`` path.
     size : (width, height), optional
         Overrides ``camera.resolution``.
+    camera : dict, optional
+        ``[camera]`` keys (``position``, ``target``, ``fov``, ``up``...) replacing the scene's, checked like
+        the table (the CLI's ``--camera``); a glTF file then needs no camera of its own.
     """
     path = scene_path(name_or_path)
     if path.suffix.lower() in GLTF_SUFFIXES:
-        return load_gltf_scene(path, size=size)
-    return load_scene_dict(_read_toml(path), file=path, size=size)
+        return load_gltf_scene(path, size=size, camera=camera)
+    data = _read_toml(path)
+    if camera:
+        data["camera"] = {**(data.get("camera") or {}), **camera}
+    return load_scene_dict(data, file=path, size=size)
 
 
-def load_gltf_scene(path: Path | str, *, size: tuple[int, int] | None = None) -> Scene:
+def load_gltf_scene(path: Path | str, *, size: tuple[int, int] | None = None, camera: dict | None = None) -> Scene:
     """A ``.gltf``/``.glb`` file as a whole scene: its meshes, materials, first light and first camera.
 
     See :mod:`scenes.gltf` for what is read; a file without a perspective camera or without a spot or
@@ -412,12 +419,17 @@ def load_gltf_scene(path: Path | str, *, size: tuple[int, int] | None = None) ->
 
     path = Path(path)
     content = load_gltf(path, name=path.stem, size=size)
+    if camera:
+        from .gltf import DEFAULT_WIDTH
+
+        table = {"resolution": [DEFAULT_WIDTH, DEFAULT_WIDTH * 9 // 16], **camera}
+        content.camera = _camera(_Reader("--camera"), table, size)
     wrap = (f"or write a scene TOML with that table and a shape {{type = \"gltf\", file = \"{path.name}\"}} "
             "(docs/SCENES.md, 'Evaluate your own scene'); `lrsm inspect` prints the bounds to place it")
     if content.camera is None:
         raise SceneError(path, "cameras", "the file places no perspective camera in its scene, so there is no view "
-                         "to render", "add a perspective camera in the exporter, " + wrap.replace("that table",
-                                                                                                 "a [camera] table"))
+                         "to render", "pass --camera POS:TARGET:FOV (e.g. --camera 0,1.5,6:0,1,0:60), add a "
+                         "perspective camera in the exporter, " + wrap.replace("that table", "a [camera] table"))
     if content.light is None:
         raise SceneError(path, "extensions.KHR_lights_punctual", "the file places no spot or directional light "
                          "(KHR_lights_punctual) in its scene", "add a spot or sun light in the exporter, "

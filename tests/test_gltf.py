@@ -234,3 +234,16 @@ def test_interleaved_strided_accessors_and_data_uri_buffers(tmp_path):
     # no material: the spec's default (white, metallic 1, roughness 1), said in the warning
     assert c.materials[0].albedo == (1.0, 1.0, 1.0) and c.materials[0].glossy_weight == 1.0
     assert any("glTF default" in str(w.message) for w in caught)
+
+
+def test_camera_flag_gives_a_camera_less_file_a_view(tmp_path, capsys):
+    p = write_room(tmp_path / "nocam.glb", camera=False)
+    assert main(["inspect", str(p)]) == 2
+    assert "--camera POS:TARGET:FOV" in capsys.readouterr().err
+    assert main(["inspect", str(p), "--camera", "0,1.5,6:0,1,0:60", "--size", "64x36"]) == 0
+    out = capsys.readouterr().out
+    assert "camera     at (0, 1.5, 6) looking at (0, 1, 0), up (0, 1, 0), horizontal fov 60 deg, 64x36" in out
+    assert main(["inspect", str(p), "--camera", "0,1.5,6:0,1.5,6:60"]) == 2  # checked like a [camera] table
+    assert "--camera: key 'camera.target'" in capsys.readouterr().err
+    s = load_scene("cornell", camera={"fov": 20.0})
+    assert s.camera.fov == 20.0 and s.camera.position == (0.0, 0.0, 3.9)

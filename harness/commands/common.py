@@ -6,7 +6,7 @@ import re
 
 from scenes.errors import ConfigError
 
-__all__ = ["parse_size", "add_size_arg", "parse_sets"]
+__all__ = ["parse_size", "add_size_arg", "parse_sets", "parse_camera", "add_camera_arg"]
 
 
 def parse_size(text: str) -> tuple[int, int]:
@@ -23,6 +23,35 @@ def parse_size(text: str) -> tuple[int, int]:
 def add_size_arg(p: argparse.ArgumentParser, default=None) -> None:
     p.add_argument("--size", type=parse_size, default=default, metavar="WxH",
                    help="image size, overrides the scene's camera resolution (e.g. 320x240)")
+
+
+def parse_camera(text: str) -> dict:
+    """``"0,1.5,6:0,1,0:60"`` -> ``{"position": [0, 1.5, 6], "target": [0, 1, 0], "fov": 60}``.
+
+    POSITION:TARGET:FOV (horizontal degrees), optionally :UP as a fourth part.  Values are checked by
+    the scene loader like a ``[camera]`` table.
+    """
+    parts = (text or "").split(":")
+    if len(parts) not in (3, 4):
+        raise argparse.ArgumentTypeError(f"camera must look like X,Y,Z:X,Y,Z:FOV[:UPX,UPY,UPZ], got {text!r}")
+    try:
+        vec = [[float(c) for c in parts[i].split(",")] for i in (0, 1)]
+        fov = float(parts[2])
+        up = [float(c) for c in parts[3].split(",")] if len(parts) == 4 else None
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"camera values must be numbers, got {text!r}") from None
+    if any(len(v) != 3 for v in vec + ([up] if up else [])):
+        raise argparse.ArgumentTypeError(f"camera position, target and up need 3 numbers each, got {text!r}")
+    out = {"position": vec[0], "target": vec[1], "fov": fov}
+    if up:
+        out["up"] = up
+    return out
+
+
+def add_camera_arg(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--camera", type=parse_camera, default=None, metavar="POS:TARGET:FOV",
+                   help="camera replacing the scene's (needed by a glTF file without one), e.g. "
+                   "0,1.5,6:0,1,0:60 = position : look-at point : horizontal fov in degrees [: up]")
 
 
 def parse_sets(items: list[str] | None) -> dict:

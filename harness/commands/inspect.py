@@ -8,7 +8,7 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
-from .common import add_size_arg
+from .common import add_camera_arg, add_size_arg
 
 __all__ = ["add_parser", "run", "describe"]
 
@@ -21,6 +21,7 @@ def add_parser(sub):
         "loaders raised. Exit status 2 when the scene does not load.")
     p.add_argument("scene", metavar="SCENE", help="shipped scene name, scene .toml, or .gltf/.glb file")
     add_size_arg(p)
+    add_camera_arg(p)
     p.add_argument("--preview", type=Path, default=None, metavar="PNG",
                    help="also write a quick direct-light render (GL 'direct', supersample 1) to this PNG")
     return p
@@ -76,7 +77,7 @@ def run(args) -> int:
 
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
-        scene = load_scene(args.scene, size=args.size)
+        scene = load_scene(args.scene, size=args.size, camera=args.camera)
     seen: list[str] = []
     for w in caught:
         text = str(w.message)

@@ -3,7 +3,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from .common import add_size_arg, parse_sets
+from .common import add_camera_arg, add_size_arg, parse_sets
 
 __all__ = ["add_parser", "run"]
 
@@ -22,6 +22,7 @@ def add_parser(sub):
     p.add_argument("--scene", nargs="+", default=["cornell"], metavar="NAME",
                    help="scene name(s) or .toml path(s) (default: cornell)")
     add_size_arg(p)
+    add_camera_arg(p)
     p.add_argument("--spp", type=int, default=DEFAULT_SPP, help=f"Mitsuba samples per pixel (default {DEFAULT_SPP})")
     p.add_argument("--seed", type=int, default=0, help="Mitsuba base seed (default 0)")
     p.add_argument("--set", action="append", default=[], metavar="KNOB=VALUE", help="GL direct renderer knob")
@@ -65,7 +66,7 @@ def run(args) -> int:
     results = []
     try:
         for name in args.scene:
-            scene = load_scene(name, size=args.size)
+            scene = load_scene(name, size=args.size, camera=args.camera)
             res, imgs = run_parity(scene, spp=args.spp, seed=args.seed, gl_config=knobs, renderer=renderer,
                                    cache_dir=args.cache, use_cache=not args.no_cache, bars=bars)
             origin = ("--bar" if bars is not None else f"the '{scene.name}' bars" if scene.name in BARS

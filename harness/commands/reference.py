@@ -5,7 +5,7 @@ import argparse
 import sys
 from pathlib import Path
 
-from .common import add_size_arg
+from .common import add_camera_arg, add_size_arg
 
 __all__ = ["add_parser", "run"]
 
@@ -38,6 +38,7 @@ def add_parser(sub):
                    help="samples per pixel in all, >= 2, rendered as two independent halves that give a noise "
                    "estimate (default: 256)")
     add_size_arg(p)
+    add_camera_arg(p)
     p.add_argument("--seed", type=_int_at_least(0), default=0, metavar="S",
                    help="base random seed, >= 0; the same seed gives the same image (default: 0)")
     p.add_argument("--variant", default="auto",
@@ -66,7 +67,7 @@ def run(args) -> int:
 
     if args.exposure is not None and not args.exposure > 0:
         raise ConfigError("--exposure", "exposure", f"must be > 0, got {args.exposure}")
-    scene = load_scene(args.scene, size=args.size)
+    scene = load_scene(args.scene, size=args.size, camera=args.camera)
     cam = scene.camera
     print(f"reference: {scene.name} {cam.width}x{cam.height}, {args.spp} spp, seed {args.seed}", file=sys.stderr)
     with warnings.catch_warnings(record=True) as caught:

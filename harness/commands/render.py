@@ -8,7 +8,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from .common import add_size_arg, parse_sets
+from .common import add_camera_arg, add_size_arg, parse_sets
 
 __all__ = ["add_parser", "run", "DEBUG_KNOB"]
 
@@ -26,6 +26,7 @@ def add_parser(sub):
                    help=f"one of: {', '.join(RENDERERS)}, an installed 'lrsm.renderers' entry point, or "
                    "package.module:Class (docs/TECHNIQUES.md) (default: direct)")
     add_size_arg(p)
+    add_camera_arg(p)
     p.add_argument("--out", required=True, type=Path, metavar="DIR", help="output folder (created)")
     p.add_argument("--set", action="append", default=[], metavar="KNOB=VALUE",
                    help="renderer knob, repeatable (e.g. --set supersample=1); unknown knobs are rejected")
@@ -47,7 +48,7 @@ def run(args) -> int:
         if DEBUG_KNOB in fields:
             knobs[DEBUG_KNOB] = str(args.debug)
     cfg = cls.Config.from_mapping(knobs, source="--set")  # validated before any scene load or GL call
-    scene = load_scene(args.scene, size=args.size)
+    scene = load_scene(args.scene, size=args.size, camera=args.camera)
     renderer = create_renderer(args.renderer)
     try:
         if args.debug is not None and DEBUG_KNOB not in cls.Config.knobs():
