@@ -67,10 +67,6 @@ def resolve(name: str) -> str:
                       "package.module:Class")
 
 
-def _check(name: str) -> str:
-    return resolve(name)
-
-
 def renderer_class(name: str):
     """The renderer class of ``name``; ConfigError when it cannot be imported or is no Renderer."""
     spec = resolve(name)

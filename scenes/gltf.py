@@ -33,7 +33,6 @@ the fix.
 from __future__ import annotations
 
 import base64
-import io
 import math
 import urllib.parse
 import warnings

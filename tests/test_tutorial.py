@@ -7,7 +7,6 @@ import shlex
 from pathlib import Path
 
 import pandas as pd
-import pytest
 
 from gltf_factory import write_room
 from harness.cli import main
