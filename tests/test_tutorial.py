@@ -34,10 +34,9 @@ def test_tutorial_commands_run_as_written(tmp_path, reference_cache, monkeypatch
     # 1: the bare file has no camera: the message says what to do (exit 2)
     assert main(shlex.split(cmds[0])[1:]) == 2
     assert "write a scene TOML with a [camera] table" in capsys.readouterr().err
-    # 2-5 as written, sizes and spp made tiny for the test machine
+    # 2-5 as written (spp and configs included), only the image size made small for the test machine
     # (parity at 96x54: at 48x27 a few edge pixels decide the image mean)
-    parity = ["--size", "96x54", "--spp", "16"]
-    for cmd, extra in zip(cmds[1:], (TINY, parity, TINY + ["--spp", "8", "--no-progress"], [])):
+    for cmd, extra in zip(cmds[1:], (TINY, ["--size", "96x54"], TINY + ["--no-progress"], [])):
         argv = shlex.split(cmd)[1:] + extra
         assert main(argv) == 0, (cmd, capsys.readouterr().err)
     assert (tmp_path / "preview.png").is_file()
