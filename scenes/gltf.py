@@ -200,6 +200,10 @@ class _Reader:
         if tex_index >= len(self.g.textures):
             raise self.err(obj, f"texture index {tex_index} out of range", "re-export the file")
         t = self.g.textures[tex_index]
+        if t.sampler is not None and t.sampler < len(self.g.samplers or []):
+            smp = self.g.samplers[t.sampler]
+            if any(w not in (None, 10497) for w in (smp.wrapS, smp.wrapT)):
+                self.note("sampler wrap modes CLAMP_TO_EDGE/MIRRORED_REPEAT (rendered as REPEAT)")
         src = t.source
         if src is None or src >= len(self.g.images):
             raise self.err(f"textures[{tex_index}]", "texture has no image source (an extension-only image?)",
