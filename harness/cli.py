@@ -55,7 +55,7 @@ def main(argv: list[str] | None = None) -> int:
     def show(message, category, filename, lineno, file=None, line=None):  # one line, no source excerpt
         print(f"lrsm {args.command}: warning: {message}", file=sys.stderr)
 
-    warnings.showwarning = show
+    previous, warnings.showwarning = warnings.showwarning, show
     try:
         return int(handlers[args.command](args) or 0)
     except LrsmError as exc:
@@ -64,6 +64,8 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         print(f"lrsm {args.command}: interrupted; finished work is kept", file=sys.stderr)
         return 130
+    finally:
+        warnings.showwarning = previous
 
 
 if __name__ == "__main__":  # pragma: no cover
