@@ -29,7 +29,7 @@ _SPOT = {"type", "position", "target", "cutoff_angle", "beam_width", "intensity"
 _DIRECTIONAL = {"type", "direction", "irradiance"}
 _MATERIAL = {"albedo", "albedo_texture", "glossy", "alpha_mask", "alpha_cutoff"}
 _GLOSSY = {"weight", "alpha"}
-_SHAPE = {"name", "type", "material", "file", "to_world", "albedo", "glossy"}
+_SHAPE = {"name", "type", "material", "file", "to_world", "albedo", "glossy", "kd_times_map_kd"}
 _SHAPE_TYPES = ("rectangle", "cube", "obj", "gltf")
 #: File suffixes read as a whole scene (geometry, materials, light and camera from one file).
 GLTF_SUFFIXES = (".gltf", ".glb")
@@ -308,8 +308,15 @@ def load_scene_dict(data: dict, *, file: Path | str | None = None, size: tuple[i
                             f"use type = \"{want}\"")
             obj = resolve_asset(rel, scene_file=fpath, key=key + ".file")
             if kind == "obj":
-                mesh, obj_mats = load_obj(obj, name=sname)
+                kdm = s.get("kd_times_map_kd", True)
+                if not isinstance(kdm, bool):
+                    raise r.err(key + ".kd_times_map_kd", f"expected true or false, got {kdm!r}",
+                                "true: albedo = Kd x map_Kd (the MTL rule); false: map_Kd alone")
+                mesh, obj_mats = load_obj(obj, name=sname, kd_times_map_kd=kdm)
             else:
+                if "kd_times_map_kd" in s:
+                    raise r.err(key + ".kd_times_map_kd", "only obj shapes have an MTL Kd",
+                                "remove the key (glTF's baseColorFactor always multiplies its texture)")
                 from .gltf import load_gltf
 
                 content = load_gltf(obj, name=sname)

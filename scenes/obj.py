@@ -289,8 +289,12 @@ def _corner(path: Path, lineno: int, c: str, counts: tuple[int, int, int]) -> tu
     return out[0], out[1], out[2]
 
 
-def load_obj(path: Path, *, name: str) -> tuple[Mesh, list[Material]]:
-    """Load an OBJ (and the MTL files it names) as one mesh with per-triangle material ids."""
+def load_obj(path: Path, *, name: str, kd_times_map_kd: bool = True) -> tuple[Mesh, list[Material]]:
+    """Load an OBJ (and the MTL files it names) as one mesh with per-triangle material ids.
+
+    ``kd_times_map_kd=False`` uses ``map_Kd`` alone where a material has one (for files whose ``Kd`` is an
+    exporter's placeholder, e.g. Crytek Sponza's 0.588 on every material); the MTL spec multiplies.
+    """
     path = Path(path)
     text = path.read_text(errors="replace")
     v, vt, vn = [], [], []
@@ -381,7 +385,7 @@ def load_obj(path: Path, *, name: str) -> tuple[Mesh, list[Material]]:
         # only vertices of zero-area faces get here; they are reported by the mesh checks when nothing else is left
         normals[~ok] = [0.0, 1.0, 0.0]
 
-    materials = _materials(path, mtllibs, mat_names, notes)
+    materials = _materials(path, mtllibs, mat_names, notes, kd_times_map_kd)
     mat_ids = np.asarray(tri_mat, dtype=np.int32)
     if np.any(mat_ids < 0):
         if mat_names:
@@ -438,7 +442,7 @@ def _triangulate(path: Path, faces, P: np.ndarray, counts_all):
             np.asarray(tri_smooth, dtype=bool))
 
 
-def _materials(path: Path, mtllibs, mat_names: list[str], notes: _Notes) -> list[Material]:
+def _materials(path: Path, mtllibs, mat_names: list[str], notes: _Notes, kd_times_map_kd: bool) -> list[Material]:
     mtl: dict[str, dict] = {}
     mtl_file: dict[str, Path] = {}
     for lib, lineno in mtllibs:
@@ -474,9 +478,10 @@ def _materials(path: Path, mtllibs, mat_names: list[str], notes: _Notes) -> list
         kd = spec.get("Kd")
         if "map_Kd" in spec:
             rgb = load_rgba(_texture(mp, path, nm, "map_Kd", *spec["map_Kd"]))[0]
-            factor = np.asarray(kd if kd is not None else [1.0, 1.0, 1.0], dtype=np.float32)
             rel = spec["map_Kd"][0]
-            albedo_tex = Texture(name=Path(rel.replace("\\", "/")).name, data=rgb * factor, source=rel)
+            if kd is not None and kd_times_map_kd and any(c != 1.0 for c in kd):
+                rgb = rgb * np.asarray(kd, dtype=np.float32)
+            albedo_tex = Texture(name=Path(rel.replace("\\", "/")).name, data=rgb, source=rel)
         if "map_d" in spec:
             a, how = load_mask(_texture(mp, path, nm, "map_d", *spec["map_d"]))
             rel = spec["map_d"][0]

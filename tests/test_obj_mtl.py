@@ -193,3 +193,17 @@ def test_non_toml_scene_files_get_a_clear_message(tmp_path):
     (tmp_path / "m.obj").write_text(QUAD + "f 1 2 3\n")
     with pytest.raises(SceneError, match="scene TOML"):
         load_scene(tmp_path / "m.obj")
+
+
+def test_kd_times_map_kd_can_be_switched_off_per_shape(tmp_path):
+    _png(tmp_path / "t.png", np.full((2, 2, 3), 255), "RGB")
+    _files(tmp_path, "mtllib model.mtl\n" + QUAD + "usemtl a\nf 1/1 2/2 3/3\n", "newmtl a\nKd 0.5 0.5 0.5\nmap_Kd t.png\n")
+    sc = tmp_path / "s.toml"
+    base = HEAD + '[[shapes]]\ntype = "obj"\nfile = "model.obj"\n'
+    sc.write_text(base)
+    assert load_scene(sc).materials[0].albedo_texture.data.max() == pytest.approx(0.5)
+    sc.write_text(base + "kd_times_map_kd = false\n")
+    assert load_scene(sc).materials[0].albedo_texture.data.max() == pytest.approx(1.0)
+    sc.write_text(base + 'kd_times_map_kd = "no"\n')
+    with pytest.raises(SceneError, match=r"shapes\[0\]\.kd_times_map_kd.*true or false"):
+        load_scene(sc)
