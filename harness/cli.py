@@ -23,7 +23,7 @@ EXIT_CODES = ("exit status: 0 success; 1 a failed check (gate regression, failed
               "names the path; free space or choose another --out, then rerun to resume); 130 interrupted.")
 
 #: subcommand modules, in --help order
-COMMANDS = ["scenes", "reference", "render", "parity", "run", "report", "gate", "bench"]
+COMMANDS = ["scenes", "inspect", "reference", "render", "parity", "run", "report", "gate", "bench"]
 
 
 def build_parser() -> tuple[argparse.ArgumentParser, dict]:
@@ -58,6 +58,12 @@ def main(argv: list[str] | None = None) -> int:
     from scenes.assets import set_extra_asset_dirs
 
     set_extra_asset_dirs(args.assets)
+    import warnings
+
+    def show(message, category, filename, lineno, file=None, line=None):  # one line, no source excerpt
+        print(f"lrsm {args.command}: warning: {message}", file=sys.stderr)
+
+    previous, warnings.showwarning = warnings.showwarning, show
     try:
         return int(handlers[args.command](args) or 0)
     except LrsmError as exc:
@@ -74,6 +80,8 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         print(f"lrsm {args.command}: interrupted; finished work is kept", file=sys.stderr)
         return 130
+    finally:
+        warnings.showwarning = previous
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -15,6 +15,7 @@ __all__ = [
     "AssetNotFoundError",
     "ConfigError",
     "DiskError",
+    "SceneWarning",
     "suggest",
 ]
 
@@ -43,7 +44,7 @@ class SceneError(LrsmError, ValueError):
 class AssetNotFoundError(SceneError, FileNotFoundError):
     """An asset referenced by a scene was not found in any search location."""
 
-    def __init__(self, file, key: str | None, asset: str, searched: Iterable[str]):
+    def __init__(self, file, key: str | None, asset: str, searched: Iterable[str], fix: str | None = None):
         self.asset = asset
         self.searched = [str(s) for s in searched]
         places = "\n  ".join(self.searched)
@@ -51,9 +52,16 @@ class AssetNotFoundError(SceneError, FileNotFoundError):
             file,
             key,
             f"asset '{asset}' not found; looked in:\n  {places}\n",
-            "put the asset in one of these places or set LRSM_ASSETS=/path/to/assets "
+            fix or "put the asset in one of these places or set LRSM_ASSETS=/path/to/assets "
             "(or pass --assets DIR)",
         )
+
+
+class SceneWarning(UserWarning):
+    """Something in a scene or asset file is not rendered, or approximated; names the file and the keys.
+
+    Loaders emit at most one per file (``warnings.warn``); ``lrsm inspect`` lists them all.
+    """
 
 
 class ConfigError(LrsmError, ValueError):
@@ -62,6 +70,7 @@ class ConfigError(LrsmError, ValueError):
     def __init__(self, source: str, key: str | None, message: str, fix: str | None = None):
         self.source = source
         self.key = key
+        self.message = message
         self.fix = fix
         where = source + (f": key '{key}'" if key else "")
         text = f"{where}: {message}"
