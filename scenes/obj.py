@@ -31,6 +31,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .assets import check_asset_inside, search_path
 from .errors import AssetNotFoundError, SceneError, SceneWarning
 from .model import Material, Mesh, Texture
 from .textures import load_mask, load_rgba
@@ -457,6 +458,7 @@ def _materials(path: Path, mtllibs, mat_names: list[str], notes: _Notes, kd_time
             raise AssetNotFoundError(path, f"line {lineno}: mtllib", lib, tried,
                                      fix="mtllib paths are relative to the OBJ file; fix the name on that line "
                                      "or put the MTL file there (names match case-insensitively)")
+        check_asset_inside(lp, [path.parent] + search_path(None), file=path, key=f"line {lineno}: mtllib")
         mnotes = _Notes(lp)
         parsed = parse_mtl(lp, mnotes)
         mnotes.warn("MTL keys not rendered")
@@ -499,4 +501,5 @@ def _texture(mtl_path: Path, obj_path: Path, mat: str, key: str, rel: str, linen
                                  fix="texture paths are relative to the MTL file (then the OBJ); fix the path on "
                                  "that line or put the image there (names match case-insensitively, \\ or / both "
                                  "work)")
-    return p
+    return check_asset_inside(p, bases + search_path(None), file=mtl_path,
+                              key=f"line {lineno}: {key} of material '{mat}'")

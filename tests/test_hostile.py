@@ -31,7 +31,6 @@ import pytest
 ROOT = Path(__file__).resolve().parent.parent
 CASES_FILE = Path(__file__).resolve().parent / "hostile" / "cases.toml"
 CASES = tomllib.loads(CASES_FILE.read_text(encoding="utf-8"))["case"]
-MERGED = set(filter(None, os.environ.get("LRSM_MERGED_ISSUES", "").split(",")))  # e.g. "issue-17"
 
 TINY = """name = "tiny"
 size = [16, 16]
@@ -427,8 +426,6 @@ def _skip_reason(case) -> str | None:
     req = case.get("requires")
     if req is None:
         return None
-    if req.startswith("issue-") and req not in MERGED:
-        return f"{case.get('reason', req)} (set LRSM_MERGED_ISSUES={req} to enable)"
     if req == "tmpfs":
         return _can_mount()
     if req == "non-root" and os.geteuid() == 0:
