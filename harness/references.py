@@ -227,6 +227,14 @@ def _write_entry(root: Path, key: str, inputs: dict, scene: Scene, frame: Frame)
         raise
 
 
+def _check_leak_scene(scene: Scene, frame: Frame) -> None:
+    """A leak scene's declared zero region must be dark in its reference (raises LeakSceneError)."""
+    if getattr(scene, "leak", None) is not None:
+        from scenes.leak import check_reference
+
+        check_reference(scene, frame.images["indirect"])
+
+
 def get_reference(scene: Scene, *, spp: int, seed: int = 0, variant: str = "auto", camera: Camera | None = None,
                   cache_dir: Path | str | None = None, use_cache: bool = True,
                   progress: Callable[[float], None] | None = None, renderer=None) -> tuple[Frame, dict, bool]:
@@ -275,6 +283,7 @@ def get_reference(scene: Scene, *, spp: int, seed: int = 0, variant: str = "auto
     if use_cache and entry.exists():
         try:
             frame, prov = load_entry(entry, key=key, shape=(scene.camera.height, scene.camera.width))
+            _check_leak_scene(scene, frame)
             return frame, prov, True
         except ReferenceCacheError:
             shutil.rmtree(entry, ignore_errors=True)  # corrupt: never used, rendered again below
@@ -283,6 +292,7 @@ def get_reference(scene: Scene, *, spp: int, seed: int = 0, variant: str = "auto
             _shared_renderer = MitsubaRenderer()
         renderer = _shared_renderer
     frame = renderer.render(scene, scene.camera, cfg.replace(variant=resolved), progress=progress)
+    _check_leak_scene(scene, frame)  # before caching: a wrong leak scene leaves no entry behind
     if not use_cache:
         prov = {"key": key, "scene": scene.name, "content_hash": inputs["scene"], "spp": cfg.spp, "seed": cfg.seed,
                 "variant": resolved, "integrator": inputs["integrator"], "versions": _versions(),

@@ -22,7 +22,7 @@ __all__ = ["load_scene", "load_scene_dict", "shipped_scenes", "scene_path", "DAT
 
 DATA_DIR = Path(__file__).resolve().parent / "data"
 
-_TOP = {"name", "description", "exposure", "camera", "light", "materials", "shapes", "animation", "extends"}
+_TOP = {"name", "description", "exposure", "camera", "light", "materials", "shapes", "animation", "extends", "leak"}
 _CAMERA = {"position", "target", "up", "fov", "resolution"}
 _SPOT = {"type", "position", "target", "cutoff_angle", "beam_width", "intensity"}
 _DIRECTIONAL = {"type", "direction", "irradiance"}
@@ -274,6 +274,10 @@ def load_scene_dict(data: dict, *, file: Path | str | None = None, size: tuple[i
         from .animation import parse_animation  # issue: dynamic scenes
 
         scene = parse_animation(r, data["animation"], scene)
+    if "leak" in data:
+        from .leak import parse_leak  # issue 15: leak scenes
+
+        scene = parse_leak(r, data["leak"], scene)
     return scene
 
 

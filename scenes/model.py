@@ -256,6 +256,7 @@ class Scene:
     source: Path | None = None
     description: str = ""
     animation: object | None = None  # scenes.animation.Animation, when the file has one
+    leak: object | None = None  # scenes.leak.LeakSpec, when the file has a [leak] table
 
     @property
     def triangle_count(self) -> int:

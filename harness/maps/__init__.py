@@ -1,6 +1,7 @@
 """Artifact maps: each returns a :class:`MapResult` (values, colour picture, summary, how to read it)."""
 from .colormaps import LUMINANCE_WEIGHTS, MapResult, apply_colormap, luminance
 from .leak import LEAK_DARK_RELATIVE, LEAK_LIT_RELATIVE, LEAK_REFERENCE_BLUR_PX, leak_map
+from .region_leak import REGION_LEAK_DISPLAY_MAX, region_leak_map
 from .metric_maps import DE2000_DISPLAY_MAX, DE2000_JND, SSIM_POOR, de2000_map, flip_map, ssim_map
 from .signed_error import SIGNED_ERROR_CMAP, SIGNED_ERROR_DEADBAND, SIGNED_ERROR_PERCENTILE, signed_error_map
 from .stripes import (
@@ -20,6 +21,8 @@ __all__ = [
     "flip_map",
     "de2000_map",
     "leak_map",
+    "region_leak_map",
+    "REGION_LEAK_DISPLAY_MAX",
     "stripe_map",
     "LUMINANCE_WEIGHTS",
     "SIGNED_ERROR_PERCENTILE",

@@ -14,8 +14,11 @@ from ._validate import (
     negative_tolerance,
     validate_pair,
 )
+from ._tile_bootstrap import BOOTSTRAP_SAMPLES, TILE_PX, RatioEstimate
+from .blocked_fraction import blocked_fraction
 from .ciede2000 import DE2000_PERCENTILE, ciede2000, srgb_to_lab
 from .flip import FLIP_TONEMAPPERS, flip
+from .leaked_light import leaked_light
 from .mare import MARE_EPSILON, mare
 from .noise_floor import noise_floor, noise_floor_pair
 from .psnr import psnr
@@ -35,6 +38,11 @@ __all__ = [
     "srgb_to_lab",
     "noise_floor",
     "noise_floor_pair",
+    "leaked_light",
+    "blocked_fraction",
+    "RatioEstimate",
+    "TILE_PX",
+    "BOOTSTRAP_SAMPLES",
     "LDR_TOLERANCE",
     "NEGATIVE_ABS_TOLERANCE",
     "NEGATIVE_REL_TOLERANCE",
