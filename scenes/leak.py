@@ -113,11 +113,15 @@ def parse_leak(r, t: dict, scene):
 
 
 def without_occluder(scene):
-    """The paired scene with the ``[leak]`` occluder shapes removed (name ``<name>-without-occluder``)."""
+    """The paired scene with the ``[leak]`` occluder shapes removed (name ``<name>-without-occluder``).
+
+    It carries no ``[leak]`` table (its "zero" region is lit); its regions are the leak scene's, same view.
+    """
     if scene.leak is None:
         raise ValueError(f"scene '{scene.name}' has no [leak] table")
     keep = tuple(m for m in scene.meshes if m.name not in scene.leak.occluder)
-    return dataclasses.replace(scene, name=f"{scene.name}-without-occluder", meshes=keep)
+    return dataclasses.replace(scene, name=f"{scene.name}-without-occluder", meshes=keep,
+                               leak=None)
 
 
 def _first_hit(scene, dirs: np.ndarray, origin: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

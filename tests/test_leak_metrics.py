@@ -94,3 +94,35 @@ def test_region_leak_map_matches_the_metric():
     assert m.summary["leaked_light"] == pytest.approx(leaked_light(img, zero, lit).value)
     assert m.rgb.shape == zero.shape + (3,) and m.rgb.dtype == np.uint8
     assert (m.rgb[lit] == 64).all() and m.rgb[20, 20].sum() > m.rgb[10, 10].sum()
+
+
+def test_batch_job_on_a_leak_scene_writes_the_leak_columns(tmp_path):
+    """A run over leak-thin: RSM (no visibility) blocks ~nothing; the reference's columns are the truth."""
+    from harness.batch import load_run_config, run_batch
+
+    cfg = tmp_path / "run.toml"
+    cfg.write_text(f"""
+name = "leak"
+size = [64, 36]
+[reference]
+spp = 16
+seed = 1
+cache_dir = "{(tmp_path / 'cache').as_posix()}"
+[equal_quality]
+max_spp = 2
+seed = 5
+[comparison]
+flip = false
+[[scenes]]
+name = "leak-thin"
+[renderers.rsm]
+""")
+    result = run_batch(load_run_config(cfg), out_dir=tmp_path / "out")
+    df = result.table
+    row = df[df["renderer"] == "rsm"].iloc[0]
+    assert row["leak.ref_leaked_light"] == 0.0 and row["leak.ref_blocked_fraction"] == 1.0
+    assert row["leak.leaked_light"] > 0.1  # plain RSM lights the receiver through the wall
+    assert row["leak.leaked_light_lo"] <= row["leak.leaked_light"] <= row["leak.leaked_light_hi"]
+    assert abs(row["leak.blocked_fraction"]) < 0.05  # RSM has no visibility: the wall changes nothing
+    assert row["leak.lit_ratio"] > 0
+    assert list((tmp_path / "out").rglob("indirect.region_leak.png"))

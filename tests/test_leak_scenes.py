@@ -1,6 +1,8 @@
 """Leak scenes (issue 15): the [leak] table, region masks, the paired scene, the reference check."""
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 
@@ -33,7 +35,7 @@ def test_leak_scene_regions_and_pair(name):
     assert zero.sum() > 150 and lit.sum() > 150 and not np.any(zero & lit)
     bare = without_occluder(s)
     assert {m.name for m in s.meshes} - {m.name for m in bare.meshes} == set(s.leak.occluder)
-    assert bare.content_hash() != s.content_hash()
+    assert bare.content_hash() != s.content_hash() and bare.leak is None
     lo, hi = s.bounds()
     if name == "leak-thin":  # thin: <= 1 % of the scene's largest extent
         wall = next(m for m in s.meshes if m.name == "wall")
@@ -91,7 +93,7 @@ def test_get_reference_rejects_a_wrong_leak_scene(reference_cache, mitsuba_rende
     from harness.references import get_reference
 
     s = load_scene("leak-thin", size=(48, 27))
-    bad = without_occluder(s)  # keeps the [leak] table, but nothing blocks the red floor now
+    bad = dataclasses.replace(without_occluder(s), leak=s.leak)  # nothing blocks the red floor now
     with pytest.raises(LeakSceneError, match="leak-thin-without-occluder.*not dark"):
         get_reference(bad, spp=16, cache_dir=reference_cache, renderer=mitsuba_renderer)
     assert not reference_cache.exists() or not any(reference_cache.iterdir())  # nothing cached

@@ -258,8 +258,10 @@ def test_claims_verdicts(report):
     claims = evaluate_claims(model.rows, run_info=model.run_info)
     verdicts = [c.verdict for c in claims]
     # fps: llvmpipe -> not measurable; VCT similarity: LRSM 0.045*1.0 vs VCT 0.05 and SSIM within 0.02 -> supported;
-    # occluder: LRSM leak 0.10 < RSM 0.40 -> supported; stripes 0.20 vs 0.05 -> supported; glossy scene not run.
-    assert verdicts == [NOT_MEASURED, SUPPORTED, SUPPORTED, SUPPORTED, NOT_MEASURED]
+    # RSM claim: judged on leak scenes only (issue 15), none in this run -> not measured;
+    # stripes 0.20 vs 0.05 -> supported; glossy scene not run.
+    assert verdicts == [NOT_MEASURED, SUPPORTED, NOT_MEASURED, SUPPORTED, NOT_MEASURED]
+    assert "no leak scene" in claims[2].measured
     assert "llvmpipe" in claims[0].measured
     assert "0.045" in claims[1].measured and "0.05" in claims[1].measured
     text = index.read_text(encoding="utf-8")
@@ -276,10 +278,12 @@ def test_claims_not_supported_and_not_measurable():
         dict(base, renderer="lrsm", **{"total.ssim": 0.80, "total.relmse": 0.21, "time.total_ms": 5100.0,
                                          "cfg.blur": 2, "total.stripe_score": 0.095}),
         dict(base, renderer="vct", **{"total.ssim": 0.90, "total.relmse": 0.05, "time.total_ms": 9000.0}),
-        dict(scene="occluder", renderer="lrsm", **{"indirect.leak_fraction": 0.3, "indirect.relmse": 0.2,
-                                                    "total.relmse": 0.2}),
-        dict(scene="occluder", renderer="rsm", **{"indirect.leak_fraction": 0.2, "indirect.relmse": 0.3,
-                                                   "total.relmse": 0.3}),
+        dict(scene="leak-thin", renderer="lrsm", **{"leak.leaked_light": 0.3, "leak.leaked_light_lo": 0.25,
+                                                     "leak.leaked_light_hi": 0.35, "indirect.relmse": 0.2,
+                                                     "total.relmse": 0.2}),
+        dict(scene="leak-thin", renderer="rsm", **{"leak.leaked_light": 0.2, "leak.leaked_light_lo": 0.15,
+                                                    "leak.leaked_light_hi": 0.25, "indirect.relmse": 0.3,
+                                                    "total.relmse": 0.3}),
     ]
     fps, vct, rsm, stripes, glossy = evaluate_claims(rows)
     # no stripes at all (score 0 with and without blur): on Sponza the claim fails, elsewhere it is open
@@ -289,7 +293,8 @@ def test_claims_not_supported_and_not_measurable():
     assert evaluate_claims(flat_cornell)[3].verdict == "not measured in this run"
     assert fps.verdict == NOT_MEASURABLE and "software rasterizer" in fps.measured and "0.20 fps" in fps.measured
     assert vct.verdict == NOT_SUPPORTED and vct.measured.endswith("→ worse")
-    assert rsm.verdict == NOT_SUPPORTED  # leak is worse even though relMSE is better
+    assert rsm.verdict == NOT_SUPPORTED  # leaks more than RSM even though relMSE is better
+    assert "leak-thin: leaked light 0.3 [0.25, 0.35] (LRSM) vs 0.2 [0.15, 0.25] (RSM)" in rsm.measured
     assert stripes.verdict == NOT_SUPPORTED  # 0.10 vs 0.095: blur barely changes the score
     # on the paper's GPU and resolution the fps claim becomes decidable
     gpu = [dict(r, gl_renderer="NVIDIA GeForce GTX 980 Ti/PCIe/SSE2", **{"time.total_ms": 12.0})
@@ -434,3 +439,28 @@ def test_rewriting_removes_stale_report_files(report):
     assert not stale_plot.exists() and not stale_page.exists()
     assert (run / "report" / "plots" / "quality-vs-time-cornell.svg").is_file()
     assert len(list((run / "report" / "jobs").glob("*.html"))) == len(_jobs())
+
+
+def test_rsm_claim_on_leak_scenes_needs_separated_intervals():
+    from harness.report.claims import NOT_SUPPORTED, SUPPORTED, evaluate_claims
+
+    def rows(lrsm_hi, blocked_lo):
+        out = []
+        for scene in ("leak-thin", "leak-window"):
+            out.append(dict(scene=scene, renderer="lrsm", **{
+                "total.relmse": 0.1, "leak.leaked_light": 0.02, "leak.leaked_light_lo": 0.01,
+                "leak.leaked_light_hi": lrsm_hi, "leak.ref_leaked_light": 0.0, "leak.blocked_fraction": 0.9,
+                "leak.blocked_fraction_lo": blocked_lo, "leak.blocked_fraction_hi": 0.95,
+                "leak.ref_blocked_fraction": 1.0}))
+            out.append(dict(scene=scene, renderer="rsm", **{
+                "total.relmse": 0.2, "leak.leaked_light": 0.5, "leak.leaked_light_lo": 0.4,
+                "leak.leaked_light_hi": 0.6, "leak.blocked_fraction": 0.0, "leak.blocked_fraction_lo": -0.01,
+                "leak.blocked_fraction_hi": 0.01}))
+        return out
+
+    good = evaluate_claims(rows(0.03, 0.8))[2]
+    assert good.verdict == SUPPORTED and good.measured.count("→ better") == 2 and "Mitsuba 0" in good.measured
+    assert evaluate_claims(rows(0.45, 0.8))[2].verdict == NOT_SUPPORTED  # leak intervals overlap
+    assert evaluate_claims(rows(0.03, 0.0))[2].verdict == NOT_SUPPORTED  # blocked intervals overlap
+    half = [r for r in rows(0.03, 0.8) if not (r["scene"] == "leak-window" and r["renderer"] == "rsm")]
+    assert evaluate_claims(half)[2].verdict == NOT_SUPPORTED  # a leak scene without RSM is not a pass

@@ -179,6 +179,23 @@ def _json_safe_tree(v):
     return _json_safe(v)
 
 
+def _add_leak_metrics(job: JobSpec, item: WorkItem, scene, renderer, ref_frame, frame, result, maps_dir) -> None:
+    """Leak columns (:mod:`harness.leak_eval`) into ``result``: renders the scene without its occluder too."""
+    from harness.leak_eval import leak_metrics
+    from harness.references import get_reference
+    from scenes.leak import without_occluder
+
+    bare = without_occluder(scene)
+    r = job.reference
+    ref_bare, _prov, _hit = get_reference(bare, spp=r["spp"], seed=r["seed"], variant=r["variant"],
+                                          cache_dir=item.cache_dir)
+    test_bare = renderer.render(bare, config=dict(job.knobs))
+    cols, maps = leak_metrics(scene, ref_frame, frame, reference_without=ref_bare, test_without=test_bare,
+                              maps_dir=maps_dir, seed=int(r["seed"]))
+    result.metrics.update(cols)
+    result.maps.update(maps)
+
+
 def execute_job(item: WorkItem) -> dict:
     """Render the job, write its images and maps, compare with the reference; return its record.
 
@@ -203,6 +220,8 @@ def execute_job(item: WorkItem) -> dict:
     maps_dir = folder / "maps" if job.comparison.get("maps", True) else None
     result = compare_frames(ref_frame, frame, exposure=scene.exposure, maps_dir=maps_dir,
                             flip=bool(job.comparison.get("flip", True)))
+    if getattr(scene, "leak", None) is not None:  # issue 15: leak scenes also render the scene without its occluder
+        _add_leak_metrics(job, item, scene, renderer, ref_frame, frame, result, maps_dir)
     maps = {}
     for name, info in (result.maps or {}).items():
         rel = None

@@ -137,24 +137,62 @@ def _claim_vct(rows) -> Claim:
     return Claim(claim, "; ".join(texts), SUPPORTED if all(oks) else NOT_SUPPORTED, basis)
 
 
+def _leak_scenes(rows) -> list[str]:
+    """Scenes of the run with leak-scene columns (a declared zero region, scenes/leak.py), in row order."""
+    out = []
+    for r in rows:
+        s = _scene_of(r) or r.get("scene")
+        if is_number(r.get("leak.leaked_light")) and s not in out:
+            out.append(s)
+    return out
+
+
+def _iv(r: dict, key: str) -> str:
+    lo, hi = r.get(f"{key}_lo"), r.get(f"{key}_hi")
+    band = f" [{_f(lo)}, {_f(hi)}]" if is_number(lo) and is_number(hi) else ""
+    return f"{_f(r.get(key))}{band}"
+
+
+def _clearly(a: dict, b: dict, key: str, lower: bool) -> bool:
+    """a's ``key`` beats b's with the two 95 % intervals apart (bounds fall back to the value)."""
+    def bound(r, suffix):
+        v = r.get(key + suffix)
+        return v if is_number(v) else r[key]
+
+    return bool(bound(a, "_hi") < bound(b, "_lo")) if lower else bool(bound(a, "_lo") > bound(b, "_hi"))
+
+
 def _claim_rsm(rows) -> Claim:
+    """Judged on the leak scenes (issue 15): light only occlusion can remove, with intervals."""
     claim = "Better than plain RSM where occlusion matters (no light leaking through occluders)"
-    basis = (f"scene '{OCCLUSION_SCENE}', best configurations: LRSM must have a lower indirect leak "
-             "fraction and a lower indirect relMSE than RSM")
-    a = _best(rows, OCCLUSION_SCENE, "lrsm", "indirect.relmse") or _best(rows, OCCLUSION_SCENE, "lrsm")
-    b = _best(rows, OCCLUSION_SCENE, "rsm", "indirect.relmse") or _best(rows, OCCLUSION_SCENE, "rsm")
-    if a is None or b is None:
-        return Claim(claim, f"scene '{OCCLUSION_SCENE}' lacks LRSM or RSM results (add the scene "
-                     f"'{OCCLUSION_SCENE}' with renderers lrsm and rsm to the run config)", NOT_MEASURED, basis)
+    basis = ("every leak scene of the run (a region whose true indirect light is zero by occlusion alone, "
+             "scenes/leak.py), best configurations: LRSM's leaked light (zero-region / own lit-region light) "
+             "must be below RSM's and its blocked fraction (1 - with/without occluder) above RSM's, each with "
+             "the two 95 % tile-bootstrap intervals apart")
+    scenes = _leak_scenes(rows)
+    if not scenes:
+        return Claim(claim, "no leak scene in this run (add leak-thin, leak-thick, leak-window with renderers "
+                     "lrsm and rsm to the run config)", NOT_MEASURED, basis)
     checks, parts = [], []
-    for key, label in (("indirect.leak_fraction", "leak fraction"), ("indirect.relmse", "indirect relMSE")):
-        va, vb = a.get(key), b.get(key)
-        if is_number(va) and is_number(vb):
-            parts.append(f"{label} {_f(va)} (LRSM) vs {_f(vb)} (RSM)")
-            checks.append(va < vb)
+    for s in scenes:
+        a = _best(rows, s, "lrsm", "indirect.relmse") or _best(rows, s, "lrsm")
+        b = _best(rows, s, "rsm", "indirect.relmse") or _best(rows, s, "rsm")
+        if a is None or b is None or not (is_number(a.get("leak.leaked_light"))
+                                          and is_number(b.get("leak.leaked_light"))):
+            parts.append(f"{s}: LRSM or RSM results missing")
+            continue
+        ok = _clearly(a, b, "leak.leaked_light", lower=True)
+        text = (f"{s}: leaked light {_iv(a, 'leak.leaked_light')} (LRSM) vs {_iv(b, 'leak.leaked_light')} (RSM), "
+                f"Mitsuba {_f(a.get('leak.ref_leaked_light'))}")
+        if is_number(a.get("leak.blocked_fraction")) and is_number(b.get("leak.blocked_fraction")):
+            ok = ok and _clearly(a, b, "leak.blocked_fraction", lower=False)
+            text += (f"; blocked fraction {_iv(a, 'leak.blocked_fraction')} vs {_iv(b, 'leak.blocked_fraction')}, "
+                     f"Mitsuba {_f(a.get('leak.ref_blocked_fraction'))}")
+        parts.append(text + (" → better" if ok else " → not clearly better"))
+        checks.append(ok)
     if not checks:
-        return Claim(claim, "leak fraction / indirect relMSE columns missing", NOT_MEASURED, basis)
-    return Claim(claim, f"{OCCLUSION_SCENE}: " + "; ".join(parts), SUPPORTED if all(checks) else NOT_SUPPORTED,
+        return Claim(claim, "; ".join(parts), NOT_MEASURED, basis)
+    return Claim(claim, "; ".join(parts), SUPPORTED if all(checks) and len(checks) == len(scenes) else NOT_SUPPORTED,
                  basis)
 
 

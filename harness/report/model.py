@@ -248,7 +248,7 @@ def _load_maps(run_dir: Path, folder: Path, record: dict, notes: list) -> list[M
 
 #: Display order of maps: component, then kind (unknown kinds last, by name).
 _MAP_COMPONENTS = ("total", "indirect", "direct")
-_MAP_KINDS = ("signed_error", "ssim", "flip", "de2000", "stripes", "leak")
+_MAP_KINDS = ("signed_error", "ssim", "flip", "de2000", "stripes", "region_leak", "leak")
 
 
 def _map_order(m: MapView):

@@ -63,7 +63,8 @@ PREFERRED_COLUMNS = (
     "total.psnr", "total.ssim", "total.relmse", "total.mare", "total.flip", "total.de2000_mean",
     "total.de2000_p95", "total.stripe_score",
     "indirect.psnr", "indirect.ssim", "indirect.relmse", "indirect.mare", "indirect.flip",
-    "indirect.de2000_mean", "indirect.de2000_p95", "indirect.leak_fraction",
+    "indirect.de2000_mean", "indirect.de2000_p95",
+    "leak.leaked_light", "leak.blocked_fraction",  # leak scenes (issue 15), in place of indirect.leak_fraction
     "time.total_ms", "eq.spp", "eq.seconds", "eq.speedup",
 )
 #: Cell colour scale (CSS hsl): hue 120 (green) for the best value of a column down to 0 (red) for the
@@ -74,8 +75,11 @@ CELL_LIGHTNESS_BEST, CELL_LIGHTNESS_WORST = 88, 80
 #: Numbers outside [SCIENTIFIC_BELOW, SCIENTIFIC_ABOVE) in magnitude are shown in scientific notation.
 SCIENTIFIC_BELOW, SCIENTIFIC_ABOVE = 1e-3, 1e5
 #: Column name endings where a higher value is better (everything else: lower is better).
-_HIGHER_BETTER = (".psnr", ".ssim", "eq.spp", "eq.seconds", "eq.speedup")
+_HIGHER_BETTER = (".psnr", ".ssim", "eq.spp", "eq.seconds", "eq.speedup", "leak.blocked_fraction")
 _METRIC_PREFIXES = ("total.", "indirect.", "direct.")
+#: Columns kept in the table files but not in the overview: the guessed-dark-pixel leak figures,
+#: superseded by the leak scenes' leak.* columns (issue 15: confounded by direct shadowing).
+_NOT_HEADLINE = ("indirect.leak_fraction", "indirect.leak_mean")
 
 
 def metric_direction(col: str) -> str:
@@ -90,7 +94,7 @@ def overview_columns(columns: list[str], rows: list[dict] | None = None) -> list
     disabled) is left out.
     """
     present = [c for c in PREFERRED_COLUMNS if c in columns]
-    extra = [c for c in columns if c.startswith(_METRIC_PREFIXES) and c not in present]
+    extra = [c for c in columns if c.startswith(_METRIC_PREFIXES) and c not in present and c not in _NOT_HEADLINE]
     cols = present + extra
     if rows is not None:
         cols = [c for c in cols if any(is_number(r.get(c)) for r in rows)]
