@@ -72,6 +72,22 @@ class LRSMConfig(GLConfig):
                                           "the layer containing the sample's depth, as in the paper)")
     min_sigma: float = knob(1e-3, lo=0.0, hi=0.1, doc="smallest depth std-dev in a texel, fraction of the scene "
                                                       "diagonal (a flat texel has sigma = 0)")
+    # --- issue 15: occlusion beyond the paper (renderers/lrsm/README.md, "Occlusion beyond the paper") ---
+    lod_bias: float = knob(0.0, lo=-4.0, hi=2.0,
+                           doc="added to the mip level of every RSM lookup: -1 = level from the footprint radius "
+                               "instead of its diameter (bilinear+trilinear support nearer the sample's sphere)")
+    solid: bool = knob(False, doc="block cone samples inside the light's first occluder: per RSM texel the depth "
+                                  "interval between its light-facing (entry) and far (exit) surfaces, so walls "
+                                  "whose sides are parallel to the light rays occlude (passes/solid.py)")
+    solid_filter: str = knob("max", choices=("max", "mean"),
+                             doc="solid pyramid occupancy: max of the children (thin occluders do not fade at "
+                                 "coarse levels) or their mean (the layered RSM's box filter)")
+    solid_level_bias: float = knob(0.0, lo=-4.0, hi=4.0, doc="added to the sample's mip level for the solid lookup")
+    solid_max_thickness: float = knob(0.5, lo=0.0, hi=4.0,
+                                      doc="longest entry-exit interval kept, fraction of the scene diagonal "
+                                          "(open meshes have no far side: longer intervals are not trusted)")
+    solid_self: bool = knob(True, doc="no receiver occluding itself: a solid texel that also holds the cone's "
+                                      "apex (at the sample's level) does not block")
     glossy: bool = knob(True, doc="trace one reflection cone for glossy materials")
     glossy_senders: bool = knob(True, doc="glossy surfaces in the RSM also send their GGX lobe towards each receiver "
                                           "(false: only their diffuse lobe, as a plain RSM)")

@@ -67,6 +67,7 @@ class LRSMRenderer(GLRenderer):
         self.histogram_pass = HistogramPass(gl_context, self.objects)
         self.rsm_pass = LayeredRSMPass(gl_context, self.objects)
         self.gather_pass = GatherPass(gl_context, self.objects)
+        self.solid_pass = None  # built on first use of the `solid` knob (issue 15)
         self.blur_pass = BlurPass(gl_context, self.objects)
         self.subsample_pass = SubsamplePass(gl_context, self.objects)
         self.upsample_pass = UpsamplePass(gl_context, self.objects)
@@ -87,6 +88,15 @@ class LRSMRenderer(GLRenderer):
                                      max_area=cfg.max_area, shadow_inputs=inputs)
         with timer("lrsm.mipmaps"):
             self.rsm_pass.build_mipmaps(rsm)
+        solid = None
+        if cfg.solid:  # issue 15: entry/exit intervals of the light's first occluder
+            if self.solid_pass is None:
+                from .passes.solid import SolidPass
+
+                self.solid_pass = SolidPass(self.gl, self.objects)
+            with timer("lrsm.solid"):
+                solid = self.solid_pass.run(inputs.resources, scene, lv, max_thickness=cfg.solid_max_thickness * diagonal,
+                                            max_filter=cfg.solid_filter == "max")
         settings = GatherSettings.from_config(cfg, diagonal)
         if not any(m.is_glossy for m in scene.materials):
             # no glossy sender can exist: skip the glossy texel fetch (same image, less work)
@@ -95,7 +105,8 @@ class LRSMRenderer(GLRenderer):
         scale = int(cfg.gather_scale)
         with timer("lrsm.gather"):
             g_low = self.subsample_pass.run(inputs.gbuffer, scale=scale)
-            out = self.gather_pass.run(g_low, rsm, settings, light=scene.light, camera_position=cam_pos)
+            out = self.gather_pass.run(g_low, rsm, settings, light=scene.light, camera_position=cam_pos,
+                                       solid=solid)
         if scale > 1:
             with timer("lrsm.upsample"):
                 out = self.upsample_pass.run(out, g_low, inputs.gbuffer, scale=scale, camera=inputs.camera)

@@ -56,6 +56,37 @@ uniform bool u_overlap_layers;
 uniform float u_min_sigma;     // world units
 uniform int u_coverage;        // 0: light-space coverage, 1: projected along the cone
 
+// --- issue 15: occlusion beyond the paper (knobs lod_bias, solid*, see renderers/lrsm/README.md) ---
+uniform float u_lod_bias;      // added to the mip level of every RSM lookup (< 0: a support nearer the sphere)
+uniform bool u_solid;          // block samples inside the light's first occluder (passes/solid.py)
+uniform sampler2D u_solid_map0; // first solid along the light ray: x entry depth (min), y exit (max), z occupancy
+uniform sampler2D u_solid_map1; // second solid (behind the first exit); empty texels: z = 0
+uniform int u_solid_max_level;
+uniform float u_solid_level_bias; // added to the sample's level for the solid lookup
+uniform bool u_solid_self;     // true: a sample in the receiver's own solid column (same texel) never blocks
+
+// Share of the sample's depth window [z - r, z + r] inside the texel's solid interval, times its occupancy.
+float solidShare(vec4 c, float z, float r) {
+    if (c.z <= 0.0) return 0.0;
+    float inside = max(min(z + r, c.y) - max(z - r, c.x), 0.0);
+    return clamp(c.z * inside / max(2.0 * r, 1e-20), 0.0, 1.0);
+}
+
+// Opacity of the solid intervals at sample (uv, z) with footprint radius r and mip level lod; ouv is
+// the cone apex's RSM position (no receiver occluding itself: a texel that also holds the apex is skipped).
+float solidOpacity(vec2 uv, float z, float r, float lod, vec2 ouv) {
+    int level = clamp(int(ceil(lod + u_solid_level_bias)), 0, u_solid_max_level);
+    ivec2 size = textureSize(u_solid_map0, level);
+    ivec2 tq = clamp(ivec2(uv * vec2(size)), ivec2(0), size - 1);
+    if (u_solid_self) {
+        ivec2 to = clamp(ivec2(ouv * vec2(size)), ivec2(0), size - 1);
+        if (tq == to) return 0.0;
+    }
+    float a = solidShare(texelFetch(u_solid_map0, tq, level), z, r);
+    float b = solidShare(texelFetch(u_solid_map1, tq, level), z, r);
+    return clamp(a + b, 0.0, 1.0);  // the intervals are disjoint along the ray
+}
+
 // Opacity at which a cone counts as fully blocked.  Named here, mirrored in renderers/lrsm/passes/gather.py.
 const float ALPHA_DONE = 0.995;
 // Coverage below which a mip texel is treated as empty (fp16 mip noise is ~1e-3 of the max).
@@ -95,6 +126,9 @@ vec3 traceCone(vec3 o, vec3 dir, float tan_half) {
     vec3 L = vec3(0.0);
     float A = 0.0;
     float d = u_start;
+    vec2 ouv = vec2(-1.0);  // apex in the RSM (solid self-test); outside the frustum: never equal
+    float oz;
+    if (u_solid && !lightProject(o, ouv, oz)) ouv = vec2(-1.0);
     for (int i = 0; i < u_max_steps; ++i) {
         if (d >= u_d_max || A >= ALPHA_DONE) break;
         float s = 2.0 * d * tan_half;
@@ -103,7 +137,7 @@ vec3 traceCone(vec3 o, vec3 dir, float tan_half) {
         float z;
         if (lightProject(q, uv, z)) {
             float texel = rsmTexelWorld(z);
-            float lod = clamp(log2(max(s / max(texel, 1e-20), 1.0)), 0.0, u_rsm_max_lod);
+            float lod = clamp(log2(max(s / max(texel, 1e-20), 1.0)) + u_lod_bias, 0.0, u_rsm_max_lod);
             float r = 0.5 * s;
             float d1 = z - r, d2 = z + r;
             int l0 = u_overlap_layers ? layerOf(d1) : layerOf(z);
@@ -177,6 +211,7 @@ vec3 traceCone(vec3 o, vec3 dir, float tan_half) {
                 L += (1.0 - A) * alpha_f * w * le;
                 A += (1.0 - A) * alpha;
             }
+            if (u_solid) A += (1.0 - A) * solidOpacity(uv, z, r, lod, ouv);
         }
         d += u_step * s;
     }

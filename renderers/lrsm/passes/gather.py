@@ -57,6 +57,10 @@ class GatherSettings:
     glossy: bool
     coverage: str
     glossy_senders: bool
+    lod_bias: float = 0.0             # issue 15 (occlusion beyond the paper)
+    solid: bool = False
+    solid_level_bias: float = 0.0
+    solid_self: bool = True
 
     @classmethod
     def from_config(cls, cfg, diagonal: float) -> "GatherSettings":
@@ -65,7 +69,7 @@ class GatherSettings:
         return cls(cfg.cones, cfg.arrangement, half, cfg.start * diagonal, cfg.d_max * diagonal, cfg.step,
                    cfg.max_steps, cfg.falloff, cfg.g_form, cfg.occlusion, cfg.backface_occlusion,
                    cfg.overlap_layers, cfg.min_sigma * diagonal, cfg.glossy, cfg.coverage,
-                   cfg.glossy_senders)
+                   cfg.glossy_senders, cfg.lod_bias, cfg.solid, cfg.solid_level_bias, cfg.solid_self)
 
 
 class GatherPass:
@@ -80,7 +84,8 @@ class GatherPass:
         self.program, self.vao = fullscreen_program(gl, objects, glsl("lrsm_gather.frag"))
         self.targets = TargetSet(objects, [(4, "f4")], depth=False)
 
-    def run(self, gbuffer, rsm: LayeredRSM, settings: GatherSettings, *, light, camera_position, only_cone: int = -1):
+    def run(self, gbuffer, rsm: LayeredRSM, settings: GatherSettings, *, light, camera_position, only_cone: int = -1,
+            solid=None):
         """Gather into a (W, H) RGBA32F texture (GL orientation); ``only_cone`` >= 0 keeps one cone (debug).
 
         ``light`` is the scene's light (glossy senders evaluate their lobe towards the receiver)."""
@@ -95,6 +100,15 @@ class GatherPass:
             if name in p:
                 tex.use(location=self.RSM_UNIT + i)
                 p[name].value = self.RSM_UNIT + i
+        use_solid = bool(settings.solid and solid is not None)
+        if use_solid:
+            for k, tex in enumerate(solid.textures):
+                if f"u_solid_map{k}" in p:
+                    tex.use(location=self.RSM_UNIT + 3 + k)
+                    p[f"u_solid_map{k}"].value = self.RSM_UNIT + 3 + k
+        set_uniforms(p, {"u_lod_bias": float(settings.lod_bias), "u_solid": use_solid,
+                         "u_solid_max_level": int(solid.levels - 1) if use_solid else 0,
+                         "u_solid_level_bias": float(settings.solid_level_bias), "u_solid_self": settings.solid_self})
         cs = cone_set(settings.cones, settings.arrangement)
         lv = rsm.light
         set_light_uniforms(p, light)

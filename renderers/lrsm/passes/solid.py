@@ -1,0 +1,97 @@
+"""Solid intervals of the light's first occluder and their min/max pyramid (issue 15, knob ``solid``).
+
+``glsl/lrsm_solid.frag`` rasterises the scene from the light four times: the nearest light-facing depth
+per texel (entry), the nearest depth of a surface facing away behind it (exit), and the same again
+behind that exit (a second interval).  The compute
+shader ``glsl/lrsm_solid_reduce.comp`` turns them into level 0 of an RGBA32F texture (entry, exit,
+occupancy) and reduces level by level: entry = min, exit = max, occupancy = max (``solid_filter =
+'max'``: a thin wall stays opaque at coarse levels) or mean (``'mean'``).  The gather
+(``lrsm_cone.glsl``, ``solidOpacity``) blocks a cone sample whose depth window meets [entry, exit].
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from renderers.gl.objects import GLObjects
+from renderers.gl.shaders import load_compute, load_program
+
+from .common import glsl, set_rsm_light_uniforms
+
+__all__ = ["SolidMap", "SolidPass", "SOLID_FILTERS", "INTERVALS"]
+
+#: Solid intervals kept per light ray (the first two objects along it: a wall with a window is two).
+INTERVALS = 2
+
+#: ``solid_filter`` knob values.
+SOLID_FILTERS = ("max", "mean")
+
+
+@dataclass
+class SolidMap:
+    """The solid-interval pyramids of one frame (size^2 RGBA32F each, all mip levels written)."""
+
+    textures: tuple          # one pyramid per interval (first and second solid along each light ray)
+    size: int
+    levels: int
+
+
+class SolidPass:
+    """Owns the solid programs, the slot SSBO and the pyramid texture (reallocated on size change)."""
+
+    def __init__(self, gl, objects: GLObjects):
+        self.gl = gl
+        self.objs = objects
+        self.program = objects.track(load_program(gl.ctx, vertex=glsl("lrsm_scene.vert"),
+                                                  fragment=glsl("lrsm_solid.frag")))
+        self.reduce = objects.track(load_compute(gl.ctx, glsl("lrsm_solid_reduce.comp")))
+        self._size = None
+        self.textures = ()
+        self.slots = self.raster_fbo = None
+
+    def _ensure(self, size: int) -> None:
+        import moderngl
+
+        if self._size == size:
+            return
+        for o in (*self.textures, self.slots, self.raster_fbo):
+            self.objs.release(o)
+        self.textures = tuple(self.objs.texture((size, size), 4, dtype="f4") for _ in range(INTERVALS))
+        for t in self.textures:
+            t.filter = (moderngl.NEAREST_MIPMAP_NEAREST, moderngl.NEAREST)
+            t.build_mipmaps()  # allocates every level; the reduce pass overwrites them
+        self.slots = self.objs.buffer(reserve=4 * 2 * INTERVALS * size * size)
+        self.raster_fbo = self.objs.track(self.gl.ctx.empty_framebuffer((size, size)))
+        self._size = size
+
+    def run(self, resources, scene, lv, *, max_thickness: float, max_filter: bool) -> SolidMap:
+        """Rasterise entry/exit depths of ``scene`` from the light camera ``lv`` and build the pyramid."""
+        from renderers.gl.lights import set_light_uniforms, set_uniforms
+
+        ctx = self.gl.ctx
+        size = int(lv.size)
+        self._ensure(size)
+        self.slots.clear(chunk=b"\xff\xff\xff\xff")
+        p = self.program
+        set_rsm_light_uniforms(p, lv)
+        set_light_uniforms(p, scene.light)
+        set_uniforms(p, {"u_rsm_size": size})
+        self.slots.bind_to_storage_buffer(0)
+        self.raster_fbo.use()
+        ctx.enable_only(0)
+        for pass_index in range(2 * INTERVALS):
+            p["u_pass"].value = pass_index
+            resources.draw(p)
+            ctx.memory_barrier()
+        r = self.reduce
+        levels = size.bit_length()  # size = 2^(levels - 1)
+        set_uniforms(r, {"u_rsm_size": size, "u_max_thickness": float(max_thickness), "u_max_filter": bool(max_filter)})
+        for k, tex in enumerate(self.textures):
+            for level in range(levels):
+                n = max(size >> level, 1)
+                if level > 0:
+                    tex.bind_to_image(0, read=True, write=False, level=level - 1)
+                tex.bind_to_image(1, read=False, write=True, level=level)
+                set_uniforms(r, {"u_level": level, "u_size": n, "u_interval": k})
+                r.run((n + 7) // 8, (n + 7) // 8, 1)
+                ctx.memory_barrier()
+        return SolidMap(self.textures, size, levels)
