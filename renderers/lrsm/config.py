@@ -79,15 +79,24 @@ class LRSMConfig(GLConfig):
     solid: bool = knob(False, doc="block cone samples inside the light's first occluder: per RSM texel the depth "
                                   "interval between its light-facing (entry) and far (exit) surfaces, so walls "
                                   "whose sides are parallel to the light rays occlude (passes/solid.py)")
-    solid_filter: str = knob("max", choices=("max", "mean"),
-                             doc="solid pyramid occupancy: max of the children (thin occluders do not fade at "
-                                 "coarse levels) or their mean (the layered RSM's box filter)")
+    solid_filter: str = knob("directional", choices=("directional", "max", "mean"),
+                             doc="solid pyramid occupancy: per light-space axis the share of rows holding matter "
+                                 "(a thin wall across a cone stays opaque at coarse levels, one along it fades), "
+                                 "the max of the children (never fades) or their mean (the RSM's box filter)")
+    solid_lookup: str = knob("footprint", choices=("footprint", "texel"),
+                             doc="solid lookup support: the 2x2 texels the sample's footprint overlaps, weighted by "
+                                 "the overlap (about the sample's sphere), or the one texel containing its centre "
+                                 "(one to four footprints wide)")
+    solid_extra: bool = knob(True, doc="a solid adds only the opacity the layered surfaces at the same sample do "
+                                       "not already give (the solid stands in for sides the layers miss)")
     solid_level_bias: float = knob(0.0, lo=-4.0, hi=4.0, doc="added to the sample's mip level for the solid lookup")
     solid_max_thickness: float = knob(0.5, lo=0.0, hi=4.0,
                                       doc="longest entry-exit interval kept, fraction of the scene diagonal "
                                           "(open meshes have no far side: longer intervals are not trusted)")
-    solid_self: bool = knob(True, doc="no receiver occluding itself: a solid texel that also holds the cone's "
-                                      "apex (at the sample's level) does not block")
+    solid_self: str = knob("plane", choices=("plane", "texel", "off"),
+                           doc="no receiver occluding itself: 'plane' = a cone sample whose sphere reaches behind "
+                               "the receiver's tangent plane ignores solids (it may be inside the receiver), "
+                               "'texel' = a solid texel that also holds the cone's apex does not block, 'off'")
     glossy: bool = knob(True, doc="trace one reflection cone for glossy materials")
     glossy_senders: bool = knob(True, doc="glossy surfaces in the RSM also send their GGX lobe towards each receiver "
                                           "(false: only their diffuse lobe, as a plain RSM)")

@@ -62,29 +62,81 @@ uniform bool u_solid;          // block samples inside the light's first occlude
 uniform sampler2D u_solid_map0; // first solid along the light ray: x entry depth (min), y exit (max), z occupancy
 uniform sampler2D u_solid_map1; // second solid (behind the first exit); empty texels: z = 0
 uniform int u_solid_max_level;
-uniform float u_solid_level_bias; // added to the sample's level for the solid lookup
-uniform bool u_solid_self;     // true: a sample in the receiver's own solid column (same texel) never blocks
+uniform float u_solid_level_bias;
+uniform bool u_solid_extra;    // solids add only what exceeds the layers' own opacity at the sample
+uniform int u_solid_lookup;    // 0 'footprint' (2x2 texels weighted by overlap), 1 'texel' (the one containing uv)
+vec3 u_solid_normal = vec3(0.0);  // receiver normal of the current pixel, set by the caller (lrsm_gather.frag) // added to the sample's level for the solid lookup
+uniform int u_solid_self;      // no receiver occluding itself: 0 off, 1 'texel' (a solid texel that also holds the
+                               // apex never blocks), 2 'plane' (a sample sphere reaching behind the receiver's
+                               // tangent plane never meets solid: it may be inside the receiver itself)
 
-// Share of the sample's depth window [z - r, z + r] inside the texel's solid interval, times its occupancy.
-float solidShare(vec4 c, float z, float r) {
-    if (c.z <= 0.0) return 0.0;
-    float inside = max(min(z + r, c.y) - max(z - r, c.x), 0.0);
-    return clamp(c.z * inside / max(2.0 * r, 1e-20), 0.0, 1.0);
+// Opacity of one solid interval for a sample sphere of radius r at depth z: the matter inside the
+// sample's cube of side 2r is a box with extents (fractions of 2r) c.w along u, c.z along v (c.z:
+// share of v-rows holding matter, what a cone along u sees) and h = the share of [z - r, z + r] inside
+// [entry, exit] along the ray; its projected area along the unit cone axis ldir (light view space),
+// relative to the cube's face: |ldir.x| h c.z + |ldir.y| h c.w + |ldir.z| c.z c.w (clamped to 1).
+float solidShare(vec4 c, float z, float r, vec3 ldir) {
+    if (max(c.z, c.w) <= 0.0) return 0.0;
+    float h = max(min(z + r, c.y) - max(z - r, c.x), 0.0) / max(2.0 * r, 1e-20);
+    vec3 a = abs(ldir);
+    return clamp(a.x * h * c.z + a.y * h * c.w + a.z * c.z * c.w, 0.0, 1.0);
 }
 
 // Opacity of the solid intervals at sample (uv, z) with footprint radius r and mip level lod; ouv is
-// the cone apex's RSM position (no receiver occluding itself: a texel that also holds the apex is skipped).
-float solidOpacity(vec2 uv, float z, float r, float lod, vec2 ouv) {
+// the cone apex's RSM position (no receiver occluding itself, 'texel': a texel that also holds the apex is
+// skipped); ldir the cone axis in light view space.
+//   u_solid_lookup 0 ('footprint'): the 2x2 texels of level ceil(lod) that the footprint square
+//     [uv - r, uv + r] overlaps (at that level it spans at most two texels per axis), each weighted by
+//     the overlap: a support of the sample's size instead of the one to four footprints of one texel;
+//   u_solid_lookup 1 ('texel'): the one texel of level ceil(lod) containing uv.
+float solidInterval(ivec2 tq, int level, ivec2 size, vec2 ouv, float z, float r, vec3 ldir, int k, out vec4 c) {
+    c = (k == 0) ? texelFetch(u_solid_map0, tq, level) : texelFetch(u_solid_map1, tq, level);
+    if (u_solid_self == 1) {
+        ivec2 to = clamp(ivec2(ouv * vec2(size)), ivec2(0), size - 1);
+        if (tq == to) c = vec4(0.0);
+    }
+    return 0.0;
+}
+
+float solidOpacity(vec2 uv, float z, float r, float lod, vec2 ouv, vec3 ldir, float r_uv) {
     int level = clamp(int(ceil(lod + u_solid_level_bias)), 0, u_solid_max_level);
     ivec2 size = textureSize(u_solid_map0, level);
-    ivec2 tq = clamp(ivec2(uv * vec2(size)), ivec2(0), size - 1);
-    if (u_solid_self) {
-        ivec2 to = clamp(ivec2(ouv * vec2(size)), ivec2(0), size - 1);
-        if (tq == to) return 0.0;
+    vec2 fs = vec2(size);
+    float total = 0.0;
+    for (int k = 0; k < 2; ++k) {
+        if (u_solid_lookup == 1) {
+            vec4 c;
+            ivec2 tq = clamp(ivec2(uv * fs), ivec2(0), size - 1);
+            solidInterval(tq, level, size, ouv, z, r, ldir, k, c);
+            total += solidShare(c, z, r, ldir);
+            continue;
+        }
+        // footprint square in texel units at this level, and the 2x2 block it starts in
+        vec2 lo = uv * fs - r_uv * fs, hi = uv * fs + r_uv * fs;
+        ivec2 t0 = ivec2(floor(lo));
+        vec2 w1 = clamp((hi - vec2(t0 + 1)) / max(hi - lo, vec2(1e-20)), 0.0, 1.0);  // share in the 2nd texel
+        vec2 w0 = 1.0 - w1;
+        vec4 c00, c10, c01, c11;
+        solidInterval(clamp(t0, ivec2(0), size - 1), level, size, ouv, z, r, ldir, k, c00);
+        solidInterval(clamp(t0 + ivec2(1, 0), ivec2(0), size - 1), level, size, ouv, z, r, ldir, k, c10);
+        solidInterval(clamp(t0 + ivec2(0, 1), ivec2(0), size - 1), level, size, ouv, z, r, ldir, k, c01);
+        solidInterval(clamp(t0 + ivec2(1, 1), ivec2(0), size - 1), level, size, ouv, z, r, ldir, k, c11);
+        // merge: entry min / exit max over the texels that overlap and hold matter; seen along u (z):
+        // rows weighted by their share, max along u; seen along v (w): columns weighted, max along v
+        vec4 m = vec4(1e30, -1e30, 0.0, 0.0);
+        vec4 cs[4] = vec4[4](c00, c10, c01, c11);
+        float wu[2] = float[2](w0.x, w1.x), wv[2] = float[2](w0.y, w1.y);
+        for (int q = 0; q < 4; ++q) {
+            float wq = wu[q & 1] * wv[q >> 1];
+            if (wq > 0.0 && max(cs[q].z, cs[q].w) > 0.0) { m.x = min(m.x, cs[q].x); m.y = max(m.y, cs[q].y); }
+        }
+        m.z = wv[0] * max(wu[0] > 0.0 ? c00.z : 0.0, wu[1] > 0.0 ? c10.z : 0.0)
+            + wv[1] * max(wu[0] > 0.0 ? c01.z : 0.0, wu[1] > 0.0 ? c11.z : 0.0);
+        m.w = wu[0] * max(wv[0] > 0.0 ? c00.w : 0.0, wv[1] > 0.0 ? c01.w : 0.0)
+            + wu[1] * max(wv[0] > 0.0 ? c10.w : 0.0, wv[1] > 0.0 ? c11.w : 0.0);
+        total += solidShare(m, z, r, ldir);
     }
-    float a = solidShare(texelFetch(u_solid_map0, tq, level), z, r);
-    float b = solidShare(texelFetch(u_solid_map1, tq, level), z, r);
-    return clamp(a + b, 0.0, 1.0);  // the intervals are disjoint along the ray
+    return clamp(total, 0.0, 1.0);  // the two intervals are disjoint along the ray
 }
 
 // Opacity at which a cone counts as fully blocked.  Named here, mirrored in renderers/lrsm/passes/gather.py.
@@ -129,6 +181,9 @@ vec3 traceCone(vec3 o, vec3 dir, float tan_half) {
     vec2 ouv = vec2(-1.0);  // apex in the RSM (solid self-test); outside the frustum: never equal
     float oz;
     if (u_solid && !lightProject(o, ouv, oz)) ouv = vec2(-1.0);
+    float cos_n = dot(dir, u_solid_normal);  // the sample sphere stays in front of the receiver's plane
+                                             // while d cos_n > r (o is already offset along the normal)
+    vec3 ldir = mat3(u_rsm_view) * dir;  // cone axis in light view space: x along u, y along v, z along the ray
     for (int i = 0; i < u_max_steps; ++i) {
         if (d >= u_d_max || A >= ALPHA_DONE) break;
         float s = 2.0 * d * tan_half;
@@ -143,6 +198,7 @@ vec3 traceCone(vec3 o, vec3 dir, float tan_half) {
             int l0 = u_overlap_layers ? layerOf(d1) : layerOf(z);
             int l1 = u_overlap_layers ? layerOf(d2) : l0;
             float w = (u_falloff == 1) ? clamp(1.0 - d / u_d_max, 0.0, 1.0) : 1.0;
+            float a_here = 0.0;  // opacity of this sample's layer surfaces (solid knob, issue 15)
             for (int l = l0; l <= l1; ++l) {
                 vec4 m = textureLod(u_rsm_moments, vec3(uv, float(l)), lod);
                 float c = m.z;
@@ -210,8 +266,14 @@ vec3 traceCone(vec3 o, vec3 dir, float tan_half) {
                 }
                 L += (1.0 - A) * alpha_f * w * le;
                 A += (1.0 - A) * alpha;
+                a_here = 1.0 - (1.0 - a_here) * (1.0 - alpha);
             }
-            if (u_solid) A += (1.0 - A) * solidOpacity(uv, z, r, lod, ouv);
+            if (u_solid && (u_solid_self != 2 || d * cos_n > r)) {
+                float a_s = solidOpacity(uv, z, r, lod, ouv, ldir, r / max(texel * float(textureSize(u_solid_map0, 0).x), 1e-20));
+                // u_solid_extra: only the opacity the layers' surfaces at this sample do not already give
+                if (u_solid_extra) a_s = max(a_s - a_here, 0.0);
+                A += (1.0 - A) * a_s;
+            }
         }
         d += u_step * s;
     }

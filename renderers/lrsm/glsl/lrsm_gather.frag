@@ -36,6 +36,7 @@ void main() {
     float gw = alb.w;
     float ggx_alpha = texelFetch(u_g_geometry, px, 0).w;
     vec3 o = p + n * u_normal_offset;
+    u_solid_normal = n;  // issue 15: receiver plane for the solid self-test (lrsm_cone.glsl)
     mat3 frame = tangentFrame(n);
     vec3 diffuse = vec3(0.0);
     for (int k = 0; k < u_cone_count; ++k) {

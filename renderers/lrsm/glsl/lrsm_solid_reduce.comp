@@ -1,9 +1,11 @@
 #version 450 core
 // Solid-interval pyramid (issue 15): level 0 from the slots of lrsm_solid.frag (interval u_interval),
-// level L from L - 1.
-// Texel: x = entry (min over the footprint), y = exit (max), z = occupancy, w = 1 where level 0 is solid.
-//   occupancy: u_max_filter true: max over the four children (a thin occluder keeps occupancy 1 at
-//   every level: it does not fade), false: their mean (the box filter of the layered RSM's mips).
+// level L from L - 1.  Texel: x = entry (min over the footprint), y = exit (max), z = occupancy seen
+// along the light-space u axis, w = along v (u_filter 0 'directional'); or z = w = occupancy (1 'max':
+// max of the four children, a thin occluder never fades; 2 'mean': their mean, the RSM's box filter).
+// Directional: z = share of the texel's v-rows holding matter somewhere along u = mean over the child
+// rows of the max along u (a thin wall along v keeps z = 1 at every level, a wall along u halves), w
+// likewise with u and v swapped; the gather weights them by the cone direction (lrsm_cone.glsl).
 // An empty texel is (EMPTY_ENTRY, -EMPTY_ENTRY, 0, 0).
 layout(local_size_x = 8, local_size_y = 8) in;
 layout(std430, binding = 0) buffer SolidSlots { uint slots[]; };
@@ -15,7 +17,7 @@ uniform int u_interval;     // 0 or 1: which interval of the slots this texture 
 uniform int u_size;         // its size in texels
 uniform int u_rsm_size;     // level-0 size
 uniform float u_max_thickness;  // longest entry-exit interval kept (world units along the ray)
-uniform bool u_max_filter;
+uniform int u_filter;       // 0 directional, 1 max, 2 mean
 
 const float EMPTY_ENTRY = 1e30;
 const uint EMPTY_SLOT = 0xFFFFFFFFu;
@@ -25,22 +27,26 @@ void main() {
     if (t.x >= u_size || t.y >= u_size) return;
     vec4 o = vec4(EMPTY_ENTRY, -EMPTY_ENTRY, 0.0, 0.0);
     if (u_level == 0) {
-        int base = 4 * (t.y * u_rsm_size + t.x) + 2 * u_interval;
-        uint e = slots[base], x = slots[base + 1];
-        if (e != EMPTY_SLOT && x != EMPTY_SLOT) {
+        int base = 6 * (t.y * u_rsm_size + t.x) + 3 * u_interval;
+        uint e = slots[base], x = slots[base + 1], n = slots[base + 2];
+        if (e != EMPTY_SLOT && x != EMPTY_SLOT && x < n) {
             float ze = uintBitsToFloat(e), zx = uintBitsToFloat(x);
             if (zx - ze <= u_max_thickness) o = vec4(ze, zx, 1.0, 1.0);
         }
     } else {
-        float occ_sum = 0.0, occ_max = 0.0;
+        vec4 c[4];
         for (int k = 0; k < 4; ++k) {
-            vec4 c = imageLoad(u_src, 2 * t + ivec2(k & 1, k >> 1));
-            if (c.z > 0.0) { o.x = min(o.x, c.x); o.y = max(o.y, c.y); }
-            occ_sum += c.z;
-            occ_max = max(occ_max, c.z);
+            c[k] = imageLoad(u_src, 2 * t + ivec2(k & 1, k >> 1));  // k & 1: along u, k >> 1: along v
+            if (max(c[k].z, c[k].w) > 0.0) { o.x = min(o.x, c[k].x); o.y = max(o.y, c[k].y); }
         }
-        o.z = u_max_filter ? occ_max : 0.25 * occ_sum;
-        o.w = 0.0;
+        if (u_filter == 0) {
+            o.z = 0.5 * (max(c[0].z, c[1].z) + max(c[2].z, c[3].z));
+            o.w = 0.5 * (max(c[0].w, c[2].w) + max(c[1].w, c[3].w));
+        } else if (u_filter == 1) {
+            o.z = o.w = max(max(c[0].z, c[1].z), max(c[2].z, c[3].z));
+        } else {
+            o.z = o.w = 0.25 * (c[0].z + c[1].z + c[2].z + c[3].z);
+        }
     }
     imageStore(u_dst, t, o);
 }

@@ -60,7 +60,9 @@ class GatherSettings:
     lod_bias: float = 0.0             # issue 15 (occlusion beyond the paper)
     solid: bool = False
     solid_level_bias: float = 0.0
-    solid_self: bool = True
+    solid_self: str = "plane"
+    solid_lookup: str = "footprint"
+    solid_extra: bool = True
 
     @classmethod
     def from_config(cls, cfg, diagonal: float) -> "GatherSettings":
@@ -69,7 +71,8 @@ class GatherSettings:
         return cls(cfg.cones, cfg.arrangement, half, cfg.start * diagonal, cfg.d_max * diagonal, cfg.step,
                    cfg.max_steps, cfg.falloff, cfg.g_form, cfg.occlusion, cfg.backface_occlusion,
                    cfg.overlap_layers, cfg.min_sigma * diagonal, cfg.glossy, cfg.coverage,
-                   cfg.glossy_senders, cfg.lod_bias, cfg.solid, cfg.solid_level_bias, cfg.solid_self)
+                   cfg.glossy_senders, cfg.lod_bias, cfg.solid, cfg.solid_level_bias, cfg.solid_self,
+                   cfg.solid_lookup, cfg.solid_extra)
 
 
 class GatherPass:
@@ -108,7 +111,9 @@ class GatherPass:
                     p[f"u_solid_map{k}"].value = self.RSM_UNIT + 3 + k
         set_uniforms(p, {"u_lod_bias": float(settings.lod_bias), "u_solid": use_solid,
                          "u_solid_max_level": int(solid.levels - 1) if use_solid else 0,
-                         "u_solid_level_bias": float(settings.solid_level_bias), "u_solid_self": settings.solid_self})
+                         "u_solid_level_bias": float(settings.solid_level_bias), "u_solid_self": ("off", "texel", "plane").index(settings.solid_self),
+                         "u_solid_lookup": ("footprint", "texel").index(settings.solid_lookup),
+                         "u_solid_extra": settings.solid_extra})
         cs = cone_set(settings.cones, settings.arrangement)
         lv = rsm.light
         set_light_uniforms(p, light)

@@ -1,11 +1,13 @@
 """Solid intervals of the light's first occluder and their min/max pyramid (issue 15, knob ``solid``).
 
-``glsl/lrsm_solid.frag`` rasterises the scene from the light four times: the nearest light-facing depth
-per texel (entry), the nearest depth of a surface facing away behind it (exit), and the same again
-behind that exit (a second interval).  The compute
+``glsl/lrsm_solid.frag`` rasterises the scene from the light four times: per texel the nearest
+light-facing depth (entry), the nearest far-facing depth behind it (exit) and the nearest light-facing
+one behind the entry (next; the interval is matter only if exit < next), then the same behind the
+first interval (a second one: a wall with a window is two objects along a light ray).  The compute
 shader ``glsl/lrsm_solid_reduce.comp`` turns them into level 0 of an RGBA32F texture (entry, exit,
-occupancy) and reduces level by level: entry = min, exit = max, occupancy = max (``solid_filter =
-'max'``: a thin wall stays opaque at coarse levels) or mean (``'mean'``).  The gather
+occupancy) and reduces level by level: entry = min, exit = max, occupancy per ``solid_filter``: 'directional'
+(the share of rows holding matter seen along each light-space axis: a thin wall crossing a cone stays
+opaque at coarse levels, one along the cone fades), 'max' (always opaque) or 'mean' (box filter).  The gather
 (``lrsm_cone.glsl``, ``solidOpacity``) blocks a cone sample whose depth window meets [entry, exit].
 """
 from __future__ import annotations
@@ -23,7 +25,7 @@ __all__ = ["SolidMap", "SolidPass", "SOLID_FILTERS", "INTERVALS"]
 INTERVALS = 2
 
 #: ``solid_filter`` knob values.
-SOLID_FILTERS = ("max", "mean")
+SOLID_FILTERS = ("directional", "max", "mean")
 
 
 @dataclass
@@ -59,11 +61,11 @@ class SolidPass:
         for t in self.textures:
             t.filter = (moderngl.NEAREST_MIPMAP_NEAREST, moderngl.NEAREST)
             t.build_mipmaps()  # allocates every level; the reduce pass overwrites them
-        self.slots = self.objs.buffer(reserve=4 * 2 * INTERVALS * size * size)
+        self.slots = self.objs.buffer(reserve=4 * 3 * INTERVALS * size * size)
         self.raster_fbo = self.objs.track(self.gl.ctx.empty_framebuffer((size, size)))
         self._size = size
 
-    def run(self, resources, scene, lv, *, max_thickness: float, max_filter: bool) -> SolidMap:
+    def run(self, resources, scene, lv, *, max_thickness: float, filter: str) -> SolidMap:
         """Rasterise entry/exit depths of ``scene`` from the light camera ``lv`` and build the pyramid."""
         from renderers.gl.lights import set_light_uniforms, set_uniforms
 
@@ -84,7 +86,7 @@ class SolidPass:
             ctx.memory_barrier()
         r = self.reduce
         levels = size.bit_length()  # size = 2^(levels - 1)
-        set_uniforms(r, {"u_rsm_size": size, "u_max_thickness": float(max_thickness), "u_max_filter": bool(max_filter)})
+        set_uniforms(r, {"u_rsm_size": size, "u_max_thickness": float(max_thickness), "u_filter": SOLID_FILTERS.index(filter)})
         for k, tex in enumerate(self.textures):
             for level in range(levels):
                 n = max(size >> level, 1)
