@@ -95,7 +95,7 @@ class LRSMRenderer(GLRenderer):
 
                 self.solid_pass = SolidPass(self.gl, self.objects)
             with timer("lrsm.solid"):
-                solid = self.solid_pass.run(inputs.resources, scene, lv, max_thickness=cfg.solid_max_thickness * diagonal,
+                solid = self.solid_pass.run(inputs.resources, scene, lv, split, max_thickness=cfg.solid_max_thickness * diagonal,
                                             filter=cfg.solid_filter)
         settings = GatherSettings.from_config(cfg, diagonal)
         if not any(m.is_glossy for m in scene.materials):

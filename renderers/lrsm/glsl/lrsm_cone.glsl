@@ -59,8 +59,8 @@ uniform int u_coverage;        // 0: light-space coverage, 1: projected along th
 // --- issue 15: occlusion beyond the paper (knobs lod_bias, solid*, see renderers/lrsm/README.md) ---
 uniform float u_lod_bias;      // added to the mip level of every RSM lookup (< 0: a support nearer the sphere)
 uniform bool u_solid;          // block samples inside the light's first occluder (passes/solid.py)
-uniform sampler2D u_solid_map0; // first solid along the light ray: x entry depth (min), y exit (max), z occupancy
-uniform sampler2D u_solid_map1; // second solid (behind the first exit); empty texels: z = 0
+uniform sampler2DArray u_solid_map; // per RSM layer: x entry depth (min), y exit (max), z/w occupancy seen
+                                    // along u/v (passes/solid.py); empty texels: z = w = 0
 uniform int u_solid_max_level;
 uniform float u_solid_level_bias;
 uniform bool u_solid_extra;    // solids add only what exceeds the layers' own opacity at the sample
@@ -90,7 +90,7 @@ float solidShare(vec4 c, float z, float r, vec3 ldir) {
 //     the overlap: a support of the sample's size instead of the one to four footprints of one texel;
 //   u_solid_lookup 1 ('texel'): the one texel of level ceil(lod) containing uv.
 float solidInterval(ivec2 tq, int level, ivec2 size, vec2 ouv, float z, float r, vec3 ldir, int k, out vec4 c) {
-    c = (k == 0) ? texelFetch(u_solid_map0, tq, level) : texelFetch(u_solid_map1, tq, level);
+    c = texelFetch(u_solid_map, ivec3(tq, k), level);
     if (u_solid_self == 1) {
         ivec2 to = clamp(ivec2(ouv * vec2(size)), ivec2(0), size - 1);
         if (tq == to) c = vec4(0.0);
@@ -98,12 +98,12 @@ float solidInterval(ivec2 tq, int level, ivec2 size, vec2 ouv, float z, float r,
     return 0.0;
 }
 
-float solidOpacity(vec2 uv, float z, float r, float lod, vec2 ouv, vec3 ldir, float r_uv) {
+float solidOpacity(vec2 uv, float z, float r, float lod, vec2 ouv, vec3 ldir, float r_uv, int l0, int l1) {
     int level = clamp(int(ceil(lod + u_solid_level_bias)), 0, u_solid_max_level);
-    ivec2 size = textureSize(u_solid_map0, level);
+    ivec2 size = textureSize(u_solid_map, level).xy;
     vec2 fs = vec2(size);
     float total = 0.0;
-    for (int k = 0; k < 2; ++k) {
+    for (int k = l0; k <= l1; ++k) {   // the layers the sample's depth range overlaps
         if (u_solid_lookup == 1) {
             vec4 c;
             ivec2 tq = clamp(ivec2(uv * fs), ivec2(0), size - 1);
@@ -136,7 +136,7 @@ float solidOpacity(vec2 uv, float z, float r, float lod, vec2 ouv, vec3 ldir, fl
             + wu[1] * max(wv[0] > 0.0 ? c10.w : 0.0, wv[1] > 0.0 ? c11.w : 0.0);
         total += solidShare(m, z, r, ldir);
     }
-    return clamp(total, 0.0, 1.0);  // the two intervals are disjoint along the ray
+    return clamp(total, 0.0, 1.0);  // the layers' slabs are disjoint along the ray
 }
 
 // Opacity at which a cone counts as fully blocked.  Named here, mirrored in renderers/lrsm/passes/gather.py.
@@ -269,7 +269,7 @@ vec3 traceCone(vec3 o, vec3 dir, float tan_half) {
                 a_here = 1.0 - (1.0 - a_here) * (1.0 - alpha);
             }
             if (u_solid && (u_solid_self != 2 || d * cos_n > r)) {
-                float a_s = solidOpacity(uv, z, r, lod, ouv, ldir, r / max(texel * float(textureSize(u_solid_map0, 0).x), 1e-20));
+                float a_s = solidOpacity(uv, z, r, lod, ouv, ldir, r / max(texel * float(textureSize(u_solid_map, 0).x), 1e-20), l0, l1);
                 // u_solid_extra: only the opacity the layers' surfaces at this sample do not already give
                 if (u_solid_extra) a_s = max(a_s - a_here, 0.0);
                 A += (1.0 - A) * a_s;

@@ -104,11 +104,12 @@ class GatherPass:
                 tex.use(location=self.RSM_UNIT + i)
                 p[name].value = self.RSM_UNIT + i
         use_solid = bool(settings.solid and solid is not None)
-        if use_solid:
-            for k, tex in enumerate(solid.textures):
-                if f"u_solid_map{k}" in p:
-                    tex.use(location=self.RSM_UNIT + 3 + k)
-                    p[f"u_solid_map{k}"].value = self.RSM_UNIT + 3 + k
+        if "u_solid_map" in p:
+            # always its own unit: left at 0, this sampler2DArray would share the G-buffer's sampler2D unit
+            # and GL refuses the draw (two sampler types on one unit) even with u_solid false
+            if use_solid:
+                solid.texture.use(location=self.RSM_UNIT + 3)
+            p["u_solid_map"].value = self.RSM_UNIT + 3
         set_uniforms(p, {"u_lod_bias": float(settings.lod_bias), "u_solid": use_solid,
                          "u_solid_max_level": int(solid.levels - 1) if use_solid else 0,
                          "u_solid_level_bias": float(settings.solid_level_bias), "u_solid_self": ("off", "texel", "plane").index(settings.solid_self),

@@ -4,8 +4,8 @@
 light-facing depth (entry), the nearest far-facing depth behind it (exit) and the nearest light-facing
 one behind the entry (next; the interval is matter only if exit < next), then the same behind the
 first interval (a second one: a wall with a window is two objects along a light ray).  The compute
-shader ``glsl/lrsm_solid_reduce.comp`` turns them into level 0 of an RGBA32F texture (entry, exit,
-occupancy) and reduces level by level: entry = min, exit = max, occupancy per ``solid_filter``: 'directional'
+shader ``glsl/lrsm_solid_reduce.comp`` clips them to each layer's depth slab (level 0 of an RGBA32F
+array, one array layer per RSM layer: entry, exit, occupancy seen along u and v) and reduces level by level: entry = min, exit = max, occupancy per ``solid_filter``: 'directional'
 (the share of rows holding matter seen along each light-space axis: a thin wall crossing a cone stays
 opaque at coarse levels, one along the cone fades), 'max' (always opaque) or 'mean' (box filter).  The gather
 (``lrsm_cone.glsl``, ``solidOpacity``) blocks a cone sample whose depth window meets [entry, exit].
@@ -30,9 +30,9 @@ SOLID_FILTERS = ("directional", "max", "mean")
 
 @dataclass
 class SolidMap:
-    """The solid-interval pyramids of one frame (size^2 RGBA32F each, all mip levels written)."""
+    """The solid-interval pyramid of one frame (all mip levels written)."""
 
-    textures: tuple          # one pyramid per interval (first and second solid along each light ray)
+    texture: object          # size^2 x K layers RGBA32F array: the intervals clipped to each layer's slab
     size: int
     levels: int
 
@@ -47,31 +47,32 @@ class SolidPass:
                                                   fragment=glsl("lrsm_solid.frag")))
         self.reduce = objects.track(load_compute(gl.ctx, glsl("lrsm_solid_reduce.comp")))
         self._size = None
-        self.textures = ()
-        self.slots = self.raster_fbo = None
+        self._reader = None
+        self.texture = self.slots = self.raster_fbo = None
 
-    def _ensure(self, size: int) -> None:
+    def _ensure(self, size: int, layers: int) -> None:
         import moderngl
 
-        if self._size == size:
+        if self._size == (size, layers):
             return
-        for o in (*self.textures, self.slots, self.raster_fbo):
+        for o in (self.texture, self.slots, self.raster_fbo):
             self.objs.release(o)
-        self.textures = tuple(self.objs.texture((size, size), 4, dtype="f4") for _ in range(INTERVALS))
-        for t in self.textures:
-            t.filter = (moderngl.NEAREST_MIPMAP_NEAREST, moderngl.NEAREST)
-            t.build_mipmaps()  # allocates every level; the reduce pass overwrites them
+        self.texture = self.objs.texture_array((size, size, layers), 4, dtype="f4")
+        self.texture.filter = (moderngl.NEAREST_MIPMAP_NEAREST, moderngl.NEAREST)
+        self.texture.build_mipmaps()  # allocates every level; the reduce pass overwrites them
         self.slots = self.objs.buffer(reserve=4 * 3 * INTERVALS * size * size)
         self.raster_fbo = self.objs.track(self.gl.ctx.empty_framebuffer((size, size)))
-        self._size = size
+        self._size = (size, layers)
 
-    def run(self, resources, scene, lv, *, max_thickness: float, filter: str) -> SolidMap:
-        """Rasterise entry/exit depths of ``scene`` from the light camera ``lv`` and build the pyramid."""
+    def run(self, resources, scene, lv, split, *, max_thickness: float, filter: str) -> SolidMap:
+        """Rasterise entry/exit depths of ``scene`` from the light camera ``lv``, clip them to the layers of
+        ``split`` and build the pyramid."""
+        from ..config import MAX_LAYERS
         from renderers.gl.lights import set_light_uniforms, set_uniforms
 
         ctx = self.gl.ctx
         size = int(lv.size)
-        self._ensure(size)
+        self._ensure(size, split.count)
         self.slots.clear(chunk=b"\xff\xff\xff\xff")
         p = self.program
         set_rsm_light_uniforms(p, lv)
@@ -87,13 +88,37 @@ class SolidPass:
         r = self.reduce
         levels = size.bit_length()  # size = 2^(levels - 1)
         set_uniforms(r, {"u_rsm_size": size, "u_max_thickness": float(max_thickness), "u_filter": SOLID_FILTERS.index(filter)})
-        for k, tex in enumerate(self.textures):
-            for level in range(levels):
-                n = max(size >> level, 1)
-                if level > 0:
-                    tex.bind_to_image(0, read=True, write=False, level=level - 1)
-                tex.bind_to_image(1, read=False, write=True, level=level)
-                set_uniforms(r, {"u_level": level, "u_size": n, "u_interval": k})
-                r.run((n + 7) // 8, (n + 7) // 8, 1)
-                ctx.memory_barrier()
-        return SolidMap(self.textures, size, levels)
+        if "u_layer_bounds" in r:
+            r["u_layer_bounds"].write(split.uniform_array(MAX_LAYERS).tobytes())
+        set_uniforms(r, {"u_layer_count": split.count})
+        tex = self.texture
+        for level in range(levels):
+            n = max(size >> level, 1)
+            if level > 0:
+                tex.bind_to_image(0, read=True, write=False, level=level - 1)
+            tex.bind_to_image(1, read=False, write=True, level=level)
+            set_uniforms(r, {"u_level": level, "u_size": n})
+            r.run((n + 7) // 8, (n + 7) // 8, split.count)
+            ctx.memory_barrier()
+        return SolidMap(tex, size, levels)
+
+    def read_level(self, level: int):
+        """Texels of mip ``level`` of the latest pyramid as a (K, n, n, 4) float32 array (tests, debug)."""
+        import numpy as np
+
+        from renderers.gl.lights import set_uniforms
+
+        if self._reader is None:
+            self._reader = self.objs.track(load_compute(self.gl.ctx, glsl("lrsm_solid_read.comp")))
+        size, layers = self._size
+        n = max(size >> level, 1)
+        buf = self.objs.buffer(reserve=16 * n * n * layers)
+        try:
+            self.texture.use(location=0)
+            set_uniforms(self._reader, {"u_solid_map": 0, "u_level": int(level)})
+            buf.bind_to_storage_buffer(0)
+            self._reader.run((n + 7) // 8, (n + 7) // 8, layers)
+            self.gl.ctx.memory_barrier()
+            return np.frombuffer(buf.read(), np.float32).reshape(layers, n, n, 4).copy()
+        finally:
+            self.objs.release(buf)

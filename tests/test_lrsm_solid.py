@@ -1,0 +1,96 @@
+"""LRSM occlusion beyond the paper (issue 15): the solid-interval map and its effect on leak scenes."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from renderers.registry import create_renderer
+from scenes import load_scene
+from scenes.leak import region_masks, without_occluder
+
+
+@pytest.fixture(scope="module")
+def lrsm():
+    r = create_renderer("lrsm")
+    yield r
+    r.close()
+
+
+def _texel_of(renderer, point):
+    """Level-0 RSM texel (x, y) of a world point, from the renderer's light view."""
+    lv = renderer.last_rsm.light
+    p = np.append(np.asarray(point, float), 1.0)
+    clip = lv.proj @ (lv.view @ p)
+    uv = clip[:2] / clip[3] * 0.5 + 0.5
+    return (uv * lv.size).astype(int)
+
+
+def _solid_level(renderer, level):
+    """(K, n, n, 4) texels of the solid pyramid at ``level``: entry, exit, occupancy along u, along v."""
+    return renderer.solid_pass.read_level(level)
+
+
+def _merged(texels):
+    """Union over the layers of one texel's clipped intervals: (entry, exit, max occupancy u, v)."""
+    full = texels[np.maximum(texels[:, 2], texels[:, 3]) > 0]
+    if not len(full):
+        return np.array([np.nan, np.nan, 0.0, 0.0])
+    return np.array([full[:, 0].min(), full[:, 1].max(), full[:, 2].max(), full[:, 3].max()])
+
+
+def test_solid_map_holds_the_walls_entry_and_exit_depths(lrsm):
+    """leak-thick: the spot hangs 3 units above the floor looking straight down, so the light depth of
+    height y is 3 - y: the wall (y in [0, 1]) is the interval [2, 3]; the one-sided red floor is no solid."""
+    s = load_scene("leak-thick", size=(48, 27))
+    lrsm.render(s, config={"solid": True, "rsm_size": 128, "blur": 0})
+    lvl0 = _solid_level(lrsm, 0)
+    x, y = _texel_of(lrsm, (0.0, 1.0, 0.3))  # above the wall's centre line
+    entry, exit_, occ_u, occ_v = _merged(lvl0[:, y, x])
+    assert entry == pytest.approx(2.0, abs=1e-3) and exit_ == pytest.approx(3.0, abs=1e-3)
+    assert occ_u == 1.0 and occ_v == 1.0
+    # clipped to the layers' slabs: each layer's part lies inside its slab
+    bounds = lrsm.last_rsm.split.boundaries
+    for k in range(lvl0.shape[0]):
+        c = lvl0[k, y, x]
+        if c[2] > 0:
+            assert (k == 0 or c[0] >= bounds[k] - 1e-4) and (k == lvl0.shape[0] - 1 or c[1] <= bounds[k + 1] + 1e-4)
+    x, y = _texel_of(lrsm, (-1.5, 0.0, 0.3))  # the red floor: a rectangle, nothing behind it
+    assert _merged(lvl0[:, y, x])[2] == 0.0
+
+
+def test_solid_pyramid_keeps_a_thin_wall_opaque_across_it(lrsm):
+    """leak-thin's wall is ~1 texel wide: with the directional filter, the coarse texel over it still
+    says 'every row holds matter' seen across the wall, while the mean filter fades it."""
+    s = load_scene("leak-thin", size=(48, 27))
+    n = 512  # the default: its texel (0.024 at the wall's top) is finer than the 0.03 wall
+    lrsm.render(s, config={"solid": True, "rsm_size": n, "blur": 0, "solid_filter": "directional"})
+    lvl0 = _solid_level(lrsm, 0)
+    x0, y0 = _texel_of(lrsm, (0.0, 1.2, 0.2))
+    assert lvl0[:, y0 - 1:y0 + 2, x0 - 1:x0 + 2, 2].max() == 1.0  # the wall is a solid at level 0
+    assert lvl0[..., 2].max(axis=0).mean() < 0.02  # and nothing else is (a 0.03 x 2.4 strip)
+    lvl = 4
+    c = _merged(_solid_level(lrsm, lvl)[:, y0 >> lvl, x0 >> lvl])
+    assert max(c[2], c[3]) == pytest.approx(1.0) and min(c[2], c[3]) < 0.3  # opaque across, thin along
+    lrsm.render(s, config={"solid": True, "rsm_size": n, "blur": 0, "solid_filter": "mean"})
+    c = _merged(_solid_level(lrsm, lvl)[:, y0 >> lvl, x0 >> lvl])
+    assert c[2] == c[3] and c[2] < 0.3  # the box filter fades it to its area share
+
+
+def test_solid_cuts_the_leak_on_the_thick_wall(lrsm):
+    """The thick wall is invisible to the layers' depth test (its sides are parallel to the light rays);
+    the solid intervals block most of the receiver's false light."""
+    from harness.metrics import leaked_light
+
+    s = load_scene("leak-thick", size=(96, 54))
+    zero, lit = region_masks(s)
+    leak = {}
+    for solid in (False, True):
+        f = lrsm.render(s, config={"solid": solid, "rsm_size": 256})
+        leak[solid] = leaked_light(f.images["indirect"], zero, lit).value
+    assert leak[False] > 0.2  # measured 0.32 at 160x90
+    assert leak[True] < 0.5 * leak[False]
+    # the pair without the wall gets no solid from the wall: same light as without the knob
+    bare = without_occluder(s)
+    a = lrsm.render(bare, config={"solid": False, "rsm_size": 256}).images["indirect"]
+    b = lrsm.render(bare, config={"solid": True, "rsm_size": 256}).images["indirect"]
+    assert np.abs(a - b).max() < 1e-3 * max(float(a.max()), 1e-6) + 1e-6
