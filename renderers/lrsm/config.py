@@ -72,6 +72,31 @@ class LRSMConfig(GLConfig):
                                           "the layer containing the sample's depth, as in the paper)")
     min_sigma: float = knob(1e-3, lo=0.0, hi=0.1, doc="smallest depth std-dev in a texel, fraction of the scene "
                                                       "diagonal (a flat texel has sigma = 0)")
+    # --- issue 15: occlusion beyond the paper (renderers/lrsm/README.md, "Occlusion beyond the paper") ---
+    lod_bias: float = knob(0.0, lo=-4.0, hi=2.0,
+                           doc="added to the mip level of every RSM lookup: -1 = level from the footprint radius "
+                               "instead of its diameter (bilinear+trilinear support nearer the sample's sphere)")
+    solid: bool = knob(False, doc="block cone samples inside the light's first occluder: per RSM texel the depth "
+                                  "interval between its light-facing (entry) and far (exit) surfaces, so walls "
+                                  "whose sides are parallel to the light rays occlude (passes/solid.py)")
+    solid_filter: str = knob("directional", choices=("directional", "max", "mean"),
+                             doc="solid pyramid occupancy: per light-space axis the share of rows holding matter "
+                                 "(a thin wall across a cone stays opaque at coarse levels, one along it fades), "
+                                 "the max of the children (never fades) or their mean (the RSM's box filter)")
+    solid_lookup: str = knob("footprint", choices=("footprint", "texel"),
+                             doc="solid lookup support: the 2x2 texels the sample's footprint overlaps, weighted by "
+                                 "the overlap (about the sample's sphere), or the one texel containing its centre "
+                                 "(one to four footprints wide)")
+    solid_extra: bool = knob(True, doc="a solid adds only the opacity the layered surfaces at the same sample do "
+                                       "not already give (the solid stands in for sides the layers miss)")
+    solid_level_bias: float = knob(0.0, lo=-4.0, hi=4.0, doc="added to the sample's mip level for the solid lookup")
+    solid_max_thickness: float = knob(0.5, lo=0.0, hi=4.0,
+                                      doc="longest entry-exit interval kept, fraction of the scene diagonal "
+                                          "(open meshes have no far side: longer intervals are not trusted)")
+    solid_self: str = knob("plane", choices=("plane", "texel", "off"),
+                           doc="no receiver occluding itself: 'plane' = a cone sample whose sphere reaches behind "
+                               "the receiver's tangent plane ignores solids (it may be inside the receiver), "
+                               "'texel' = a solid texel that also holds the cone's apex does not block, 'off'")
     glossy: bool = knob(True, doc="trace one reflection cone for glossy materials")
     glossy_senders: bool = knob(True, doc="glossy surfaces in the RSM also send their GGX lobe towards each receiver "
                                           "(false: only their diffuse lobe, as a plain RSM)")
