@@ -7,6 +7,7 @@ from renderers.config import knob
 from renderers.gl.base import GLConfig
 from renderers.gl.cones import ARRANGEMENTS, CONE_COUNTS
 
+from .passes.inject import OPACITY_MODELS
 from .passes.mipmap import MIPMAP_MODES
 
 __all__ = ["VCTConfig", "RESOLUTIONS"]
@@ -45,6 +46,18 @@ class VCTConfig(GLConfig):
         Trace one specular cone for glossy materials (aperture from the GGX alpha).
     max_distance : float
         Cone length limit as a fraction of the scene's bounding-box diagonal.
+    opacity_model : str
+        Level-0 opacity: ``'occupancy'`` (Crassin et al. 2011: an occupied voxel is opaque, alpha 1,
+        for every ray direction) or ``'projected_area'`` (alpha_D = min(1, projected area / face),
+        transparent from the back).
+    conservative : bool
+        Conservative voxelization (geometry-shader edge expansion + bounding-box clip): every voxel a
+        triangle touches is occupied.
+    footprint_exit : bool
+        A cone stops when its whole footprint has left the grid (True) instead of its axis (False,
+        which skips walls lying on the grid's border at coarse mip levels).
+    aperture : float
+        Diffuse cone half-angle in degrees; 0 = the cone set's own ``acos(1 - 1/n)``.
     """
 
     resolution: int = knob(64, choices=RESOLUTIONS, doc="voxels per axis")
@@ -58,3 +71,8 @@ class VCTConfig(GLConfig):
     mipmap: str = knob("anisotropic", choices=MIPMAP_MODES, doc="voxel pre-filter: anisotropic (6 directions) or isotropic")
     specular: bool = knob(True, doc="trace a specular cone on glossy materials")
     max_distance: float = knob(1.0, lo=0.01, hi=2.0, doc="cone length limit, fraction of the scene diagonal")
+    opacity_model: str = knob("occupancy", choices=OPACITY_MODELS,
+                              doc="level-0 opacity: occupancy (alpha 1, Crassin 2011) or projected_area")
+    conservative: bool = knob(True, doc="conservative voxelization (every touched voxel occupied)")
+    footprint_exit: bool = knob(True, doc="stop a cone when its footprint, not its axis, leaves the grid")
+    aperture: float = knob(0.0, lo=0.0, hi=60.0, doc="diffuse cone half-angle, degrees (0 = acos(1 - 1/n))")

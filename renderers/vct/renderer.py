@@ -1,6 +1,7 @@
 """``VCTRenderer``: the shared GL frame + voxel cone tracing (Crassin et al. 2011) as the indirect term."""
 from __future__ import annotations
 
+import math
 from typing import ClassVar
 
 import numpy as np
@@ -52,19 +53,23 @@ class VCTRenderer(GLRenderer):
         self.grid = grid
         self.storage.ensure(cfg.resolution)
         with inputs.timer("vct.voxelize"):
-            self.voxelize_pass.run(inputs.resources, grid, self.storage, supersample=cfg.voxel_supersample)
+            self.voxelize_pass.run(inputs.resources, grid, self.storage, supersample=cfg.voxel_supersample,
+                                   conservative=cfg.conservative)
         with inputs.timer("vct.inject"):
             maps = self.map_pass.run(inputs.resources, scene, light_view(scene, size=cfg.rsm_size))
-            self.inject_pass.run(maps, scene, grid, self.storage)
+            self.inject_pass.run(maps, scene, grid, self.storage, opacity_model=cfg.opacity_model)
         with inputs.timer("vct.mipmap"):
             self.mipmap_pass.run(self.storage, mode=cfg.mipmap)
         lo, hi = scene.bounds()
         with inputs.timer("vct.trace"):
             out = self.trace_pass.run(inputs.gbuffer, inputs.camera, grid, self.storage,
                                       cone_set(cfg.cones, cfg.arrangement), step=cfg.step,
+                                      half_angle=math.radians(cfg.aperture) if cfg.aperture > 0 else None,
                                       start_offset=cfg.start_offset, normal_offset=cfg.normal_offset,
                                       max_distance=cfg.max_distance * float(np.linalg.norm(hi - lo)),
-                                      specular=cfg.specular, anisotropic=(cfg.mipmap == "anisotropic"))
+                                      specular=cfg.specular, anisotropic=(cfg.mipmap == "anisotropic"),
+                                      normalised_blend=(cfg.opacity_model != "projected_area"),
+                                      footprint_exit=cfg.footprint_exit)
         self._last_stats = {"voxel_bytes": self.storage.gpu_bytes(), "voxel_resolution": cfg.resolution,
                             "voxel_size": grid.voxel_size}
         return out

@@ -5,6 +5,12 @@
 //     (axis i of D; P_D = sum A |n_i| over surfaces facing the ray: their area projected on the face
 //      the ray crosses; flux_D the flux of those surfaces times |n_i|, so a lit Lambertian plane of
 //      radiance L gives a_D L_D = a_D L for any orientation; its back side is transparent)
+// u_opacity_model == 1 ("occupancy", Crassin et al. 2011 and the public implementations): an
+// occupied voxel (any area, conservative marks included) is opaque, a = 1, in the isotropic texture
+// and for all six ray directions (a wall blocks from both sides); its radiance is that of the
+// surfaces facing the ray, L_D = flux_D / (pi vs^2 max(P_D, OCC_MIN_PROJ)) (one-sided: a ray meeting
+// only back faces sees an opaque black voxel).  OCC_MIN_PROJ bounds the flux / area ratio of voxels
+// whose area is a conservative mark or a sliver that the fragment centres barely sampled.
 // A voxel that received flux but no rasterised area (a surface exactly on a voxel boundary, so
 // voxelization and injection rounded to neighbours) counts as one full face of area.
 #include "common.glsl"
@@ -21,12 +27,23 @@ layout(rgba16f, binding = 5) writeonly uniform image3D u_dir4;
 layout(rgba16f, binding = 6) writeonly uniform image3D u_dir5;
 
 uniform float u_flux_scale;
+uniform int u_opacity_model;   // 0 projected area, 1 occupancy
+
+// Smallest projected area (voxel faces) the occupancy model divides flux by: one fragment of
+// voxel_supersample 2 on a face-parallel surface.
+const float OCC_MIN_PROJ = 0.25;
 
 vec3 flux_at(int o) {
     return vec3(vox[o], vox[o + 1], vox[o + 2]) / u_flux_scale;
 }
 
-vec4 directional(int base, int slot, float proj) {
+vec4 directional(int base, int slot, float proj, bool occupied) {
+    if (u_opacity_model >= 1) {
+        if (!occupied) return vec4(0.0);
+        if (proj <= 0.0) return u_opacity_model == 2 ? vec4(0.0, 0.0, 0.0, 1.0) : vec4(0.0);
+        vec3 fo = flux_at(base + VOX_DIR_FLUX + 3 * slot);
+        return vec4(fo / (PI * u_vox_size * u_vox_size * max(proj, OCC_MIN_PROJ)), 1.0);
+    }
     if (proj <= 0.0) return vec4(0.0);
     float a = min(proj, 1.0);
     vec3 f = flux_at(base + VOX_DIR_FLUX + 3 * slot);
@@ -46,15 +63,20 @@ void main() {
         for (int k = 0; k < 6; ++k) proj[k] = 1.0;
     }
     vec4 iso = vec4(0.0);
-    if (area > 0.0) {
-        float a = min(area, 1.0);
-        iso = vec4(a * flux / (PI * area * u_vox_size * u_vox_size), a);
+    bool occupied = area > 0.0;
+    if (occupied) {
+        if (u_opacity_model >= 1) {
+            iso = vec4(flux / (PI * max(area, OCC_MIN_PROJ) * u_vox_size * u_vox_size), 1.0);
+        } else {
+            float a = min(area, 1.0);
+            iso = vec4(a * flux / (PI * area * u_vox_size * u_vox_size), a);
+        }
     }
     imageStore(u_iso, v, iso);
-    imageStore(u_dir0, v, directional(base, 0, proj[0]));
-    imageStore(u_dir1, v, directional(base, 1, proj[1]));
-    imageStore(u_dir2, v, directional(base, 2, proj[2]));
-    imageStore(u_dir3, v, directional(base, 3, proj[3]));
-    imageStore(u_dir4, v, directional(base, 4, proj[4]));
-    imageStore(u_dir5, v, directional(base, 5, proj[5]));
+    imageStore(u_dir0, v, directional(base, 0, proj[0], occupied));
+    imageStore(u_dir1, v, directional(base, 1, proj[1], occupied));
+    imageStore(u_dir2, v, directional(base, 2, proj[2], occupied));
+    imageStore(u_dir3, v, directional(base, 3, proj[3], occupied));
+    imageStore(u_dir4, v, directional(base, 4, proj[4], occupied));
+    imageStore(u_dir5, v, directional(base, 5, proj[5], occupied));
 }

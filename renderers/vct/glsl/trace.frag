@@ -16,6 +16,7 @@ uniform sampler2D u_g_albedo;     // w = glossy weight
 uniform sampler2D u_g_geometry;   // w = glossy alpha
 uniform sampler3D u_voxels;       // isotropic texture and its box-filtered mips (u_aniso == 0)
 uniform int u_aniso;              // 1: sample the six directional textures instead
+uniform int u_aniso_norm;         // 1: renormalise the dir^2 blend over the axes that hold surfaces
 uniform sampler3D u_aniso0;       // ray directions +x, -x, +y, -y, +z, -z (resolve.comp, mipmap_aniso.comp)
 uniform sampler3D u_aniso1;
 uniform sampler3D u_aniso2;
@@ -29,6 +30,7 @@ uniform float u_normal_offset;    // voxels
 uniform float u_max_distance;     // world units
 uniform int u_specular;           // 1: trace the specular cone on glossy pixels
 uniform float u_max_lod;          // coarsest mip level
+uniform float u_edge_margin;      // 0: stop at the grid's border; 1: stop when the footprint has left it
 
 in vec2 v_uv;
 layout(location = 0) out vec4 o_indirect;
@@ -40,8 +42,27 @@ const float MAX_CONE_HALF_ANGLE = 1.5;
 
 // Pre-filtered voxel value seen by a ray travelling along dir at mip level lod: directional
 // textures weighted by dir^2 (Crassin et al. 2011).
+// Renormalised blend (u_aniso_norm, with the occupancy models): a texture whose axis holds no surface
+// at all (both signs transparent: a floor seen along x) drops out of the dir^2 weights instead of
+// counting as empty space, so an opaque one-sided voxel crossed obliquely from its front stays
+// opaque (alpha 1 instead of dir_axis^2) and shows its full Lambertian radiance.
+const float AXIS_EMPTY = 1e-3;
+vec4 sample_voxels_norm(vec3 uvw, float lod, vec3 dir) {
+    vec3 w = dir * dir;
+    vec4 px = textureLod(u_aniso0, uvw, lod), nx = textureLod(u_aniso1, uvw, lod);
+    vec4 py = textureLod(u_aniso2, uvw, lod), ny = textureLod(u_aniso3, uvw, lod);
+    vec4 pz = textureLod(u_aniso4, uvw, lod), nz = textureLod(u_aniso5, uvw, lod);
+    vec3 rel = step(vec3(AXIS_EMPTY), vec3(px.a + nx.a, py.a + ny.a, pz.a + nz.a));
+    vec3 wr = w * rel;
+    float norm = wr.x + wr.y + wr.z;
+    if (norm <= 0.0) return vec4(0.0);
+    vec4 s = wr.x * (dir.x > 0.0 ? px : nx) + wr.y * (dir.y > 0.0 ? py : ny) + wr.z * (dir.z > 0.0 ? pz : nz);
+    return s / norm;
+}
+
 vec4 sample_voxels(vec3 uvw, float lod, vec3 dir) {
     if (u_aniso == 0) return textureLod(u_voxels, uvw, lod);
+    if (u_aniso_norm == 1) return sample_voxels_norm(uvw, lod, dir);
     float al = lod;
     vec3 w = dir * dir;
     vec4 s = w.x * (dir.x > 0.0 ? textureLod(u_aniso0, uvw, al) : textureLod(u_aniso1, uvw, al))
@@ -60,7 +81,12 @@ vec3 trace_cone(vec3 origin, vec3 dir, float tan_half) {
         float lod = log2(dia / u_vox_size);
         if (lod > u_max_lod) break;
         vec3 uvw = (origin + t * dir - u_vox_origin) / extent;
-        if (any(lessThan(uvw, vec3(0.0))) || any(greaterThan(uvw, vec3(1.0)))) break;
+        // leave once the whole footprint is outside the grid (u_edge_margin 1); a sample whose
+        // centre is outside but whose footprint still overlaps the boundary voxels reads them
+        // through the clamp-to-edge lookup (walls on the grid's border still stop the cone)
+        float margin = u_edge_margin * 0.5 * dia / extent;
+        if (any(lessThan(uvw, vec3(-margin))) || any(greaterThan(uvw, vec3(1.0 + margin)))) break;
+        uvw = clamp(uvw, vec3(0.0), vec3(1.0));
         vec4 s = sample_voxels(uvw, lod, dir);
         float step_len = u_step * dia;
         if (s.a > 0.0) {

@@ -10,7 +10,11 @@ from renderers.gl.shaders import load_compute
 
 from .grid import GLSL_DIR, GridStorage, VoxelGrid
 
-__all__ = ["InjectPass", "FLUX_HEADROOM_TEXELS", "flux_scale"]
+__all__ = ["InjectPass", "FLUX_HEADROOM_TEXELS", "flux_scale", "OPACITY_MODELS"]
+
+#: Level-0 opacity models (index = ``u_opacity_model`` of ``glsl/resolve.comp``): ``'projected_area'``
+#: a_D = min(1, projected area / voxel face); ``'occupancy'`` a = 1 for an occupied voxel (Crassin et al. 2011).
+OPACITY_MODELS = ("projected_area", "occupancy", "solid")
 
 #: The fixed-point flux scale is chosen so that this many map texels of the largest possible
 #: texel flux (albedo 1, peak intensity, largest texel) fit in one 32-bit voxel accumulator.
@@ -33,9 +37,12 @@ class InjectPass:
         self.inject = objects.track(load_compute(gl.ctx, GLSL_DIR / "inject.comp"))
         self.resolve = objects.track(load_compute(gl.ctx, GLSL_DIR / "resolve.comp"))
 
-    def run(self, maps, scene, grid: VoxelGrid, storage: GridStorage) -> None:
+    def run(self, maps, scene, grid: VoxelGrid, storage: GridStorage, *, opacity_model: str = "occupancy") -> None:
         """Inject ``maps`` (an :class:`renderers.rsm.passes.RSMMaps`) into the voxelized ``storage``
-        and write level 0 of its textures (isotropic + six directions)."""
+        and write level 0 of its textures (isotropic + six directions); ``opacity_model`` is one of
+        :data:`OPACITY_MODELS`."""
+        if opacity_model not in OPACITY_MODELS:
+            raise ValueError(f"opacity_model {opacity_model!r} is not one of {OPACITY_MODELS}")
         ctx = self.gl.ctx
         scale = flux_scale(scene, maps.light_view)
         storage.ssbo.bind_to_storage_buffer(0)
@@ -52,7 +59,8 @@ class InjectPass:
         storage.texture.bind_to_image(0, read=False, write=True, level=0)
         for k, t in enumerate(storage.aniso):
             t.bind_to_image(1 + k, read=False, write=True, level=0)
-        set_uniforms(r, {**grid.uniforms(), "u_flux_scale": scale})
+        set_uniforms(r, {**grid.uniforms(), "u_flux_scale": scale,
+                         "u_opacity_model": OPACITY_MODELS.index(opacity_model)})
         g = math.ceil(grid.resolution / 4)
         r.run(g, g, g)
         ctx.memory_barrier()

@@ -1,6 +1,8 @@
 """Pass 'vct.trace': N diffuse cones (+ one specular cone on glossy pixels) per G-buffer pixel."""
 from __future__ import annotations
 
+import math
+
 import moderngl
 
 from renderers.gl.cones import ConeSet
@@ -23,8 +25,13 @@ class TracePass:
 
     def run(self, gbuffer, camera, grid: VoxelGrid, storage: GridStorage, cones: ConeSet, *,
             step: float, start_offset: float, normal_offset: float, max_distance: float, specular: bool,
-            anisotropic: bool):
-        """Trace; returns the RGBA32F texture (GL orientation).  Offsets in voxels, distance in world units."""
+            anisotropic: bool, half_angle: float | None = None, normalised_blend: bool = False,
+            footprint_exit: bool = False):
+        """Trace; returns the RGBA32F texture (GL orientation).  Offsets in voxels, distance in world
+        units; ``half_angle`` (radians) replaces the cone set's own half-angle when given;
+        ``normalised_blend`` drops axes without any surface from the directional dir^2 blend;
+        ``footprint_exit`` keeps marching until the cone's footprint (not its axis) has left the grid."""
+        tan_half = math.tan(half_angle) if half_angle is not None else cones.tan_half_angle
         ctx = self.gl.ctx
         fbo = self.targets.ensure(gbuffer.width, gbuffer.height)
         fbo.use()
@@ -36,13 +43,14 @@ class TracePass:
         for k, t in enumerate(storage.aniso):
             t.use(location=unit + 1 + k)
         set_uniforms(p, {f"u_aniso{k}": unit + 1 + k for k in range(6)})
-        set_uniforms(p, {"u_aniso": int(bool(anisotropic))})
+        set_uniforms(p, {"u_aniso": int(bool(anisotropic)), "u_aniso_norm": int(bool(normalised_blend))})
         p["u_cones"].write(cones.uniform_array().tobytes())
         set_uniforms(p, {**grid.uniforms(), "u_voxels": unit, "u_cone_count": cones.n,
-                         "u_cone_tan_half": cones.tan_half_angle, "u_step": float(step),
+                         "u_cone_tan_half": float(tan_half), "u_step": float(step),
                          "u_start_offset": float(start_offset), "u_normal_offset": float(normal_offset),
                          "u_max_distance": float(max_distance), "u_specular": int(bool(specular)),
                          "u_max_lod": float(grid.levels - 1),
+                         "u_edge_margin": 1.0 if footprint_exit else 0.0,
                          "u_camera_position": tuple(float(c) for c in camera.position)})
         self.vao.render(moderngl.TRIANGLES, vertices=3)
         return self.targets.textures[0]

@@ -21,7 +21,8 @@ class VoxelizePass:
         self._fbo = None
         self._raster = 0
 
-    def run(self, resources, grid: VoxelGrid, storage: GridStorage, *, supersample: int) -> None:
+    def run(self, resources, grid: VoxelGrid, storage: GridStorage, *, supersample: int,
+            conservative: bool = True) -> None:
         """Clear ``storage.ssbo`` and rasterise every batch of ``resources`` into it.
 
         Parameters
@@ -32,6 +33,9 @@ class VoxelizePass:
             Already sized for ``grid.resolution``.
         supersample : int, keyword-only
             Raster pixels per voxel along each axis (1..4).
+        conservative : bool, keyword-only
+            Conservative rasterisation (``glsl/voxelize.geom``): every voxel a triangle touches is
+            marked occupied, not only those holding a fragment centre.
         """
         import moderngl
 
@@ -46,6 +50,7 @@ class VoxelizePass:
         self._fbo.viewport = (0, 0, raster, raster)
         ctx.enable_only(moderngl.NOTHING)
         storage.ssbo.bind_to_storage_buffer(0)
-        set_uniforms(self.program, {**grid.uniforms(), "u_raster_res": raster})
+        set_uniforms(self.program, {**grid.uniforms(), "u_raster_res": raster,
+                                     "u_conservative": int(bool(conservative))})
         resources.draw(self.program)
         ctx.memory_barrier()
