@@ -12,7 +12,8 @@
 // only back faces sees an opaque black voxel).  OCC_MIN_PROJ bounds the flux / area ratio of voxels
 // whose area is a conservative mark or a sliver that the fragment centres barely sampled.
 // A voxel that received flux but no rasterised area (a surface exactly on a voxel boundary, so
-// voxelization and injection rounded to neighbours) counts as one full face of area.
+// voxelization and injection rounded to neighbours) counts as one full face of area, seen only by the
+// ray directions its injected texels face.
 #include "common.glsl"
 #include "voxel_grid.glsl"
 
@@ -60,7 +61,10 @@ void main() {
     vec3 flux = flux_at(base + VOX_FLUX);
     if (area <= 0.0 && max(flux.r, max(flux.g, flux.b)) > 0.0) {
         area = 1.0;
-        for (int k = 0; k < 6; ++k) proj[k] = 1.0;
+        for (int k = 0; k < 6; ++k) {
+            vec3 fk = flux_at(base + VOX_DIR_FLUX + 3 * k);
+            proj[k] = max(fk.r, max(fk.g, fk.b)) > 0.0 ? 1.0 : 0.0;  // only the sides that face the light's texels
+        }
     }
     vec4 iso = vec4(0.0);
     bool occupied = area > 0.0;

@@ -16,11 +16,12 @@ in vec3 v_world[];
 in vec2 v_uv[];
 out vec3 g_grid;                 // grid coordinates in voxels, [0, res]^3
 out vec2 g_uv;
-out vec3 g_bary;                 // barycentrics w.r.t. the original triangle (all >= 0 inside it)
 flat out float g_area_per_frag;  // triangle area of one fragment, in voxel face areas
 flat out vec3 g_normal;          // unit face normal (winding), for the projected areas
 flat out vec4 g_aabb;            // NDC bounding box of the triangle grown by half a pixel (conservative)
 
+flat out int g_axis;             // dominant axis (the raster's depth)
+flat out vec2 g_tri[3];          // the original triangle in window pixels, counter-clockwise
 uniform int u_raster_res;
 uniform int u_conservative;
 
@@ -71,9 +72,13 @@ void main() {
         gl_Position = vec4(q, 1.0);
         g_grid = b.x * g[0] + b.y * g[1] + b.z * g[2];
         g_uv = b.x * v_uv[0] + b.y * v_uv[1] + b.z * v_uv[2];
-        g_bary = b;
         g_area_per_frag = 1.0 / (s * s * cos_dom);
         g_normal = nf / len;
+        g_axis = axis;
+        for (int k = 0; k < 3; ++k) {
+            int j = area2 > 0.0 ? k : 2 - k;
+            g_tri[k] = (p[j] * 0.5 + 0.5) * float(u_raster_res);
+        }
         EmitVertex();
     }
     EndPrimitive();
