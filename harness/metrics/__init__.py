@@ -20,6 +20,7 @@ from .mare import MARE_EPSILON, mare
 from .noise_floor import noise_floor, noise_floor_pair
 from .psnr import psnr
 from .relmse import RELMSE_EPSILON, relmse
+from .scale_fit import scale_fitted_relmse
 from .ssim import SSIM_WIN_SIZE, ssim
 
 __all__ = [
@@ -29,6 +30,7 @@ __all__ = [
     "psnr",
     "ssim",
     "relmse",
+    "scale_fitted_relmse",
     "mare",
     "flip",
     "ciede2000",
