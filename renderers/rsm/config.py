@@ -6,6 +6,8 @@ from dataclasses import dataclass
 from renderers.config import knob
 from renderers.gl.base import GLConfig
 
+from .pattern import SAMPLINGS
+
 __all__ = ["RSMConfig", "WEIGHTINGS"]
 
 #: Sample weightings: 'paper' is the paper's xi1^2 weight; 'unbiased' is xi1, the exact inverse of the
@@ -37,6 +39,10 @@ class RSMConfig(GLConfig):
         pixels at full resolution.
     interp_factor, interp_cos_tolerance, interp_distance
         See ``interpolate``.
+    sampling : str
+        ``'disc'`` (the 2005 algorithm: the polar pattern around the pixel's projection),
+        ``'uniform'`` or ``'flux'`` (the whole map, uniformly or proportionally to flux, weights
+        ``1/(S p)``; receivers off the map or behind the light's plane gather too).
     min_distance : float
         Distances below this fraction of the scene's bounding-box diagonal are clamped in the
         1/d^2 term (the usual VPL singularity clamp; without it texels next to the receiver blow up).
@@ -53,5 +59,7 @@ class RSMConfig(GLConfig):
                                        doc="smallest normal cosine of a low-resolution sample used")
     interp_distance: float = knob(0.1, lo=0.0, hi=1.0,
                                   doc="largest position distance of a sample used, fraction of the scene diagonal")
+    sampling: str = knob("disc", choices=SAMPLINGS,
+                         doc="VPL source: disc (2005), or the whole map uniform / proportional to flux")
     min_distance: float = knob(0.01, lo=0.0, hi=1.0,
                                doc="1/d^2 clamp distance, fraction of the scene bounding-box diagonal")

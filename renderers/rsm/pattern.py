@@ -15,7 +15,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["SamplePattern", "sample_pattern"]
+__all__ = ["SamplePattern", "sample_pattern", "whole_map_pattern", "SAMPLINGS"]
+
+#: Where the VPLs come from: ``disc`` (the 2005 polar pattern around the pixel's projection),
+#: ``uniform`` (the whole map, every texel equally likely) or ``flux`` (the whole map, texels drawn
+#: proportionally to their flux luminance).  Whole-map patterns hold absolute texel coordinates, so a
+#: receiver that projects off the map or lies behind the light's plane still gathers.
+SAMPLINGS = ("disc", "uniform", "flux")
 
 
 @dataclass(frozen=True)
@@ -72,3 +78,49 @@ def sample_pattern(*, samples: int, radius: float, rsm_size: int, seed: int,
     w = w / w.sum()
     density = math.pi * (radius * rsm_size) ** 2
     return SamplePattern(offsets.astype(np.float32), w.astype(np.float32), float(density))
+
+
+def whole_map_pattern(*, samples: int, rsm_size: int, seed: int, flux=None) -> SamplePattern:
+    """Whole-map VPL sampling: an unbiased estimate of the sum over *all* RSM texels.
+
+    Parameters
+    ----------
+    samples : int, keyword-only
+        S >= 1 texels, drawn with replacement.
+    rsm_size : int, keyword-only
+        RSM width in texels (the map is ``rsm_size`` x ``rsm_size``).
+    seed : int, keyword-only
+        numpy ``default_rng`` seed.
+    flux : ndarray, float (rsm_size, rsm_size, >= 3), optional
+        The flux map (row = texel y); texels are then drawn with probability proportional to their
+        luminance (``p = Y / sum Y``), else uniformly (``p = 1 / rsm_size^2``).
+
+    Returns
+    -------
+    SamplePattern
+        ``offsets``: absolute texel-centre coordinates in [0, 1)^2 (x, y); ``weights``:
+        ``1 / (S p_k)``; ``density`` 1, so ``sum_k weights_k f(t_k)`` estimates ``sum_t f(t)``.
+    """
+    if samples < 1:
+        raise ValueError(f"samples must be >= 1, got {samples}")
+    rng = np.random.default_rng(seed)
+    n = rsm_size * rsm_size
+    if flux is None:
+        idx = rng.integers(0, n, size=samples)
+        w = np.full(samples, n / samples, dtype=np.float64)
+    else:
+        f = np.asarray(flux, dtype=np.float64)
+        if f.shape[:2] != (rsm_size, rsm_size):
+            raise ValueError(f"flux map is {f.shape[:2]}, expected ({rsm_size}, {rsm_size})")
+        y = np.clip(0.2126 * f[..., 0] + 0.7152 * f[..., 1] + 0.0722 * f[..., 2], 0.0, None).ravel()
+        total = y.sum()
+        if not total > 0:  # nothing lit: no texel carries light, any choice gives 0
+            idx = rng.integers(0, n, size=samples)
+            w = np.zeros(samples)
+        else:
+            p = y / total
+            idx = rng.choice(n, size=samples, p=p)
+            w = 1.0 / (samples * p[idx])
+    tx, ty = idx % rsm_size, idx // rsm_size
+    uv = np.stack([(tx + 0.5) / rsm_size, (ty + 0.5) / rsm_size], axis=1)
+    return SamplePattern(uv.astype(np.float32), w.astype(np.float32), 1.0)

@@ -11,7 +11,7 @@ from renderers.gl.lights import light_view
 
 from .config import RSMConfig
 from .passes import RSMGatherPass, RSMInterpolatePass, RSMMapPass
-from .pattern import sample_pattern
+from .pattern import sample_pattern, whole_map_pattern
 
 __all__ = ["RSMRenderer"]
 
@@ -48,8 +48,17 @@ class RSMRenderer(GLRenderer):
         lv = light_view(scene, size=cfg.rsm_size)
         with inputs.timer("rsm.map"):
             maps = self.map_pass.run(inputs.resources, scene, lv)
-        pattern = sample_pattern(samples=cfg.samples, radius=cfg.radius, rsm_size=cfg.rsm_size,
-                                 seed=cfg.seed, weighting=cfg.weighting)
+        whole = cfg.sampling != "disc"
+        if cfg.sampling == "disc":
+            pattern = sample_pattern(samples=cfg.samples, radius=cfg.radius, rsm_size=cfg.rsm_size,
+                                     seed=cfg.seed, weighting=cfg.weighting)
+        else:
+            flux = None
+            if cfg.sampling == "flux":
+                with inputs.timer("rsm.importance"):
+                    w, h = maps.flux.size
+                    flux = np.frombuffer(maps.flux.read(), dtype=np.float32).reshape(h, w, 4)
+            pattern = whole_map_pattern(samples=cfg.samples, rsm_size=cfg.rsm_size, seed=cfg.seed, flux=flux)
         lo, hi = scene.bounds()
         diag = float(np.linalg.norm(hi - lo))
         min_dist2 = (cfg.min_distance * diag) ** 2
@@ -63,13 +72,14 @@ class RSMRenderer(GLRenderer):
                 low_g = self.gbuffer_pass.run(inputs.resources, low_cam, width=low_cam.width,
                                               height=low_cam.height, targets=self._low_gbuffer_targets)
                 low = self.gather_pass.run(low_g, maps, pattern, min_dist2=min_dist2,
-                                           targets=self._low_gather_targets)
+                                           targets=self._low_gather_targets, whole_map=whole)
             with inputs.timer("rsm.interpolate"):
                 interpolated = self.interpolate_pass.run(inputs.gbuffer, low_g, low,
                                                          cos_tolerance=cfg.interp_cos_tolerance,
                                                          max_dist=cfg.interp_distance * diag)
         with inputs.timer("rsm.gather"):
-            out = self.gather_pass.run(inputs.gbuffer, maps, pattern, min_dist2=min_dist2, interpolated=interpolated)
+            out = self.gather_pass.run(inputs.gbuffer, maps, pattern, min_dist2=min_dist2, interpolated=interpolated,
+                                       whole_map=whole)
         if interpolated is not None:
             w, h = interpolated.size
             alpha = np.frombuffer(interpolated.read(), dtype=np.float32).reshape(h, w, 4)[..., 3]

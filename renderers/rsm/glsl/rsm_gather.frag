@@ -3,7 +3,8 @@
 //   E(x) = density * sum_k w_k * flux_k * max(0, n_k.(x - x_k)) * max(0, n.(x_k - x)) / (pi * |x - x_k|^4)
 //   L_indirect(x) = diffuse_albedo(x) / pi * E(x)
 // w_k: normalised pattern weights (xi1^2 or xi1), density: RSM texels in the sampling disc
-// (renderers/rsm/pattern.py).  The pattern is centred on x's projection into the RSM.
+// (renderers/rsm/pattern.py).  The disc pattern is centred on x's projection into the RSM; a
+// whole-map pattern (u_whole_map) holds absolute texels with weights 1 / (S p) and density 1.
 #include "common.glsl"
 
 layout(std430, binding = 0) readonly buffer Pattern { vec4 pattern[]; };  // xy offset (uv), z weight
@@ -19,6 +20,7 @@ uniform mat4 u_rsm_view_proj;
 uniform int u_sample_count;
 uniform float u_density;          // RSM texels in the sampling disc
 uniform float u_min_dist2;        // clamp of |x - x_k|^2, world units^2
+uniform int u_whole_map;          // 1: pattern xy are absolute map coordinates (renderers/rsm/pattern.py)
 uniform int u_use_interpolated;   // 1: copy pixels rsm_interpolate.frag could interpolate (alpha 1)
 uniform sampler2D u_interpolated;
 
@@ -34,9 +36,12 @@ void main() {
     if (gp.w < 0.5) { o_indirect = vec4(0.0); return; }
     vec3 x = gp.xyz;
     vec3 n = normalize(texture(u_g_normal, v_uv).xyz);
-    vec4 clip = u_rsm_view_proj * vec4(x, 1.0);
-    if (clip.w <= 0.0) { o_indirect = vec4(0.0); return; }
-    vec2 c = clip.xy / clip.w * 0.5 + 0.5;
+    vec2 c = vec2(0.0);
+    if (u_whole_map == 0) {
+        vec4 clip = u_rsm_view_proj * vec4(x, 1.0);
+        if (clip.w <= 0.0) { o_indirect = vec4(0.0); return; }
+        c = clip.xy / clip.w * 0.5 + 0.5;
+    }
     ivec2 size = textureSize(u_rsm_flux, 0);
     vec3 E = vec3(0.0);
     for (int k = 0; k < u_sample_count; ++k) {

@@ -37,7 +37,7 @@ class RSMGatherPass:
             self._pattern_key = key
 
     def run(self, gbuffer, maps: RSMMaps, pattern: SamplePattern, *, min_dist2: float, targets=None,
-            interpolated=None):
+            interpolated=None, whole_map: bool = False):
         """Gather indirect radiance for every G-buffer pixel.
 
         Parameters
@@ -51,6 +51,8 @@ class RSMGatherPass:
             Render into these instead of the pass's own (e.g. a low-resolution gather).
         interpolated : moderngl.Texture, keyword-only, optional
             Output of :class:`RSMInterpolatePass`: its alpha-1 pixels are copied, not gathered.
+        whole_map : bool, keyword-only
+            ``pattern`` holds absolute map coordinates (:func:`renderers.rsm.pattern.whole_map_pattern`).
 
         Returns
         -------
@@ -75,7 +77,7 @@ class RSMGatherPass:
             t.use(location=i)
             if name in p:
                 p[name].value = i
-        set_uniforms(p, {"u_use_interpolated": int(interpolated is not None)})
+        set_uniforms(p, {"u_use_interpolated": int(interpolated is not None), "u_whole_map": int(bool(whole_map))})
         self._ssbo.bind_to_storage_buffer(0)
         p["u_rsm_view_proj"].write(mat_bytes(maps.light_view.view_proj))
         set_uniforms(p, {"u_sample_count": len(pattern.weights), "u_density": float(pattern.density),
