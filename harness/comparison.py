@@ -184,6 +184,8 @@ def _ldr_metrics(ref: np.ndarray, tst: np.ndarray, *, exposure: float, flip: boo
     r = _metrics.relmse(ref, tst)
     out["relmse"] = r.value
     params.setdefault("relmse_eps", r.params["eps"])
+    r = _metrics.scale_fitted_relmse(ref, tst)  # wrong energy vs wrong shape (issue 16)
+    out["relmse_scaled"], out["relmse_scale"] = r.value, r.stats["scale"]
     r = _metrics.mare(ref, tst)
     out["mare"] = r.value
     params.setdefault("mare_eps", r.params["eps"])

@@ -36,7 +36,7 @@ __all__ = [
 DEFAULT_CONFIG = Path(__file__).resolve().parent.parent / "configs" / "default.toml"
 
 _TOP = {"name", "description", "size", "reference", "equal_quality", "comparison", "timing", "scenes",
-        "renderers"}
+        "renderers", "presets"}
 _TIMING = {"warmup"}
 #: Most warm-up renders per job accepted (more only wastes time).
 MAX_WARMUP = 10
@@ -44,7 +44,9 @@ _REFERENCE = {"spp", "seed", "variant", "cache_dir"}
 _EQ = {"enabled", "max_spp", "seed"}
 _COMPARISON = {"flip", "maps"}
 _SCENE = {"name", "size", "optional", "spp", "max_spp", "frames", "stride"}
-_RENDERER = {"knobs", "sweep", "include_base"}
+_RENDERER = {"knobs", "sweep", "include_base", "preset"}
+#: Sweep axis that is not a knob: a list of preset names (renderers/presets.py).
+PRESET_AXIS = "preset"
 #: Largest image side accepted from a run config (pixels); larger is surely a typo on this hardware.
 MAX_SIZE = 8192
 #: Largest number of jobs one renderer's sweep may expand to (a grid typo can explode combinatorially).
@@ -103,11 +105,16 @@ class RendererSpec:
     configs : tuple of dict
         Every configuration to run: complete, validated knob dicts (``Config.to_dict()``),
         base first (when ``include_base``) then the sweep grid points, duplicates removed.
+    labels : tuple of str
+        The preset each configuration came from (``configs[i]`` <- ``labels[i]``): the renderer's
+        ``preset`` (``default`` when none) for the base, the ``preset`` sweep axis' value for sweep
+        points that have one, else ``""``.
     """
 
     name: str
     base: dict
     configs: tuple[dict, ...]
+    labels: tuple[str, ...] = ()
 
 
 @dataclass(frozen=True)
@@ -287,7 +294,8 @@ def parse_run_config(data: dict, *, source: str = "<run config>", base_dir: Path
     timing = TimingSpec(warmup=r.integer(tt.get("warmup", TimingSpec.warmup), "timing.warmup", lo=0, hi=MAX_WARMUP))
     scenes = _scenes(r, data.get("scenes"), default_size, size, base_dir, reference=reference, eq=eq,
                      spp_override=spp)
-    renderers = _renderers(r, data.get("renderers"))
+    presets = _presets_files(r, data.get("presets"), base_dir)
+    renderers = _renderers(r, data.get("renderers"), presets)
     return RunConfig(file=source, name=run_name, description=description, scenes=scenes,
                      renderers=renderers, reference=reference, equal_quality=eq, comparison=comparison,
                      timing=timing)
@@ -487,7 +495,33 @@ def _validate_knobs(r: _Reader, cls, values: dict, key: str) -> dict:
         raise r.err(key, f"invalid knob values {values!r}: {exc}") from exc
 
 
-def _renderers(r: _Reader, t) -> tuple[RendererSpec, ...]:
+def _presets_files(r: _Reader, value, base_dir) -> dict:
+    """Merge the presets files named by the top-level ``presets`` key (paths relative to the config)."""
+    from renderers.presets import load_presets_file
+
+    if value is None:
+        return {}
+    paths = [value] if isinstance(value, str) else value
+    if not isinstance(paths, list) or not paths:
+        raise r.err("presets", f"expected a path or a list of paths, got {value!r}",
+                    'e.g. presets = "tuned-presets.toml"')
+    merged: dict = {}
+    for i, pv in enumerate(paths):
+        key = "presets" if isinstance(value, str) else f"presets[{i}]"
+        p = Path(r.string(pv, key))
+        if not p.is_absolute() and base_dir is not None:
+            p = base_dir / p
+        if not p.is_file():
+            raise r.err(key, f"presets file '{pv}' not found (looked at {p})",
+                        "run 'lrsm tune' to write one, or fix the path (relative to the run config)")
+        for renderer, presets in load_presets_file(p).items():
+            merged.setdefault(renderer, {}).update(presets)
+    return merged
+
+
+def _renderers(r: _Reader, t, presets: dict | None = None) -> tuple[RendererSpec, ...]:
+    from renderers.presets import DEFAULT_PRESET, resolve_preset
+
     if t is None:
         raise r.err("renderers", "missing: the run needs at least one renderer",
                     "add e.g. [renderers.lrsm]")
@@ -501,7 +535,15 @@ def _renderers(r: _Reader, t) -> tuple[RendererSpec, ...]:
         spec = r.table(spec, key)
         r.keys(spec, _RENDERER, key)
         base = r.table(spec.get("knobs", {}), f"{key}.knobs")
-        _validate_knobs(r, cls, base, f"{key}.knobs")
+        base_preset = r.string(spec.get("preset", DEFAULT_PRESET), f"{key}.preset")
+
+        def preset_knobs(pname: str, where: str) -> dict:
+            knobs = resolve_preset(name, pname, presets, source=r.source, key=where)
+            _validate_knobs(r, cls, knobs, where)
+            return knobs
+
+        base_knobs = preset_knobs(base_preset, f"{key}.preset")
+        _validate_knobs(r, cls, {**base_knobs, **base}, f"{key}.knobs")
         include_base = r.boolean(spec.get("include_base", True), f"{key}.include_base")
         sweeps = spec.get("sweep", [])
         if isinstance(sweeps, dict):
@@ -509,17 +551,25 @@ def _renderers(r: _Reader, t) -> tuple[RendererSpec, ...]:
         if not isinstance(sweeps, list):
             raise r.err(f"{key}.sweep", f"expected a table or an array of tables, got {sweeps!r}")
         configs: list[dict] = []
+        labels: list[str] = []
         seen: set[str] = set()
 
-        def add(values: dict, where: str):
+        def add(values: dict, where: str, label: str = ""):
+            values = dict(values)
+            pname = values.pop(PRESET_AXIS, None)
+            if pname is not None:  # preset < the renderer's knobs < the sweep point's knobs
+                values = {**preset_knobs(r.string(pname, f"{where}.{PRESET_AXIS}"), f"{where}.{PRESET_AXIS}"),
+                          **values}
+                label = pname
             full = _validate_knobs(r, cls, values, where)
             ident = json.dumps(full, sort_keys=True)
             if ident not in seen:
                 seen.add(ident)
                 configs.append(full)
+                labels.append(label)
 
         if include_base:
-            add(base, f"{key}.knobs")
+            add({**base_knobs, **base}, f"{key}.knobs", base_preset)
         for i, sw in enumerate(sweeps):
             where = f"{key}.sweep" + (f"[{i}]" if len(sweeps) > 1 else "")
             sw = r.table(sw, where)
@@ -528,7 +578,7 @@ def _renderers(r: _Reader, t) -> tuple[RendererSpec, ...]:
             known = cls.Config.knobs()
             axes = []
             for k, vals in sw.items():
-                if k not in known:
+                if k not in known and k != PRESET_AXIS:
                     raise r.err(f"{where}.{k}", f"unknown knob '{k}' for renderer '{name}'{suggest(k, known)}",
                                 f"known knobs: {', '.join(sorted(known))}")
                 if not isinstance(vals, list):
@@ -544,9 +594,13 @@ def _renderers(r: _Reader, t) -> tuple[RendererSpec, ...]:
                 raise r.err(where, f"the grid has {n} points (more than {MAX_CONFIGS_PER_RENDERER})",
                             "split it into several [[sweep]] tables (their union is run)")
             for combo in itertools.product(*(vals for _, vals in axes)):
-                add({**base, **dict(zip((k for k, _ in axes), combo))}, where)
+                point = dict(zip((k for k, _ in axes), combo))
+                if PRESET_AXIS in point:  # the preset lies under the renderer's knobs, not over them
+                    add({PRESET_AXIS: point.pop(PRESET_AXIS), **base, **point}, where)
+                else:
+                    add({**base_knobs, **base, **point}, where)
         if not configs:
             raise r.err(key, "no configuration to run: include_base = false and no sweep",
                         "add a [[renderers.%s.sweep]] or set include_base = true" % name)
-        out.append(RendererSpec(name=name, base=dict(base), configs=tuple(configs)))
+        out.append(RendererSpec(name=name, base=dict(base), configs=tuple(configs), labels=tuple(labels)))
     return tuple(out)

@@ -81,6 +81,9 @@ class JobSpec:
         Animation frame of a sequence scene (the worker renders ``scene.at_frame(frame)``); None: still.
     sequence : str, optional
         The sequence's scene name when ``frame`` is set.
+    preset : str
+        The named preset the knobs came from (``default``, ``paper``, ``tuned``...), ``""`` for a
+        plain sweep point.  A label only: not part of the job's id.
     """
 
     job_id: str
@@ -95,6 +98,7 @@ class JobSpec:
     comparison: dict
     frame: int | None = None
     sequence: str | None = None
+    preset: str = ""
 
     def to_dict(self) -> dict:
         d = asdict(self)
@@ -131,12 +135,13 @@ def expand_jobs(config: RunConfig, scenes: list[PlannedScene]) -> list[JobSpec]:
     for ps in scenes:
         ref = asdict(config.reference_for(ps.spec))
         for rs in config.renderers:
-            for knobs in rs.configs:
+            for i, knobs in enumerate(rs.configs):
+                label = rs.labels[i] if i < len(rs.labels) else ""
                 h = job_hash(scene_hash=ps.content_hash, renderer=rs.name, knobs=knobs,
                              size=ps.spec.size, reference=ref, comparison=comp, frame=ps.frame)
                 jobs.append(JobSpec(
                     job_id=f"{ps.key}-{safe_name(rs.name)}-{h}", scene=ps.name, scene_key=ps.key,
                     scene_source=ps.spec.source, size=tuple(ps.spec.size), scene_hash=ps.content_hash,
                     renderer=rs.name, knobs=dict(knobs), reference=ref, comparison=comp,
-                    frame=ps.frame, sequence=ps.sequence))
+                    frame=ps.frame, sequence=ps.sequence, preset=label))
     return jobs

@@ -324,7 +324,11 @@ def run_batch(config: RunConfig, *, out_dir: Path | str = "reports", force: bool
     if not config.equal_quality.enabled:
         curves = {ps.name: None for ps in plan.scenes}
 
-    df = build_table(store.rows([j.job_id for j in plan.jobs]), curves)
+    # the preset label is not part of a job's id: take it from this run's plan, not the stored record
+    labels = {j.job_id: j.preset for j in plan.jobs}
+    rows = [{**row, "preset": labels.get(row.get("job_id"), row.get("preset", ""))}
+            for row in store.rows([j.job_id for j in plan.jobs])]
+    df = build_table(rows, curves)
     write_table(df, store)
     _emit(progress, "table", path=store.results_parquet)
     if any(j.frame is not None for j in plan.jobs):  # sequences: frame-to-frame metrics (temporal.csv)

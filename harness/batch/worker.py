@@ -143,6 +143,7 @@ def build_row(job: JobSpec, frame, metrics: dict, *, ref_frame, ref_prov: dict) 
            "width": int(job.size[0]), "height": int(job.size[1])}
     if job.frame is not None:  # a sequence frame: harness.temporal groups rows by sequence and orders by frame
         row.update(sequence=job.sequence, frame=int(job.frame), scene_key=job.scene_key)
+    row["preset"] = job.preset
     for k, v in job.knobs.items():
         row[f"cfg.{k}"] = v
     for k, v in metrics.items():

@@ -1,0 +1,82 @@
+"""Named knob presets: ``default`` (the renderer's own defaults), built-in presets such as the
+LRSM's paper-literal ``paper``, and tuned presets read from a TOML file written by ``lrsm tune``.
+
+A presets file holds one table per renderer and preset::
+
+    [vct.tuned]
+    start_offset = 2.4
+    cones = 16
+
+A preset is a partial knob dict; the renderer's ``Config`` validates it when a run config names it.
+"""
+from __future__ import annotations
+
+import tomllib
+from pathlib import Path
+
+from scenes.errors import ConfigError
+
+__all__ = ["BUILTIN_PRESETS", "DEFAULT_PRESET", "builtin_presets", "load_presets_file", "resolve_preset"]
+
+#: The preset every renderer has: no knob changed.
+DEFAULT_PRESET = "default"
+
+#: Built-in presets per renderer name.  ``lrsm.paper`` is the paper's choices taken literally where
+#: our defaults differ (renderers/lrsm/README.md): the linear distance weight W = 1 - d / d_max,
+#: G as printed (eq. 4, a difference of densities), light-space coverage as the texel opacity,
+#: and only the layer containing the sample's depth.
+BUILTIN_PRESETS: dict[str, dict[str, dict]] = {
+    "lrsm": {"paper": {"falloff": "linear", "g_form": "paper", "coverage": "light", "overlap_layers": False}},
+    "rsm": {"paper": {}},  # Dachsbacher & Stamminger 2005 are the defaults (disc pattern, xi1^2 weights)
+}
+
+
+def builtin_presets(renderer: str) -> dict[str, dict]:
+    """``{name: knobs}`` of ``renderer``'s built-in presets, ``default`` included."""
+    return {DEFAULT_PRESET: {}, **{k: dict(v) for k, v in BUILTIN_PRESETS.get(renderer, {}).items()}}
+
+
+def load_presets_file(path: Path | str) -> dict[str, dict[str, dict]]:
+    """Read a presets TOML (``[renderer.preset]`` tables of knobs) -> ``{renderer: {preset: knobs}}``.
+
+    Raises
+    ------
+    ConfigError
+        Naming the file (and the table) when it is missing, not TOML, or not tables of knobs.
+    """
+    p = Path(path)
+    if not p.is_file():
+        raise ConfigError(str(p), None, "presets file not found",
+                          "give the path of a presets .toml (e.g. written by 'lrsm tune')")
+    try:
+        data = tomllib.loads(p.read_text(encoding="utf-8"))
+    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
+        raise ConfigError(str(p), None, f"not a valid TOML file: {exc}") from exc
+    out: dict[str, dict[str, dict]] = {}
+    for renderer, presets in data.items():
+        if not isinstance(presets, dict):
+            raise ConfigError(str(p), renderer, "expected a table of presets ([renderer.preset])")
+        for name, knobs in presets.items():
+            if not isinstance(knobs, dict) or any(isinstance(v, dict) for v in knobs.values()):
+                raise ConfigError(str(p), f"{renderer}.{name}", "expected a table of knob = value pairs")
+            out.setdefault(renderer, {})[name] = dict(knobs)
+    return out
+
+
+def resolve_preset(renderer: str, name: str, files: dict[str, dict[str, dict]] | None = None, *,
+                   source: str = "config", key: str = "preset") -> dict:
+    """The knobs of preset ``name`` of ``renderer``: from the presets files first, then built-in.
+
+    Raises
+    ------
+    ConfigError
+        Naming ``source`` and ``key`` when no such preset exists, listing those that do.
+    """
+    known = {**builtin_presets(renderer), **((files or {}).get(renderer, {}))}
+    if name not in known:
+        from scenes.errors import suggest
+
+        raise ConfigError(source, key, f"renderer '{renderer}' has no preset '{name}'{suggest(name, known)}",
+                          f"known presets: {', '.join(sorted(known))} (tuned presets come from a file named by "
+                          "the run config's top-level 'presets' key)")
+    return dict(known[name])

@@ -1,0 +1,64 @@
+"""Named presets (renderers/presets.py) in run configs: the LRSM's paper-literal preset, tuned presets
+from a file, the preset sweep axis, labels carried to the jobs, and clear errors."""
+from __future__ import annotations
+
+import pytest
+
+from harness.batch.config import parse_run_config
+from renderers.lrsm.config import LRSMConfig
+from renderers.presets import BUILTIN_PRESETS, load_presets_file
+from scenes.errors import ConfigError
+
+
+def _cfg(renderers, **top):
+    return parse_run_config({"size": [32, 32], "scenes": [{"name": "cornell"}], "renderers": renderers,
+                             "equal_quality": {"enabled": False}, **top}, source="t.toml")
+
+
+def test_paper_preset_is_the_papers_literal_choices():
+    p = BUILTIN_PRESETS["lrsm"]["paper"]
+    assert p == {"falloff": "linear", "g_form": "paper", "coverage": "light", "overlap_layers": False}
+    d = LRSMConfig()
+    assert all(getattr(d, k) != v for k, v in p.items())  # every one differs from our defaults
+
+
+def test_preset_axis_expands_and_labels_configs(tmp_path):
+    f = tmp_path / "tuned.toml"
+    f.write_text("[vct.tuned]\ncones = 16\nstart_offset = 2.0\n[lrsm.tuned]\nlayers = 3\n")
+    cfg = parse_run_config({
+        "size": [32, 32], "scenes": [{"name": "cornell"}], "equal_quality": {"enabled": False},
+        "presets": "tuned.toml",
+        "renderers": {
+            "lrsm": {"knobs": {"rsm_size": 128}, "include_base": False,
+                     "sweep": {"preset": ["paper", "default", "tuned"]}},
+            "vct": {"preset": "tuned"},
+        }}, source=str(tmp_path / "run.toml"), base_dir=tmp_path)
+    lrsm, vct = cfg.renderers
+    assert lrsm.labels == ("paper", "default", "tuned")
+    paper, default, tuned = lrsm.configs
+    assert paper["falloff"] == "linear" and paper["rsm_size"] == 128  # the renderer's knobs win over the preset
+    assert default["falloff"] == "none" and default["rsm_size"] == 128
+    assert tuned["layers"] == 3 and tuned["falloff"] == "none"
+    assert vct.labels == ("tuned",) and vct.configs[0]["cones"] == 16 and vct.configs[0]["start_offset"] == 2.0
+
+
+def test_unknown_preset_and_missing_file_are_clear_errors(tmp_path):
+    with pytest.raises(ConfigError, match="no preset 'papr'.*paper"):
+        _cfg({"lrsm": {"preset": "papr"}})
+    with pytest.raises(ConfigError, match="presets file 'nope.toml' not found"):
+        parse_run_config({"size": [32, 32], "scenes": [{"name": "cornell"}], "renderers": {"vct": {}},
+                          "presets": "nope.toml"}, source="t.toml", base_dir=tmp_path)
+    bad = tmp_path / "bad.toml"
+    bad.write_text("[vct.tuned]\ncones = 7\n")
+    with pytest.raises(ConfigError, match="cones"):
+        parse_run_config({"size": [32, 32], "scenes": [{"name": "cornell"}], "renderers": {"vct": {"preset": "tuned"}},
+                          "presets": str(bad)}, source="t.toml")
+    flat = tmp_path / "flat.toml"
+    flat.write_text("cones = 7\n")
+    with pytest.raises(ConfigError, match="table of presets"):
+        load_presets_file(flat)
+
+
+def test_default_label_without_preset():
+    cfg = _cfg({"rsm": {"sweep": {"samples": [100, 200]}}})
+    assert cfg.renderers[0].labels == ("default", "", "")
