@@ -55,7 +55,8 @@ def measured():
     ref = get_reference(scene, spp=SPP, seed=0)[0].images["indirect"]
     ref_open = get_reference(open_scene, spp=SPP, seed=0)[0].images["indirect"]
     runs = [("rsm", "rsm", {}), ("rsm_r1", "rsm", {"radius": 1.0}), ("vct", "vct", {}),
-            ("vct_iso", "vct", {"mipmap": "isotropic"})]
+            ("vct_iso", "vct", {"mipmap": "isotropic", "opacity_model": "projected_area",
+                                "start_offset": 1.0, "normal_offset": 1.0})]  # the pre-issue-16 leaves
     try:
         importlib.import_module("renderers.lrsm.renderer")
         runs += [("lrsm", "lrsm", {}), ("lrsm_noocc", "lrsm", {"occlusion": False})]

@@ -9,6 +9,7 @@ from renderers.gl.cones import ARRANGEMENTS, CONE_COUNTS
 
 from .passes.inject import OPACITY_MODELS
 from .passes.mipmap import MIPMAP_MODES
+from .passes.trace import GRID_BORDERS
 
 __all__ = ["VCTConfig", "RESOLUTIONS"]
 
@@ -53,9 +54,10 @@ class VCTConfig(GLConfig):
     conservative : bool
         Conservative voxelization (geometry-shader edge expansion + bounding-box clip): every voxel a
         triangle touches is occupied.
-    footprint_exit : bool
-        A cone stops when its whole footprint has left the grid (True) instead of its axis (False,
-        which skips walls lying on the grid's border at coarse mip levels).
+    grid_border : str
+        What a cone meets at the grid's faces: ``'stop'`` (it ends when its axis leaves the grid),
+        ``'empty'`` (it ends when its footprint has left; outside is empty) or ``'clamp'`` (border
+        voxels replicated outward: a closed exterior).
     aperture : float
         Diffuse cone half-angle in degrees; 0 = the cone set's own ``acos(1 - 1/n)``.
     """
@@ -74,5 +76,6 @@ class VCTConfig(GLConfig):
     opacity_model: str = knob("occupancy", choices=OPACITY_MODELS,
                               doc="level-0 opacity: occupancy (alpha 1, Crassin 2011) or projected_area")
     conservative: bool = knob(True, doc="conservative voxelization (every touched voxel occupied)")
-    footprint_exit: bool = knob(True, doc="stop a cone when its footprint, not its axis, leaves the grid")
+    grid_border: str = knob("stop", choices=GRID_BORDERS,
+                            doc="grid faces: stop (axis leaves), empty (footprint leaves), clamp (border replicated)")
     aperture: float = knob(0.0, lo=0.0, hi=60.0, doc="diffuse cone half-angle, degrees (0 = acos(1 - 1/n))")

@@ -69,7 +69,7 @@ class VCTRenderer(GLRenderer):
                                       max_distance=cfg.max_distance * float(np.linalg.norm(hi - lo)),
                                       specular=cfg.specular, anisotropic=(cfg.mipmap == "anisotropic"),
                                       normalised_blend=(cfg.opacity_model != "projected_area"),
-                                      footprint_exit=cfg.footprint_exit)
+                                      grid_border=cfg.grid_border)
         self._last_stats = {"voxel_bytes": self.storage.gpu_bytes(), "voxel_resolution": cfg.resolution,
                             "voxel_size": grid.voxel_size}
         return out

@@ -30,7 +30,7 @@ uniform float u_normal_offset;    // voxels
 uniform float u_max_distance;     // world units
 uniform int u_specular;           // 1: trace the specular cone on glossy pixels
 uniform float u_max_lod;          // coarsest mip level
-uniform float u_edge_margin;      // 0: stop at the grid's border; 1: stop when the footprint has left it
+uniform int u_grid_border;        // 0 stop, 1 empty, 2 clamp (renderers/vct/config.py GRID_BORDERS)
 
 in vec2 v_uv;
 layout(location = 0) out vec4 o_indirect;
@@ -81,13 +81,18 @@ vec3 trace_cone(vec3 origin, vec3 dir, float tan_half) {
         float lod = log2(dia / u_vox_size);
         if (lod > u_max_lod) break;
         vec3 uvw = (origin + t * dir - u_vox_origin) / extent;
-        // leave once the whole footprint is outside the grid (u_edge_margin 1); a sample whose
-        // centre is outside but whose footprint still overlaps the boundary voxels reads them
-        // through the clamp-to-edge lookup (walls on the grid's border still stop the cone)
-        float margin = u_edge_margin * 0.5 * dia / extent;
+        // u_grid_border: 0 "stop" (the cone ends when its axis leaves the grid); 1 "empty" (it ends
+        // when its whole footprint has left; samples near a face get the share a zero border would
+        // leave: 1 a texel from the face, 0.5 on it, 0 beyond); 2 "clamp" (as 1, reading the border
+        // voxels replicated outward: a closed exterior, walls on the border act as thick walls)
+        float margin = (u_grid_border > 0 ? 0.5 * dia : 0.0) / extent;
         if (any(lessThan(uvw, vec3(-margin))) || any(greaterThan(uvw, vec3(1.0 + margin)))) break;
-        uvw = clamp(uvw, vec3(0.0), vec3(1.0));
-        vec4 s = sample_voxels(uvw, lod, dir);
+        vec4 s = sample_voxels(clamp(uvw, vec3(0.0), vec3(1.0)), lod, dir);
+        if (u_grid_border == 1) {
+            vec3 beyond = max(-uvw, uvw - 1.0) * extent;  // signed distance past the nearer face, world
+            vec3 share = clamp(0.5 - beyond / dia, 0.0, 1.0);
+            s *= share.x * share.y * share.z;
+        }
         float step_len = u_step * dia;
         if (s.a > 0.0) {
             float as = 1.0 - pow(1.0 - min(s.a, 1.0), u_step);

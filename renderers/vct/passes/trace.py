@@ -12,7 +12,13 @@ from renderers.gl.passes.targets import TargetSet
 
 from .grid import GLSL_DIR, GridStorage, VoxelGrid
 
-__all__ = ["TracePass"]
+__all__ = ["TracePass", "GRID_BORDERS"]
+
+#: What a cone meets at the grid's faces (index = ``u_grid_border`` of ``glsl/trace.frag``):
+#: ``stop`` it ends when its axis leaves the grid (Crassin et al.'s volume); ``empty`` it ends when its
+#: footprint has left, the outside read as empty space; ``clamp`` as ``empty`` but the border voxels
+#: are replicated outward (a closed exterior: walls on the grid's faces act as thick walls).
+GRID_BORDERS = ("stop", "empty", "clamp")
 
 
 class TracePass:
@@ -26,11 +32,13 @@ class TracePass:
     def run(self, gbuffer, camera, grid: VoxelGrid, storage: GridStorage, cones: ConeSet, *,
             step: float, start_offset: float, normal_offset: float, max_distance: float, specular: bool,
             anisotropic: bool, half_angle: float | None = None, normalised_blend: bool = False,
-            footprint_exit: bool = False):
+            grid_border: str = "stop"):
         """Trace; returns the RGBA32F texture (GL orientation).  Offsets in voxels, distance in world
         units; ``half_angle`` (radians) replaces the cone set's own half-angle when given;
         ``normalised_blend`` drops axes without any surface from the directional dir^2 blend;
-        ``footprint_exit`` keeps marching until the cone's footprint (not its axis) has left the grid."""
+        ``grid_border`` is one of :data:`GRID_BORDERS` (what a cone meets at the grid's faces)."""
+        if grid_border not in GRID_BORDERS:
+            raise ValueError(f"grid_border {grid_border!r} is not one of {GRID_BORDERS}")
         tan_half = math.tan(half_angle) if half_angle is not None else cones.tan_half_angle
         ctx = self.gl.ctx
         fbo = self.targets.ensure(gbuffer.width, gbuffer.height)
@@ -50,7 +58,7 @@ class TracePass:
                          "u_start_offset": float(start_offset), "u_normal_offset": float(normal_offset),
                          "u_max_distance": float(max_distance), "u_specular": int(bool(specular)),
                          "u_max_lod": float(grid.levels - 1),
-                         "u_edge_margin": 1.0 if footprint_exit else 0.0,
+                         "u_grid_border": GRID_BORDERS.index(grid_border),
                          "u_camera_position": tuple(float(c) for c in camera.position)})
         self.vao.render(moderngl.TRIANGLES, vertices=3)
         return self.targets.textures[0]
