@@ -1,0 +1,120 @@
+"""A technique's tunable knob space and seeded samples of it (random or Sobol).
+
+Each dimension is a knob with either a finite list of values (a knob's declared ``choices``, a bool,
+or a list given in the tuning config) or a numeric range ``[lo, hi]`` (the knob's declared
+``lo``/``hi`` or a range given in the config); ints are rounded.  A unit-cube point ``u`` maps to
+values dimension by dimension: a list takes element ``floor(u * len)``, a range ``lo + u (hi - lo)``.
+"""
+from __future__ import annotations
+
+import math
+import typing
+from dataclasses import dataclass
+
+import numpy as np
+
+from scenes.errors import ConfigError
+
+__all__ = ["Dimension", "KnobSpace", "build_space", "METHODS"]
+
+#: Search methods: seeded uniform random points, or a scrambled Sobol sequence (scipy.stats.qmc).
+METHODS = ("random", "sobol")
+
+
+@dataclass(frozen=True)
+class Dimension:
+    """One knob: ``values`` (a finite list) or ``lo``/``hi`` (a range, ``integer`` rounds)."""
+
+    knob: str
+    values: tuple | None = None
+    lo: float | None = None
+    hi: float | None = None
+    integer: bool = False
+
+    def value(self, u: float):
+        u = min(max(float(u), 0.0), np.nextafter(1.0, 0.0))
+        if self.values is not None:
+            return self.values[int(math.floor(u * len(self.values)))]
+        v = self.lo + u * (self.hi - self.lo)
+        return int(round(v)) if self.integer else float(v)
+
+
+@dataclass(frozen=True)
+class KnobSpace:
+    """The dimensions of one technique's search."""
+
+    renderer: str
+    dims: tuple[Dimension, ...]
+
+    def sample(self, n: int, *, seed: int, method: str = "sobol") -> list[dict]:
+        """``n`` knob dicts (partial: only the tuned knobs), reproducible from ``seed``."""
+        if method not in METHODS:
+            raise ValueError(f"method must be one of {METHODS}, got {method!r}")
+        d = len(self.dims)
+        if n <= 0:
+            return []
+        if method == "sobol":
+            from scipy.stats import qmc
+
+            m = max(0, math.ceil(math.log2(n)))
+            u = qmc.Sobol(d, scramble=True, seed=seed).random_base2(m)[:n]
+        else:
+            u = np.random.default_rng(seed).random((n, d))
+        return [{dim.knob: dim.value(ui[k]) for k, dim in enumerate(self.dims)} for ui in u]
+
+
+def build_space(renderer: str, spec: dict, *, source: str, key: str) -> KnobSpace:
+    """Validate a technique's ``[techniques.<renderer>]`` table into a :class:`KnobSpace`.
+
+    Per knob: ``true`` (its declared choices / bool values / ``lo``..``hi``), a list of values, or
+    ``{lo = .., hi = ..}`` inside the declared range.
+
+    Raises
+    ------
+    ConfigError
+        Empty space, unknown knob, a knob without a declared range given as ``true``, values the
+        renderer rejects.
+    """
+    from renderers.registry import renderer_class
+    from scenes.errors import suggest
+
+    cfg_cls = renderer_class(renderer).Config
+    fields = cfg_cls.knobs()
+    hints = typing.get_type_hints(cfg_cls)
+    if not isinstance(spec, dict) or not spec:
+        raise ConfigError(source, key, f"empty knob space for '{renderer}': nothing to tune",
+                          "list knobs to tune, e.g. cones = true or start_offset = {lo = 1.0, hi = 4.0}")
+    dims = []
+    for name, v in spec.items():
+        where = f"{key}.{name}"
+        if name not in fields:
+            raise ConfigError(source, where, f"unknown knob '{name}' for '{renderer}'{suggest(name, fields)}",
+                              f"known knobs: {', '.join(sorted(fields))}")
+        md, typ = fields[name].metadata, hints[name]
+        integer = typ is int
+        if v is True:
+            if md.get("choices") is not None:
+                dims.append(Dimension(name, values=tuple(md["choices"])))
+            elif typ is bool:
+                dims.append(Dimension(name, values=(False, True)))
+            elif md.get("lo") is not None and md.get("hi") is not None:
+                dims.append(Dimension(name, lo=float(md["lo"]), hi=float(md["hi"]), integer=integer))
+            else:
+                raise ConfigError(source, where, f"knob '{name}' declares no choices or range",
+                                  "give a list of values or {lo = .., hi = ..}")
+        elif isinstance(v, list):
+            if not v:
+                raise ConfigError(source, where, "empty list of values", "give at least two values or remove it")
+            for x in v:
+                cfg_cls.from_mapping({name: x}, source=f"{source}: {where}")
+            dims.append(Dimension(name, values=tuple(v)))
+        elif isinstance(v, dict) and set(v) == {"lo", "hi"}:
+            lo, hi = v["lo"], v["hi"]
+            if not (isinstance(lo, (int, float)) and isinstance(hi, (int, float))) or not lo < hi:
+                raise ConfigError(source, where, f"expected numbers lo < hi, got {v!r}")
+            for x in (lo, hi):
+                cfg_cls.from_mapping({name: int(x) if integer else float(x)}, source=f"{source}: {where}")
+            dims.append(Dimension(name, lo=float(lo), hi=float(hi), integer=integer))
+        else:
+            raise ConfigError(source, where, f"expected true, a list of values or {{lo, hi}}, got {v!r}")
+    return KnobSpace(renderer, tuple(dims))

@@ -1,0 +1,91 @@
+"""Equal-budget tuning (harness/tune, ``lrsm tune``): config errors, reproducible knob samples inside
+the declared space, the Pareto front, presets files, and a tiny end-to-end run."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from harness.tune import build_space, pareto_front, parse_tune_config
+from harness.tune.presets_io import format_presets
+from renderers.presets import load_presets_file
+from scenes.errors import ConfigError
+
+
+def _data(**over):
+    d = {"name": "t", "size": [32, 24], "budget": 4, "tune_scenes": ["cornell"], "eval_scenes": ["occluder"],
+         "reference": {"spp": 8}, "techniques": {"rsm": {"samples": [16, 32]}, "vct": {"cones": True}}}
+    d.update(over)
+    return d
+
+
+def test_bad_tuning_configs_are_clear_errors():
+    with pytest.raises(ConfigError, match="empty knob space for 'vct'"):
+        parse_tune_config(_data(techniques={"rsm": {"samples": [16]}, "vct": {}}), source="x.toml")
+    with pytest.raises(ConfigError, match="budget 1 is below the number of techniques \\(2\\)"):
+        parse_tune_config(_data(budget=1), source="x.toml")
+    with pytest.raises(ConfigError, match="unknown knob 'cone'"):
+        parse_tune_config(_data(techniques={"vct": {"cone": True}}), source="x.toml")
+    with pytest.raises(ConfigError, match="cones"):
+        parse_tune_config(_data(techniques={"vct": {"cones": [7]}}), source="x.toml")
+    with pytest.raises(ConfigError, match="unknown scene"):
+        parse_tune_config(_data(eval_scenes=["cornel"]), source="x.toml")
+
+
+def test_tuning_and_evaluating_on_the_same_scene_warns():
+    cfg = parse_tune_config(_data(eval_scenes=["cornell", "occluder"]), source="x.toml")
+    assert len(cfg.warnings) == 1 and "cornell" in cfg.warnings[0] and "not held out" in cfg.warnings[0]
+    assert parse_tune_config(_data(), source="x.toml").warnings == ()
+    assert parse_tune_config(_data(budget=7), source="x.toml").per_technique == 3  # same for every technique
+
+
+@pytest.mark.parametrize("method", ["sobol", "random"])
+def test_samples_are_reproducible_and_inside_the_declared_space(method):
+    space = build_space("vct", {"cones": True, "start_offset": {"lo": 1.0, "hi": 5.0}, "resolution": [32, 64],
+                                "conservative": True, "voxel_supersample": True}, source="x", key="techniques.vct")
+    a = space.sample(16, seed=3, method=method)
+    assert a == space.sample(16, seed=3, method=method)
+    assert a != space.sample(16, seed=4, method=method)
+    assert {p["cones"] for p in a} == {5, 9, 16}
+    assert all(1.0 <= p["start_offset"] <= 5.0 for p in a)
+    assert {p["resolution"] for p in a} <= {32, 64} and {p["conservative"] for p in a} == {False, True}
+    assert all(isinstance(p["voxel_supersample"], int) and 1 <= p["voxel_supersample"] <= 4 for p in a)
+    if method == "sobol":  # a Sobol sequence stratifies: each half of the range gets half the points
+        lo = sum(p["start_offset"] < 3.0 for p in a)
+        assert lo == 8
+
+
+def test_pareto_front_known_answer():
+    cost = [1.0, 2.0, 3.0, 1.5, 4.0, np.nan, 2.0]
+    err = [5.0, 3.0, 1.0, 6.0, 1.0, 0.1, 4.0]
+    assert pareto_front(cost, err).tolist() == [0, 1, 2]
+
+
+def test_presets_file_round_trip(tmp_path):
+    p = {"vct": {"tuned": {"cones": 16, "start_offset": 2.5, "opacity_model": "occupancy", "conservative": False}},
+         "rsm": {"tuned": {}}}
+    f = tmp_path / "p.toml"
+    f.write_text(format_presets(p, header="a\nb"))
+    assert load_presets_file(f) == p
+
+
+def test_tiny_tuning_run_end_to_end(tmp_path):
+    from harness.tune import run_tuning
+
+    cfg = parse_tune_config({"name": "tiny", "size": [32, 24], "budget": 2, "tune_scenes": ["cornell"],
+                             "eval_scenes": ["occluder"], "reference": {"spp": 8},
+                             "knobs": {"rsm": {"rsm_size": 64}},
+                             "techniques": {"rsm": {"sampling": ["disc", "flux"]}}}, source="tiny.toml")
+    res = run_tuning(cfg, out_dir=tmp_path, cache_dir=tmp_path / "cache")
+    assert res.evaluations_per_technique == {"rsm": 2}
+    scores = {c["preset"]: c["score"] for c in res.candidates}
+    assert set(scores) == {"t000", "t001"} and all(np.isfinite(list(scores.values())))
+    best = min(scores, key=scores.get)
+    assert res.chosen["rsm"]["preset"] == best
+    tuned = load_presets_file(res.presets_path)["rsm"]["tuned"]
+    assert tuned == res.chosen["rsm"]["knobs"]
+    assert res.page_path.is_file() and (res.run_dir / "tuning.svg").read_text().startswith("<?xml")
+    assert {r["scene"] for r in res.evaluation} == {"occluder"}
+    assert "default" in {r["preset"] for r in res.evaluation}
+    # resumable: a second run renders nothing new and chooses the same
+    again = run_tuning(cfg, out_dir=tmp_path, cache_dir=tmp_path / "cache")
+    assert again.chosen == res.chosen
