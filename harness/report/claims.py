@@ -32,6 +32,7 @@ __all__ = [
     "STRIPE_REDUCTION_RATIO",
     "STRIPE_PRESENT_SCORE",
     "SOFTWARE_GL_MARKERS",
+    "PRESET_WAYS",
 ]
 
 SUPPORTED = "supported"
@@ -116,6 +117,36 @@ def _similar(a: dict, b: dict) -> tuple[bool | None, str]:
     return (all(ok) if ok else None), ", ".join(parts)
 
 
+#: The three ways every comparison is shown (issue 16), when the run labels its jobs with presets
+#: (``preset`` sweep axis, renderers/presets.py): the paper-literal preset, the defaults, the tuned.
+PRESET_WAYS = ("paper", "default", "tuned")
+
+
+def _preset_row(rows, scene, renderer, preset) -> dict | None:
+    """The job of ``renderer`` on ``scene`` run under ``preset`` (the ``paper`` preset of a technique
+    without one, and a ``tuned`` preset equal to the defaults, fall back to its default job)."""
+    cand = [r for r in _rows(rows, scene, renderer) if r.get("preset") == preset]
+    if not cand and preset != "default":
+        cand = [r for r in _rows(rows, scene, renderer) if r.get("preset") == "default"]
+    return cand[0] if cand else None
+
+
+def _three_ways(rows, scene, a_name, b_name, metric="indirect.relmse") -> str:
+    """``"paper / default / tuned: A x vs B y ..."`` with each side's scale-fitted error, or ``""``
+    when the run has no preset-labelled jobs for ``a_name`` on ``scene``."""
+    if not any(r.get("preset") in PRESET_WAYS for r in _rows(rows, scene, a_name)):
+        return ""
+    parts = []
+    for way in PRESET_WAYS:
+        a, b = _preset_row(rows, scene, a_name, way), _preset_row(rows, scene, b_name, way)
+        if a is None or b is None:
+            continue
+        fit = metric.replace("relmse", "relmse_scaled")
+        parts.append(f"{way}: {metric} {_f(a.get(metric))} vs {_f(b.get(metric))} (scale-fitted "
+                     f"{_f(a.get(fit))} vs {_f(b.get(fit))})")
+    return f" [{scene}, {a_name.upper()} vs {b_name.upper()} three ways — " + "; ".join(parts) + "]" if parts else ""
+
+
 def _claim_vct(rows) -> Claim:
     claim = "Quality similar to voxel cone tracing (VCT)"
     basis = (f"best LRSM vs best VCT configuration per scene; similar = SSIM within {SIMILAR_SSIM_DELTA} "
@@ -129,7 +160,8 @@ def _claim_vct(rows) -> Claim:
         ok, text = _similar(a, b)
         if ok is None:
             continue
-        texts.append(f"{s}: {text} (LRSM vs VCT) → {'similar or better' if ok else 'worse'}")
+        texts.append(f"{s}: {text} (LRSM vs VCT) → {'similar or better' if ok else 'worse'}"
+                     + _three_ways(rows, s, "lrsm", "vct"))
         oks.append(ok)
     if not oks:
         return Claim(claim, "no scene has both LRSM and VCT results (add renderers lrsm and vct to the run "
@@ -154,8 +186,8 @@ def _claim_rsm(rows) -> Claim:
             checks.append(va < vb)
     if not checks:
         return Claim(claim, "leak fraction / indirect relMSE columns missing", NOT_MEASURED, basis)
-    return Claim(claim, f"{OCCLUSION_SCENE}: " + "; ".join(parts), SUPPORTED if all(checks) else NOT_SUPPORTED,
-                 basis)
+    return Claim(claim, f"{OCCLUSION_SCENE}: " + "; ".join(parts) + _three_ways(rows, OCCLUSION_SCENE, "lrsm", "rsm"),
+                 SUPPORTED if all(checks) else NOT_SUPPORTED, basis)
 
 
 def _blur_knob(rows) -> str | None:
@@ -213,8 +245,8 @@ def _claim_glossy(rows) -> Claim:
     ok, text = _similar(a, b)
     if ok is None:
         return Claim(claim, "quality columns missing", NOT_MEASURED, basis)
-    return Claim(claim, f"{GLOSSY_SCENE}: {text} (LRSM vs VCT) → {'similar or better' if ok else 'worse'}",
-                 SUPPORTED if ok else NOT_SUPPORTED, basis)
+    return Claim(claim, f"{GLOSSY_SCENE}: {text} (LRSM vs VCT) → {'similar or better' if ok else 'worse'}"
+                 + _three_ways(rows, GLOSSY_SCENE, "lrsm", "vct"), SUPPORTED if ok else NOT_SUPPORTED, basis)
 
 
 def _resolution(row: dict, run_info: dict) -> tuple[int, int] | None:
