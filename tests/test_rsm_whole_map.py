@@ -55,3 +55,18 @@ def test_ceiling_behind_the_spot_gathers_with_whole_map_sampling():
     assert out["disc"] == 0.0  # the ceiling lies behind the spot's plane: the 2005 gather gives 0
     assert out["uniform"] > 0.0 and out["flux"] > 0.0
     assert out["flux"] == pytest.approx(out["uniform"], rel=0.5)
+
+
+def test_floor_bleeding_instrument_known_answer():
+    import importlib.util
+    from pathlib import Path
+
+    spec = importlib.util.spec_from_file_location("peer_models", Path(__file__).parent.parent / "bench" / "peer_models.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    img = np.zeros((4, 4, 3))
+    img[:, :2] = [0.6, 0.1, 0.1]   # red side: R/G 6
+    img[:, 2:] = [0.2, 0.4, 0.1]   # green side: R/G 0.5
+    red = np.zeros((4, 4), bool)
+    red[:, :2] = True
+    assert mod.floor_bleeding(img, red, ~red) == pytest.approx((6.0, 0.5))

@@ -1,0 +1,140 @@
+"""Print the per-model tables of the VCT and RSM READMEs: each opacity model / sampling mode against
+Mitsuba on Cornell (issue 16).
+
+Usage::
+
+    .venv/bin/python bench/peer_models.py --technique vct --size 160x120 --spp 256
+    .venv/bin/python bench/peer_models.py --technique rsm --rounds 3
+
+Columns: indirect mean ratio (technique / Mitsuba), indirect relMSE, scale-fitted relMSE with its
+factor k (harness/metrics/scale_fit.py: the error left after the best single global factor),
+floor colour bleeding (R/G of the mean indirect on the floor near the red wall, x < -0.6, and near
+the green wall, x > 0.6; ``contrast`` = (R/G red side) / (R/G green side) relative to Mitsuba's)
+and cost: median frame ms over ``--rounds`` rounds in which every model renders once in turn
+(round-robin in one process, so the load of other processes hits all models alike), and that
+median relative to the first row's.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+if str(ROOT) not in sys.path:
+    sys.path.insert(0, str(ROOT))
+
+import numpy as np  # noqa: E402
+
+__all__ = ["MODELS", "floor_bleeding", "main"]
+
+#: Named configurations per technique (the first is the default).
+MODELS = {
+    "vct": [
+        ("default (occupancy, conservative, offsets 3/3, border stop)", {}),
+        ("occupancy, not conservative", {"conservative": False}),
+        ("projected_area (offsets 3/3)", {"opacity_model": "projected_area"}),
+        ("projected_area, offsets 1/1, not conservative (pre-issue-16 default)",
+         {"opacity_model": "projected_area", "conservative": False, "start_offset": 1.0, "normal_offset": 1.0}),
+        ("solid (Crassin: opaque from every side)", {"opacity_model": "solid"}),
+        ("occupancy, grid_border clamp", {"grid_border": "clamp"}),
+        ("occupancy, grid_border empty", {"grid_border": "empty"}),
+        ("occupancy, cones 16", {"cones": 16}),
+    ],
+    "rsm": [
+        ("default: 2005 disc, xi1^2 weights, 400 samples", {}),
+        ("disc, unbiased xi1 weights", {"weighting": "unbiased"}),
+        ("whole map uniform, 400", {"sampling": "uniform"}),
+        ("whole map flux, 400", {"sampling": "flux"}),
+        ("whole map uniform, 2048", {"sampling": "uniform", "samples": 2048}),
+        ("whole map flux, 2048", {"sampling": "flux", "samples": 2048}),
+    ],
+}
+
+
+def floor_bleeding(image: np.ndarray, red_side: np.ndarray, green_side: np.ndarray) -> tuple[float, float]:
+    """(R/G of the mean of ``image`` over ``red_side``, R/G over ``green_side``); masks are (H, W) bool."""
+    r, g = image[red_side].mean(axis=0), image[green_side].mean(axis=0)
+    return float(r[0] / r[1]), float(g[0] / g[1])
+
+
+def _floor_masks(frame):
+    b = frame.aux["buffers"]
+    s = b["supersample"]
+    p = b["position"][s // 2::s, s // 2::s]
+    x, y, cov = p[..., 0], p[..., 1], p[..., 3] > 0
+    floor = cov & (y < -0.99)
+    return floor & (x < -0.6), floor & (x > 0.6)
+
+
+def measure(technique: str, *, size, spp: int, rounds: int, scene_name: str = "cornell",
+            lrsm_row: bool = True) -> list[dict]:
+    from harness.metrics import relmse, scale_fitted_relmse
+    from harness.references import get_reference
+    from renderers.registry import create_renderer
+    from scenes import load_scene
+
+    scene = load_scene(scene_name, size=size)
+    ref, _, _ = get_reference(scene, spp=spp, seed=0)
+    R = ref.images["indirect"]
+    models = [(technique, n, c) for n, c in MODELS[technique]] + ([("lrsm", "LRSM default", {})] if lrsm_row else [])
+    renderers = {t: create_renderer(t) for t in {m[0] for m in models}}
+    rows = [{"technique": t, "model": n, "config": c, "ms": []} for t, n, c in models]
+    try:
+        for row in rows:  # warm-up + the measured images
+            r = renderers[row["technique"]]
+            r.render(scene, config=row["config"])
+            f = r.render(scene, config=row["config"], capture_buffers=True)
+            T = f.images["indirect"]
+            fit = scale_fitted_relmse(R, T)
+            row.update(ratio=float(T.mean() / R.mean()), relmse=relmse(R, T).value, fit=fit.value,
+                       k=fit.stats["scale"])
+            red, green = _floor_masks(f)
+            row["bleed_ref"], row["bleed"] = floor_bleeding(R, red, green), floor_bleeding(T, red, green)
+        for _ in range(rounds):
+            for row in rows:
+                t0 = time.perf_counter()
+                renderers[row["technique"]].render(scene, config=row["config"])
+                row["ms"].append(1e3 * (time.perf_counter() - t0))
+    finally:
+        for r in renderers.values():
+            r.close()
+    return rows
+
+
+def _format(rows, *, size, spp, rounds) -> str:
+    out = [f"cornell {size[0]}x{size[1]}, Mitsuba {spp} spp; cost: median of {rounds} round-robin frames "
+           "(llvmpipe, shared machine)", "",
+           "| model | ind/ref | relMSE | scale-fitted relMSE (k) | floor R/G red -> green (Mitsuba) | "
+           "bleeding contrast vs Mitsuba | frame ms | cost vs first |", "|---|---|---|---|---|---|---|---|"]
+    base = float(np.median(rows[0]["ms"]))
+    for r in rows:
+        (br, bg), (tr, tg) = r["bleed_ref"], r["bleed"]
+        ms = float(np.median(r["ms"]))
+        out.append(f"| {r['model']} | {r['ratio']:.3f} | {r['relmse']:.4f} | {r['fit']:.4f} ({r['k']:.2f}) | "
+                   f"{tr:.2f} -> {tg:.2f} ({br:.2f} -> {bg:.2f}) | {(tr / tg) / (br / bg):.2f}x | {ms:.0f} | "
+                   f"{ms / base:.2f}x |")
+    return "\n".join(out)
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--technique", choices=sorted(MODELS), required=True)
+    ap.add_argument("--size", default="160x120", help="WxH (default 160x120)")
+    ap.add_argument("--spp", type=int, default=256, help="Mitsuba reference spp (default 256)")
+    ap.add_argument("--rounds", type=int, default=3, help="round-robin timing rounds (default 3)")
+    ap.add_argument("--json", default=None, help="also write the rows to this JSON file")
+    args = ap.parse_args(argv)
+    w, h = (int(v) for v in args.size.lower().split("x"))
+    rows = measure(args.technique, size=(w, h), spp=args.spp, rounds=args.rounds)
+    print(_format(rows, size=(w, h), spp=args.spp, rounds=args.rounds))
+    if args.json:
+        Path(args.json).write_text(json.dumps(rows, indent=1, default=float))
+    return 0
+
+
+if __name__ == "__main__":
+    np.seterr(all="ignore")
+    sys.exit(main())
