@@ -377,7 +377,11 @@ def test_default_config_is_the_paper_evaluation():
     assert set(names) == {"direct", "lrsm", "rsm", "vct"}
     lrsm = cfg.renderers[names.index("lrsm")]
     assert lrsm.configs[0] == renderer_class("lrsm").Config().to_dict()  # the paper's configuration
-    assert 1 < len(lrsm.configs) <= 8  # a small sweep
+    assert 1 < len(lrsm.configs) <= 10  # a small sweep, plus the paper and tuned presets (issue 16)
+    assert lrsm.labels[:3] == ("default", "paper", "tuned")
+    for r in cfg.renderers:
+        if r.name != "direct":
+            assert "tuned" in r.labels, r.name  # every technique is also run tuned
     assert 128 <= cfg.reference.spp <= 256
     for s in cfg.scenes:
         assert s.size[0] * s.size[1] <= 200 * 120
