@@ -1,11 +1,11 @@
 """Equal-budget tuning (harness/tune, ``lrsm tune``): config errors, reproducible knob samples inside
-the declared space, the Pareto front, presets files, and a tiny end-to-end run."""
+the declared space, presets files, and a tiny end-to-end run."""
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
-from harness.tune import build_space, pareto_front, parse_tune_config
+from harness.tune import build_space, parse_tune_config
 from harness.tune.presets_io import format_presets
 from renderers.presets import load_presets_file
 from scenes.errors import ConfigError
@@ -52,12 +52,6 @@ def test_samples_are_reproducible_and_inside_the_declared_space(method):
     if method == "sobol":  # a Sobol sequence stratifies: each half of the range gets half the points
         lo = sum(p["start_offset"] < 3.0 for p in a)
         assert lo == 8
-
-
-def test_pareto_front_known_answer():
-    cost = [1.0, 2.0, 3.0, 1.5, 4.0, np.nan, 2.0]
-    err = [5.0, 3.0, 1.0, 6.0, 1.0, 0.1, 4.0]
-    assert pareto_front(cost, err).tolist() == [0, 1, 2]
 
 
 def test_presets_file_round_trip(tmp_path):

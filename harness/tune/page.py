@@ -11,7 +11,6 @@ import numpy as np
 
 from harness.atomic import write_bytes, write_text
 
-from .pareto import pareto_front
 
 __all__ = ["write_tuning_page", "plot_svg"]
 
@@ -35,7 +34,10 @@ def plot_svg(result, objective: str) -> bytes:
         err = np.array([c["score"] for c in cs])
         col = _COLOURS.get(r, None)
         ax.scatter(cost, err, s=18, alpha=0.6, color=col, label=f"{r} ({len(cs)} evaluations)")
-        front = pareto_front(cost, err)
+        from harness.report.plots import pareto_front  # the report's front: one definition of it
+
+        ok = np.flatnonzero(np.isfinite(cost) & np.isfinite(err))
+        front = ok[pareto_front([(cost[i], err[i]) for i in ok])] if len(ok) else ok
         if len(front):
             ax.step(cost[front], err[front], where="post", color=col, linewidth=1.2)
         ch = result.chosen.get(r)
