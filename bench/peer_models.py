@@ -33,11 +33,13 @@ __all__ = ["MODELS", "floor_bleeding", "main"]
 #: Named configurations per technique (the first is the default).
 MODELS = {
     "vct": [
-        ("default (occupancy, conservative, offsets 3/3, border stop)", {}),
+        ("default (occupancy, conservative, offsets 3/3, grid_border exit)", {}),
+        ("occupancy, grid_border stop", {"grid_border": "stop"}),
         ("occupancy, not conservative", {"conservative": False}),
         ("projected_area (offsets 3/3)", {"opacity_model": "projected_area"}),
-        ("projected_area, offsets 1/1, not conservative (pre-issue-16 default)",
-         {"opacity_model": "projected_area", "conservative": False, "start_offset": 1.0, "normal_offset": 1.0}),
+        ("projected_area, offsets 1/1, not conservative, grid_border stop (pre-issue-16 default)",
+         {"opacity_model": "projected_area", "conservative": False, "start_offset": 1.0, "normal_offset": 1.0,
+          "grid_border": "stop"}),
         ("solid (Crassin: opaque from every side)", {"opacity_model": "solid"}),
         ("occupancy, grid_border clamp", {"grid_border": "clamp"}),
         ("occupancy, grid_border empty", {"grid_border": "empty"}),

@@ -92,7 +92,7 @@ def test_rsm_leaks_through_the_wall(measured):
 
 
 def test_vct_leaks_less_than_rsm(measured):
-    assert measured["vct"] < 0.6 * measured["rsm"]  # measured 0.34x
+    assert measured["vct"] < 0.6 * measured["rsm"]  # measured 0.34x (pre-issue-16 VCT), 0.58x (occupancy, grid_border exit)
     assert measured["vct"] < 0.2 * measured["vct_open"]  # the wall removes most of it (measured 92 %)
 
 

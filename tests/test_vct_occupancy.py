@@ -126,7 +126,8 @@ def test_thin_wall_blocks_the_cones(vct):
         open_img = vct.render(open_scene, config={"opacity_model": model}).images["indirect"]
         fractions[model] = float(img[receiver].mean() / open_img[receiver].mean())
     print(f"receiver leak (with wall / without): {fractions}")
-    # measured at 96x54: occupancy 0.28, projected_area 0.30 -- the wall removes ~72 % of what the
-    # cones gather; the rest is the coarse-mip leak of wide cones (renderers/vct/README.md)
+    # measured at 96x54 (defaults, grid_border exit): occupancy 0.097, projected_area 0.133 -- the
+    # wall removes ~90 % of what the cones gather; the rest is the coarse-mip leak of wide cones
+    # (renderers/vct/README.md)
     assert fractions["occupancy"] < 0.5
     assert fractions["occupancy"] <= fractions["projected_area"] * 1.02

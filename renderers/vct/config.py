@@ -55,9 +55,11 @@ class VCTConfig(GLConfig):
         Conservative voxelization (geometry-shader edge expansion + bounding-box clip): every voxel a
         triangle touches is occupied.
     grid_border : str
-        What a cone meets at the grid's faces: ``'stop'`` (it ends when its axis leaves the grid),
-        ``'empty'`` (it ends when its footprint has left; outside is empty) or ``'clamp'`` (border
-        voxels replicated outward: a closed exterior).
+        What a cone meets at the grid's faces: ``'exit'`` (default: the step that would leave the
+        grid is shortened to end just inside it, so the volume is sampled up to its border),
+        ``'stop'`` (it ends when its axis leaves the grid, skipping the last stretch), ``'empty'`` (it
+        ends when its footprint has left; outside is empty) or ``'clamp'`` (border voxels replicated
+        outward: a closed exterior).
     aperture : float
         Diffuse cone half-angle in degrees; 0 = the cone set's own ``acos(1 - 1/n)``.
     """
@@ -76,6 +78,6 @@ class VCTConfig(GLConfig):
     opacity_model: str = knob("occupancy", choices=OPACITY_MODELS,
                               doc="level-0 opacity: occupancy (alpha 1, Crassin 2011) or projected_area")
     conservative: bool = knob(True, doc="conservative voxelization (every touched voxel occupied)")
-    grid_border: str = knob("stop", choices=GRID_BORDERS,
-                            doc="grid faces: stop (axis leaves), empty (footprint leaves), clamp (border replicated)")
+    grid_border: str = knob("exit", choices=GRID_BORDERS,
+                            doc="grid faces: exit (last step shortened to end inside), stop (axis leaves), empty (footprint leaves), clamp (border replicated)")
     aperture: float = knob(0.0, lo=0.0, hi=60.0, doc="diffuse cone half-angle, degrees (0 = acos(1 - 1/n))")

@@ -76,6 +76,14 @@ vec3 trace_cone(vec3 origin, vec3 dir, float tan_half) {
     float a = 0.0;
     float extent = u_vox_size * float(u_vox_res);
     float t = u_start_offset * u_vox_size;
+    // u_grid_border 3 "exit": as "stop", but a step that would leave the grid is shortened to end
+    // just inside it, so the last stretch of the volume (a wall on its border) is sampled once
+    vec3 inv = 1.0 / dir;
+    vec3 lo_t = (u_vox_origin - origin) * inv, hi_t = (u_vox_origin + extent - origin) * inv;
+    vec3 far_t = max(lo_t, hi_t);
+    float t_exit = min(far_t.x, min(far_t.y, far_t.z)) * (1.0 - 1e-4);
+    bool exit_sampled = false;
+    float step_frac = u_step;   // length of the step that led to this sample / diameter
     while (t < u_max_distance && a < OPACITY_DONE) {
         float dia = max(u_vox_size, 2.0 * t * tan_half);
         float lod = log2(dia / u_vox_size);
@@ -95,9 +103,16 @@ vec3 trace_cone(vec3 origin, vec3 dir, float tan_half) {
         }
         float step_len = u_step * dia;
         if (s.a > 0.0) {
-            float as = 1.0 - pow(1.0 - min(s.a, 1.0), u_step);
+            float as = 1.0 - pow(1.0 - min(s.a, 1.0), step_frac);
             c += (1.0 - a) * s.rgb * (as / s.a);
             a += (1.0 - a) * as;
+        }
+        step_frac = u_step;
+        if (u_grid_border == 3 && t + step_len > t_exit) {
+            if (exit_sampled || t >= t_exit) break;
+            step_frac = max(t_exit - t, 0.0) / step_len * u_step;
+            step_len = t_exit - t;
+            exit_sampled = true;
         }
         t += step_len;
     }

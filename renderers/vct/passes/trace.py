@@ -17,8 +17,9 @@ __all__ = ["TracePass", "GRID_BORDERS"]
 #: What a cone meets at the grid's faces (index = ``u_grid_border`` of ``glsl/trace.frag``):
 #: ``stop`` it ends when its axis leaves the grid (Crassin et al.'s volume); ``empty`` it ends when its
 #: footprint has left, the outside read as empty space; ``clamp`` as ``empty`` but the border voxels
-#: are replicated outward (a closed exterior: walls on the grid's faces act as thick walls).
-GRID_BORDERS = ("stop", "empty", "clamp")
+#: are replicated outward (a closed exterior: walls on the grid's faces act as thick walls); ``exit``
+#: as ``stop``, but the step that would leave the grid is shortened to end just inside it.
+GRID_BORDERS = ("stop", "empty", "clamp", "exit")
 
 
 class TracePass:
