@@ -385,7 +385,11 @@ def _run_locked(config: RunConfig, plan: RunPlan, store: RunStore, prov: dict, *
     if not config.equal_quality.enabled:
         curves = {ps.name: None for ps in plan.scenes}
 
-    df = build_table(store.rows([j.job_id for j in plan.jobs]), curves)
+    # the preset label is not part of a job's id: take it from this run's plan, not the stored record
+    labels = {j.job_id: j.preset for j in plan.jobs}
+    rows = [{**row, "preset": labels.get(row.get("job_id"), row.get("preset", ""))}
+            for row in store.rows([j.job_id for j in plan.jobs])]
+    df = build_table(rows, curves)
     write_table(df, store)
     _emit(progress, "table", path=store.results_parquet)
     if any(j.frame is not None for j in plan.jobs):  # sequences: frame-to-frame metrics (temporal.csv)

@@ -7,7 +7,9 @@ from renderers.config import knob
 from renderers.gl.base import GLConfig
 from renderers.gl.cones import ARRANGEMENTS, CONE_COUNTS
 
+from .passes.inject import OPACITY_MODELS
 from .passes.mipmap import MIPMAP_MODES
+from .passes.trace import GRID_BORDERS
 
 __all__ = ["VCTConfig", "RESOLUTIONS"]
 
@@ -45,6 +47,21 @@ class VCTConfig(GLConfig):
         Trace one specular cone for glossy materials (aperture from the GGX alpha).
     max_distance : float
         Cone length limit as a fraction of the scene's bounding-box diagonal.
+    opacity_model : str
+        Level-0 opacity: ``'occupancy'`` (Crassin et al. 2011: an occupied voxel is opaque, alpha 1,
+        for every ray direction) or ``'projected_area'`` (alpha_D = min(1, projected area / face),
+        transparent from the back).
+    conservative : bool
+        Conservative voxelization (geometry-shader edge expansion + bounding-box clip): every voxel a
+        triangle touches is occupied.
+    grid_border : str
+        What a cone meets at the grid's faces: ``'exit'`` (default: the step that would leave the
+        grid is shortened to end just inside it, so the volume is sampled up to its border),
+        ``'stop'`` (it ends when its axis leaves the grid, skipping the last stretch), ``'empty'`` (it
+        ends when its footprint has left; outside is empty) or ``'clamp'`` (border voxels replicated
+        outward: a closed exterior).
+    aperture : float
+        Diffuse cone half-angle in degrees; 0 = the cone set's own ``acos(1 - 1/n)``.
     """
 
     resolution: int = knob(64, choices=RESOLUTIONS, doc="voxels per axis")
@@ -53,8 +70,14 @@ class VCTConfig(GLConfig):
     voxel_supersample: int = knob(2, lo=1, hi=4, doc="voxelization fragments per voxel along each axis")
     rsm_size: int = knob(512, lo=16, hi=4096, doc="light-injection map width in texels")
     step: float = knob(0.5, lo=0.05, hi=2.0, doc="march step, fraction of the cone diameter")
-    start_offset: float = knob(1.0, lo=0.0, hi=8.0, doc="first sample distance, voxels")
-    normal_offset: float = knob(1.0, lo=0.0, hi=8.0, doc="cone origin offset along the normal, voxels")
+    start_offset: float = knob(3.0, lo=0.0, hi=8.0, doc="first sample distance, voxels")
+    normal_offset: float = knob(3.0, lo=0.0, hi=8.0, doc="cone origin offset along the normal, voxels")
     mipmap: str = knob("anisotropic", choices=MIPMAP_MODES, doc="voxel pre-filter: anisotropic (6 directions) or isotropic")
     specular: bool = knob(True, doc="trace a specular cone on glossy materials")
     max_distance: float = knob(1.0, lo=0.01, hi=2.0, doc="cone length limit, fraction of the scene diagonal")
+    opacity_model: str = knob("occupancy", choices=OPACITY_MODELS,
+                              doc="level-0 opacity: occupancy (alpha 1, Crassin 2011) or projected_area")
+    conservative: bool = knob(True, doc="conservative voxelization (every touched voxel occupied)")
+    grid_border: str = knob("exit", choices=GRID_BORDERS,
+                            doc="grid faces: exit (last step shortened to end inside), stop (axis leaves), empty (footprint leaves), clamp (border replicated)")
+    aperture: float = knob(0.0, lo=0.0, hi=60.0, doc="diffuse cone half-angle, degrees (0 = acos(1 - 1/n))")

@@ -16,6 +16,7 @@ uniform sampler2D u_g_albedo;     // w = glossy weight
 uniform sampler2D u_g_geometry;   // w = glossy alpha
 uniform sampler3D u_voxels;       // isotropic texture and its box-filtered mips (u_aniso == 0)
 uniform int u_aniso;              // 1: sample the six directional textures instead
+uniform int u_aniso_norm;         // 1: renormalise the dir^2 blend over the axes that hold surfaces
 uniform sampler3D u_aniso0;       // ray directions +x, -x, +y, -y, +z, -z (resolve.comp, mipmap_aniso.comp)
 uniform sampler3D u_aniso1;
 uniform sampler3D u_aniso2;
@@ -29,6 +30,7 @@ uniform float u_normal_offset;    // voxels
 uniform float u_max_distance;     // world units
 uniform int u_specular;           // 1: trace the specular cone on glossy pixels
 uniform float u_max_lod;          // coarsest mip level
+uniform int u_grid_border;        // 0 stop, 1 empty, 2 clamp (renderers/vct/config.py GRID_BORDERS)
 
 in vec2 v_uv;
 layout(location = 0) out vec4 o_indirect;
@@ -40,8 +42,27 @@ const float MAX_CONE_HALF_ANGLE = 1.5;
 
 // Pre-filtered voxel value seen by a ray travelling along dir at mip level lod: directional
 // textures weighted by dir^2 (Crassin et al. 2011).
+// Renormalised blend (u_aniso_norm, with the occupancy models): a texture whose axis holds no surface
+// at all (both signs transparent: a floor seen along x) drops out of the dir^2 weights instead of
+// counting as empty space, so an opaque one-sided voxel crossed obliquely from its front stays
+// opaque (alpha 1 instead of dir_axis^2) and shows its full Lambertian radiance.
+const float AXIS_EMPTY = 1e-3;
+vec4 sample_voxels_norm(vec3 uvw, float lod, vec3 dir) {
+    vec3 w = dir * dir;
+    vec4 px = textureLod(u_aniso0, uvw, lod), nx = textureLod(u_aniso1, uvw, lod);
+    vec4 py = textureLod(u_aniso2, uvw, lod), ny = textureLod(u_aniso3, uvw, lod);
+    vec4 pz = textureLod(u_aniso4, uvw, lod), nz = textureLod(u_aniso5, uvw, lod);
+    vec3 rel = step(vec3(AXIS_EMPTY), vec3(px.a + nx.a, py.a + ny.a, pz.a + nz.a));
+    vec3 wr = w * rel;
+    float norm = wr.x + wr.y + wr.z;
+    if (norm <= 0.0) return vec4(0.0);
+    vec4 s = wr.x * (dir.x > 0.0 ? px : nx) + wr.y * (dir.y > 0.0 ? py : ny) + wr.z * (dir.z > 0.0 ? pz : nz);
+    return s / norm;
+}
+
 vec4 sample_voxels(vec3 uvw, float lod, vec3 dir) {
     if (u_aniso == 0) return textureLod(u_voxels, uvw, lod);
+    if (u_aniso_norm == 1) return sample_voxels_norm(uvw, lod, dir);
     float al = lod;
     vec3 w = dir * dir;
     vec4 s = w.x * (dir.x > 0.0 ? textureLod(u_aniso0, uvw, al) : textureLod(u_aniso1, uvw, al))
@@ -55,18 +76,43 @@ vec3 trace_cone(vec3 origin, vec3 dir, float tan_half) {
     float a = 0.0;
     float extent = u_vox_size * float(u_vox_res);
     float t = u_start_offset * u_vox_size;
+    // u_grid_border 3 "exit": as "stop", but a step that would leave the grid is shortened to end
+    // just inside it, so the last stretch of the volume (a wall on its border) is sampled once
+    vec3 inv = 1.0 / dir;
+    vec3 lo_t = (u_vox_origin - origin) * inv, hi_t = (u_vox_origin + extent - origin) * inv;
+    vec3 far_t = max(lo_t, hi_t);
+    float t_exit = min(far_t.x, min(far_t.y, far_t.z)) * (1.0 - 1e-4);
+    bool exit_sampled = false;
+    float step_frac = u_step;   // length of the step that led to this sample / diameter
     while (t < u_max_distance && a < OPACITY_DONE) {
         float dia = max(u_vox_size, 2.0 * t * tan_half);
         float lod = log2(dia / u_vox_size);
         if (lod > u_max_lod) break;
         vec3 uvw = (origin + t * dir - u_vox_origin) / extent;
-        if (any(lessThan(uvw, vec3(0.0))) || any(greaterThan(uvw, vec3(1.0)))) break;
-        vec4 s = sample_voxels(uvw, lod, dir);
+        // u_grid_border: 0 "stop" (the cone ends when its axis leaves the grid); 1 "empty" (it ends
+        // when its whole footprint has left; samples near a face get the share a zero border would
+        // leave: 1 a texel from the face, 0.5 on it, 0 beyond); 2 "clamp" (as 1, reading the border
+        // voxels replicated outward: a closed exterior, walls on the border act as thick walls)
+        float margin = (u_grid_border > 0 ? 0.5 * dia : 0.0) / extent;
+        if (any(lessThan(uvw, vec3(-margin))) || any(greaterThan(uvw, vec3(1.0 + margin)))) break;
+        vec4 s = sample_voxels(clamp(uvw, vec3(0.0), vec3(1.0)), lod, dir);
+        if (u_grid_border == 1) {
+            vec3 beyond = max(-uvw, uvw - 1.0) * extent;  // signed distance past the nearer face, world
+            vec3 share = clamp(0.5 - beyond / dia, 0.0, 1.0);
+            s *= share.x * share.y * share.z;
+        }
         float step_len = u_step * dia;
         if (s.a > 0.0) {
-            float as = 1.0 - pow(1.0 - min(s.a, 1.0), u_step);
+            float as = 1.0 - pow(1.0 - min(s.a, 1.0), step_frac);
             c += (1.0 - a) * s.rgb * (as / s.a);
             a += (1.0 - a) * as;
+        }
+        step_frac = u_step;
+        if (u_grid_border == 3 && t + step_len > t_exit) {
+            if (exit_sampled || t >= t_exit) break;
+            step_frac = max(t_exit - t, 0.0) / step_len * u_step;
+            step_len = t_exit - t;
+            exit_sampled = true;
         }
         t += step_len;
     }
