@@ -336,10 +336,11 @@ def test_debug_views_written(lrsm, cornell, tmp_path):
 def test_cli_render_with_sets(tmp_path):
     from harness.cli import main
 
-    out, dbg = tmp_path / "out", tmp_path / "debug"
+    out = tmp_path / "out"
+    dbg = out / "debug"  # --debug is relative to --out (write paths stay inside the output folder)
     rc = main(["render", "--scene", "cornell", "--renderer", "lrsm", "--size", "48x48", "--out", str(out),
                "--set", "cones=16", "--set", "layers=3", "--set", "rsm_size=64", "--set", "supersample=1",
-               "--debug", str(dbg)])
+               "--debug", "debug"])
     assert rc == 0
     assert (out / "indirect.exr").is_file() and (out / "total.png").is_file()
     assert (dbg / "cone15.png").is_file() and (dbg / "layer2.depth.png").is_file()
