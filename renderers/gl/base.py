@@ -17,6 +17,7 @@ from renderers.config import KnobConfig, knob
 from renderers.frame import Frame
 from scenes.model import Camera, DirectionalLight, Scene
 
+from .counters import WorkCounters, counter_support, summarize_frame, warn_unavailable
 from .errors import GLResourceError
 from .objects import GLObjects
 from .passes.direct import DirectPass
@@ -58,6 +59,9 @@ class GLConfig(KnobConfig):
                                 "Mitsuba's box-filtered pixels)")
     timing: str = knob("auto", choices=("auto", "finish", "query"),
                        doc="pass timing: finish+perf_counter (llvmpipe) or GL timer queries (GPU); auto picks")
+    counters: bool = knob(False, doc="run the counted shader variants (renderers/gl/counters.py) and report "
+                                     "texel lookups, cone samples, bytes and triangles per frame in Frame.stats "
+                                     "'work.*' and Frame.aux['counters']; slower: not for timed frames")
 
 
 def check_size(width: int, height: int, supersample: int, max_texture_size: int, *, what: str = "image") -> None:
@@ -119,6 +123,8 @@ class FrameInputs:
     shadow: ShadowMap
     direct: object
     extra: dict = field(default_factory=dict)
+    #: WorkCounters when the config asks for counters and the context supports them, else None
+    counters: object = None
 
     @property
     def width(self) -> int:
@@ -174,6 +180,8 @@ class GLRenderer(Renderer):
         self.downsample_pass = DownsamplePass(gl_context, self.objects)
         self._gather_targets: TargetSet = self.gbuffer_pass.new_targets()
         self._closed = False
+        self._work: WorkCounters | None = None
+        self._counters_missing: str | None = None
 
     # -- hook -------------------------------------------------------------------------------------
     def _indirect(self, inputs: FrameInputs):
@@ -221,8 +229,12 @@ class GLRenderer(Renderer):
                               f"{self.gl.max_texture_size}", f"use shadow_map_size <= {self.gl.max_texture_size}")
         timer = PassTimer(self.gl, mode=cfg.timing)
         w, h = camera.width, camera.height
+        counters, counters_msg, query = self._begin_counters(bool(getattr(cfg, "counters", False)))
+        self.resources.triangles_drawn = 0
         with timer("upload"):
             self.resources.sync(scene)
+        if query is not None:
+            query.__enter__()
         with timer("gbuffer"):
             g_ss = self.gbuffer_pass.run(self.resources, camera, width=w * ss, height=h * ss)
         with timer("shadow"):
@@ -239,10 +251,14 @@ class GLRenderer(Renderer):
         with timer("direct"):
             d_ss = self.direct_pass.run(g_ss, shadow, scene, camera, shadow_mode=cfg.shadow,
                                         depth_bias=cfg.shadow_depth_bias, normal_bias=cfg.shadow_normal_bias,
-                                        slope_bias=cfg.shadow_slope_bias, pcf_radius=cfg.pcf_radius)
+                                        slope_bias=cfg.shadow_slope_bias, pcf_radius=cfg.pcf_radius,
+                                        counters=counters)
             direct_tex = self.downsample_pass.run(d_ss, ss) if ss > 1 else d_ss
-        inputs = FrameInputs(self.gl, timer, self.objects, scene, self.resources, camera, cfg, g, g_ss, shadow, direct_tex)
+        inputs = FrameInputs(self.gl, timer, self.objects, scene, self.resources, camera, cfg, g, g_ss, shadow, direct_tex,
+                             counters=counters)
         ind = self._indirect(inputs)
+        if query is not None:
+            query.__exit__(None, None, None)
         t0 = time.perf_counter()
         direct = read_rgb(direct_tex)
         if ind is None:
@@ -264,9 +280,34 @@ class GLRenderer(Renderer):
                  "gl_objects": int(self.objects.live_count()), "triangles": int(scene.triangle_count),
                  "supersample": ss}
         stats.update(self._stats(inputs))
+        stats["triangles_rasterized"] = int(self.resources.triangles_drawn)
+        if counters is not None:
+            nested, flat = summarize_frame(counters.passes, w * h, triangles=self.resources.triangles_drawn,
+                                           primitives=int(query.primitives) if query is not None else None)
+            aux["counters"] = nested
+            stats.update(flat)
+        elif counters_msg:
+            aux["counters_error"] = counters_msg
         return Frame(images={"direct": direct, "indirect": indirect, "total": total},
                      timings_ms=timer.results(), config=cfg.to_dict(), renderer=self.name,
                      device=self.gl.renderer_string, stats=stats, aux=aux)
+
+    def _begin_counters(self, wanted: bool):
+        """(WorkCounters or None, message when unavailable, primitives query or None) for this frame."""
+        if not wanted:
+            return None, None, None
+        if self._work is None and self._counters_missing is None:
+            self._counters_missing = counter_support(self.gl)
+            if self._counters_missing is None:
+                self._work = WorkCounters(self.gl, self.objects)
+        if self._work is None:
+            return None, warn_unavailable(self.name, self._counters_missing), None
+        self._work.reset_frame()
+        try:
+            query = self.gl.ctx.query(primitives=True)
+        except Exception:  # pragma: no cover - GL_PRIMITIVES_GENERATED is core since GL 3.0
+            query = None
+        return self._work, None, query
 
     def close(self) -> None:
         """Release every GL object this renderer owns (the context stays).  Idempotent."""

@@ -87,6 +87,7 @@ class SceneResources:
         self.batches: list[DrawBatch] = []
         self.bounds = (np.zeros(3), np.zeros(3))
         self.uploads = 0  # number of mesh uploads so far (for tests / stats)
+        self.triangles_drawn = 0  # scene triangles submitted by draw() since the last reset (work counters)
 
     # -- upload -----------------------------------------------------------------------------------
     def sync(self, scene: Scene) -> None:
@@ -212,6 +213,7 @@ class SceneResources:
                 if mt is not None:
                     mt.use(location=um)
             self.vao(program, b.mesh_index).render(moderngl.TRIANGLES, vertices=3 * b.count, first=3 * b.first)
+            self.triangles_drawn += int(b.count)
 
     def gpu_bytes(self) -> int:
         """Bytes of vertex, index and texture data uploaded."""

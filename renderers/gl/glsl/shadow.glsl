@@ -2,6 +2,7 @@
 // (spot: distance along the light axis, directional: distance along the light direction from the
 // near plane), in world units.  Bias is expressed in shadow-map texels of world size at the receiver
 // depth, so one knob works for any scene scale.
+#include "counters.glsl"
 uniform sampler2D u_shadow_map;    // R32F linear light depth, NEAREST
 uniform mat4 u_light_view;         // world -> light view (looks down -Z)
 uniform mat4 u_light_proj;         // light view -> clip
@@ -43,6 +44,7 @@ float shadow_visibility(vec3 p, vec3 ng) {
     float slope = min(sqrt(max(1.0 - c * c, 0.0)) / max(c, 1e-4), SHADOW_MAX_SLOPE);
     float d = shadow_linear_depth(pv) - (u_shadow_depth_bias + u_shadow_slope_bias * slope) * texel;
     if (u_shadow_pcf == 0) {
+        COUNT_FETCH(3, 1);  // shadow-map tap
         return (d <= texture(u_shadow_map, uv).r) ? 1.0 : 0.0;
     }
     vec2 ts = 1.0 / vec2(textureSize(u_shadow_map, 0));
@@ -54,6 +56,7 @@ float shadow_visibility(vec3 p, vec3 ng) {
             vec2 o = vec2(x, y);
             if (dot(o, o) > r * r + 0.5) continue;
             float dt = d - length(o) * slope * texel;
+            COUNT_FETCH(3, 1);  // shadow-map tap
             sum += (dt <= texture(u_shadow_map, uv + o * ts).r) ? 1.0 : 0.0;
             wsum += 1.0;
         }

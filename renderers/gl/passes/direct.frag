@@ -4,11 +4,14 @@
 #include "light.glsl"
 #include "shadow.glsl"
 #include "gbuffer.glsl"
+#include "counters.glsl"
 uniform vec3 u_camera_position;
 layout(location = 0) out vec4 o_color;
 void main() {
+    COUNTERS_BEGIN();
     GSample g = gbuffer_fetch(ivec2(gl_FragCoord.xy));
-    if (!g.covered) { o_color = vec4(0.0, 0.0, 0.0, 1.0); return; }
+    COUNT_GBUFFER(4);
+    if (!g.covered) { o_color = vec4(0.0, 0.0, 0.0, 1.0); COUNTERS_FLUSH(); return; }
     vec3 wi = normalize(u_camera_position - g.position);
     vec3 wo; float dist;
     vec3 Li = light_incident(g.position, wo, dist);
@@ -17,4 +20,5 @@ void main() {
     float vis = shadow_visibility(g.position, ng);
     // alpha = shadow-map visibility (read by the parity edge mask), 1 for background
     o_color = vec4(f * Li * vis, vis);
+    COUNTERS_FLUSH();
 }

@@ -4,11 +4,15 @@ from __future__ import annotations
 from pathlib import Path
 
 from .fullscreen import fullscreen_program
+from ..counters import FetchClass
 from ..lights import set_light_uniforms
 from ..objects import GLObjects
 from .targets import TargetSet
 
-__all__ = ["DirectPass"]
+__all__ = ["DirectPass", "DIRECT_CLASSES"]
+
+#: Lookups the counted direct pass reports besides the G-buffer: shadow-map taps (R32F, NEAREST).
+DIRECT_CLASSES = (FetchClass("shadow_map", 3, 4, 1),)
 
 _HERE = Path(__file__).resolve().parent
 
@@ -18,13 +22,23 @@ class DirectPass:
 
     def __init__(self, gl, objects: GLObjects):
         self.gl = gl
+        self.objs = objects
         self.program, self.vao = fullscreen_program(gl, objects, _HERE / "direct.frag")
+        self._plain = (self.program, self.vao)
+        self._counted = None
         self.targets = TargetSet(objects, [(4, "f4")], depth=False)
 
     def run(self, gbuffer, shadow, scene, camera, *, shadow_mode: str, depth_bias: float, normal_bias: float,
-            slope_bias: float, pcf_radius: float):
-        """Evaluate direct light; returns the RGBA32F texture (GL orientation) at the G-buffer size."""
+            slope_bias: float, pcf_radius: float, counters=None):
+        """Evaluate direct light; returns the RGBA32F texture (GL orientation) at the G-buffer size.
+
+        ``counters`` (a :class:`~renderers.gl.counters.WorkCounters`) runs the counted variant and
+        collects its counts as pass ``direct``."""
         import moderngl
+
+        if counters is not None and self._counted is None:
+            self._counted = fullscreen_program(self.gl, self.objs, _HERE / "direct.frag", defines={"COUNTERS": 1})
+        self.program, self.vao = self._counted if counters is not None else self._plain
 
         ctx = self.gl.ctx
         fbo = self.targets.ensure(gbuffer.width, gbuffer.height)
@@ -36,5 +50,9 @@ class DirectPass:
                             slope_bias=slope_bias, pcf=(shadow_mode == "pcf"), pcf_radius=pcf_radius)
         set_light_uniforms(self.program, scene.light)
         self.program["u_camera_position"].value = tuple(float(c) for c in camera.position)
+        if counters is not None:
+            counters.begin()
         self.vao.render(moderngl.TRIANGLES, vertices=3)
+        if counters is not None:
+            counters.collect("direct", DIRECT_CLASSES)
         return self.targets.textures[0]

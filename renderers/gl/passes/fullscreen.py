@@ -8,11 +8,13 @@ from ..shaders import SHARED_GLSL_DIR, load_program
 __all__ = ["fullscreen_program"]
 
 
-def fullscreen_program(gl, objects, fragment: Path):
+def fullscreen_program(gl, objects, fragment: Path, *, defines: dict | None = None):
     """Compile ``fullscreen.vert`` + ``fragment`` and its attribute-less vertex array, both owned by ``objects``.
 
     Render with ``vao.render(moderngl.TRIANGLES, vertices=3)`` (one full-screen triangle).
+    ``defines`` are passed to the preprocessor (e.g. ``{"COUNTERS": 1}`` for the counted variant).
     Returns ``(program, vao)``.
     """
-    program = objects.track(load_program(gl.ctx, vertex=SHARED_GLSL_DIR / "fullscreen.vert", fragment=fragment))
+    program = objects.track(load_program(gl.ctx, vertex=SHARED_GLSL_DIR / "fullscreen.vert", fragment=fragment,
+                                         defines=defines))
     return program, objects.vertex_array(program, [])
