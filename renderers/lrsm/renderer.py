@@ -95,7 +95,8 @@ class LRSMRenderer(GLRenderer):
         scale = int(cfg.gather_scale)
         with timer("lrsm.gather"):
             g_low = self.subsample_pass.run(inputs.gbuffer, scale=scale)
-            out = self.gather_pass.run(g_low, rsm, settings, light=scene.light, camera_position=cam_pos)
+            out = self.gather_pass.run(g_low, rsm, settings, light=scene.light, camera_position=cam_pos,
+                                       counters=inputs.counters)
         if scale > 1:
             with timer("lrsm.upsample"):
                 out = self.upsample_pass.run(out, g_low, inputs.gbuffer, scale=scale, camera=inputs.camera)

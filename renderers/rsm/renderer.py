@@ -63,13 +63,15 @@ class RSMRenderer(GLRenderer):
                 low_g = self.gbuffer_pass.run(inputs.resources, low_cam, width=low_cam.width,
                                               height=low_cam.height, targets=self._low_gbuffer_targets)
                 low = self.gather_pass.run(low_g, maps, pattern, min_dist2=min_dist2,
-                                           targets=self._low_gather_targets)
+                                           targets=self._low_gather_targets, counters=inputs.counters,
+                                           pass_name="rsm.gather_low")
             with inputs.timer("rsm.interpolate"):
                 interpolated = self.interpolate_pass.run(inputs.gbuffer, low_g, low,
                                                          cos_tolerance=cfg.interp_cos_tolerance,
                                                          max_dist=cfg.interp_distance * diag)
         with inputs.timer("rsm.gather"):
-            out = self.gather_pass.run(inputs.gbuffer, maps, pattern, min_dist2=min_dist2, interpolated=interpolated)
+            out = self.gather_pass.run(inputs.gbuffer, maps, pattern, min_dist2=min_dist2, interpolated=interpolated,
+                                       counters=inputs.counters)
         if interpolated is not None:
             w, h = interpolated.size
             alpha = np.frombuffer(interpolated.read(), dtype=np.float32).reshape(h, w, 4)[..., 3]

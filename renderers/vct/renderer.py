@@ -64,7 +64,8 @@ class VCTRenderer(GLRenderer):
                                       cone_set(cfg.cones, cfg.arrangement), step=cfg.step,
                                       start_offset=cfg.start_offset, normal_offset=cfg.normal_offset,
                                       max_distance=cfg.max_distance * float(np.linalg.norm(hi - lo)),
-                                      specular=cfg.specular, anisotropic=(cfg.mipmap == "anisotropic"))
+                                      specular=cfg.specular, anisotropic=(cfg.mipmap == "anisotropic"),
+                                      counters=inputs.counters)
         self._last_stats = {"voxel_bytes": self.storage.gpu_bytes(), "voxel_resolution": cfg.resolution,
                             "voxel_size": grid.voxel_size}
         return out

@@ -37,6 +37,8 @@
 #include "light.glsl"
 #include "lrsm_lightspace.glsl"
 #include "lrsm_layers.glsl"
+// COUNT_* macros: empty unless compiled with COUNTERS (passes/gather.py)
+#include "counters.glsl"
 
 uniform sampler2DArray u_rsm_directional; // layer 6 l + 2 i + s: rgb a_i L_exit, a = a_i (see lrsm_rsm.frag)
 uniform sampler2DArray u_rsm_moments;  // x z' c, y z'^2 c, z = c  (z' = z - b_layer), w = GGX alpha c of glossy senders
@@ -97,6 +99,7 @@ vec3 traceCone(vec3 o, vec3 dir, float tan_half) {
     float d = u_start;
     for (int i = 0; i < u_max_steps; ++i) {
         if (d >= u_d_max || A >= ALPHA_DONE) break;
+        COUNT_SAMPLE();
         float s = 2.0 * d * tan_half;
         vec3 q = o + dir * d;
         vec2 uv;
@@ -111,6 +114,7 @@ vec3 traceCone(vec3 o, vec3 dir, float tan_half) {
             float w = (u_falloff == 1) ? clamp(1.0 - d / u_d_max, 0.0, 1.0) : 1.0;
             for (int l = l0; l <= l1; ++l) {
                 vec4 m = textureLod(u_rsm_moments, vec3(uv, float(l)), lod);
+                COUNT_FETCH(3, 1);
                 float c = m.z;
                 if (c < COVERAGE_EPS) continue;
                 // projected areas / radiance of the surfaces facing the receiver (f) and facing away (b)
@@ -121,10 +125,12 @@ vec3 traceCone(vec3 o, vec3 dir, float tan_half) {
                     int fs = dir[ax] > 0.0 ? 1 : 0;   // a cone going +axis sees surfaces with n_axis < 0
                     float base_layer = float(6 * l + 2 * ax);
                     vec4 tf = textureLod(u_rsm_directional, vec3(uv, base_layer + float(fs)), lod);
+                    COUNT_FETCH(4, 1);
                     frgb += da * tf.rgb;
                     fa += da * tf.a;
                     if (u_backface_occlusion || u_coverage == 0) {
                         vec4 tb = textureLod(u_rsm_directional, vec3(uv, base_layer + float(1 - fs)), lod);
+                        COUNT_FETCH(4, 1);
                         brgb += da * tb.rgb;
                         ba += da * tb.a;
                     }
@@ -142,12 +148,14 @@ vec3 traceCone(vec3 o, vec3 dir, float tan_half) {
                     alpha = u_backface_occlusion ? clamp(alpha_f + g * ba, 0.0, 1.0) : alpha_f;
                     if (u_glossy_senders && fa > 0.0) {
                         vec4 gt = textureLod(u_rsm_glossy, vec3(uv, float(l)), lod);
+                        COUNT_FETCH(5, 1);
                         if (gt.a > COVERAGE_EPS) {
                             // sender normal from the surfaces facing the cone: along axis ax they face -sign(dir)
                             vec3 ns = vec3(0.0);
                             for (int ax = 0; ax < 3; ++ax) {
                                 int fs = dir[ax] > 0.0 ? 1 : 0;
                                 float a_ax = textureLod(u_rsm_directional, vec3(uv, float(6 * l + 2 * ax + fs)), lod).a;
+                                COUNT_FETCH(4, 1);
                                 ns[ax] = (fs == 1) ? -a_ax : a_ax;
                             }
                             ns = normalize(ns);

@@ -26,15 +26,18 @@ uniform float u_glossy_min_half;     // radians
 uniform float u_glossy_max_half;     // radians
 
 void main() {
+    COUNTERS_BEGIN();
     ivec2 px = ivec2(gl_FragCoord.xy);
     vec4 pw = texelFetch(u_g_position, px, 0);
-    if (pw.w <= 0.0) { o_indirect = vec4(0.0); return; }
+    COUNT_GBUFFER(1);
+    if (pw.w <= 0.0) { o_indirect = vec4(0.0); COUNTERS_FLUSH(); return; }
     vec3 p = pw.xyz;
     vec3 n = normalize(texelFetch(u_g_normal, px, 0).xyz);
     vec4 alb = texelFetch(u_g_albedo, px, 0);
     vec3 albedo = alb.rgb;
     float gw = alb.w;
     float ggx_alpha = texelFetch(u_g_geometry, px, 0).w;
+    COUNT_GBUFFER(3);
     vec3 o = p + n * u_normal_offset;
     mat3 frame = tangentFrame(n);
     vec3 diffuse = vec3(0.0);
@@ -50,4 +53,5 @@ void main() {
         result += gw * traceCone(o, r, tan(half_angle));
     }
     o_indirect = vec4(result, 1.0);
+    COUNTERS_FLUSH();
 }

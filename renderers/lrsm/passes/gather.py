@@ -9,6 +9,7 @@ import math
 from dataclasses import dataclass
 
 from renderers.gl.cones import cone_set
+from renderers.gl.counters import FetchClass
 from renderers.gl.passes.fullscreen import fullscreen_program
 from renderers.gl.objects import GLObjects
 from renderers.gl.passes.targets import TargetSet
@@ -19,7 +20,11 @@ from .common import glsl, set_rsm_light_uniforms
 from .layered_rsm import LayeredRSM
 
 __all__ = ["GatherPass", "GatherSettings", "GLOSSY_SPREAD", "GLOSSY_MIN_HALF_DEG", "GLOSSY_MAX_HALF_DEG",
-           "ALPHA_DONE"]
+           "ALPHA_DONE", "GATHER_CLASSES"]
+
+#: Lookups the counted gather reports (glsl/lrsm_cone.glsl): the moments array (RGBA32F), the facing
+#: ("directional") array and the glossy array (RGBA16F), all trilinear over their mip chains.
+GATHER_CLASSES = (FetchClass("moments", 3, 16, 8), FetchClass("directional", 4, 8, 8), FetchClass("glossy", 5, 8, 8))
 
 #: Glossy cone half-angle per unit GGX alpha (radians).  The GGX NDF falls to half its peak at
 #: tan(theta_h) = alpha * sqrt(sqrt(2) - 1) = 0.644 alpha; reflection doubles the angle, so the
@@ -78,13 +83,21 @@ class GatherPass:
         self.gl = gl
         self.objs = objects
         self.program, self.vao = fullscreen_program(gl, objects, glsl("lrsm_gather.frag"))
+        self._plain = (self.program, self.vao)
+        self._counted = None
         self.targets = TargetSet(objects, [(4, "f4")], depth=False)
 
-    def run(self, gbuffer, rsm: LayeredRSM, settings: GatherSettings, *, light, camera_position, only_cone: int = -1):
+    def run(self, gbuffer, rsm: LayeredRSM, settings: GatherSettings, *, light, camera_position, only_cone: int = -1,
+            counters=None):
         """Gather into a (W, H) RGBA32F texture (GL orientation); ``only_cone`` >= 0 keeps one cone (debug).
 
-        ``light`` is the scene's light (glossy senders evaluate their lobe towards the receiver)."""
+        ``light`` is the scene's light (glossy senders evaluate their lobe towards the receiver).
+        ``counters`` (WorkCounters) runs the counted variant and collects pass ``lrsm.gather``."""
         import moderngl
+
+        if counters is not None and self._counted is None:
+            self._counted = fullscreen_program(self.gl, self.objs, glsl("lrsm_gather.frag"), defines={"COUNTERS": 1})
+        self.program, self.vao = self._counted if counters is not None else self._plain
 
         ctx = self.gl.ctx
         fbo = self.targets.ensure(gbuffer.width, gbuffer.height)
@@ -119,5 +132,9 @@ class GatherPass:
         })
         fbo.use()
         ctx.enable_only(0)
+        if counters is not None:
+            counters.begin()
         self.vao.render(moderngl.TRIANGLES, vertices=3)
+        if counters is not None:
+            counters.collect("lrsm.gather", GATHER_CLASSES)
         return self.targets.textures[0]

@@ -5,6 +5,8 @@
 // w_k: normalised pattern weights (xi1^2 or xi1), density: RSM texels in the sampling disc
 // (renderers/rsm/pattern.py).  The pattern is centred on x's projection into the RSM.
 #include "common.glsl"
+// COUNT_* macros: empty unless compiled with COUNTERS (passes/gather.py)
+#include "counters.glsl"
 
 layout(std430, binding = 0) readonly buffer Pattern { vec4 pattern[]; };  // xy offset (uv), z weight
 
@@ -26,25 +28,33 @@ in vec2 v_uv;
 layout(location = 0) out vec4 o_indirect;
 
 void main() {
+    COUNTERS_BEGIN();
     if (u_use_interpolated == 1) {
         vec4 ip = texture(u_interpolated, v_uv);
-        if (ip.a > 0.5) { o_indirect = vec4(ip.rgb, 1.0); return; }
+        COUNT_FETCH(5, 1);
+        if (ip.a > 0.5) { o_indirect = vec4(ip.rgb, 1.0); COUNTERS_FLUSH(); return; }
     }
     vec4 gp = texture(u_g_position, v_uv);
-    if (gp.w < 0.5) { o_indirect = vec4(0.0); return; }
+    COUNT_GBUFFER(1);
+    if (gp.w < 0.5) { o_indirect = vec4(0.0); COUNTERS_FLUSH(); return; }
     vec3 x = gp.xyz;
     vec3 n = normalize(texture(u_g_normal, v_uv).xyz);
+    COUNT_GBUFFER(1);
     vec4 clip = u_rsm_view_proj * vec4(x, 1.0);
-    if (clip.w <= 0.0) { o_indirect = vec4(0.0); return; }
+    if (clip.w <= 0.0) { o_indirect = vec4(0.0); COUNTERS_FLUSH(); return; }
     vec2 c = clip.xy / clip.w * 0.5 + 0.5;
     ivec2 size = textureSize(u_rsm_flux, 0);
     vec3 E = vec3(0.0);
     for (int k = 0; k < u_sample_count; ++k) {
         vec2 uv = c + pattern[k].xy;
+        COUNT_SAMPLE();
+        COUNT_FETCH(4, 1);
         if (any(lessThan(uv, vec2(0.0))) || any(greaterThanEqual(uv, vec2(1.0)))) continue;
         ivec2 t = ivec2(uv * vec2(size));
         vec4 xp = texelFetch(u_rsm_position, t, 0);
+        COUNT_FETCH(3, 1);
         if (xp.w < 0.5) continue;
+        COUNT_FETCH(3, 2);
         vec3 np = texelFetch(u_rsm_normal, t, 0).xyz;
         vec3 flux = texelFetch(u_rsm_flux, t, 0).rgb;
         vec3 d = x - xp.xyz;
@@ -54,6 +64,8 @@ void main() {
     }
     E *= u_density * INV_PI;
     vec4 ga = texture(u_g_albedo, v_uv);
+    COUNT_GBUFFER(1);
     vec3 albedo = (1.0 - ga.w) * ga.rgb;
     o_indirect = vec4(albedo * INV_PI * E, 1.0);
+    COUNTERS_FLUSH();
 }

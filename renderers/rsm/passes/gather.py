@@ -1,6 +1,7 @@
 """Per-pixel VPL gather from the RSM (no visibility), written to an RGBA32F indirect target."""
 from __future__ import annotations
 
+from renderers.gl.counters import FetchClass
 from renderers.gl.passes.fullscreen import fullscreen_program
 from renderers.gl.lights import mat_bytes, set_uniforms
 from renderers.gl.passes.targets import TargetSet
@@ -8,7 +9,11 @@ from renderers.gl.passes.targets import TargetSet
 from ..pattern import SamplePattern
 from .rsm_map import GLSL_DIR, RSMMaps
 
-__all__ = ["RSMGatherPass"]
+__all__ = ["RSMGatherPass", "GATHER_CLASSES"]
+
+#: Lookups the counted gather reports: RSM texels (three RGBA32F maps, texelFetch), pattern entries
+#: (one vec4 of the SSBO a sample) and the interpolated image (RGBA32F, one lookup a pixel when used).
+GATHER_CLASSES = (FetchClass("rsm", 3, 16, 1), FetchClass("pattern", 4, 16, 1), FetchClass("interpolated", 5, 16, 1))
 
 
 class RSMGatherPass:
@@ -24,6 +29,8 @@ class RSMGatherPass:
         self.gl = gl
         self.objs = objects
         self.program, self.vao = fullscreen_program(gl, objects, GLSL_DIR / "rsm_gather.frag")
+        self._plain = (self.program, self.vao)
+        self._counted = None
         self._pattern_key = None
         self._ssbo = None
         self.targets = TargetSet(objects, [(4, "f4")], depth=False)
@@ -37,7 +44,7 @@ class RSMGatherPass:
             self._pattern_key = key
 
     def run(self, gbuffer, maps: RSMMaps, pattern: SamplePattern, *, min_dist2: float, targets=None,
-            interpolated=None):
+            interpolated=None, counters=None, pass_name: str = "rsm.gather"):
         """Gather indirect radiance for every G-buffer pixel.
 
         Parameters
@@ -51,6 +58,8 @@ class RSMGatherPass:
             Render into these instead of the pass's own (e.g. a low-resolution gather).
         interpolated : moderngl.Texture, keyword-only, optional
             Output of :class:`RSMInterpolatePass`: its alpha-1 pixels are copied, not gathered.
+        counters : WorkCounters, keyword-only, optional
+            Run the counted variant and collect its counts as pass ``pass_name``.
 
         Returns
         -------
@@ -60,6 +69,9 @@ class RSMGatherPass:
         import moderngl
 
         ctx = self.gl.ctx
+        if counters is not None and self._counted is None:
+            self._counted = fullscreen_program(self.gl, self.objs, GLSL_DIR / "rsm_gather.frag", defines={"COUNTERS": 1})
+        self.program, self.vao = self._counted if counters is not None else self._plain
         self._upload_pattern(pattern)
         ts = targets or self.targets
         fbo = ts.ensure(gbuffer.width, gbuffer.height)
@@ -80,5 +92,9 @@ class RSMGatherPass:
         p["u_rsm_view_proj"].write(mat_bytes(maps.light_view.view_proj))
         set_uniforms(p, {"u_sample_count": len(pattern.weights), "u_density": float(pattern.density),
                          "u_min_dist2": float(min_dist2)})
+        if counters is not None:
+            counters.begin()
         self.vao.render(moderngl.TRIANGLES, vertices=3)
+        if counters is not None:
+            counters.collect(pass_name, GATHER_CLASSES)
         return ts.textures[0]

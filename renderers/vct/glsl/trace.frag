@@ -9,6 +9,8 @@
 #include "common.glsl"
 #include "cones.glsl"
 #include "voxel_grid.glsl"
+// COUNT_* macros: empty unless compiled with COUNTERS (passes/trace.py)
+#include "counters.glsl"
 
 uniform sampler2D u_g_position;   // G-buffer of renderers/gl/passes/gbuffer.py
 uniform sampler2D u_g_normal;
@@ -62,6 +64,8 @@ vec3 trace_cone(vec3 origin, vec3 dir, float tan_half) {
         vec3 uvw = (origin + t * dir - u_vox_origin) / extent;
         if (any(lessThan(uvw, vec3(0.0))) || any(greaterThan(uvw, vec3(1.0)))) break;
         vec4 s = sample_voxels(uvw, lod, dir);
+        COUNT_SAMPLE();
+        COUNT_FETCH(3, u_aniso == 0 ? 1 : 3);
         float step_len = u_step * dia;
         if (s.a > 0.0) {
             float as = 1.0 - pow(1.0 - min(s.a, 1.0), u_step);
@@ -74,12 +78,15 @@ vec3 trace_cone(vec3 origin, vec3 dir, float tan_half) {
 }
 
 void main() {
+    COUNTERS_BEGIN();
     vec4 gp = texture(u_g_position, v_uv);
-    if (gp.w < 0.5) { o_indirect = vec4(0.0); return; }
+    COUNT_GBUFFER(1);
+    if (gp.w < 0.5) { o_indirect = vec4(0.0); COUNTERS_FLUSH(); return; }
     vec3 x = gp.xyz;
     vec3 n = normalize(texture(u_g_normal, v_uv).xyz);
     vec4 ga = texture(u_g_albedo, v_uv);
     float glossy_alpha = texture(u_g_geometry, v_uv).w;
+    COUNT_GBUFFER(3);
     vec3 origin = x + n * (u_normal_offset * u_vox_size);
     mat3 frame = tangentFrame(n);
     vec3 Ld = vec3(0.0);
@@ -95,4 +102,5 @@ void main() {
         }
     }
     o_indirect = vec4(L, 1.0);
+    COUNTERS_FLUSH();
 }

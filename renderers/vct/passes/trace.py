@@ -4,13 +4,18 @@ from __future__ import annotations
 import moderngl
 
 from renderers.gl.cones import ConeSet
+from renderers.gl.counters import FetchClass
 from renderers.gl.passes.fullscreen import fullscreen_program
 from renderers.gl.lights import set_uniforms
 from renderers.gl.passes.targets import TargetSet
 
 from .grid import GLSL_DIR, GridStorage, VoxelGrid
 
-__all__ = ["TracePass"]
+__all__ = ["TracePass", "TRACE_CLASSES"]
+
+#: Lookups the counted trace reports: voxel texels (RGBA16F 3-D textures, quadrilinear over the mips:
+#: 16 texels a lookup); an anisotropic sample is 3 lookups (one per axis), an isotropic one 1.
+TRACE_CLASSES = (FetchClass("voxels", 3, 8, 16),)
 
 
 class TracePass:
@@ -18,13 +23,21 @@ class TracePass:
 
     def __init__(self, gl, *, objects):
         self.gl = gl
+        self.objs = objects
         self.program, self.vao = fullscreen_program(gl, objects, GLSL_DIR / "trace.frag")
+        self._plain = (self.program, self.vao)
+        self._counted = None
         self.targets = TargetSet(objects, [(4, "f4")], depth=False)
 
     def run(self, gbuffer, camera, grid: VoxelGrid, storage: GridStorage, cones: ConeSet, *,
             step: float, start_offset: float, normal_offset: float, max_distance: float, specular: bool,
-            anisotropic: bool):
-        """Trace; returns the RGBA32F texture (GL orientation).  Offsets in voxels, distance in world units."""
+            anisotropic: bool, counters=None):
+        """Trace; returns the RGBA32F texture (GL orientation).  Offsets in voxels, distance in world units.
+
+        ``counters`` (WorkCounters) runs the counted variant and collects pass ``vct.trace``."""
+        if counters is not None and self._counted is None:
+            self._counted = fullscreen_program(self.gl, self.objs, GLSL_DIR / "trace.frag", defines={"COUNTERS": 1})
+        self.program, self.vao = self._counted if counters is not None else self._plain
         ctx = self.gl.ctx
         fbo = self.targets.ensure(gbuffer.width, gbuffer.height)
         fbo.use()
@@ -44,5 +57,9 @@ class TracePass:
                          "u_max_distance": float(max_distance), "u_specular": int(bool(specular)),
                          "u_max_lod": float(grid.levels - 1),
                          "u_camera_position": tuple(float(c) for c in camera.position)})
+        if counters is not None:
+            counters.begin()
         self.vao.render(moderngl.TRIANGLES, vertices=3)
+        if counters is not None:
+            counters.collect("vct.trace", TRACE_CLASSES)
         return self.targets.textures[0]
