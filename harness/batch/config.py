@@ -37,7 +37,7 @@ DEFAULT_CONFIG = Path(__file__).resolve().parent.parent / "configs" / "default.t
 
 _TOP = {"name", "description", "size", "reference", "equal_quality", "comparison", "timing", "scenes",
         "renderers"}
-_TIMING = {"warmup"}
+_TIMING = {"warmup", "counters"}
 #: Most warm-up renders per job accepted (more only wastes time).
 MAX_WARMUP = 10
 _REFERENCE = {"spp", "seed", "variant", "cache_dir"}
@@ -143,10 +143,13 @@ class TimingSpec:
 
     The first render of a renderer (or of new knob values) compiles shaders and
     allocates textures; on llvmpipe that is several times a steady frame.  Not part
-    of a job's id (it does not change images).
+    of a job's id (it does not change images).  ``counters``: after the timed frame, render
+    the job once more with the counted shaders (GL renderers; ``renderers/gl/counters.py``)
+    and add its ``work.*`` figures to the job's stats (untimed: the timed frame is uncounted).
     """
 
     warmup: int = 1
+    counters: bool = True
 
 
 @dataclass(frozen=True)
@@ -284,7 +287,8 @@ def parse_run_config(data: dict, *, source: str = "<run config>", base_dir: Path
     comparison = _comparison(r, data.get("comparison", {}))
     tt = r.table(data.get("timing", {}), "timing")
     r.keys(tt, _TIMING, "timing")
-    timing = TimingSpec(warmup=r.integer(tt.get("warmup", TimingSpec.warmup), "timing.warmup", lo=0, hi=MAX_WARMUP))
+    timing = TimingSpec(warmup=r.integer(tt.get("warmup", TimingSpec.warmup), "timing.warmup", lo=0, hi=MAX_WARMUP),
+                        counters=r.boolean(tt.get("counters", TimingSpec.counters), "timing.counters"))
     scenes = _scenes(r, data.get("scenes"), default_size, size, base_dir, reference=reference, eq=eq,
                      spp_override=spp)
     renderers = _renderers(r, data.get("renderers"))

@@ -29,13 +29,15 @@ __all__ = ["WorkItem", "WorkerState", "STATE", "execute_job", "build_row", "writ
 @dataclass(frozen=True)
 class WorkItem:
     """A job plus where its run folder is (``<out_dir>/<run_name>``), the reference cache and
-    how many discarded warm-up renders precede the timed one."""
+    how many discarded warm-up renders precede the timed one; ``counters``: one more, untimed,
+    render with the counted shaders whose ``work.*`` stats join the job's (GL renderers only)."""
 
     job: JobSpec
     out_dir: str
     run_name: str
     cache_dir: str | None = None
     warmup: int = 1
+    counters: bool = True
 
 
 @dataclass
@@ -164,6 +166,25 @@ def build_row(job: JobSpec, frame, metrics: dict, *, ref_frame, ref_prov: dict) 
     return row
 
 
+def _add_work_counters(renderer, scene, job: JobSpec, frame) -> None:
+    """Render ``job`` once more with ``counters=true`` and copy its ``work.*`` stats into ``frame.stats``."""
+    import warnings
+
+    from renderers.gl.counters import CountersUnavailableWarning
+    from renderers.registry import is_gl
+
+    if not is_gl(job.renderer) or "counters" not in getattr(renderer.Config, "__dataclass_fields__", {}):
+        return
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", CountersUnavailableWarning)
+        counted = renderer.render(scene, config={**dict(job.knobs), "counters": True})
+    frame.stats.update({k: v for k, v in counted.stats.items() if k.startswith("work.")})
+    if counted.aux.get("counters_error"):
+        frame.stats["work.error"] = str(counted.aux["counters_error"])
+    if counted.aux.get("counters"):
+        frame.aux["counters"] = counted.aux["counters"]
+
+
 def _json_safe(v):
     if isinstance(v, float) and not math.isfinite(v):
         return None
@@ -199,6 +220,8 @@ def execute_job(item: WorkItem) -> dict:
     for _ in range(item.warmup):  # shader compilation, allocations: not part of the frame time
         renderer.render(scene, config=dict(job.knobs))
     frame = renderer.render(scene, config=dict(job.knobs))
+    if item.counters:
+        _add_work_counters(renderer, scene, job, frame)
     images = write_components(folder, frame, scene.exposure)
     maps_dir = folder / "maps" if job.comparison.get("maps", True) else None
     result = compare_frames(ref_frame, frame, exposure=scene.exposure, maps_dir=maps_dir,

@@ -25,7 +25,8 @@ from dataclasses import dataclass, field
 from .measure import TOTAL, WALL, Measurement, measure_renderer, summarize
 from .suite import BenchCase, EqualQualityCase, MitsubaCase, Suite
 
-__all__ = ["BenchResult", "RunOptions", "run_suite", "case_row", "TECHNIQUE_BYTES_KEYS", "SHARED_PASSES"]
+__all__ = ["BenchResult", "RunOptions", "run_suite", "case_row", "TECHNIQUE_BYTES_KEYS", "SHARED_PASSES",
+           "WORK_COLUMNS", "work_columns"]
 
 #: ``Frame.stats`` key holding the bytes of each technique's own indirect-light resources.
 TECHNIQUE_BYTES_KEYS = {"lrsm": "lrsm_gpu_bytes", "vct": "voxel_bytes", "rsm": "rsm_bytes"}
@@ -55,6 +56,9 @@ class RunOptions:
         Timed renders per Mitsuba case.
     reference_cache : str or None
         Reference cache folder for the equal-quality reference (None = the default cache).
+    counters : bool
+        After a GL case's timed frames, render it once more with ``counters=true`` (untimed) and add
+        the work columns (:func:`work_columns`) to its row.
     """
 
     warmup: int = 1
@@ -64,6 +68,23 @@ class RunOptions:
     mitsuba_variant: str = "auto"
     mitsuba_repeats: int = 3
     reference_cache: str | None = None
+    counters: bool = True
+
+
+#: Row columns filled from a counted frame's ``Frame.stats`` (``renderers/gl/counters.py``).
+WORK_COLUMNS = {"fetches_per_px": "work.fetches_per_px", "samples_per_px": "work.samples_per_px",
+                "bytes_per_px": "work.bytes_per_px", "triangles_per_frame": "work.triangles",
+                "primitives_per_frame": "work.primitives"}
+
+
+def work_columns(stats: dict) -> dict:
+    """The work columns of a row from a counted frame's stats (NaN where the frame has no counters):
+    ``fetches_per_px, samples_per_px, bytes_per_px, triangles_per_frame, primitives_per_frame`` and
+    ``work.<pass>.fetches_per_px`` / ``work.<pass>.samples_per_px`` per counted pass."""
+    out = {col: float(stats[k]) if k in stats else math.nan for col, k in WORK_COLUMNS.items()}
+    out.update({k: float(v) for k, v in stats.items()
+                if k.startswith("work.") and k.count(".") >= 2 and isinstance(v, (int, float))})
+    return out
 
 
 @dataclass
@@ -239,7 +260,19 @@ def run_suite(suite: Suite, *, options: RunOptions = RunOptions(), gl_context=No
                 eq_frames.setdefault((case.scene, tuple(case.size)), {})[case.technique] = (m.frame, m.total.median)
                 m.frame = None
             res.measurements[case.key] = m
-            res.rows.append(case_row(case, m, triangles=scene.triangle_count))
+            row = case_row(case, m, triangles=scene.triangle_count)
+            if options.counters and "counters" in getattr(r.Config, "__dataclass_fields__", {}):
+                import warnings
+
+                from renderers.gl.counters import CountersUnavailableWarning
+
+                with warnings.catch_warnings():
+                    warnings.simplefilter("ignore", CountersUnavailableWarning)
+                    counted = r.render(scene, config={**case.knob_dict(), "counters": True})
+                row.update(work_columns(counted.stats))
+                if counted.aux.get("counters_error"):
+                    res.notes.append(f"{case.label}: {counted.aux['counters_error']}")
+            res.rows.append(row)
             res.cases.append(case)
             say(f"[{i}/{len(suite.cases)}] {case.label}: {m.total.median:.1f} ms (IQR {m.total.iqr:.1f}, "
                 f"n={m.repeats}) in {clock() - t0:.1f} s")

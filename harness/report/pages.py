@@ -64,7 +64,8 @@ PREFERRED_COLUMNS = (
     "total.de2000_p95", "total.stripe_score",
     "indirect.psnr", "indirect.ssim", "indirect.relmse", "indirect.mare", "indirect.flip",
     "indirect.de2000_mean", "indirect.de2000_p95", "indirect.leak_fraction",
-    "time.total_ms", "eq.spp", "eq.seconds", "eq.speedup",
+    "time.total_ms", "stats.work.fetches_per_px", "stats.work.samples_per_px", "stats.work.bytes_per_px",
+    "stats.work.triangles", "eq.spp", "eq.seconds", "eq.speedup",
 )
 #: Cell colour scale (CSS hsl): hue 120 (green) for the best value of a column down to 0 (red) for the
 #: worst, pale enough to keep black text readable; the worst cells are also a little darker.
@@ -347,6 +348,16 @@ def _timing_bars(job: JobView) -> list[dict]:
     return out
 
 
+#: Work counters shown under the job page's timings (row column -> label); renderers/gl/counters.py.
+WORK_ITEMS = (("stats.work.fetches_per_px", "texel lookups per pixel"), ("stats.work.samples_per_px", "cone samples per pixel"),
+              ("stats.work.bytes_per_px", "texture bytes per pixel (uncached estimate)"),
+              ("stats.work.triangles", "triangles rasterized per frame"))
+
+
+def _work_items(job: JobView) -> list[tuple[str, str]]:
+    return [(label, _fmt(job.row[k])) for k, label in WORK_ITEMS if is_number(job.row.get(k))]
+
+
 def _job_context(model: RunModel, job: JobView, img_dir: Path, cache: dict) -> dict:
     ref = model.reference_for(job)
     prefix = "../../"  # report/jobs/<id>.html -> run folder
@@ -382,6 +393,7 @@ def _job_context(model: RunModel, job: JobView, img_dir: Path, cache: dict) -> d
         "ind_exposure": _fmt(ind["exposure"]) if ind["exposure"] else None,
         "maps": maps,
         "bars": _timing_bars(job),
+        "work": _work_items(job),
         "config": [(k, _fmt(v)) for k, v in sorted(job.config.items())],
         "row_items": row_items,
         "metrics": metrics,

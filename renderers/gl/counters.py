@@ -165,6 +165,7 @@ def summarize_frame(passes: dict, pixels: int, *, triangles: int, primitives: in
         tf, ts, tb = tf + f, ts + rec["samples"], tb + rec["bytes"]
         nested["passes"][name] = {"fetches_per_px": f / px, "samples_per_px": rec["samples"] / px,
                                   "bytes_per_px": rec["bytes"] / px, "fragments": rec["fragments"],
+                                  "samples": rec["samples"], "bytes": rec["bytes"],
                                   "lookups": dict(rec["lookups"]),
                                   **{k: v for k, v in rec.items() if k not in ("lookups", "fragments", "samples", "bytes")}}
         flat[f"work.{name}.fetches_per_px"] = f / px

@@ -1,0 +1,147 @@
+"""Work counters (renderers/gl/counters.py): validated against counts known by hand on tiny images."""
+from __future__ import annotations
+
+import types
+import warnings
+
+import numpy as np
+import pytest
+
+from renderers.gl.context import GLContext
+from renderers.gl.counters import CountersUnavailableWarning, WorkCounters, counter_support, summarize_frame
+from renderers.registry import create_renderer
+from scenes.loader import load_scene
+
+W, H = 32, 24
+
+
+@pytest.fixture(scope="module")
+def gl():
+    return GLContext.shared()
+
+
+@pytest.fixture(scope="module")
+def cornell():
+    return load_scene("cornell", size=(W, H))
+
+
+def _covered(frame) -> int:
+    return int((frame.aux["buffers"]["position"][..., 3] > 0).sum())
+
+
+def test_direct_counts_by_hand(gl, cornell):
+    """G-buffer: 4 lookups per fragment; shadow: hard = 1 tap per lit-frustum pixel, PCF radius 1.5 = 9 taps
+    (offsets with x^2 + y^2 <= 2.75) on the same pixels; triangles = 2 scene draws; GL's own
+    GL_PRIMITIVES_GENERATED = those + the one full-screen triangle of the direct pass."""
+    r = create_renderer("direct", gl_context=gl)
+    try:
+        hard = r.render(cornell, config={"counters": True, "supersample": 1, "shadow": "hard"})
+        pcf = r.render(cornell, config={"counters": True, "supersample": 1, "shadow": "pcf", "pcf_radius": 1.5})
+    finally:
+        r.close()
+    h, p = hard.aux["counters"]["passes"]["direct"], pcf.aux["counters"]["passes"]["direct"]
+    assert h["fragments"] == W * H
+    assert h["lookups"]["gbuffer"] == 4 * W * H
+    taps = h["lookups"]["shadow_map"]
+    assert 0 < taps <= W * H
+    assert p["lookups"]["shadow_map"] == 9 * taps
+    assert hard.stats["work.triangles"] == 2 * cornell.triangle_count
+    assert hard.stats["work.primitives"] == 2 * cornell.triangle_count + 1
+    # bytes estimate: 16 B per G-buffer texel, 4 B per R32F shadow tap
+    assert hard.stats["work.bytes_per_px"] == pytest.approx((4 * W * H * 16 + taps * 4) / (W * H))
+
+
+def test_lrsm_samples_by_hand_and_images_unchanged(gl, cornell):
+    """max_steps = 1: exactly one sample per cone per covered pixel (Cornell has no glossy material);
+    one layer: at most one moments lookup per sample and 3 facing lookups per moments lookup that
+    finds a surface.  The counted image equals the uncounted one."""
+    r = create_renderer("lrsm", gl_context=gl)
+    try:
+        knobs = {"supersample": 1, "max_steps": 1, "layers": 1, "cones": 9}
+        f = r.render(cornell, config={**knobs, "counters": True}, capture_buffers=True)
+        plain = r.render(cornell, config=knobs)
+        full = r.render(cornell, config={"supersample": 1, "counters": True})
+    finally:
+        r.close()
+    g = f.aux["counters"]["passes"]["lrsm.gather"]
+    covered = _covered(f)
+    assert g["samples"] == 9 * covered
+    assert 0 < g["lookups"]["moments"] <= g["samples"]
+    assert g["lookups"]["directional"] % 3 == 0 and g["lookups"]["directional"] <= 3 * g["lookups"]["moments"]
+    assert g["lookups"]["glossy"] == 0
+    assert g["lookups"]["gbuffer"] == W * H + 3 * covered
+    np.testing.assert_array_equal(f.images["total"], plain.images["total"])
+    assert "work.fetches_per_px" not in plain.stats
+    # the default marches many samples per cone
+    assert full.stats["work.lrsm.gather.samples_per_px"] > 3 * f.stats["work.lrsm.gather.samples_per_px"]
+
+
+def test_vct_lookups_per_sample(gl, cornell):
+    """An anisotropic voxel sample is 3 texture lookups (one per axis), an isotropic one 1."""
+    r = create_renderer("vct", gl_context=gl)
+    try:
+        an = r.render(cornell, config={"supersample": 1, "counters": True, "mipmap": "anisotropic", "resolution": 32})
+        iso = r.render(cornell, config={"supersample": 1, "counters": True, "mipmap": "isotropic", "resolution": 32})
+    finally:
+        r.close()
+    a, i = an.aux["counters"]["passes"]["vct.trace"], iso.aux["counters"]["passes"]["vct.trace"]
+    assert a["samples"] > 0 and i["samples"] > 0
+    assert a["lookups"]["voxels"] == 3 * a["samples"]
+    assert i["lookups"]["voxels"] == i["samples"]
+
+
+def test_rsm_samples_are_the_pattern(gl, cornell):
+    """Every covered pixel in the light's view walks the whole pattern: samples = pattern entries read."""
+    r = create_renderer("rsm", gl_context=gl)
+    try:
+        f = r.render(cornell, config={"supersample": 1, "counters": True, "interpolate": False})
+    finally:
+        r.close()
+    g = f.aux["counters"]["passes"]["rsm.gather"]
+    n = int(f.config["samples"])
+    assert g["samples"] == g["lookups"]["pattern"]
+    assert g["samples"] % n == 0 and g["samples"] > 0
+
+
+def test_sixty_four_bit_sums(gl):
+    """The SSBO holds lo/hi words: a carry in the hi word reads back as 2^32."""
+    objs = types.SimpleNamespace(buffer=lambda **kw: gl.ctx.buffer(**kw))
+    wc = WorkCounters(gl, objs)
+    words = np.zeros(16, dtype=np.uint32)
+    words[0], words[1] = 5, 1
+    wc.buffer.write(words.tobytes())
+    assert int(wc.read_raw()[0]) == 2 ** 32 + 5
+    wc.buffer.release()
+
+
+def test_summary_per_pixel():
+    passes = {"a": {"fragments": 4, "samples": 8, "bytes": 64, "lookups": {"gbuffer": 4, "x": 12}}}
+    nested, flat = summarize_frame(passes, 4, triangles=10, primitives=11)
+    assert flat["work.fetches_per_px"] == 4.0 and flat["work.samples_per_px"] == 2.0
+    assert flat["work.bytes_per_px"] == 16.0 and flat["work.triangles"] == 10 and flat["work.primitives"] == 11
+    assert nested["passes"]["a"]["lookups"]["x"] == 12
+
+
+def test_support_names_missing_feature():
+    old = types.SimpleNamespace(ctx=types.SimpleNamespace(version_code=410, extensions=set(), info={}))
+    assert "GL_ARB_shader_storage_buffer_object" in counter_support(old)
+    no_frag = types.SimpleNamespace(ctx=types.SimpleNamespace(version_code=450, extensions=set(),
+                                                              info={"GL_MAX_FRAGMENT_SHADER_STORAGE_BLOCKS": 0}))
+    assert "GL_MAX_FRAGMENT_SHADER_STORAGE_BLOCKS" in counter_support(no_frag)
+
+
+def test_missing_capability_renders_without_counters(gl, cornell, monkeypatch):
+    """A context without fragment SSBOs: a warning naming the feature, the same image, no work stats."""
+    r = create_renderer("lrsm", gl_context=gl)
+    try:
+        knobs = {"supersample": 1, "max_steps": 2}
+        plain = r.render(cornell, config=knobs)
+        monkeypatch.setattr("renderers.gl.base.counter_support", lambda _gl: "GL_MAX_FRAGMENT_SHADER_STORAGE_BLOCKS = 0")
+        with pytest.warns(CountersUnavailableWarning, match="GL_MAX_FRAGMENT_SHADER_STORAGE_BLOCKS"):
+            f = r.render(cornell, config={**knobs, "counters": True})
+    finally:
+        r.close()
+    np.testing.assert_array_equal(f.images["total"], plain.images["total"])
+    assert not any(k.startswith("work.fetches") for k in f.stats)
+    assert "GL_MAX_FRAGMENT_SHADER_STORAGE_BLOCKS" in f.aux["counters_error"]
+    assert f.stats["triangles_rasterized"] > 0
