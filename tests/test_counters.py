@@ -105,13 +105,12 @@ def test_rsm_samples_are_the_pattern(gl, cornell):
 
 def test_sixty_four_bit_sums(gl):
     """The SSBO holds lo/hi words: a carry in the hi word reads back as 2^32."""
-    objs = types.SimpleNamespace(buffer=lambda **kw: gl.ctx.buffer(**kw))
-    wc = WorkCounters(gl, objs)
+    wc = WorkCounters(gl)
     words = np.zeros(16, dtype=np.uint32)
     words[0], words[1] = 5, 1
     wc.buffer.write(words.tobytes())
     assert int(wc.read_raw()[0]) == 2 ** 32 + 5
-    wc.buffer.release()
+    wc.release()
 
 
 def test_summary_per_pixel():

@@ -299,7 +299,7 @@ class GLRenderer(Renderer):
         if self._work is None and self._counters_missing is None:
             self._counters_missing = counter_support(self.gl)
             if self._counters_missing is None:
-                self._work = WorkCounters(self.gl, self.objects)
+                self._work = WorkCounters(self.gl)
         if self._work is None:
             return None, warn_unavailable(self.name, self._counters_missing), None
         self._work.reset_frame()
@@ -313,5 +313,8 @@ class GLRenderer(Renderer):
         """Release every GL object this renderer owns (the context stays).  Idempotent."""
         if not self._closed:
             self._closed = True
+            if self._work is not None:
+                self._work.release()
+                self._work = None
             self.resources.release()
             self.objects.release_all()

@@ -96,14 +96,33 @@ class WorkCounters:
     Parameters
     ----------
     gl : GLContext
+
+    Attributes
+    ----------
     objects : GLObjects
-        Owner of the SSBO.
+        Owner of the SSBO and of the passes' counted program variants (create them through it).  It is
+        not the renderer's GLObjects, so ``Frame.stats['gpu_bytes']`` / ``['gl_objects']`` of uncounted
+        frames are the same whether a counted frame ran before or not; :meth:`release` frees it all.
     """
 
-    def __init__(self, gl, objects):
+    def __init__(self, gl):
+        from .objects import GLObjects
+
         self.gl = gl
-        self.buffer = objects.buffer(reserve=SLOTS * 2 * 4)
+        self.objects = GLObjects(gl.ctx)
+        self.buffer = self.objects.buffer(reserve=SLOTS * 2 * 4)
         self.passes: dict[str, dict] = {}
+        self.programs: dict = {}
+
+    def program(self, key, make):
+        """The counted variant ``key`` of a pass, made once by ``make(objects)``."""
+        if key not in self.programs:
+            self.programs[key] = make(self.objects)
+        return self.programs[key]
+
+    def release(self) -> None:
+        self.objects.release_all()
+        self.programs = {}
 
     def reset_frame(self) -> None:
         self.passes = {}

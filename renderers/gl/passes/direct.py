@@ -25,7 +25,6 @@ class DirectPass:
         self.objs = objects
         self.program, self.vao = fullscreen_program(gl, objects, _HERE / "direct.frag")
         self._plain = (self.program, self.vao)
-        self._counted = None
         self.targets = TargetSet(objects, [(4, "f4")], depth=False)
 
     def run(self, gbuffer, shadow, scene, camera, *, shadow_mode: str, depth_bias: float, normal_bias: float,
@@ -36,9 +35,9 @@ class DirectPass:
         collects its counts as pass ``direct``."""
         import moderngl
 
-        if counters is not None and self._counted is None:
-            self._counted = fullscreen_program(self.gl, self.objs, _HERE / "direct.frag", defines={"COUNTERS": 1})
-        self.program, self.vao = self._counted if counters is not None else self._plain
+        self.program, self.vao = self._plain if counters is None else counters.program(
+            "direct", lambda objs: fullscreen_program(self.gl, objs, _HERE / "direct.frag",
+                                                 defines={"COUNTERS": 1}))
 
         ctx = self.gl.ctx
         fbo = self.targets.ensure(gbuffer.width, gbuffer.height)

@@ -84,7 +84,6 @@ class GatherPass:
         self.objs = objects
         self.program, self.vao = fullscreen_program(gl, objects, glsl("lrsm_gather.frag"))
         self._plain = (self.program, self.vao)
-        self._counted = None
         self.targets = TargetSet(objects, [(4, "f4")], depth=False)
 
     def run(self, gbuffer, rsm: LayeredRSM, settings: GatherSettings, *, light, camera_position, only_cone: int = -1,
@@ -95,9 +94,9 @@ class GatherPass:
         ``counters`` (WorkCounters) runs the counted variant and collects pass ``lrsm.gather``."""
         import moderngl
 
-        if counters is not None and self._counted is None:
-            self._counted = fullscreen_program(self.gl, self.objs, glsl("lrsm_gather.frag"), defines={"COUNTERS": 1})
-        self.program, self.vao = self._counted if counters is not None else self._plain
+        self.program, self.vao = self._plain if counters is None else counters.program(
+            "lrsm.gather", lambda objs: fullscreen_program(self.gl, objs, glsl("lrsm_gather.frag"),
+                                                 defines={"COUNTERS": 1}))
 
         ctx = self.gl.ctx
         fbo = self.targets.ensure(gbuffer.width, gbuffer.height)

@@ -30,7 +30,6 @@ class RSMGatherPass:
         self.objs = objects
         self.program, self.vao = fullscreen_program(gl, objects, GLSL_DIR / "rsm_gather.frag")
         self._plain = (self.program, self.vao)
-        self._counted = None
         self._pattern_key = None
         self._ssbo = None
         self.targets = TargetSet(objects, [(4, "f4")], depth=False)
@@ -69,9 +68,9 @@ class RSMGatherPass:
         import moderngl
 
         ctx = self.gl.ctx
-        if counters is not None and self._counted is None:
-            self._counted = fullscreen_program(self.gl, self.objs, GLSL_DIR / "rsm_gather.frag", defines={"COUNTERS": 1})
-        self.program, self.vao = self._counted if counters is not None else self._plain
+        self.program, self.vao = self._plain if counters is None else counters.program(
+            "rsm.gather", lambda objs: fullscreen_program(self.gl, objs, GLSL_DIR / "rsm_gather.frag",
+                                                 defines={"COUNTERS": 1}))
         self._upload_pattern(pattern)
         ts = targets or self.targets
         fbo = ts.ensure(gbuffer.width, gbuffer.height)

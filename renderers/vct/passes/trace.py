@@ -26,7 +26,6 @@ class TracePass:
         self.objs = objects
         self.program, self.vao = fullscreen_program(gl, objects, GLSL_DIR / "trace.frag")
         self._plain = (self.program, self.vao)
-        self._counted = None
         self.targets = TargetSet(objects, [(4, "f4")], depth=False)
 
     def run(self, gbuffer, camera, grid: VoxelGrid, storage: GridStorage, cones: ConeSet, *,
@@ -35,9 +34,9 @@ class TracePass:
         """Trace; returns the RGBA32F texture (GL orientation).  Offsets in voxels, distance in world units.
 
         ``counters`` (WorkCounters) runs the counted variant and collects pass ``vct.trace``."""
-        if counters is not None and self._counted is None:
-            self._counted = fullscreen_program(self.gl, self.objs, GLSL_DIR / "trace.frag", defines={"COUNTERS": 1})
-        self.program, self.vao = self._counted if counters is not None else self._plain
+        self.program, self.vao = self._plain if counters is None else counters.program(
+            "vct.trace", lambda objs: fullscreen_program(self.gl, objs, GLSL_DIR / "trace.frag",
+                                                 defines={"COUNTERS": 1}))
         ctx = self.gl.ctx
         fbo = self.targets.ensure(gbuffer.width, gbuffer.height)
         fbo.use()
