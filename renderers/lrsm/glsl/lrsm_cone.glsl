@@ -57,6 +57,7 @@ uniform bool u_backface_occlusion;
 uniform bool u_overlap_layers;
 uniform float u_min_sigma;     // world units
 uniform int u_coverage;        // 0: light-space coverage, 1: projected along the cone
+uniform float u_axis_cutoff;   // skip the facing lookups of axes with |dir_axis| <= this (0: exact zeros only)
 
 // Opacity at which a cone counts as fully blocked.  Named here, mirrored in renderers/lrsm/passes/gather.py.
 const float ALPHA_DONE = 0.995;
@@ -120,12 +121,16 @@ vec3 traceCone(vec3 o, vec3 dir, float tan_half) {
                 // projected areas / radiance of the surfaces facing the receiver (f) and facing away (b)
                 vec3 frgb = vec3(0.0), brgb = vec3(0.0);
                 float fa = 0.0, ba = 0.0;
+                vec3 fa_axis = vec3(-1.0);            // per-axis facing area read (-1: not read), reused below
                 for (int ax = 0; ax < 3; ++ax) {
                     float da = abs(dir[ax]);
+                    // cost knob: an axis the cone (nearly) does not move along weighs da <= u_axis_cutoff
+                    if (da <= u_axis_cutoff) continue;
                     int fs = dir[ax] > 0.0 ? 1 : 0;   // a cone going +axis sees surfaces with n_axis < 0
                     float base_layer = float(6 * l + 2 * ax);
                     vec4 tf = textureLod(u_rsm_directional, vec3(uv, base_layer + float(fs)), lod);
                     COUNT_FETCH(4, 1);
+                    fa_axis[ax] = tf.a;
                     frgb += da * tf.rgb;
                     fa += da * tf.a;
                     if (u_backface_occlusion || u_coverage == 0) {
@@ -154,8 +159,11 @@ vec3 traceCone(vec3 o, vec3 dir, float tan_half) {
                             vec3 ns = vec3(0.0);
                             for (int ax = 0; ax < 3; ++ax) {
                                 int fs = dir[ax] > 0.0 ? 1 : 0;
-                                float a_ax = textureLod(u_rsm_directional, vec3(uv, float(6 * l + 2 * ax + fs)), lod).a;
-                                COUNT_FETCH(4, 1);
+                                float a_ax = fa_axis[ax];  // the same texel as above: read only if skipped there
+                                if (a_ax < 0.0) {
+                                    a_ax = textureLod(u_rsm_directional, vec3(uv, float(6 * l + 2 * ax + fs)), lod).a;
+                                    COUNT_FETCH(4, 1);
+                                }
                                 ns[ax] = (fs == 1) ? -a_ax : a_ax;
                             }
                             ns = normalize(ns);

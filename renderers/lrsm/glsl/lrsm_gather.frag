@@ -8,6 +8,7 @@
 #include "common.glsl"
 #include "cones.glsl"
 #include "lrsm_cone.glsl"
+#include "lrsm_interleave.glsl"
 
 in vec2 v_uv;
 layout(location = 0) out vec4 o_indirect;
@@ -43,7 +44,9 @@ void main() {
     vec3 diffuse = vec3(0.0);
     for (int k = 0; k < u_cone_count; ++k) {
         if (u_only_cone >= 0 && u_only_cone != k) continue;
-        diffuse += coneWeight(k) * traceCone(o, coneDirection(k, frame), u_cone_tan_half);
+        float iw = interleaveWeight(k, px);
+        if (iw == 0.0) continue;
+        diffuse += iw * coneWeight(k) * traceCone(o, coneDirection(k, frame), u_cone_tan_half);
     }
     vec3 result = (1.0 - gw) * albedo * diffuse;
     if (u_glossy && gw > 0.0 && (u_only_cone < 0 || u_only_cone == u_cone_count)) {

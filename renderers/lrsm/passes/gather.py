@@ -62,6 +62,8 @@ class GatherSettings:
     glossy: bool
     coverage: str
     glossy_senders: bool
+    axis_cutoff: float = 0.0
+    interleave: int = 1
 
     @classmethod
     def from_config(cls, cfg, diagonal: float) -> "GatherSettings":
@@ -70,7 +72,7 @@ class GatherSettings:
         return cls(cfg.cones, cfg.arrangement, half, cfg.start * diagonal, cfg.d_max * diagonal, cfg.step,
                    cfg.max_steps, cfg.falloff, cfg.g_form, cfg.occlusion, cfg.backface_occlusion,
                    cfg.overlap_layers, cfg.min_sigma * diagonal, cfg.glossy, cfg.coverage,
-                   cfg.glossy_senders)
+                   cfg.glossy_senders, float(cfg.axis_cutoff), int(cfg.interleave))
 
 
 class GatherPass:
@@ -125,6 +127,7 @@ class GatherPass:
             "u_overlap_layers": settings.overlap_layers, "u_min_sigma": settings.min_sigma,
             "u_coverage": _COVERAGE.index(settings.coverage), "u_glossy_senders": settings.glossy_senders,
             "u_only_cone": int(only_cone), "u_glossy": settings.glossy,
+            "u_axis_cutoff": float(settings.axis_cutoff), "u_interleave": int(settings.interleave),
             "u_glossy_spread": GLOSSY_SPREAD, "u_glossy_min_half": math.radians(GLOSSY_MIN_HALF_DEG),
             "u_glossy_max_half": math.radians(GLOSSY_MAX_HALF_DEG),
             "u_camera_position": tuple(float(c) for c in camera_position),
