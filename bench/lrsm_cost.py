@@ -1,0 +1,168 @@
+"""Cost of LRSM against VCT: interleaved frame-time ratios, work counters and relMSE against Mitsuba.
+
+For each scene (default cornell, cornell-glossy, occluder, sponza at 320x180), on ONE GLContext:
+every configuration of :data:`CONFIGS` renders one warm-up frame, then ``--rounds`` rounds in which
+each configuration renders one frame (round-robin, order rotated every round, so machine load hits
+all of them alike); the cost is the median over rounds of frame_ms(config) / frame_ms(VCT) of the
+SAME round (frame ms = sum of ``Frame.timings_ms``).  One more frame per configuration runs the counted
+shaders (``counters=true``, renderers/gl/counters.py): texture lookups, cone samples and bytes per
+pixel of the whole frame and of the technique's own passes.  Quality: relMSE of the total and the
+indirect image against the Mitsuba reference (``harness.references.get_reference``, 256 spp, seed 0,
+cached), and its ratio to the default LRSM's.  Prints a Markdown table.
+
+    .venv/bin/python bench/lrsm_cost.py [--rounds 3] [--size 320x180] [--scenes cornell sponza]
+                                        [--configs lrsm lrsm:interleave=2 ...]
+"""
+from __future__ import annotations
+
+import argparse
+import statistics
+import time
+import warnings
+
+__all__ = ["main", "CONFIGS", "SCENES", "parse_config"]
+
+#: (label, technique, knobs) measured; the first VCT entry is the cost unit, ``lrsm`` the quality unit.
+CONFIGS = (
+    ("vct", "vct", {}),
+    ("lrsm", "lrsm", {}),
+    ("lrsm interleave=2", "lrsm", {"interleave": 2}),
+    ("lrsm interleave=3 blur=3", "lrsm", {"interleave": 3, "blur": 3}),
+    ("lrsm axis_cutoff=0.15", "lrsm", {"axis_cutoff": 0.15}),
+    ("lrsm interleave=2 axis_cutoff=0.15", "lrsm", {"interleave": 2, "axis_cutoff": 0.15}),
+    ("lrsm gather_scale=2", "lrsm", {"gather_scale": 2}),
+    ("lrsm best (16 cones, 15 deg, backface)", "lrsm", {"cones": 16, "aperture": 15.0, "backface_occlusion": True}),
+    ("lrsm best interleave=2", "lrsm", {"cones": 16, "aperture": 15.0, "backface_occlusion": True, "interleave": 2}),
+)
+#: Scenes measured by default (Sponza is skipped with a note when its asset is missing).
+SCENES = ("cornell", "cornell-glossy", "occluder", "sponza")
+REFERENCE_SPP = 256
+REFERENCE_SEED = 0
+#: Passes of the GL core shared by every technique (not the technique's own work).
+SHARED_PASSES = ("direct",)
+
+
+def parse_config(text: str) -> tuple[str, str, dict]:
+    """``technique[:knob=value,knob=value]`` -> (label, technique, knobs); values parsed as TOML scalars."""
+    import tomllib
+
+    tech, _, rest = text.partition(":")
+    knobs = {}
+    for item in filter(None, rest.split(",")):
+        k, _, v = item.partition("=")
+        knobs[k.strip()] = tomllib.loads(f"v = {v.strip()}")["v"] if v.strip() not in ("",) else True
+    label = tech + (" " + " ".join(f"{k}={v}" for k, v in knobs.items()) if knobs else "")
+    return label, tech, knobs
+
+
+def _technique_counts(stats: dict) -> tuple[float, float]:
+    """(lookups per pixel, cone samples per pixel) of the technique's own counted passes (not ``direct``)."""
+    f = s = 0.0
+    for k, v in stats.items():
+        parts = k.split(".")
+        if len(parts) >= 3 and parts[0] == "work" and ".".join(parts[1:-1]) not in SHARED_PASSES:
+            if parts[-1] == "fetches_per_px":
+                f += float(v)
+            elif parts[-1] == "samples_per_px":
+                s += float(v)
+    return f, s
+
+
+def measure_scene(gl, name: str, size: tuple[int, int], configs, rounds: int, say=lambda m: None) -> list[dict]:
+    from harness.metrics import relmse
+    from harness.references import get_reference
+    from renderers.gl.counters import CountersUnavailableWarning
+    from renderers.registry import create_renderer
+    from scenes import load_scene
+
+    scene = load_scene(name, size=size)
+    say(f"{name}: reference ...")
+    ref = get_reference(scene, spp=REFERENCE_SPP, seed=REFERENCE_SEED)[0]
+    renderers = {}
+    for _, tech, _ in configs:
+        if tech not in renderers:
+            renderers[tech] = create_renderer(tech, gl_context=gl)
+    frames, times = {}, {label: [] for label, _, _ in configs}
+    try:
+        for label, tech, knobs in configs:  # warm-up: shader compilation, allocations
+            renderers[tech].render(scene, config=knobs)
+        for rnd in range(rounds):
+            order = list(configs[rnd % len(configs):]) + list(configs[:rnd % len(configs)])
+            for label, tech, knobs in order:
+                f = renderers[tech].render(scene, config=knobs)
+                times[label].append(f.total_ms)
+                frames[label] = f
+            say(f"{name}: round {rnd + 1}/{rounds}")
+        counted = {}
+        for label, tech, knobs in configs:
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore", CountersUnavailableWarning)
+                counted[label] = renderers[tech].render(scene, config={**knobs, "counters": True}).stats
+    finally:
+        for r in renderers.values():
+            r.close()
+    unit = configs[0][0]
+    base_rel = None
+    rows = []
+    for label, tech, knobs in configs:
+        f = frames[label]
+        ratios = [t / u for t, u in zip(times[label], times[unit])]
+        tf, ts = _technique_counts(counted[label])
+        rel_t = relmse(ref.images["total"], f.images["total"]).value
+        rel_i = relmse(ref.images["indirect"], f.images["indirect"]).value
+        if label == "lrsm":
+            base_rel = (rel_t, rel_i)
+        rows.append({"scene": f"{name} {size[0]}x{size[1]}", "config": label, "frame_ms": statistics.median(times[label]),
+                     "ratio": statistics.median(ratios), "fetches": counted[label].get("work.fetches_per_px", float("nan")),
+                     "tech_fetches": tf, "samples": ts,
+                     "kb": counted[label].get("work.bytes_per_px", float("nan")) / 1e3,
+                     "tris": counted[label].get("work.triangles", float("nan")),
+                     "rel_total": rel_t, "rel_indirect": rel_i})
+    for r in rows:
+        r["rel_vs_default"] = r["rel_total"] / base_rel[0] if base_rel else float("nan")
+        r["reli_vs_default"] = r["rel_indirect"] / base_rel[1] if base_rel else float("nan")
+    return rows
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--rounds", type=int, default=3, help="interleaved rounds (median), >= 1")
+    parser.add_argument("--size", default="320x180", help="WxH")
+    parser.add_argument("--scenes", nargs="+", default=list(SCENES))
+    parser.add_argument("--configs", nargs="+", default=None,
+                        help="technique[:knob=value,...] entries; the first must be the cost unit (e.g. vct); "
+                             "default: CONFIGS")
+    args = parser.parse_args(argv)
+    w, h = (int(x) for x in args.size.lower().split("x"))
+    configs = tuple(parse_config(c) for c in args.configs) if args.configs else CONFIGS
+
+    from renderers.gl.context import GLContext
+    from scenes.errors import AssetNotFoundError
+
+    gl = GLContext()
+    rows = []
+    t0 = time.perf_counter()
+    for name in args.scenes:
+        try:
+            rows += measure_scene(gl, name, (w, h), configs, max(1, args.rounds),
+                                  say=lambda m: print(f"  [{time.perf_counter() - t0:.0f} s] {m}", flush=True))
+        except AssetNotFoundError as exc:
+            print(f"skipping {name}: {exc}")
+    print()
+    print(f"Cost vs {configs[0][0]} ({gl.renderer_string}): median over {args.rounds} interleaved rounds of the "
+          f"per-round frame-time ratio; work counters of one counted frame (per output pixel, whole frame; "
+          f"'tech' = the technique's own passes); relMSE vs Mitsuba {REFERENCE_SPP} spp seed {REFERENCE_SEED}")
+    print()
+    print("| scene | config | frame ms | cost / VCT | lookups/px | tech lookups/px | cone samples/px | KB/px "
+          "| tris/frame | total relMSE | indirect relMSE | total relMSE / default | indirect relMSE / default |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|")
+    for r in rows:
+        print(f"| {r['scene']} | {r['config']} | {r['frame_ms']:.0f} | {r['ratio']:.2f}x | {r['fetches']:.0f} "
+              f"| {r['tech_fetches']:.0f} | {r['samples']:.1f} | {r['kb']:.1f} | {r['tris']:.0f} | {r['rel_total']:.4f} "
+              f"| {r['rel_indirect']:.4f} | {r['rel_vs_default']:.3f} | {r['reli_vs_default']:.3f} |")
+    gl.release()
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
