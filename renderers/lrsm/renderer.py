@@ -26,7 +26,8 @@ from scenes.model import SpotLight
 
 from .config import LRSMConfig
 from .layers import compute_split
-from .passes import BlurPass, GatherPass, GatherSettings, HistogramPass, LayeredRSMPass, SubsamplePass, UpsamplePass
+from .passes import (BlurPass, GatherPass, GatherSettings, HistogramPass, InterleavePass, LayeredRSMPass, SubsamplePass,
+                     UpsamplePass)
 
 __all__ = ["LRSMRenderer", "MAX_RSM_HALF_ANGLE_DEG"]
 
@@ -70,6 +71,7 @@ class LRSMRenderer(GLRenderer):
         self.blur_pass = BlurPass(gl_context, self.objects)
         self.subsample_pass = SubsamplePass(gl_context, self.objects)
         self.upsample_pass = UpsamplePass(gl_context, self.objects)
+        self.interleave_pass = InterleavePass(gl_context, self.objects)
         self.debug_dir: str | None = None
         self.last_rsm = None
         self._last_stats: dict = {}
@@ -95,13 +97,17 @@ class LRSMRenderer(GLRenderer):
         scale = int(cfg.gather_scale)
         with timer("lrsm.gather"):
             g_low = self.subsample_pass.run(inputs.gbuffer, scale=scale)
-            out = self.gather_pass.run(g_low, rsm, settings, light=scene.light, camera_position=cam_pos,
+            k = int(cfg.interleave)
+            g_in = self.interleave_pass.deinterleave(g_low, k, counters=inputs.counters)
+            out = self.gather_pass.run(g_in, rsm, settings, light=scene.light, camera_position=cam_pos,
                                        counters=inputs.counters)
+            out = self.interleave_pass.reinterleave(out, k, g_low.width, g_low.height, counters=inputs.counters)
         if scale > 1:
             with timer("lrsm.upsample"):
                 out = self.upsample_pass.run(out, g_low, inputs.gbuffer, scale=scale, camera=inputs.camera)
         with timer("lrsm.blur"):
-            out = self.blur_pass.run(out, inputs.gbuffer, radius=cfg.blur, mode=cfg.blur_mode, camera_position=cam_pos)
+            out = self.blur_pass.run(out, inputs.gbuffer, radius=cfg.blur, mode=cfg.blur_mode, camera_position=cam_pos,
+                                     counters=inputs.counters)
         self.last_rsm = rsm
         self._last_stats = {"lrsm_gpu_bytes": rsm.gpu_bytes, "lrsm_layer_bounds": [float(b) for b in split.boundaries],
                             "lrsm_half_angle_deg": float(np.degrees(settings.half_angle))}

@@ -5,6 +5,7 @@
 //       silhouettes and creases: w_z = exp(-(dz / (u_depth_sigma * z))^2) with dz the camera-distance
 //       difference (relative to the centre's distance), w_n = max(dot(n, n_i), 0)^u_normal_power.
 // Pixels with no surface are neither blurred nor used.
+#include "counters.glsl"
 in vec2 v_uv;
 layout(location = 0) out vec4 o_color;
 
@@ -19,12 +20,16 @@ uniform float u_depth_sigma;         // relative camera-distance tolerance
 uniform float u_normal_power;
 
 void main() {
+    COUNTERS_BEGIN();
     ivec2 px = ivec2(gl_FragCoord.xy);
     ivec2 size = textureSize(u_source, 0);
     vec4 c0 = texelFetch(u_source, px, 0);
     vec4 p0 = texelFetch(u_g_position, px, 0);
-    if (p0.w <= 0.0 || u_radius <= 0) { o_color = c0; return; }
+    COUNT_FETCH(3, 1);
+    COUNT_GBUFFER(1);
+    if (p0.w <= 0.0 || u_radius <= 0) { o_color = c0; COUNTERS_FLUSH(); return; }
     vec3 n0 = texelFetch(u_g_normal, px, 0).xyz;
+    COUNT_GBUFFER(1);
     float z0 = distance(p0.xyz, u_camera_position);
     float sigma = max(0.5 * float(u_radius), 0.5);
     vec3 sum = vec3(0.0);
@@ -33,14 +38,18 @@ void main() {
         ivec2 q = px + i * u_direction;
         if (any(lessThan(q, ivec2(0))) || any(greaterThanEqual(q, size))) continue;
         vec4 pq = texelFetch(u_g_position, q, 0);
+        COUNT_GBUFFER(1);
         if (pq.w <= 0.0) continue;
         float w = exp(-0.5 * float(i * i) / (sigma * sigma));
         if (u_mode == 1) {
             float dz = (distance(pq.xyz, u_camera_position) - z0) / max(u_depth_sigma * z0, 1e-20);
             w *= exp(-dz * dz) * pow(max(dot(n0, texelFetch(u_g_normal, q, 0).xyz), 0.0), u_normal_power);
+            COUNT_GBUFFER(1);
         }
         sum += w * texelFetch(u_source, q, 0).rgb;
+        COUNT_FETCH(3, 1);
         wsum += w;
     }
     o_color = vec4(wsum > 0.0 ? sum / wsum : c0.rgb, c0.a);
+    COUNTERS_FLUSH();
 }

@@ -3,9 +3,10 @@ resolution: subsample + joint bilateral upsample), blur."""
 from .blur import BlurPass
 from .gather import GatherPass, GatherSettings
 from .histogram import HistogramPass
+from .interleave import InterleavePass
 from .layered_rsm import LayeredRSM, LayeredRSMPass
 from .subsample import SubsamplePass
 from .upsample import UpsamplePass
 
 __all__ = ["HistogramPass", "LayeredRSM", "LayeredRSMPass", "GatherPass", "GatherSettings", "BlurPass",
-           "SubsamplePass", "UpsamplePass"]
+           "SubsamplePass", "UpsamplePass", "InterleavePass"]

@@ -1,6 +1,7 @@
 """Separable (Gaussian or bilateral) blur of the indirect image, two full-screen passes."""
 from __future__ import annotations
 
+from renderers.gl.counters import FetchClass
 from renderers.gl.passes.fullscreen import fullscreen_program
 from renderers.gl.lights import set_uniforms
 from renderers.gl.objects import GLObjects
@@ -8,7 +9,10 @@ from renderers.gl.passes.targets import TargetSet
 
 from .common import glsl
 
-__all__ = ["BlurPass", "BLUR_MODES", "BILATERAL_DEPTH_SIGMA", "BILATERAL_NORMAL_POWER"]
+__all__ = ["BlurPass", "BLUR_MODES", "BILATERAL_DEPTH_SIGMA", "BILATERAL_NORMAL_POWER", "BLUR_CLASSES"]
+
+#: Lookups the counted blur reports besides the G-buffer: the indirect image (RGBA32F, texelFetch).
+BLUR_CLASSES = (FetchClass("indirect", 3, 16, 1),)
 
 #: ``blur_mode`` knob values in the order of ``u_mode`` in lrsm_blur.frag.
 BLUR_MODES = ("gaussian", "bilateral")
@@ -25,14 +29,22 @@ class BlurPass:
     def __init__(self, gl, objects: GLObjects):
         self.gl = gl
         self.program, self.vao = fullscreen_program(gl, objects, glsl("lrsm_blur.frag"))
+        self._plain = (self.program, self.vao)
         self.targets = [TargetSet(objects, [(4, "f4")], depth=False) for _ in range(2)]
 
-    def run(self, source, gbuffer, *, radius: int, mode: str, camera_position):
-        """Blur ``source`` (W, H) texture; returns the blurred texture (``source`` itself when radius = 0)."""
+    def run(self, source, gbuffer, *, radius: int, mode: str, camera_position, counters=None):
+        """Blur ``source`` (W, H) texture; returns the blurred texture (``source`` itself when radius = 0).
+
+        ``counters`` (WorkCounters): run the counted variant, both axes collected as pass ``lrsm.blur``."""
         import moderngl
 
         if radius <= 0:
             return source
+        self.program, self.vao = self._plain if counters is None else counters.program(
+            "lrsm.blur", lambda objs: fullscreen_program(self.gl, objs, glsl("lrsm_blur.frag"),
+                                                         defines={"COUNTERS": 1}))
+        if counters is not None:
+            counters.begin()
         ctx = self.gl.ctx
         p = self.program
         gbuffer.use(p, first_unit=1)
@@ -49,4 +61,6 @@ class BlurPass:
             ctx.enable_only(0)
             self.vao.render(moderngl.TRIANGLES, vertices=3)
             src = self.targets[i].textures[0]
+        if counters is not None:
+            counters.collect("lrsm.blur", BLUR_CLASSES)
         return src

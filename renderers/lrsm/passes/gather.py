@@ -128,6 +128,8 @@ class GatherPass:
             "u_coverage": _COVERAGE.index(settings.coverage), "u_glossy_senders": settings.glossy_senders,
             "u_only_cone": int(only_cone), "u_glossy": settings.glossy,
             "u_axis_cutoff": float(settings.axis_cutoff), "u_interleave": int(settings.interleave),
+            "u_interleave_block": (max(1, gbuffer.width // max(1, settings.interleave)),
+                                   max(1, gbuffer.height // max(1, settings.interleave))),
             "u_glossy_spread": GLOSSY_SPREAD, "u_glossy_min_half": math.radians(GLOSSY_MIN_HALF_DEG),
             "u_glossy_max_half": math.radians(GLOSSY_MAX_HALF_DEG),
             "u_camera_position": tuple(float(c) for c in camera_position),
