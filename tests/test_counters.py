@@ -53,8 +53,8 @@ def test_direct_counts_by_hand(gl, cornell):
 
 def test_lrsm_samples_by_hand_and_images_unchanged(gl, cornell):
     """max_steps = 1: exactly one sample per cone per covered pixel (Cornell has no glossy material);
-    one layer: at most one moments lookup per sample and 3 facing lookups per moments lookup that
-    finds a surface.  The counted image equals the uncounted one."""
+    one layer: at most one moments lookup per sample and at most 3 facing lookups (one per axis the
+    cone moves along) per moments lookup.  The counted image equals the uncounted one."""
     r = create_renderer("lrsm", gl_context=gl)
     try:
         knobs = {"supersample": 1, "max_steps": 1, "layers": 1, "cones": 9}
@@ -67,7 +67,7 @@ def test_lrsm_samples_by_hand_and_images_unchanged(gl, cornell):
     covered = _covered(f)
     assert g["samples"] == 9 * covered
     assert 0 < g["lookups"]["moments"] <= g["samples"]
-    assert g["lookups"]["directional"] % 3 == 0 and g["lookups"]["directional"] <= 3 * g["lookups"]["moments"]
+    assert 0 < g["lookups"]["directional"] <= 3 * g["lookups"]["moments"]
     assert g["lookups"]["glossy"] == 0
     assert g["lookups"]["gbuffer"] == W * H + 3 * covered
     np.testing.assert_array_equal(f.images["total"], plain.images["total"])
@@ -144,3 +144,74 @@ def test_missing_capability_renders_without_counters(gl, cornell, monkeypatch):
     assert not any(k.startswith("work.fetches") for k in f.stats)
     assert "GL_MAX_FRAGMENT_SHADER_STORAGE_BLOCKS" in f.aux["counters_error"]
     assert f.stats["triangles_rasterized"] > 0
+
+
+# -- cost knobs of the LRSM gather (renderers/lrsm/config.py: interleave, axis_cutoff) ------------------------
+
+def test_interleave_permutation_round_trip(gl):
+    """De-interleave then re-interleave is the identity (odd size: padded sub-images), and the permuted
+    image really is permuted: sub-image (0, 0) holds every second pixel of the source."""
+    scene = load_scene("cornell", size=(33, 25))
+    r = create_renderer("lrsm", gl_context=gl)
+    try:
+        r.render(scene, config={"supersample": 1, "max_steps": 1})
+        g = r.gbuffer_pass.run(r.resources, scene.camera, width=33, height=25)
+        src = np.frombuffer(g.position.read(), dtype=np.float32).reshape(25, 33, 4)
+        gp = r.interleave_pass.deinterleave(g, 2)
+        assert (gp.width, gp.height) == (34, 26)
+        perm = np.frombuffer(gp.position.read(), dtype=np.float32).reshape(26, 34, 4)
+        np.testing.assert_array_equal(perm[:13, :17], src[0::2, 0::2])
+        np.testing.assert_array_equal(perm[:13, 17:33], src[0::2, 1::2])
+        back = r.interleave_pass.reinterleave(gp.position, 2, 33, 25)
+        np.testing.assert_array_equal(np.frombuffer(back.read(), dtype=np.float32).reshape(25, 33, 4), src)
+    finally:
+        r.close()
+
+
+def test_interleave_is_unbiased_and_cheaper(gl, cornell):
+    """interleave = 2 traces each side cone in one pixel of four with weight x4: without blur the image
+    mean matches the full gather (within 3 %), with the blur the images agree closely, and the counted
+    cone samples drop to (1 + 8/4) / 9 of the full gather's (Cornell: no glossy cone)."""
+    r = create_renderer("lrsm", gl_context=gl)
+    try:
+        base = {"supersample": 1, "counters": True}
+        full = r.render(cornell, config={**base, "blur": 0})
+        inter = r.render(cornell, config={**base, "blur": 0, "interleave": 2})
+        full_b = r.render(cornell, config={**base, "blur": 3})
+        inter_b = r.render(cornell, config={**base, "blur": 3, "interleave": 2})
+    finally:
+        r.close()
+    a, b = full.images["indirect"].mean(), inter.images["indirect"].mean()
+    assert abs(b / a - 1) < 0.03
+    assert not np.array_equal(full.images["indirect"], inter.images["indirect"])
+    from harness.metrics import relmse
+
+    assert relmse(full_b.images["indirect"], inter_b.images["indirect"]).value < 0.01
+    s_full = full.aux["counters"]["passes"]["lrsm.gather"]["samples"]
+    s_int = inter.aux["counters"]["passes"]["lrsm.gather"]["samples"]
+    assert s_int / s_full == pytest.approx(3 / 9, rel=0.15)
+
+
+def test_axis_cutoff_zero_is_lossless_and_fewer_lookups(gl):
+    """axis_cutoff = 0 skips only axes the cone does not move along (weight exactly 0): the image equals
+    a cutoff of -1 (never skip; below the knob's range, so set through the gather settings); a positive
+    cutoff reads fewer facing texels."""
+    import dataclasses
+
+    from renderers.lrsm.passes import gather as gather_mod
+
+    scene = load_scene("cornell-glossy", size=(W, H))
+    r = create_renderer("lrsm", gl_context=gl)
+    orig = gather_mod.GatherSettings.from_config
+    try:
+        zero = r.render(scene, config={"supersample": 1, "counters": True})
+        cut = r.render(scene, config={"supersample": 1, "counters": True, "axis_cutoff": 0.3})
+        gather_mod.GatherSettings.from_config = classmethod(
+            lambda cls, cfg, diag: dataclasses.replace(orig(cfg, diag), axis_cutoff=-1.0))
+        never = r.render(scene, config={"supersample": 1, "counters": True})
+    finally:
+        gather_mod.GatherSettings.from_config = orig
+        r.close()
+    np.testing.assert_array_equal(zero.images["indirect"], never.images["indirect"])
+    d = lambda f: f.aux["counters"]["passes"]["lrsm.gather"]["lookups"]["directional"]  # noqa: E731
+    assert d(cut) < d(zero) <= d(never)
