@@ -18,6 +18,10 @@
 #   run(command="bash bench/gpu.sh", carry=[".device", ".gl"], timeout_s=600)
 # Everything goes to --out (default $OUT when set, else reports/bench-gpu-<date>); with $OUT the tables,
 # the CSVs, bench.json and a tarball of the whole run folder come back (device tool: <= 8 files).
+# First (within COST_TIMEOUT_S) bench/lrsm_cost.py: LRSM's cost knobs (interleave, axis_cutoff,
+# gather_scale, the best-quality configuration) against VCT at the paper's 1280x720 on Sponza and
+# Cornell -- interleaved frame-time ratios, the work counters (renderers/gl/counters.py) and relMSE vs
+# Mitsuba -- into lrsm_cost.md; then `lrsm bench` (its rows carry the counters too) with the time left.
 set -euo pipefail
 
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -33,6 +37,11 @@ GPU_EQ=(--eq-size 1280x720 --eq-max-spp 64 --eq-reference-spp 256)   # on Sponza
 QUICK_SIZES="64x36"                     # --quick: one tiny size (the code path, not the numbers)
 QUICK_MITSUBA="cornell:64x36:16,sponza:64x36:4"
 QUICK_EQ=(--eq-max-spp 16 --eq-reference-spp 64)
+COST_SIZE="1280x720"                    # bench/lrsm_cost.py: the paper's frame size
+COST_ROUNDS=5
+COST_SPP=256
+COST_TIMEOUT_S=150
+QUICK_COST=(--size 64x36 --rounds 1 --spp 16 --scenes cornell)
 SITE=/tmp/lrsm-site                     # where the carried wheels are unpacked on the device
 ASSETS=/tmp/lrsm-assets                 # where the carried Sponza is unpacked on the device
 KEEP_VARIANTS="scalar_rgb llvm_ad_rgb cuda_ad_rgb"
@@ -80,7 +89,7 @@ prepare() {
 
 QUICK=0
 OUTDIR=""
-TIMEOUT_S=540
+TIMEOUT_S=540                           # whole run: lrsm_cost first, `lrsm bench` gets the rest
 if [[ "${1:-}" == "prepare" ]]; then
     prepare
     exit 0
@@ -167,13 +176,25 @@ fi
 
 echo "gpu.sh: mode=$MODE python=$PY variant=$VARIANT scenes=$SCENES out=$OUTDIR"
 "$PY" -c "from renderers.gl.context import GLContext; g = GLContext(); print('gpu.sh: GL_RENDERER', g.renderer_string)"
+mkdir -p "$OUTDIR"
+if [[ $QUICK == 1 ]]; then
+    COST_ARGS=("${QUICK_COST[@]}")
+else
+    COST_ARGS=(--size "$COST_SIZE" --rounds "$COST_ROUNDS" --spp "$COST_SPP" --scenes ${SCENES//,/ })
+fi
+t_cost=$SECONDS
 set +e
-timeout "$TIMEOUT_S" "$PY" -m harness.cli bench --out "$OUTDIR" --scenes "$SCENES" --sponza-sizes "$SPONZA_SIZES" \
+timeout "$COST_TIMEOUT_S" "$PY" bench/lrsm_cost.py "${COST_ARGS[@]}" --mitsuba-variant "$VARIANT" \
+    | tee "$OUTDIR/lrsm_cost.md"
+echo "gpu.sh: lrsm_cost exit ${PIPESTATUS[0]} in $((SECONDS - t_cost)) s"
+BENCH_TIMEOUT_S=$((TIMEOUT_S - (SECONDS - t_cost)))
+(( BENCH_TIMEOUT_S < 60 )) && BENCH_TIMEOUT_S=60
+timeout "$BENCH_TIMEOUT_S" "$PY" -m harness.cli bench --out "$OUTDIR" --scenes "$SCENES" --sponza-sizes "$SPONZA_SIZES" \
     --mitsuba "$MITSUBA" --mitsuba-variant "$VARIANT" "${ARGS[@]}"
 rc=$?
 set -e
 if [[ -n "${OUT:-}" && -d "$OUTDIR" ]]; then
-    for f in summary.md bench.csv derived.csv mitsuba.csv equal_quality.csv; do
+    for f in summary.md bench.csv derived.csv mitsuba.csv equal_quality.csv lrsm_cost.md; do
         [[ -f "$OUTDIR/$f" ]] && cp "$OUTDIR/$f" "$OUT/$f"
     done
     tar -C "$OUTDIR" -czf "$OUT/bench-run.tar.gz" .

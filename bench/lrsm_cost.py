@@ -8,7 +8,7 @@ SAME round (frame ms = sum of ``Frame.timings_ms``).  One more frame per configu
 shaders (``counters=true``, renderers/gl/counters.py): texture lookups, cone samples and bytes per
 pixel of the whole frame and of the technique's own passes.  Quality: relMSE of the total and the
 indirect image against the Mitsuba reference (``harness.references.get_reference``, 256 spp, seed 0,
-cached), and its ratio to the default LRSM's.  Prints a Markdown table.
+cached), and its ratio to the first LRSM configuration's.  One table per scene, printed as it finishes.  Prints a Markdown table.
 
     .venv/bin/python bench/lrsm_cost.py [--rounds 3] [--size 320x180] [--scenes cornell sponza]
                                         [--configs lrsm lrsm:interleave=2 ...]
@@ -22,17 +22,17 @@ import warnings
 
 __all__ = ["main", "CONFIGS", "SCENES", "parse_config"]
 
-#: (label, technique, knobs) measured; the first VCT entry is the cost unit, ``lrsm`` the quality unit.
+#: (label, technique, knobs) measured; the first entry (VCT) is the cost unit, the first LRSM entry the
+#: quality unit ("today's" LRSM: interleave 1, blur 2, axis_cutoff 0 = the image before the cost knobs).
 CONFIGS = (
     ("vct", "vct", {}),
-    ("lrsm", "lrsm", {}),
-    ("lrsm interleave=2", "lrsm", {"interleave": 2}),
-    ("lrsm interleave=3 blur=3", "lrsm", {"interleave": 3, "blur": 3}),
-    ("lrsm axis_cutoff=0.15", "lrsm", {"axis_cutoff": 0.15}),
-    ("lrsm interleave=2 axis_cutoff=0.15", "lrsm", {"interleave": 2, "axis_cutoff": 0.15}),
-    ("lrsm gather_scale=2", "lrsm", {"gather_scale": 2}),
-    ("lrsm best (16 cones, 15 deg, backface)", "lrsm", {"cones": 16, "aperture": 15.0, "backface_occlusion": True}),
-    ("lrsm best interleave=2", "lrsm", {"cones": 16, "aperture": 15.0, "backface_occlusion": True, "interleave": 2}),
+    ("lrsm before (interleave=1 blur=2 axis_cutoff=0)", "lrsm", {"interleave": 1, "blur": 2, "axis_cutoff": 0.0}),
+    ("lrsm default", "lrsm", {}),
+    ("lrsm interleave=2 blur=3", "lrsm", {"interleave": 2, "blur": 3, "axis_cutoff": 0.0}),
+    ("lrsm gather_scale=2", "lrsm", {"interleave": 1, "blur": 2, "axis_cutoff": 0.0, "gather_scale": 2}),
+    ("lrsm best (16 cones, 15 deg, backface)", "lrsm",
+     {"cones": 16, "aperture": 15.0, "backface_occlusion": True, "interleave": 1, "blur": 2, "axis_cutoff": 0.0}),
+    ("lrsm best + default cost knobs", "lrsm", {"cones": 16, "aperture": 15.0, "backface_occlusion": True}),
 )
 #: Scenes measured by default (Sponza is skipped with a note when its asset is missing).
 SCENES = ("cornell", "cornell-glossy", "occluder", "sponza")
@@ -68,7 +68,8 @@ def _technique_counts(stats: dict) -> tuple[float, float]:
     return f, s
 
 
-def measure_scene(gl, name: str, size: tuple[int, int], configs, rounds: int, say=lambda m: None) -> list[dict]:
+def measure_scene(gl, name: str, size: tuple[int, int], configs, rounds: int, say=lambda m: None, *,
+                  spp: int = REFERENCE_SPP, variant: str = "auto") -> list[dict]:
     from harness.metrics import relmse
     from harness.references import get_reference
     from renderers.gl.counters import CountersUnavailableWarning
@@ -77,7 +78,7 @@ def measure_scene(gl, name: str, size: tuple[int, int], configs, rounds: int, sa
 
     scene = load_scene(name, size=size)
     say(f"{name}: reference ...")
-    ref = get_reference(scene, spp=REFERENCE_SPP, seed=REFERENCE_SEED)[0]
+    ref = get_reference(scene, spp=spp, seed=REFERENCE_SEED, variant=variant)[0]
     renderers = {}
     for _, tech, _ in configs:
         if tech not in renderers:
@@ -110,7 +111,7 @@ def measure_scene(gl, name: str, size: tuple[int, int], configs, rounds: int, sa
         tf, ts = _technique_counts(counted[label])
         rel_t = relmse(ref.images["total"], f.images["total"]).value
         rel_i = relmse(ref.images["indirect"], f.images["indirect"]).value
-        if label == "lrsm":
+        if tech == "lrsm" and base_rel is None:
             base_rel = (rel_t, rel_i)
         rows.append({"scene": f"{name} {size[0]}x{size[1]}", "config": label, "frame_ms": statistics.median(times[label]),
                      "ratio": statistics.median(ratios), "fetches": counted[label].get("work.fetches_per_px", float("nan")),
@@ -129,6 +130,8 @@ def main(argv=None) -> int:
     parser.add_argument("--rounds", type=int, default=3, help="interleaved rounds (median), >= 1")
     parser.add_argument("--size", default="320x180", help="WxH")
     parser.add_argument("--scenes", nargs="+", default=list(SCENES))
+    parser.add_argument("--spp", type=int, default=REFERENCE_SPP, help="Mitsuba reference spp (cached)")
+    parser.add_argument("--mitsuba-variant", default="auto", help="auto, llvm_ad_rgb, cuda_ad_rgb, scalar_rgb")
     parser.add_argument("--configs", nargs="+", default=None,
                         help="technique[:knob=value,...] entries; the first must be the cost unit (e.g. vct); "
                              "default: CONFIGS")
@@ -140,28 +143,36 @@ def main(argv=None) -> int:
     from scenes.errors import AssetNotFoundError
 
     gl = GLContext()
-    rows = []
     t0 = time.perf_counter()
+    _header(gl, configs, args.rounds, args.spp)
     for name in args.scenes:
         try:
-            rows += measure_scene(gl, name, (w, h), configs, max(1, args.rounds),
-                                  say=lambda m: print(f"  [{time.perf_counter() - t0:.0f} s] {m}", flush=True))
+            rows = measure_scene(gl, name, (w, h), configs, max(1, args.rounds),
+                                 say=lambda m: print(f"  [{time.perf_counter() - t0:.0f} s] {m}", flush=True),
+                                 spp=args.spp, variant=args.mitsuba_variant)
         except AssetNotFoundError as exc:
             print(f"skipping {name}: {exc}")
-    print()
-    print(f"Cost vs {configs[0][0]} ({gl.renderer_string}): median over {args.rounds} interleaved rounds of the "
+            continue
+        _table(rows)
+    gl.release()
+    return 0
+
+
+def _header(gl, configs, rounds, spp) -> None:
+    print(f"Cost vs {configs[0][0]} ({gl.renderer_string}): median over {rounds} interleaved rounds of the "
           f"per-round frame-time ratio; work counters of one counted frame (per output pixel, whole frame; "
-          f"'tech' = the technique's own passes); relMSE vs Mitsuba {REFERENCE_SPP} spp seed {REFERENCE_SEED}")
+          f"'tech' = the technique's own passes); relMSE vs Mitsuba {spp} spp seed {REFERENCE_SEED}")
+
+
+def _table(rows) -> None:
     print()
     print("| scene | config | frame ms | cost / VCT | lookups/px | tech lookups/px | cone samples/px | KB/px "
-          "| tris/frame | total relMSE | indirect relMSE | total relMSE / default | indirect relMSE / default |")
+          "| tris/frame | total relMSE | indirect relMSE | total relMSE / before | indirect relMSE / before |")
     print("|---|---|---|---|---|---|---|---|---|---|---|---|---|")
     for r in rows:
         print(f"| {r['scene']} | {r['config']} | {r['frame_ms']:.0f} | {r['ratio']:.2f}x | {r['fetches']:.0f} "
               f"| {r['tech_fetches']:.0f} | {r['samples']:.1f} | {r['kb']:.1f} | {r['tris']:.0f} | {r['rel_total']:.4f} "
-              f"| {r['rel_indirect']:.4f} | {r['rel_vs_default']:.3f} | {r['reli_vs_default']:.3f} |")
-    gl.release()
-    return 0
+              f"| {r['rel_indirect']:.4f} | {r['rel_vs_default']:.3f} | {r['reli_vs_default']:.3f} |", flush=True)
 
 
 if __name__ == "__main__":
