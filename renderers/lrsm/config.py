@@ -82,13 +82,12 @@ class LRSMConfig(GLConfig):
     axis_cutoff: float = knob(0.15, lo=0.0, hi=0.5,
                               doc="cost: skip the facing-texture lookup of an axis whose cone-direction component "
                                   "|dir_axis| <= this (its weight in the projected area); 0 = only exact zeros (lossless)")
-    interleave: int = knob(2, choices=(1, 2, 3),
+    interleave: int = knob(1, choices=(1, 2, 3),
                            doc="cost: interleaved cone sampling; each pixel of a k x k tile traces the normal cone "
                                "and a rotated 1/k^2 of the others (weights x k^2), the blur averages the tile "
                                "(needs blur >= k); 1 = every cone at every pixel")
-    blur: int = knob(3, lo=0, hi=32, doc="blur radius in pixels of the indirect image (0 disables); with "
-                                         "interleave = 2 the two phases per axis get Gaussian weight 1.82 vs 1.87 "
-                                         "(radius 2: 1.27 vs 1.21) and the wider blur averages the remaining noise")
+    blur: int = knob(2, lo=0, hi=32, doc="blur radius in pixels of the indirect image (0 disables); use 3 with "
+                                         "interleave = 2 (measured: the wider blur averages the phases' noise)")
     blur_mode: str = knob("bilateral", choices=("gaussian", "bilateral"),
                           doc="plain separable Gaussian or depth- and normal-aware (bilateral) blur")
     debug_dir: str = knob("", doc="folder for the debug views (per-layer maps, layer assignment, per-cone "
