@@ -23,16 +23,18 @@ import warnings
 __all__ = ["main", "CONFIGS", "SCENES", "parse_config"]
 
 #: (label, technique, knobs) measured; the first entry (VCT) is the cost unit, the first LRSM entry the
-#: quality unit ("today's" LRSM: interleave 1, blur 2, axis_cutoff 0 = the image before the cost knobs).
+#: quality unit (LRSM as before issue #19: axis_cutoff 0 gives its image bit for bit).
 CONFIGS = (
     ("vct", "vct", {}),
-    ("lrsm before (interleave=1 blur=2 axis_cutoff=0)", "lrsm", {"interleave": 1, "blur": 2, "axis_cutoff": 0.0}),
+    ("lrsm before #19 (gather_scale=1)", "lrsm", {"gather_scale": 1, "axis_cutoff": 0.0, "interleave": 1, "blur": 2}),
     ("lrsm default", "lrsm", {}),
-    ("lrsm interleave=2 blur=3", "lrsm", {"interleave": 2, "blur": 3, "axis_cutoff": 0.0}),
-    ("lrsm gather_scale=2", "lrsm", {"interleave": 1, "blur": 2, "axis_cutoff": 0.0, "gather_scale": 2}),
-    ("lrsm best (16 cones, 15 deg, backface)", "lrsm",
-     {"cones": 16, "aperture": 15.0, "backface_occlusion": True, "interleave": 1, "blur": 2, "axis_cutoff": 0.0}),
-    ("lrsm best + default cost knobs", "lrsm", {"cones": 16, "aperture": 15.0, "backface_occlusion": True}),
+    ("lrsm axis_cutoff=0.15", "lrsm", {"axis_cutoff": 0.15}),
+    ("lrsm gather_scale=1 interleave=2 blur=3", "lrsm", {"gather_scale": 1, "interleave": 2, "blur": 3}),
+    ("lrsm best (16 cones, 15 deg, backface, gather_scale=1)", "lrsm",
+     {"cones": 16, "aperture": 15.0, "backface_occlusion": True, "gather_scale": 1}),
+    ("lrsm best gather_scale=2", "lrsm", {"cones": 16, "aperture": 15.0, "backface_occlusion": True}),
+    ("rsm", "rsm", {}),
+    ("direct", "direct", {}),
 )
 #: Scenes measured by default (Sponza is skipped with a note when its asset is missing).
 SCENES = ("cornell", "cornell-glossy", "occluder", "sponza")

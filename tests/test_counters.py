@@ -57,10 +57,10 @@ def test_lrsm_samples_by_hand_and_images_unchanged(gl, cornell):
     cone moves along) per moments lookup.  The counted image equals the uncounted one."""
     r = create_renderer("lrsm", gl_context=gl)
     try:
-        knobs = {"supersample": 1, "max_steps": 1, "layers": 1, "cones": 9}
+        knobs = {"supersample": 1, "max_steps": 1, "layers": 1, "cones": 9, "gather_scale": 1}
         f = r.render(cornell, config={**knobs, "counters": True}, capture_buffers=True)
         plain = r.render(cornell, config=knobs)
-        full = r.render(cornell, config={"supersample": 1, "counters": True})
+        full = r.render(cornell, config={"supersample": 1, "counters": True, "gather_scale": 1})
     finally:
         r.close()
     g = f.aux["counters"]["passes"]["lrsm.gather"]
@@ -174,7 +174,7 @@ def test_interleave_is_unbiased_and_cheaper(gl, cornell):
     cone samples drop to (1 + 8/4) / 9 of the full gather's (Cornell: no glossy cone)."""
     r = create_renderer("lrsm", gl_context=gl)
     try:
-        base = {"supersample": 1, "counters": True}
+        base = {"supersample": 1, "counters": True, "gather_scale": 1}
         full = r.render(cornell, config={**base, "blur": 0})
         inter = r.render(cornell, config={**base, "blur": 0, "interleave": 2})
         full_b = r.render(cornell, config={**base, "blur": 3})

@@ -39,11 +39,13 @@ def frames():
     return out
 
 
-def test_default_is_scale_one_bit_for_bit(frames):
-    assert LRSMConfig().gather_scale == 1
+def test_default_is_scale_two_bit_for_bit(frames):
+    """Issue #19 chose gather_scale = 2 as the default (bench/lrsm_cost.py: relMSE vs Mitsuba within 1.02x
+    of scale 1 at 320x180); the default frame is the scale-2 frame bit for bit."""
+    assert LRSMConfig().gather_scale == 2
     for key in ("direct", "indirect", "total"):
-        assert np.array_equal(frames["default"].images[key], frames[1].images[key])
-    assert "lrsm.upsample" not in frames["default"].timings_ms
+        assert np.array_equal(frames["default"].images[key], frames[2].images[key])
+    assert "lrsm.upsample" in frames["default"].timings_ms
 
 
 @pytest.mark.parametrize("scale,bound", [(2, MAX_RELMSE_SCALE2), (4, MAX_RELMSE_SCALE4)])

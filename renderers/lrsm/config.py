@@ -75,11 +75,13 @@ class LRSMConfig(GLConfig):
     glossy: bool = knob(True, doc="trace one reflection cone for glossy materials")
     glossy_senders: bool = knob(True, doc="glossy surfaces in the RSM also send their GGX lobe towards each receiver "
                                           "(false: only their diffuse lobe, as a plain RSM)")
-    gather_scale: int = knob(1, choices=(1, 2, 4),
+    gather_scale: int = knob(2, choices=(1, 2, 4),
                              doc="run the cone gather on every n-th pixel's G-buffer sample (1/n resolution, ~n^2 "
                                  "fewer gather pixels) and upsample with a depth- and normal-aware (joint bilateral) "
-                                 "filter; 1 = full resolution (the paper's)")
-    axis_cutoff: float = knob(0.15, lo=0.0, hi=0.5,
+                                 "filter; 1 = full resolution (the paper's); default 2: at 320x180 total relMSE vs "
+                                 "Mitsuba 0.99x-1.02x of scale 1 on cornell, cornell-glossy, sponza, 0.5-1.06x VCT's "
+                                 "frame time (bench/lrsm_cost.py)")
+    axis_cutoff: float = knob(0.0, lo=0.0, hi=0.5,
                               doc="cost: skip the facing-texture lookup of an axis whose cone-direction component "
                                   "|dir_axis| <= this (its weight in the projected area); 0 = only exact zeros (lossless)")
     interleave: int = knob(1, choices=(1, 2, 3),
