@@ -215,3 +215,25 @@ def test_axis_cutoff_zero_is_lossless_and_fewer_lookups(gl):
     np.testing.assert_array_equal(zero.images["indirect"], never.images["indirect"])
     d = lambda f: f.aux["counters"]["passes"]["lrsm.gather"]["lookups"]["directional"]  # noqa: E731
     assert d(cut) < d(zero) <= d(never)
+
+
+def test_results_and_bench_rows_get_work_columns(gl, cornell):
+    """The batch worker's extra counted frame fills ``stats.work.*`` of the job (the timed frame stays
+    uncounted) and the bench row columns come from the same stats."""
+    from harness.batch.worker import _add_work_counters
+    from harness.perf.runner import work_columns
+
+    r = create_renderer("direct", gl_context=gl)
+    try:
+        frame = r.render(cornell, config={"supersample": 1})
+        assert "work.fetches_per_px" not in frame.stats
+        job = types.SimpleNamespace(renderer="direct", knobs={"supersample": 1})
+        _add_work_counters(r, cornell, job, frame)
+    finally:
+        r.close()
+    assert frame.stats["work.fetches_per_px"] == pytest.approx(frame.aux["counters"]["fetches_per_px"])
+    assert frame.stats["work.triangles"] == 2 * cornell.triangle_count
+    cols = work_columns(frame.stats)
+    assert cols["fetches_per_px"] == frame.stats["work.fetches_per_px"]
+    assert cols["triangles_per_frame"] == 2 * cornell.triangle_count
+    assert np.isnan(work_columns({})["fetches_per_px"])
