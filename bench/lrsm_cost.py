@@ -33,6 +33,8 @@ CONFIGS = (
     ("lrsm best (16 cones, 15 deg, backface, gather_scale=1)", "lrsm",
      {"cones": 16, "aperture": 15.0, "backface_occlusion": True, "gather_scale": 1}),
     ("lrsm best gather_scale=2", "lrsm", {"cones": 16, "aperture": 15.0, "backface_occlusion": True}),
+    ("lrsm best gather_scale=2 interleave=2 blur=3", "lrsm",
+     {"cones": 16, "aperture": 15.0, "backface_occlusion": True, "interleave": 2, "blur": 3}),
     ("rsm", "rsm", {}),
     ("direct", "direct", {}),
 )
