@@ -100,11 +100,21 @@ class LRSMConfig(GLConfig):
     glossy: bool = knob(True, doc="trace one reflection cone for glossy materials")
     glossy_senders: bool = knob(True, doc="glossy surfaces in the RSM also send their GGX lobe towards each receiver "
                                           "(false: only their diffuse lobe, as a plain RSM)")
-    gather_scale: int = knob(1, choices=(1, 2, 4),
+    gather_scale: int = knob(2, choices=(1, 2, 4),
                              doc="run the cone gather on every n-th pixel's G-buffer sample (1/n resolution, ~n^2 "
                                  "fewer gather pixels) and upsample with a depth- and normal-aware (joint bilateral) "
-                                 "filter; 1 = full resolution (the paper's)")
-    blur: int = knob(2, lo=0, hi=32, doc="blur radius in pixels of the indirect image (0 disables)")
+                                 "filter; 1 = full resolution (the paper's); default 2: at 320x180 total relMSE vs "
+                                 "Mitsuba 0.97x-1.02x of scale 1 on cornell, cornell-glossy, occluder, sponza; frame "
+                                 "0.91x (Cornell) / 1.23x (Sponza) of VCT's (bench/lrsm_cost.py, llvmpipe)")
+    axis_cutoff: float = knob(0.0, lo=0.0, hi=0.5,
+                              doc="cost: skip the facing-texture lookup of an axis whose cone-direction component "
+                                  "|dir_axis| <= this (its weight in the projected area); 0 = only exact zeros (lossless)")
+    interleave: int = knob(1, choices=(1, 2, 3),
+                           doc="cost: interleaved cone sampling; each pixel of a k x k tile traces the normal cone "
+                               "and a rotated 1/k^2 of the others (weights x k^2), the blur averages the tile "
+                               "(needs blur >= k); 1 = every cone at every pixel")
+    blur: int = knob(2, lo=0, hi=32, doc="blur radius in pixels of the indirect image (0 disables); use 3 with "
+                                         "interleave = 2 (measured: the wider blur averages the phases' noise)")
     blur_mode: str = knob("bilateral", choices=("gaussian", "bilateral"),
                           doc="plain separable Gaussian or depth- and normal-aware (bilateral) blur")
     debug_dir: str = knob("", doc="folder for the debug views (per-layer maps, layer assignment, per-cone "

@@ -37,6 +37,8 @@
 #include "light.glsl"
 #include "lrsm_lightspace.glsl"
 #include "lrsm_layers.glsl"
+// COUNT_* macros: empty unless compiled with COUNTERS (passes/gather.py)
+#include "counters.glsl"
 
 uniform sampler2DArray u_rsm_directional; // layer 6 l + 2 i + s: rgb a_i L_exit, a = a_i (see lrsm_rsm.frag)
 uniform sampler2DArray u_rsm_moments;  // x z' c, y z'^2 c, z = c  (z' = z - b_layer), w = GGX alpha c of glossy senders
@@ -55,6 +57,7 @@ uniform bool u_backface_occlusion;
 uniform bool u_overlap_layers;
 uniform float u_min_sigma;     // world units
 uniform int u_coverage;        // 0: light-space coverage, 1: projected along the cone
+uniform float u_axis_cutoff;   // skip the facing lookups of axes with |dir_axis| <= this (0: exact zeros only)
 
 // --- issue 15: occlusion beyond the paper (knobs lod_bias, solid*, see renderers/lrsm/README.md) ---
 uniform float u_lod_bias;      // added to the mip level of every RSM lookup (< 0: a support nearer the sphere)
@@ -186,6 +189,7 @@ vec3 traceCone(vec3 o, vec3 dir, float tan_half) {
     vec3 ldir = mat3(u_rsm_view) * dir;  // cone axis in light view space: x along u, y along v, z along the ray
     for (int i = 0; i < u_max_steps; ++i) {
         if (d >= u_d_max || A >= ALPHA_DONE) break;
+        COUNT_SAMPLE();
         float s = 2.0 * d * tan_half;
         vec3 q = o + dir * d;
         vec2 uv;
@@ -201,20 +205,27 @@ vec3 traceCone(vec3 o, vec3 dir, float tan_half) {
             float a_here = 0.0;  // opacity of this sample's layer surfaces (solid knob, issue 15)
             for (int l = l0; l <= l1; ++l) {
                 vec4 m = textureLod(u_rsm_moments, vec3(uv, float(l)), lod);
+                COUNT_FETCH(3, 1);
                 float c = m.z;
                 if (c < COVERAGE_EPS) continue;
                 // projected areas / radiance of the surfaces facing the receiver (f) and facing away (b)
                 vec3 frgb = vec3(0.0), brgb = vec3(0.0);
                 float fa = 0.0, ba = 0.0;
+                vec3 fa_axis = vec3(-1.0);            // per-axis facing area read (-1: not read), reused below
                 for (int ax = 0; ax < 3; ++ax) {
                     float da = abs(dir[ax]);
+                    // cost knob: an axis the cone (nearly) does not move along weighs da <= u_axis_cutoff
+                    if (da <= u_axis_cutoff) continue;
                     int fs = dir[ax] > 0.0 ? 1 : 0;   // a cone going +axis sees surfaces with n_axis < 0
                     float base_layer = float(6 * l + 2 * ax);
                     vec4 tf = textureLod(u_rsm_directional, vec3(uv, base_layer + float(fs)), lod);
+                    COUNT_FETCH(4, 1);
+                    fa_axis[ax] = tf.a;
                     frgb += da * tf.rgb;
                     fa += da * tf.a;
                     if (u_backface_occlusion || u_coverage == 0) {
                         vec4 tb = textureLod(u_rsm_directional, vec3(uv, base_layer + float(1 - fs)), lod);
+                        COUNT_FETCH(4, 1);
                         brgb += da * tb.rgb;
                         ba += da * tb.a;
                     }
@@ -232,12 +243,17 @@ vec3 traceCone(vec3 o, vec3 dir, float tan_half) {
                     alpha = u_backface_occlusion ? clamp(alpha_f + g * ba, 0.0, 1.0) : alpha_f;
                     if (u_glossy_senders && fa > 0.0) {
                         vec4 gt = textureLod(u_rsm_glossy, vec3(uv, float(l)), lod);
+                        COUNT_FETCH(5, 1);
                         if (gt.a > COVERAGE_EPS) {
                             // sender normal from the surfaces facing the cone: along axis ax they face -sign(dir)
                             vec3 ns = vec3(0.0);
                             for (int ax = 0; ax < 3; ++ax) {
                                 int fs = dir[ax] > 0.0 ? 1 : 0;
-                                float a_ax = textureLod(u_rsm_directional, vec3(uv, float(6 * l + 2 * ax + fs)), lod).a;
+                                float a_ax = fa_axis[ax];  // the same texel as above: read only if skipped there
+                                if (a_ax < 0.0) {
+                                    a_ax = textureLod(u_rsm_directional, vec3(uv, float(6 * l + 2 * ax + fs)), lod).a;
+                                    COUNT_FETCH(4, 1);
+                                }
                                 ns[ax] = (fs == 1) ? -a_ax : a_ax;
                             }
                             ns = normalize(ns);

@@ -8,6 +8,7 @@
 #include "common.glsl"
 #include "cones.glsl"
 #include "lrsm_cone.glsl"
+#include "lrsm_interleave.glsl"
 
 in vec2 v_uv;
 layout(location = 0) out vec4 o_indirect;
@@ -26,22 +27,27 @@ uniform float u_glossy_min_half;     // radians
 uniform float u_glossy_max_half;     // radians
 
 void main() {
+    COUNTERS_BEGIN();
     ivec2 px = ivec2(gl_FragCoord.xy);
     vec4 pw = texelFetch(u_g_position, px, 0);
-    if (pw.w <= 0.0) { o_indirect = vec4(0.0); return; }
+    COUNT_GBUFFER(1);
+    if (pw.w <= 0.0) { o_indirect = vec4(0.0); COUNTERS_FLUSH(); return; }
     vec3 p = pw.xyz;
     vec3 n = normalize(texelFetch(u_g_normal, px, 0).xyz);
     vec4 alb = texelFetch(u_g_albedo, px, 0);
     vec3 albedo = alb.rgb;
     float gw = alb.w;
     float ggx_alpha = texelFetch(u_g_geometry, px, 0).w;
+    COUNT_GBUFFER(3);
     vec3 o = p + n * u_normal_offset;
     u_solid_normal = n;  // issue 15: receiver plane for the solid self-test (lrsm_cone.glsl)
     mat3 frame = tangentFrame(n);
     vec3 diffuse = vec3(0.0);
     for (int k = 0; k < u_cone_count; ++k) {
         if (u_only_cone >= 0 && u_only_cone != k) continue;
-        diffuse += coneWeight(k) * traceCone(o, coneDirection(k, frame), u_cone_tan_half);
+        float iw = interleaveWeight(k, px);
+        if (iw == 0.0) continue;
+        diffuse += iw * coneWeight(k) * traceCone(o, coneDirection(k, frame), u_cone_tan_half);
     }
     vec3 result = (1.0 - gw) * albedo * diffuse;
     if (u_glossy && gw > 0.0 && (u_only_cone < 0 || u_only_cone == u_cone_count)) {
@@ -51,4 +57,5 @@ void main() {
         result += gw * traceCone(o, r, tan(half_angle));
     }
     o_indirect = vec4(result, 1.0);
+    COUNTERS_FLUSH();
 }

@@ -9,6 +9,7 @@ import math
 from dataclasses import dataclass
 
 from renderers.gl.cones import cone_set
+from renderers.gl.counters import FetchClass
 from renderers.gl.passes.fullscreen import fullscreen_program
 from renderers.gl.objects import GLObjects
 from renderers.gl.passes.targets import TargetSet
@@ -19,7 +20,11 @@ from .common import glsl, set_rsm_light_uniforms
 from .layered_rsm import LayeredRSM
 
 __all__ = ["GatherPass", "GatherSettings", "GLOSSY_SPREAD", "GLOSSY_MIN_HALF_DEG", "GLOSSY_MAX_HALF_DEG",
-           "ALPHA_DONE"]
+           "ALPHA_DONE", "GATHER_CLASSES"]
+
+#: Lookups the counted gather reports (glsl/lrsm_cone.glsl): the moments array (RGBA32F), the facing
+#: ("directional") array and the glossy array (RGBA16F), all trilinear over their mip chains.
+GATHER_CLASSES = (FetchClass("moments", 3, 16, 8), FetchClass("directional", 4, 8, 8), FetchClass("glossy", 5, 8, 8))
 
 #: Glossy cone half-angle per unit GGX alpha (radians).  The GGX NDF falls to half its peak at
 #: tan(theta_h) = alpha * sqrt(sqrt(2) - 1) = 0.644 alpha; reflection doubles the angle, so the
@@ -63,6 +68,8 @@ class GatherSettings:
     solid_self: str = "plane"
     solid_lookup: str = "footprint"
     solid_extra: bool = True
+    axis_cutoff: float = 0.0
+    interleave: int = 1
 
     @classmethod
     def from_config(cls, cfg, diagonal: float) -> "GatherSettings":
@@ -72,7 +79,7 @@ class GatherSettings:
                    cfg.max_steps, cfg.falloff, cfg.g_form, cfg.occlusion, cfg.backface_occlusion,
                    cfg.overlap_layers, cfg.min_sigma * diagonal, cfg.glossy, cfg.coverage,
                    cfg.glossy_senders, cfg.lod_bias, cfg.solid, cfg.solid_level_bias, cfg.solid_self,
-                   cfg.solid_lookup, cfg.solid_extra)
+                   cfg.solid_lookup, cfg.solid_extra, float(cfg.axis_cutoff), int(cfg.interleave))
 
 
 class GatherPass:
@@ -85,14 +92,20 @@ class GatherPass:
         self.gl = gl
         self.objs = objects
         self.program, self.vao = fullscreen_program(gl, objects, glsl("lrsm_gather.frag"))
+        self._plain = (self.program, self.vao)
         self.targets = TargetSet(objects, [(4, "f4")], depth=False)
 
     def run(self, gbuffer, rsm: LayeredRSM, settings: GatherSettings, *, light, camera_position, only_cone: int = -1,
-            solid=None):
+            solid=None, counters=None):
         """Gather into a (W, H) RGBA32F texture (GL orientation); ``only_cone`` >= 0 keeps one cone (debug).
 
-        ``light`` is the scene's light (glossy senders evaluate their lobe towards the receiver)."""
+        ``light`` is the scene's light (glossy senders evaluate their lobe towards the receiver).
+        ``counters`` (WorkCounters) runs the counted variant and collects pass ``lrsm.gather``."""
         import moderngl
+
+        self.program, self.vao = self._plain if counters is None else counters.program(
+            "lrsm.gather", lambda objs: fullscreen_program(self.gl, objs, glsl("lrsm_gather.frag"),
+                                                 defines={"COUNTERS": 1}))
 
         ctx = self.gl.ctx
         fbo = self.targets.ensure(gbuffer.width, gbuffer.height)
@@ -133,11 +146,18 @@ class GatherPass:
             "u_overlap_layers": settings.overlap_layers, "u_min_sigma": settings.min_sigma,
             "u_coverage": _COVERAGE.index(settings.coverage), "u_glossy_senders": settings.glossy_senders,
             "u_only_cone": int(only_cone), "u_glossy": settings.glossy,
+            "u_axis_cutoff": float(settings.axis_cutoff), "u_interleave": int(settings.interleave),
+            "u_interleave_block": (max(1, gbuffer.width // max(1, settings.interleave)),
+                                   max(1, gbuffer.height // max(1, settings.interleave))),
             "u_glossy_spread": GLOSSY_SPREAD, "u_glossy_min_half": math.radians(GLOSSY_MIN_HALF_DEG),
             "u_glossy_max_half": math.radians(GLOSSY_MAX_HALF_DEG),
             "u_camera_position": tuple(float(c) for c in camera_position),
         })
         fbo.use()
         ctx.enable_only(0)
+        if counters is not None:
+            counters.begin()
         self.vao.render(moderngl.TRIANGLES, vertices=3)
+        if counters is not None:
+            counters.collect("lrsm.gather", GATHER_CLASSES)
         return self.targets.textures[0]

@@ -6,13 +6,14 @@ import math
 import moderngl
 
 from renderers.gl.cones import ConeSet
+from renderers.gl.counters import FetchClass
 from renderers.gl.passes.fullscreen import fullscreen_program
 from renderers.gl.lights import set_uniforms
 from renderers.gl.passes.targets import TargetSet
 
 from .grid import GLSL_DIR, GridStorage, VoxelGrid
 
-__all__ = ["TracePass", "GRID_BORDERS"]
+__all__ = ["TracePass", "GRID_BORDERS", "TRACE_CLASSES"]
 
 #: What a cone meets at the grid's faces (index = ``u_grid_border`` of ``glsl/trace.frag``):
 #: ``stop`` it ends when its axis leaves the grid (Crassin et al.'s volume); ``empty`` it ends when its
@@ -21,26 +22,36 @@ __all__ = ["TracePass", "GRID_BORDERS"]
 #: as ``stop``, but the step that would leave the grid is shortened to end just inside it.
 GRID_BORDERS = ("stop", "empty", "clamp", "exit")
 
+#: Lookups the counted trace reports: voxel texels (RGBA16F 3-D textures, quadrilinear over the mips:
+#: 16 texels a lookup); an anisotropic sample is 3 lookups (one per axis), an isotropic one 1.
+TRACE_CLASSES = (FetchClass("voxels", 3, 8, 16),)
+
 
 class TracePass:
     """Full-screen cone tracing into an RGBA32F indirect target at the G-buffer size."""
 
     def __init__(self, gl, *, objects):
         self.gl = gl
+        self.objs = objects
         self.program, self.vao = fullscreen_program(gl, objects, GLSL_DIR / "trace.frag")
+        self._plain = (self.program, self.vao)
         self.targets = TargetSet(objects, [(4, "f4")], depth=False)
 
     def run(self, gbuffer, camera, grid: VoxelGrid, storage: GridStorage, cones: ConeSet, *,
             step: float, start_offset: float, normal_offset: float, max_distance: float, specular: bool,
             anisotropic: bool, half_angle: float | None = None, normalised_blend: bool = False,
-            grid_border: str = "stop"):
+            grid_border: str = "stop", counters=None):
         """Trace; returns the RGBA32F texture (GL orientation).  Offsets in voxels, distance in world
         units; ``half_angle`` (radians) replaces the cone set's own half-angle when given;
         ``normalised_blend`` drops axes without any surface from the directional dir^2 blend;
-        ``grid_border`` is one of :data:`GRID_BORDERS` (what a cone meets at the grid's faces)."""
+        ``grid_border`` is one of :data:`GRID_BORDERS` (what a cone meets at the grid's faces);
+        ``counters`` (WorkCounters) runs the counted variant and collects pass ``vct.trace``."""
         if grid_border not in GRID_BORDERS:
             raise ValueError(f"grid_border {grid_border!r} is not one of {GRID_BORDERS}")
         tan_half = math.tan(half_angle) if half_angle is not None else cones.tan_half_angle
+        self.program, self.vao = self._plain if counters is None else counters.program(
+            "vct.trace", lambda objs: fullscreen_program(self.gl, objs, GLSL_DIR / "trace.frag",
+                                                 defines={"COUNTERS": 1}))
         ctx = self.gl.ctx
         fbo = self.targets.ensure(gbuffer.width, gbuffer.height)
         fbo.use()
@@ -61,5 +72,9 @@ class TracePass:
                          "u_max_lod": float(grid.levels - 1),
                          "u_grid_border": GRID_BORDERS.index(grid_border),
                          "u_camera_position": tuple(float(c) for c in camera.position)})
+        if counters is not None:
+            counters.begin()
         self.vao.render(moderngl.TRIANGLES, vertices=3)
+        if counters is not None:
+            counters.collect("vct.trace", TRACE_CLASSES)
         return self.targets.textures[0]
