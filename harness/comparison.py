@@ -52,6 +52,10 @@ __all__ = [
     "DISPLAY_PERCENTILE",
     "DISPLAY_TARGET",
     "MIN_IMAGE_PX",
+    "FLOOR_METRICS",
+    "FLOOR_ESTIMATORS",
+    "metric_values",
+    "metric_intervals",
 ]
 
 #: Metrics computed per component (keys ``<component>.<name>``), in report order.
@@ -66,8 +70,31 @@ DISPLAY_PERCENTILE = 99.0
 DISPLAY_TARGET = 0.8
 
 
-#: Smallest image side compared (pixels): the stripe detector needs 8, SSIM's window 7.
-MIN_IMAGE_PX = 8
+#: Smallest image side compared (pixels): the stripe detector needs 8, SSIM's Gaussian window 11.
+MIN_IMAGE_PX = 11
+
+#: Metrics that get a noise floor ``noise.<component>.<metric>``.
+FLOOR_METRICS = ("psnr", "ssim", "relmse", "mare", "flip", "de2000_mean", "de2000_p95")
+
+#: Which estimator gives each metric's floor, validated against converged references by
+#: ``bench/floor_validation.py`` (table: docs/NOISE_FLOORS.md).  ``"halves"``: ``metric(R, A)``;
+#: ``"ssim_nc"``: :func:`harness.metrics.ssim_noise_floor`; a string starting ``"none:"`` means no
+#: estimator met the tolerance, the floor is NaN and the text says why.
+FLOOR_ESTIMATORS = {
+    "psnr": "halves",
+    "relmse": "halves",
+    "ssim": "ssim_nc",
+    "mare": "halves",
+    "flip": "halves",
+    "de2000_mean": "halves",
+    "de2000_p95": "halves",
+}
+
+
+_FLOOR_TEXT = {
+    "halves": "metric(w_a A + w_b B, A) of the reference halves A, B (harness.metrics.noise_floor)",
+    "ssim_nc": "noise-corrected SSIM of the halves (harness.metrics.ssim_noise_floor)",
+}
 
 
 class ComparisonError(LrsmError, ValueError):
@@ -170,6 +197,27 @@ def _halves_weights(reference: Frame) -> tuple[float, float]:
     return (na / (na + nb), nb / (na + nb))
 
 
+def metric_values(reference: np.ndarray, test: np.ndarray, *, exposure: float, flip: bool = True) -> dict[str, float]:
+    """The scalar metrics :data:`METRIC_NAMES` of one linear (H, W, 3) pair, as :func:`compare_frames` computes them.
+
+    Parameters
+    ----------
+    reference, test : numpy.ndarray
+        Linear radiance, non-negative.
+    exposure : float, keyword-only
+        The tone map's exposure for the LDR metrics.
+    flip : bool, keyword-only
+        Compute FLIP (NaN otherwise).
+
+    Returns
+    -------
+    dict
+        metric name -> value.
+    """
+    ref, tst = _metrics.validate_pair(reference, test, kind="linear", channels=(3,), min_size=MIN_IMAGE_PX)
+    return _ldr_metrics(ref, tst, exposure=float(exposure), flip=flip, flip_hdr=False, params={})[0]
+
+
 def _ldr_metrics(ref: np.ndarray, tst: np.ndarray, *, exposure: float, flip: bool, flip_hdr: bool,
                  params: dict) -> tuple[dict[str, float], dict]:
     """All scalar metrics of one validated linear pair, and the per-pixel maps they made."""
@@ -177,16 +225,18 @@ def _ldr_metrics(ref: np.ndarray, tst: np.ndarray, *, exposure: float, flip: boo
     out: dict[str, float] = {}
     pix: dict = {"ldr": (ldr_r, ldr_t)}
     r = _metrics.psnr(ldr_r, ldr_t)
-    out["psnr"] = r.value
+    out["psnr"], pix["sqerr"] = r.value, r.map
     r = _metrics.ssim(ldr_r, ldr_t)
-    out["ssim"], pix["ssim"] = r.value, r.map
+    out["ssim"], pix["ssim"], pix["ssim_crop"] = r.value, r.map, r.params["crop"]
     params.setdefault("ssim", r.params)
     r = _metrics.relmse(ref, tst)
-    out["relmse"] = r.value
+    out["relmse"], pix["relmse"] = r.value, r.map
     params.setdefault("relmse_eps", r.params["eps"])
+    params.setdefault("relmse_eps_abs", r.params["eps_abs"])
     r = _metrics.mare(ref, tst)
-    out["mare"] = r.value
+    out["mare"], pix["mare"] = r.value, r.map
     params.setdefault("mare_eps", r.params["eps"])
+    params.setdefault("mare_eps_abs", r.params["eps_abs"])
     if flip:
         r = _metrics.flip(ldr_r, ldr_t)
         out["flip"], pix["flip"] = r.value, r.map
@@ -202,9 +252,27 @@ def _ldr_metrics(ref: np.ndarray, tst: np.ndarray, *, exposure: float, flip: boo
     return out, pix
 
 
+#: Metric -> (per-pixel map, statistic) for :func:`harness.metrics.tile_bootstrap`.
+_INTERVAL_STATS = {"psnr": ("sqerr", "psnr"), "ssim": ("ssim", "mean"), "relmse": ("relmse", "mean"),
+                   "mare": ("mare", "mean"), "flip": ("flip", "mean"), "de2000_mean": ("de2000", "mean"),
+                   "de2000_p95": ("de2000", "p95")}
+
+
+def metric_intervals(pix: dict, *, seed: int = _metrics.BOOTSTRAP_SEED) -> dict[str, tuple[float, float]]:
+    """95 % block-bootstrap intervals of the metrics whose per-pixel maps ``pix`` holds (see :func:`_ldr_metrics`)."""
+    stats = {m: v for m, v in _INTERVAL_STATS.items() if v[0] in pix}
+    h, w = pix["ssim"].shape
+    c = int(pix["ssim_crop"])
+    inner = np.zeros((h, w), bool)
+    inner[c:h - c, c:w - c] = True
+    return _metrics.tile_bootstrap({k: pix[k] for k in {v[0] for v in stats.values()}}, stats, seed=seed,
+                                   valid={"ssim": inner})
+
+
 def compare_frames(reference: Frame, test: Frame, *, exposure: float, maps_dir: Path | None = None,
                    flip: bool = True, components=("total", "indirect"),
-                   flip_hdr: bool = False, noise_floor: bool = True) -> ComparisonResult:
+                   flip_hdr: bool = False, noise_floor: bool = True, intervals: bool = True,
+                   interval_seed: int = _metrics.BOOTSTRAP_SEED) -> ComparisonResult:
     """Compare ``test`` with ``reference``: metrics, noise floor and artifact maps.
 
     Parameters
@@ -227,6 +295,12 @@ def compare_frames(reference: Frame, test: Frame, *, exposure: float, maps_dir: 
     noise_floor : bool, keyword-only
         Compute the ``noise.*`` metrics from the reference halves (doubles the
         metric cost); when False they are NaN, as for a reference without halves.
+    intervals : bool, keyword-only
+        Add ``<component>.<metric>.lo`` / ``.hi``: the 95 % interval of every metric of
+        :data:`METRIC_NAMES` by block bootstrap over 16-pixel tiles
+        (:func:`harness.metrics.tile_bootstrap`).
+    interval_seed : int, keyword-only
+        Seed of the bootstrap.
 
     Returns
     -------
@@ -258,13 +332,15 @@ def compare_frames(reference: Frame, test: Frame, *, exposure: float, maps_dir: 
         "display_exposure": {},
         "negative_tolerance": {"abs": _metrics.NEGATIVE_ABS_TOLERANCE, "rel": _metrics.NEGATIVE_REL_TOLERANCE},
         "clamped_negative": {},
-        "noise_floor": "metric(w_a A + w_b B, A) of the reference halves A, B, weights from "
-                       "aux['spp_halves'] (harness.metrics.noise_floor)",
+        "noise_floor": {m: _FLOOR_TEXT.get(e, e) for m, e in FLOOR_ESTIMATORS.items()},
         "leak": {"dark_relative": _maps.LEAK_DARK_RELATIVE, "lit_relative": _maps.LEAK_LIT_RELATIVE,
                  "blur_px": _maps.LEAK_REFERENCE_BLUR_PX},
         "stripes": {"min_period_px": _maps.STRIPE_MIN_PERIOD_PX, "max_period_px": _maps.STRIPE_MAX_PERIOD_PX,
                     "flank_bins": _maps.STRIPE_FLANK_BINS, "peak_factor": _maps.STRIPE_PEAK_FACTOR},
         "timings_ms": {},
+        "interval": {"method": "block bootstrap over image tiles (harness.metrics.tile_bootstrap)",
+                     "tile_px": _metrics.BOOTSTRAP_TILE_PX, "samples": _metrics.BOOTSTRAP_SAMPLES,
+                     "level": _metrics.BOOTSTRAP_LEVEL, "seed": int(interval_seed)} if intervals else None,
     }
 
     def add_map(name: str, m: _maps.MapResult) -> None:
@@ -290,6 +366,9 @@ def compare_frames(reference: Frame, test: Frame, *, exposure: float, maps_dir: 
         vals, pix = _ldr_metrics(ref, tst, exposure=exposure, flip=flip, flip_hdr=flip_hdr, params=params)
         for k, v in vals.items():
             metrics[f"{comp}.{k}"] = float(v)
+        if intervals:
+            for k, (lo, hi) in metric_intervals(pix, seed=interval_seed).items():
+                metrics[f"{comp}.{k}.lo"], metrics[f"{comp}.{k}.hi"] = lo, hi
 
         halves = halves_all.get(comp) if noise_floor else None
         weights = _halves_weights(reference)
@@ -304,6 +383,11 @@ def compare_frames(reference: Frame, test: Frame, *, exposure: float, maps_dir: 
                 raise ComparisonError(f"reference aux['halves']['{comp}'] is unusable: {exc} (fix: store "
                                       f"two float32 (H, W, 3) half-spp renders as a tuple (a, b))") from exc
             nvals, npix = _ldr_metrics(nr, nt, exposure=exposure, flip=flip, flip_hdr=flip_hdr, params={})
+            nvals["ssim"] = _metrics.ssim_noise_floor(np.asarray(a), np.asarray(b), weights=weights,
+                                                      transform=lambda x: tonemap(x, exposure)).value
+            for k in FLOOR_METRICS:
+                if not FLOOR_ESTIMATORS[k] in _FLOOR_TEXT:
+                    nvals[k] = float("nan")
             params.setdefault("halves_mean_max_abs_diff", {})[comp] = float(np.max(np.abs(
                 nr.astype(np.float64) - ref.astype(np.float64))))
             metrics[f"noise.{comp}.stripe_score"] = _maps.stripe_map(*npix["ldr"]).summary["stripe_score"]
@@ -316,7 +400,7 @@ def compare_frames(reference: Frame, test: Frame, *, exposure: float, maps_dir: 
         signed = _maps.signed_error_map(ref, tst, exposure=exposure)
         add_map(f"{comp}.signed_error", signed)
         metrics[f"{comp}.bias_rel"] = signed.summary["bias_rel"]
-        add_map(f"{comp}.ssim", _maps.ssim_map(pix["ssim"]))
+        add_map(f"{comp}.ssim", _maps.ssim_map(pix["ssim"], crop=pix["ssim_crop"]))
         if "flip" in pix:
             add_map(f"{comp}.flip", _maps.flip_map(pix["flip"]))
         add_map(f"{comp}.de2000", _maps.de2000_map(pix["de2000"]))

@@ -48,10 +48,14 @@ def test_constant_offset_gives_analytic_values(dtype, shape):
     res = M.psnr(r, t)
     assert res.stats["mse"] == pytest.approx(0.01, rel=1e-5)
     assert res.value == pytest.approx(20.0, abs=1e-4)       # 10 log10(1 / 0.01)
-    # relMSE = 0.1^2 / (0.3^2 + 0.01) = 0.1 ; MARE = 0.1 / (0.3 + 0.01)
-    assert M.relmse(r, t).value == pytest.approx(0.1, rel=1e-5)
+    # scale-free: m = mean(r) = 0.3; relMSE = 0.1^2 / (0.3^2 (1 + 0.01)); MARE = 0.1 / (0.3 (1 + 0.01))
+    assert M.relmse(r, t).value == pytest.approx(0.01 / (0.09 * 1.01), rel=1e-5)
     assert M.relmse(r, t).params["eps"] == M.RELMSE_EPSILON == 0.01
-    assert M.mare(r, t).value == pytest.approx(0.1 / 0.31, rel=1e-5)
+    assert M.relmse(r, t).params["eps_abs"] == pytest.approx(0.01 * 0.09, rel=1e-5)
+    assert M.mare(r, t).value == pytest.approx(0.1 / (0.3 * 1.01), rel=1e-5)
+    # scale=1 is the absolute form r^2 + eps: 0.1^2 / (0.09 + 0.01) = 0.1
+    assert M.relmse(r, t, scale=1.0).value == pytest.approx(0.1, rel=1e-5)
+    assert M.mare(r, t, scale=1.0).value == pytest.approx(0.1 / 0.31, rel=1e-5)
     # SSIM of two constants: luminance term only, (2 mu_x mu_y + C1) / (mu_x^2 + mu_y^2 + C1), C1 = (0.01)^2
     c1 = 1e-4
     assert M.ssim(r, t).value == pytest.approx((2 * 0.12 + c1) / (0.25 + c1), abs=1e-6)
@@ -61,8 +65,32 @@ def test_relmse_is_per_channel_average():
     r = np.full((16, 16, 3), 0.3)
     t = r.copy()
     t[..., 0] = 0.4                     # one channel off: mean over channels is a third
-    assert M.relmse(r, t).value == pytest.approx(0.1 / 3, rel=1e-9)
-    assert M.relmse(r, t, eps=0.09).value == pytest.approx(0.01 / 0.18 / 3, rel=1e-9)
+    m = 0.3
+    assert M.relmse(r, t).value == pytest.approx(0.01 / (0.09 + 0.01 * m * m) / 3, rel=1e-9)
+    assert M.relmse(r, t, eps=1.0).value == pytest.approx(0.01 / 0.18 / 3, rel=1e-9)
+
+
+@pytest.mark.parametrize("k", (0.5, 2.0, 10.0))
+def test_relative_errors_are_invariant_to_a_common_scale(k):
+    """Scaling reference and test by one factor leaves relMSE and MARE unchanged (the absolute
+    epsilon form changed by 40x between k = 0.5 and 10 on Cornell)."""
+    rng = np.random.default_rng(5)
+    r = rng.gamma(0.5, 0.05, (48, 48, 3))            # dark, skewed radiance: most pixels below 0.1
+    r[:8] = 0.0                                       # and some black ones
+    t = r * rng.uniform(0.7, 1.3, r.shape) + rng.uniform(0, 0.01, r.shape)
+    for fn in (M.relmse, M.mare):
+        base = fn(r, t).value
+        assert fn(k * r, k * t).value == pytest.approx(base, rel=1e-9)
+        # the absolute form is not invariant: the test can fail
+        assert fn(k * r, k * t, scale=1.0).value != pytest.approx(fn(r, t, scale=1.0).value, rel=1e-3)
+
+
+def test_relative_error_of_black_reference_falls_back_to_unit_scale():
+    r = np.zeros((16, 16, 3))
+    t = np.full((16, 16, 3), 0.1)
+    res = M.relmse(r, t)
+    assert res.params["scale_fallback"] is True
+    assert res.value == pytest.approx(0.01 / 0.01, rel=1e-9)
 
 
 # ---------------------------------------------------------------- known noise
@@ -192,7 +220,7 @@ def test_four_channels_and_ssim_minimum_size():
     a = _rand((SIZE, SIZE, 4), np.float32)
     with pytest.raises(ValueError, match=r"4 channel\(s\).*image\[\.\.\., :3\]"):
         M.psnr(a, a)
-    with pytest.raises(ValueError, match="at least 7x7"):
+    with pytest.raises(ValueError, match="at least 11x11"):
         M.ssim(_rand((5, 40, 3), np.float32), _rand((5, 40, 3), np.float32))
 
 
@@ -285,3 +313,67 @@ def test_noise_floor_with_unequal_halves_and_errors():
         M.noise_floor_pair(a, b, weights=(0.5, 0.6))
     with pytest.raises(ValueError, match="halves differ in shape"):
         M.noise_floor_pair(a, b[:4])
+
+
+# ---------------------------------------------------------------- SSIM convention
+def test_ssim_default_is_wang_gaussian_and_map_mean_equals_score():
+    from harness.maps import ssim_map
+
+    rng = np.random.default_rng(8)
+    r = _rand((40, 52, 3), np.float64)
+    t = np.clip(r + rng.normal(0, 0.05, r.shape), 0, 1)
+    g = M.ssim(r, t)
+    assert g.params["gaussian_weights"] is True and g.params["sigma"] == 1.5
+    assert g.params["use_sample_covariance"] is False and g.params["win_size"] == 11
+    assert g.params["crop"] == 5
+    u = M.ssim(r, t, window="uniform")
+    assert u.params["win_size"] == 7 and u.params["crop"] == 3
+    assert abs(g.value - u.value) > 1e-4                      # the conventions really differ
+    for res in (g, u):
+        assert ssim_map(res.map, crop=res.params["crop"]).summary["mean"] == pytest.approx(res.value, abs=1e-12)
+    # the uncropped mean is what the job page used to show: not the score
+    assert abs(float(g.map.mean()) - g.value) > 1e-5
+    with pytest.raises(ValueError, match="window must be one of"):
+        M.ssim(r, t, window="box")
+
+
+def test_ssim_gaussian_matches_an_independent_formula():
+    """Wang et al. 2004 eq. 13 with an 11x11 Gaussian (sigma 1.5) written out with scipy."""
+    from scipy import ndimage
+
+    rng = np.random.default_rng(9)
+    r = rng.uniform(0, 1, (32, 32))
+    t = np.clip(r + rng.normal(0, 0.1, r.shape), 0, 1)
+    f = lambda x: ndimage.gaussian_filter(x, 1.5, truncate=3.5)  # noqa: E731
+    mx, my = f(r), f(t)
+    vx, vy, cxy = f(r * r) - mx * mx, f(t * t) - my * my, f(r * t) - mx * my
+    c1, c2 = 0.01 ** 2, 0.03 ** 2
+    s = (2 * mx * my + c1) * (2 * cxy + c2) / ((mx * mx + my * my + c1) * (vx + vy + c2))
+    assert M.ssim(r, t).value == pytest.approx(float(s[5:-5, 5:-5].mean()), abs=1e-6)
+
+
+# ---------------------------------------------------------------- intervals
+def test_tile_bootstrap_interval_covers_the_mean_and_is_reproducible():
+    rng = np.random.default_rng(4)
+    m = rng.exponential(1.0, (64, 96))
+    iv = M.tile_bootstrap({"e": m}, {"mean": ("e", "mean"), "p": ("e", "psnr"), "q": ("e", "p95")}, seed=3)
+    lo, hi = iv["mean"]
+    assert lo < m.mean() < hi
+    # iid pixels: the standard error of the mean is 1/sqrt(N); a 95 % interval is ~4 of them wide
+    se = 1.0 / math.sqrt(m.size)
+    assert 2.5 * se < hi - lo < 6 * se
+    assert iv["p"][0] < 10 * math.log10(1 / m.mean()) < iv["p"][1]
+    assert iv["q"][0] < np.percentile(m, 95) < iv["q"][1]
+    assert M.tile_bootstrap({"e": m}, {"mean": ("e", "mean")}, seed=3)["mean"] == iv["mean"]
+    assert M.tile_bootstrap({"e": m}, {"mean": ("e", "mean")}, seed=4)["mean"] != iv["mean"]
+
+
+def test_tile_bootstrap_is_wider_for_spatially_correlated_errors():
+    """A blocky error (constant over 16 px tiles) has 256x fewer independent values than pixels:
+    the tile bootstrap must see it (a pixel bootstrap would report a 16x narrower interval)."""
+    rng = np.random.default_rng(6)
+    blocks = rng.exponential(1.0, (4, 6))
+    m = np.kron(blocks, np.ones((16, 16)))
+    lo, hi = M.tile_bootstrap({"e": m}, {"mean": ("e", "mean")})["mean"]
+    se = blocks.std() / math.sqrt(blocks.size)
+    assert 2.5 * se < hi - lo < 6 * se

@@ -20,16 +20,30 @@ DE2000_JND = 1.0
 SSIM_POOR = 0.5
 
 
-def ssim_map(values: np.ndarray) -> MapResult:
-    """Per-pixel SSIM (H, W), drawn with ``viridis`` on [0, 1] (negative SSIM clipped to 0)."""
+def ssim_map(values: np.ndarray, *, crop: int = 0, window: str = "11x11 Gaussian (sigma 1.5)") -> MapResult:
+    """Per-pixel SSIM (H, W), drawn with ``viridis`` on [0, 1] (negative SSIM clipped to 0).
+
+    Parameters
+    ----------
+    values : numpy.ndarray
+        The SSIM map (H, W).
+    crop : int, keyword-only
+        Border (pixels) left out of the summary numbers, the ``crop`` of
+        :func:`harness.metrics.ssim`, so that ``summary['mean']`` equals the SSIM score.
+    window : str, keyword-only
+        Words naming the window, for the description.
+    """
     v = np.asarray(values, dtype=np.float64)
+    c = int(crop)
+    inner = v[c:v.shape[0] - c, c:v.shape[1] - c] if c > 0 else v
     return MapResult(
         values=v,
         rgb=apply_colormap(v, cmap="viridis", vmin=0.0, vmax=1.0),
-        summary={"mean": float(v.mean()), "p05": float(np.percentile(v, 5.0)),
-                 f"frac_below_{SSIM_POOR:g}": float((v < SSIM_POOR).mean())},
+        summary={"mean": float(inner.mean()), "p05": float(np.percentile(inner, 5.0)),
+                 f"frac_below_{SSIM_POOR:g}": float((inner < SSIM_POOR).mean())},
         description="yellow: structure matches the reference (SSIM 1); dark blue/purple: structure "
-                    "lost or invented (SSIM <= 0); 7x7 window on the tone-mapped image",
+                    f"lost or invented (SSIM <= 0); {window} window on the tone-mapped image; "
+                    f"summary numbers leave out a {c}-pixel border, as the score does",
         legend={"cmap": "viridis", "vmin": 0.0, "vmax": 1.0, "label": "SSIM"},
     )
 

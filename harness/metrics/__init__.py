@@ -16,11 +16,12 @@ from ._validate import (
 )
 from .ciede2000 import DE2000_PERCENTILE, ciede2000, srgb_to_lab
 from .flip import FLIP_TONEMAPPERS, flip
+from .interval import BOOTSTRAP_LEVEL, BOOTSTRAP_SAMPLES, BOOTSTRAP_SEED, BOOTSTRAP_TILE_PX, tile_bootstrap
 from .mare import MARE_EPSILON, mare
-from .noise_floor import noise_floor, noise_floor_pair
+from .noise_floor import noise_floor, noise_floor_pair, relmse_floor_hi, ssim_noise_floor
 from .psnr import psnr
 from .relmse import RELMSE_EPSILON, relmse
-from .ssim import SSIM_WIN_SIZE, ssim
+from .ssim import SSIM_SIGMA, SSIM_UNIFORM_WIN_SIZE, SSIM_WIN_SIZE, SSIM_WINDOWS, ssim, ssim_window
 
 __all__ = [
     "MetricResult",
@@ -34,13 +35,24 @@ __all__ = [
     "ciede2000",
     "srgb_to_lab",
     "noise_floor",
+    "tile_bootstrap",
+    "BOOTSTRAP_TILE_PX",
+    "BOOTSTRAP_SAMPLES",
+    "BOOTSTRAP_LEVEL",
+    "BOOTSTRAP_SEED",
     "noise_floor_pair",
+    "ssim_noise_floor",
+    "relmse_floor_hi",
     "LDR_TOLERANCE",
     "NEGATIVE_ABS_TOLERANCE",
     "NEGATIVE_REL_TOLERANCE",
     "RELMSE_EPSILON",
     "MARE_EPSILON",
     "SSIM_WIN_SIZE",
+    "SSIM_SIGMA",
+    "SSIM_UNIFORM_WIN_SIZE",
+    "SSIM_WINDOWS",
+    "ssim_window",
     "DE2000_PERCENTILE",
     "FLIP_TONEMAPPERS",
 ]

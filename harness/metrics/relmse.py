@@ -1,20 +1,24 @@
-"""Relative mean squared error of linear HDR images."""
+"""Relative mean squared error of linear HDR images, free of the radiance scale."""
 from __future__ import annotations
 
 import numpy as np
 
+from ._scale import reference_scale
 from ._validate import MetricResult, validate_pair
 
 __all__ = ["relmse", "RELMSE_EPSILON"]
 
-#: Added to ``reference^2`` in the denominator (radiance^2 units), so that
-#: black reference pixels do not dominate; 0.01 is the value customary in the
-#: rendering literature (e.g. Rousselle et al. 2011, Vogels et al. 2018).
+#: Relative stabiliser: ``RELMSE_EPSILON * m**2`` is added to ``reference**2`` in the
+#: denominator, ``m`` being the reference's mean radiance (all pixels and channels), so
+#: pixels much darker than the image's average do not dominate.  Relative to ``m`` so that
+#: scaling both images by any k > 0 leaves the score unchanged (an absolute 0.01 made
+#: relMSE ~100x MSE on Cornell and scene exposures incomparable).
 RELMSE_EPSILON = 0.01
 
 
-def relmse(reference: np.ndarray, test: np.ndarray, *, eps: float = RELMSE_EPSILON) -> MetricResult:
-    """Relative MSE ``mean((t - r)^2 / (r^2 + eps))`` on linear radiance.
+def relmse(reference: np.ndarray, test: np.ndarray, *, eps: float = RELMSE_EPSILON,
+           scale: float | None = None) -> MetricResult:
+    """Relative MSE ``mean((t - r)^2 / (r^2 + eps m^2))`` on linear radiance.
 
     Parameters
     ----------
@@ -22,15 +26,22 @@ def relmse(reference: np.ndarray, test: np.ndarray, *, eps: float = RELMSE_EPSIL
         Linear HDR radiance, float, (H, W) or (H, W, C) with C in {1, 3},
         non-negative (see :func:`~harness.metrics._validate.validate_pair`).
     eps : float, keyword-only
-        Stabiliser added to ``r^2``.
+        Relative stabiliser (dimensionless, > 0).
+    scale : float, optional, keyword-only
+        ``m`` in radiance units; default the mean of ``reference`` over all
+        pixels and channels (1.0 for an all-black reference, flagged in
+        ``params['scale_fallback']``).  ``scale=1`` gives the absolute-epsilon
+        form ``r^2 + eps`` of Rousselle et al., which depends on exposure.
 
     Returns
     -------
     MetricResult
         ``value``: dimensionless, range [0, inf), **lower is better**, 0 for
-        identical images.  Convention: the ratio is formed per pixel and per
-        channel, then averaged over all pixels and channels.  ``map``: the
-        per-pixel ratio averaged over channels.
+        identical images, invariant to scaling both images by one factor.
+        Convention: the ratio is formed per pixel and per channel, then
+        averaged over all pixels and channels.  ``map``: the per-pixel ratio
+        averaged over channels.  ``params``: ``eps``, ``scale`` (m) and
+        ``eps_abs`` (``eps m^2``, radiance^2).
 
     References
     ----------
@@ -41,6 +52,10 @@ def relmse(reference: np.ndarray, test: np.ndarray, *, eps: float = RELMSE_EPSIL
         raise ValueError(f"eps must be > 0, got {eps} (fix: use RELMSE_EPSILON = {RELMSE_EPSILON})")
     ref, tst = validate_pair(reference, test, kind="linear")
     r = ref.astype(np.float64)
-    ratio = (tst.astype(np.float64) - r) ** 2 / (r * r + eps)
+    m, fallback = reference_scale(r, scale)
+    eps_abs = float(eps) * m * m
+    ratio = (tst.astype(np.float64) - r) ** 2 / (r * r + eps_abs)
     pix = ratio if ratio.ndim == 2 else ratio.mean(axis=2)
-    return MetricResult(value=float(ratio.mean()), params={"eps": float(eps)}, map=pix, stats={})
+    return MetricResult(value=float(ratio.mean()),
+                        params={"eps": float(eps), "scale": m, "eps_abs": eps_abs, "scale_fallback": fallback},
+                        map=pix, stats={})
