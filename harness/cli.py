@@ -16,7 +16,7 @@ from scenes.errors import LrsmError
 __all__ = ["main", "build_parser"]
 
 #: subcommand modules, in --help order
-COMMANDS = ["scenes", "reference", "render", "parity", "run", "report", "gate", "bench"]
+COMMANDS = ["scenes", "reference", "render", "parity", "run", "report", "gate", "bench", "compare"]
 
 
 def build_parser() -> tuple[argparse.ArgumentParser, dict]:

@@ -300,7 +300,8 @@ def get_reference(scene: Scene, *, spp: int, seed: int = 0, variant: str = "auto
 
 def write_reference_dir(out_dir: Path | str, frame: Frame, provenance: dict, *, exposure: float = 1.0,
                         previews: bool = True) -> dict[str, Path]:
-    """Export a reference: ``<component>.exr``, ``<component>.png`` previews and ``provenance.json``.
+    """Export a reference: ``<component>.exr``, ``<component>.png`` previews, the halves
+    ``half0.<component>.exr`` / ``half1.<component>.exr`` (when the frame has them) and ``provenance.json``.
 
     Parameters
     ----------
@@ -333,7 +334,15 @@ def write_reference_dir(out_dir: Path | str, frame: Frame, provenance: dict, *, 
             q = out / f"{c}.png"
             write_preview(q, frame.images[c], exposure)
             written[f"{c}.png"] = q
+    for c, pair in ((frame.aux or {}).get("halves") or {}).items():
+        for h, img in enumerate(pair):  # the halves give `lrsm compare` its noise floors
+            p = out / f"half{h}.{c}.exr"
+            write_exr(p, img)
+            written[p.name] = p
+            hashes[p.name] = _sha256(p)
     prov = dict(provenance)
+    if (frame.aux or {}).get("spp_halves") is not None:
+        prov.setdefault("spp_halves", [float(x) for x in frame.aux["spp_halves"]])
     prov["exported_files"] = hashes
     prov["preview_exposure"] = exposure
     p = out / _PROVENANCE
