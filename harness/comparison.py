@@ -40,7 +40,7 @@ from scenes.errors import LrsmError
 from . import maps as _maps
 from . import metrics as _metrics
 from .imageio import write_png
-from .tonemap import tonemap
+from .tonemap import DISPLAY_PERCENTILE, DISPLAY_TARGET, display_exposure, tonemap
 
 __all__ = [
     "MapInfo",
@@ -60,15 +60,6 @@ __all__ = [
 
 #: Metrics computed per component (keys ``<component>.<name>``), in report order.
 METRIC_NAMES = ("psnr", "ssim", "relmse", "mare", "flip", "de2000_mean", "de2000_p95")
-
-#: Percentile of the reference's per-pixel max channel that :func:`display_exposure` maps to
-#: :data:`DISPLAY_TARGET`: only the brightest 1 % of pixels may clip.
-DISPLAY_PERCENTILE = 99.0
-
-#: Linear display value (before the sRGB curve) the :data:`DISPLAY_PERCENTILE` pixel maps to;
-#: 0.8 (sRGB 0.91) keeps headroom below white.
-DISPLAY_TARGET = 0.8
-
 
 #: Smallest image side compared (pixels): the stripe detector needs 8, SSIM's Gaussian window 11.
 MIN_IMAGE_PX = 11
@@ -147,30 +138,6 @@ class ComparisonResult:
     metrics: dict[str, float]
     maps: dict[str, MapInfo]
     params: dict
-
-
-def display_exposure(linear: np.ndarray, *, percentile: float = DISPLAY_PERCENTILE,
-                     target: float = DISPLAY_TARGET) -> float:
-    """Exposure that maps the ``percentile`` of the per-pixel max channel to ``target``.
-
-    Parameters
-    ----------
-    linear : numpy.ndarray
-        Linear radiance (H, W, 3).
-    percentile : float, keyword-only
-        In (0, 100].
-    target : float, keyword-only
-        Linear display value in (0, 1].
-
-    Returns
-    -------
-    float
-        The exposure (1/radiance units); 1.0 for an all-black image.
-    """
-    a = np.asarray(linear, dtype=np.float64)
-    peak = a.max(axis=2) if a.ndim == 3 else a
-    p = float(np.percentile(peak[np.isfinite(peak)], percentile)) if np.isfinite(peak).any() else 0.0
-    return float(target / p) if p > 0 else 1.0
 
 
 def _image(frame: Frame, component: str, role: str) -> np.ndarray:

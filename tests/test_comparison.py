@@ -232,3 +232,14 @@ def test_params_are_strict_json_and_options():
     assert 0 < res.metrics["total.flip_hdr"] < 1
     assert math.isnan(res.metrics["noise.total.psnr"]) and math.isnan(res.metrics["noise.total.flip_hdr"])
     assert res.params["display_exposure"]["total"] > 0
+
+
+def test_recorded_display_exposure_is_the_one_the_report_uses():
+    """One constant: the job's params['display_exposure'] and the report's indirect previews (were 0.8 vs 0.9)."""
+    from harness.report.templating import INDIRECT_DISPLAY_LEVEL, INDIRECT_PERCENTILE
+    from harness.tonemap import DISPLAY_PERCENTILE, DISPLAY_TARGET, display_exposure
+
+    assert (INDIRECT_DISPLAY_LEVEL, INDIRECT_PERCENTILE) == (DISPLAY_TARGET, DISPLAY_PERCENTILE)
+    img = np.linspace(0, 2, 20 * 30 * 3, dtype=np.float32).reshape(20, 30, 3)
+    level = float(np.percentile(img.max(axis=2), INDIRECT_PERCENTILE))
+    assert display_exposure(img) == pytest.approx(INDIRECT_DISPLAY_LEVEL / level, rel=1e-6)

@@ -19,6 +19,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from harness.atomic import write_text
+from harness.tonemap import display_exposure
 
 from .claims import evaluate_claims
 from .model import JobView, RunModel, is_number, job_folder_name
@@ -316,8 +317,7 @@ def _indirect_images(model: RunModel, job: JobView, out_dir: Path, cache: dict) 
         key = str(ref_exr) if ref_exr else f"job:{tech_exr}"
         if key not in cache:
             base = read_exr(ref_exr) if ref_exr else tech
-            level = float(np.percentile(base.max(axis=2), INDIRECT_PERCENTILE))
-            cache[key] = (INDIRECT_DISPLAY_LEVEL / level) if level > 0 else 1.0
+            cache[key] = display_exposure(base, percentile=INDIRECT_PERCENTILE, target=INDIRECT_DISPLAY_LEVEL)
         exposure = cache[key]
         folder = out_dir / job_folder_name(job.job_id or "job")
         write_preview(folder / "indirect-tech.png", tech, exposure)

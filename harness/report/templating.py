@@ -7,14 +7,16 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from harness.tonemap import DISPLAY_PERCENTILE as INDIRECT_PERCENTILE
+from harness.tonemap import DISPLAY_TARGET as INDIRECT_DISPLAY_LEVEL
+
 __all__ = ["environment", "url", "INDIRECT_PERCENTILE", "INDIRECT_DISPLAY_LEVEL"]
 
 _HERE = Path(__file__).resolve().parent
 
 #: The indirect component is shown with its own exposure: the reference indirect's 99th percentile
-#: (of the per-pixel max channel) is mapped to display level 0.9, so the brightest 1 % may clip.
-INDIRECT_PERCENTILE = 99.0
-INDIRECT_DISPLAY_LEVEL = 0.9
+#: (of the per-pixel max channel) is mapped to :data:`harness.tonemap.DISPLAY_TARGET`, so the
+#: brightest 1 % may clip; the same constants give each job's recorded ``display_exposure``.
 
 
 def url(path: str) -> str:
