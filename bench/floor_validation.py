@@ -18,8 +18,8 @@ of the estimate made from ``R``'s halves alone (or from a higher-spp reference `
 * ``halves``: ``metric(R, A)`` (:func:`harness.metrics.noise_floor`);
 * ``ssim_nc``: the noise-corrected SSIM (:func:`harness.metrics.ssim_noise_floor`), SSIM only;
 * ``hi_ref``: ``metric(R, H)``, ``H`` a ``--hi-factor`` x ``N`` spp reference of another seed;
-* ``hi_ref_c``: relMSE only, ``relMSE(R, H)`` less ``H``'s own noise term
-  (:func:`harness.metrics.relmse_floor_hi`).
+* ``hi_ref_c``: relMSE and PSNR only, the error of ``R`` against ``H`` less ``H``'s own noise
+  term (:func:`harness.metrics.relmse_floor_hi`, :func:`harness.metrics.psnr_floor_hi`).
 
 ``shipped`` is what :func:`harness.comparison.compare_frames` reports as ``noise.*`` (NaN where
 no estimator is trusted).  An estimator passes when it is within the tolerance of the truth at
@@ -75,7 +75,9 @@ def _estimates(ref_frame, hi_frame, truth_frame, comp: str, exposure: float) -> 
         out["hi_ref"] = metric_values(r, hi_frame.images[comp], exposure=exposure)
         ha, hb = hi_frame.aux["halves"][comp]
         hw = tuple(x / sum(hi_frame.aux["spp_halves"]) for x in hi_frame.aux["spp_halves"])
-        out["hi_ref_c"] = {"relmse": M.relmse_floor_hi(r, ha, hb, weights=hw).value}
+        out["hi_ref_c"] = {"relmse": M.relmse_floor_hi(r, ha, hb, weights=hw).value,
+                           "psnr": M.psnr_floor_hi(r, ha, hb, weights=hw,
+                                                   transform=lambda x: tonemap(x, exposure)).value}
     res = compare_frames(ref_frame, truth_frame, exposure=exposure, components=(comp,))
     out["shipped"] = {m: res.metrics[f"noise.{comp}.{m}"] for m in FLOOR_METRICS}
     return out

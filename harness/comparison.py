@@ -9,9 +9,13 @@ For every component (``total`` and ``indirect`` by default):
   for the indirect component too: its metrics judge the indirect light as it
   contributes to the displayed image, not magnified.
 * relMSE and MARE on the linear radiance.
-* The noise floor ``noise.<component>.<metric>``: the same metric on the
-  reference's own halves (see :mod:`harness.metrics.noise_floor`); NaN when
-  the reference Frame has no ``aux['halves']``.
+* The noise floor ``noise.<component>.<metric>``: the score a perfect technique
+  would get against this reference, from the reference's own halves or from a
+  higher-spp floor reference, by the estimator validated for that metric
+  (:mod:`harness.floors`, docs/NOISE_FLOORS.md); NaN when the reference Frame has no
+  ``aux['halves']`` or no estimator is trusted (``params['noise_floor']`` says why).
+* A 95 % interval ``<component>.<metric>.lo`` / ``.hi`` for every metric
+  (block bootstrap over image tiles, :func:`harness.metrics.tile_bootstrap`).
 * Maps: signed luminance error, SSIM, FLIP, ΔE00 and stripes for every
   component, the leak map for ``indirect``.
 
@@ -37,6 +41,7 @@ import numpy as np
 from renderers.frame import Frame
 from scenes.errors import LrsmError
 
+from . import floors as _floors
 from . import maps as _maps
 from . import metrics as _metrics
 from .imageio import write_png
@@ -53,7 +58,6 @@ __all__ = [
     "DISPLAY_TARGET",
     "MIN_IMAGE_PX",
     "FLOOR_METRICS",
-    "FLOOR_ESTIMATORS",
     "metric_values",
     "metric_intervals",
 ]
@@ -66,27 +70,6 @@ MIN_IMAGE_PX = 11
 
 #: Metrics that get a noise floor ``noise.<component>.<metric>``.
 FLOOR_METRICS = ("psnr", "ssim", "relmse", "mare", "flip", "de2000_mean", "de2000_p95")
-
-#: Which estimator gives each metric's floor, validated against converged references by
-#: ``bench/floor_validation.py`` (table: docs/NOISE_FLOORS.md).  ``"halves"``: ``metric(R, A)``;
-#: ``"ssim_nc"``: :func:`harness.metrics.ssim_noise_floor`; a string starting ``"none:"`` means no
-#: estimator met the tolerance, the floor is NaN and the text says why.
-FLOOR_ESTIMATORS = {
-    "psnr": "halves",
-    "relmse": "halves",
-    "ssim": "ssim_nc",
-    "mare": "halves",
-    "flip": "halves",
-    "de2000_mean": "halves",
-    "de2000_p95": "halves",
-}
-
-
-_FLOOR_TEXT = {
-    "halves": "metric(w_a A + w_b B, A) of the reference halves A, B (harness.metrics.noise_floor)",
-    "ssim_nc": "noise-corrected SSIM of the halves (harness.metrics.ssim_noise_floor)",
-}
-
 
 class ComparisonError(LrsmError, ValueError):
     """Two Frames cannot be compared (missing component, shape, NaN, negative radiance...)."""
@@ -185,6 +168,15 @@ def metric_values(reference: np.ndarray, test: np.ndarray, *, exposure: float, f
     return _ldr_metrics(ref, tst, exposure=float(exposure), flip=flip, flip_hdr=False, params={})[0]
 
 
+def _reference_spp(reference: Frame) -> float | None:
+    """Total spp of the reference from ``aux['spp_halves']``, None when not recorded."""
+    spp = (reference.aux or {}).get("spp_halves")
+    try:
+        return float(sum(float(x) for x in spp)) if spp is not None else None
+    except (TypeError, ValueError):
+        return None
+
+
 def _ldr_metrics(ref: np.ndarray, tst: np.ndarray, *, exposure: float, flip: bool, flip_hdr: bool,
                  params: dict) -> tuple[dict[str, float], dict]:
     """All scalar metrics of one validated linear pair, and the per-pixel maps they made."""
@@ -239,7 +231,8 @@ def metric_intervals(pix: dict, *, seed: int = _metrics.BOOTSTRAP_SEED) -> dict[
 def compare_frames(reference: Frame, test: Frame, *, exposure: float, maps_dir: Path | None = None,
                    flip: bool = True, components=("total", "indirect"),
                    flip_hdr: bool = False, noise_floor: bool = True, intervals: bool = True,
-                   interval_seed: int = _metrics.BOOTSTRAP_SEED) -> ComparisonResult:
+                   interval_seed: int = _metrics.BOOTSTRAP_SEED, floor_reference: Frame | None = None
+                   ) -> ComparisonResult:
     """Compare ``test`` with ``reference``: metrics, noise floor and artifact maps.
 
     Parameters
@@ -262,6 +255,10 @@ def compare_frames(reference: Frame, test: Frame, *, exposure: float, maps_dir: 
     noise_floor : bool, keyword-only
         Compute the ``noise.*`` metrics from the reference halves (doubles the
         metric cost); when False they are NaN, as for a reference without halves.
+    floor_reference : Frame, optional, keyword-only
+        An independent reference of many more samples (validated: 16x) with its own
+        ``aux['halves']``: every metric's floor then comes from it (:mod:`harness.floors`);
+        without it, the floors that the reference's halves alone support (relMSE and MARE: none).
     intervals : bool, keyword-only
         Add ``<component>.<metric>.lo`` / ``.hi``: the 95 % interval of every metric of
         :data:`METRIC_NAMES` by block bootstrap over 16-pixel tiles
@@ -299,7 +296,9 @@ def compare_frames(reference: Frame, test: Frame, *, exposure: float, maps_dir: 
         "display_exposure": {},
         "negative_tolerance": {"abs": _metrics.NEGATIVE_ABS_TOLERANCE, "rel": _metrics.NEGATIVE_REL_TOLERANCE},
         "clamped_negative": {},
-        "noise_floor": {m: _FLOOR_TEXT.get(e, e) for m, e in FLOOR_ESTIMATORS.items()},
+        "noise_floor": (_floors.floor_notes(_reference_spp(reference)) if floor_reference is None else
+                        {m: f"{e} from the floor reference (harness.floors)"
+                         for m, e in _floors.FLOOR_REFERENCE_FLOORS.items()}),
         "leak": {"dark_relative": _maps.LEAK_DARK_RELATIVE, "lit_relative": _maps.LEAK_LIT_RELATIVE,
                  "blur_px": _maps.LEAK_REFERENCE_BLUR_PX},
         "stripes": {"min_period_px": _maps.STRIPE_MIN_PERIOD_PX, "max_period_px": _maps.STRIPE_MAX_PERIOD_PX,
@@ -349,20 +348,31 @@ def compare_frames(reference: Frame, test: Frame, *, exposure: float, maps_dir: 
             except (ValueError, TypeError) as exc:
                 raise ComparisonError(f"reference aux['halves']['{comp}'] is unusable: {exc} (fix: store "
                                       f"two float32 (H, W, 3) half-spp renders as a tuple (a, b))") from exc
-            nvals, npix = _ldr_metrics(nr, nt, exposure=exposure, flip=flip, flip_hdr=flip_hdr, params={})
-            nvals["ssim"] = _metrics.ssim_noise_floor(np.asarray(a), np.asarray(b), weights=weights,
-                                                      transform=lambda x: tonemap(x, exposure)).value
-            for k in FLOOR_METRICS:
-                if not FLOOR_ESTIMATORS[k] in _FLOOR_TEXT:
-                    nvals[k] = float("nan")
+            def values_of(r_, t_):
+                return _ldr_metrics(r_, t_, exposure=exposure, flip=flip, flip_hdr=False, params={})[0]
+            fr_halves = ((floor_reference.aux or {}).get("halves") or {}).get(comp) if floor_reference else None
+            if floor_reference is not None and fr_halves is None:
+                raise ComparisonError(f"floor reference (renderer '{floor_reference.renderer or '?'}') has no "
+                                      f"halves for '{comp}' (fix: pass a reference rendered by lrsm, with halves)")
+            if fr_halves is not None:
+                ha, hb = (np.asarray(x) for x in fr_halves)
+                if ha.shape != ref.shape:
+                    raise ComparisonError(f"floor reference is {ha.shape[1]}x{ha.shape[0]}, the reference "
+                                          f"{ref.shape[1]}x{ref.shape[0]} (fix: render it at the same size)")
+                nvals = _floors.floors_from_reference(values_of, ref, ha, hb, weights=_halves_weights(floor_reference),
+                                                      exposure=exposure)
+            else:
+                nvals = _floors.floors_from_halves(values_of, np.asarray(a), np.asarray(b), weights=weights,
+                                                   spp=_reference_spp(reference), exposure=exposure)
+            npix = {"ldr": (tonemap(nr, exposure), tonemap(nt, exposure))}
             params.setdefault("halves_mean_max_abs_diff", {})[comp] = float(np.max(np.abs(
                 nr.astype(np.float64) - ref.astype(np.float64))))
             metrics[f"noise.{comp}.stripe_score"] = _maps.stripe_map(*npix["ldr"]).summary["stripe_score"]
         else:
             nvals = {k: float("nan") for k in vals}
             metrics[f"noise.{comp}.stripe_score"] = float("nan")
-        for k, v in nvals.items():
-            metrics[f"noise.{comp}.{k}"] = float(v)
+        for k in vals:
+            metrics[f"noise.{comp}.{k}"] = float(nvals.get(k, float("nan")))
 
         signed = _maps.signed_error_map(ref, tst, exposure=exposure)
         add_map(f"{comp}.signed_error", signed)

@@ -39,7 +39,7 @@ def _reference(*, halves=True, noise=0.03, seed=1):
     comp = {"direct": hd, "indirect": hi, "total": ht}
     images = {c: ((v[0] + v[1]) / 2).astype(np.float32) for c, v in comp.items()}
     aux = {"halves": {c: tuple(x.astype(np.float32) for x in v) for c, v in comp.items()},
-           "spp_halves": (8, 8)} if halves else {}
+           "spp_halves": (128, 128)} if halves else {}
     return Frame(images=images, renderer="mitsuba", aux=aux)
 
 
@@ -73,6 +73,9 @@ def test_contract_keys_and_map_files(tmp_path):
     assert not list((tmp_path / "maps").glob(".*"))          # atomic writes leave no temp files
     p = res.params
     assert p["exposure"] == 1.5 and p["relmse_eps"] == 0.01 and p["mare_eps"] == 0.01
+    for m in METRIC_NAMES:                   # the 95 % interval contains the score
+        assert res.metrics[f"total.{m}.lo"] <= res.metrics[f"total.{m}"] <= res.metrics[f"total.{m}.hi"], m
+    assert p["interval"]["tile_px"] == 16 and p["interval"]["level"] == 0.95
     assert p["flip"]["ppd"] == pytest.approx(67.02, abs=0.01)
     assert p["leak"]["dark_relative"] == 0.02
     # 10 % too bright everywhere: relative bias +0.1, relMSE ~ 0.01 r^2/(r^2+eps) < 0.01
@@ -92,8 +95,12 @@ def test_identical_frames_score_ideal_and_floor_is_finite():
         assert m[f"{c}.de2000_mean"] == pytest.approx(0.0, abs=1e-9)
         assert m[f"{c}.stripe_score"] == 0.0
         assert 20 < m[f"noise.{c}.psnr"] < 80
-        assert 0 < m[f"noise.{c}.relmse"] < 0.01
+        assert 0 < m[f"noise.{c}.ssim"] < 1
         assert 0 < m[f"noise.{c}.flip"] < 0.2
+        # no estimator from the halves alone is within 5 % for relMSE and MARE (docs/NOISE_FLOORS.md)
+        assert math.isnan(m[f"noise.{c}.relmse"]) and math.isnan(m[f"noise.{c}.mare"])
+    assert res.params["noise_floor"]["relmse"].startswith("none: ")
+    assert res.params["noise_floor"]["ssim"].startswith("noise-corrected SSIM")
     assert res.metrics["indirect.leak_fraction"] == 0.0
     assert all(info.path is None for info in res.maps.values())
 
@@ -106,7 +113,6 @@ def test_noise_floor_predicts_an_independent_render():
     for c in ("total", "indirect"):
         gap = res.metrics[f"noise.{c}.psnr"] - res.metrics[f"{c}.psnr"]
         assert gap == pytest.approx(10 * math.log10(2), abs=0.25)
-        assert res.metrics[f"{c}.relmse"] / res.metrics[f"noise.{c}.relmse"] == pytest.approx(2.0, rel=0.15)
 
 
 def test_no_halves_gives_nan_floor_and_flip_off_gives_nan_flip():
@@ -192,8 +198,8 @@ def cornell_frames():
 
     scene = load_scene("cornell", size=(64, 64))
     with create_renderer("mitsuba") as m:
-        ref = m.render(scene, config={"spp": 32, "seed": 0})
-        other = m.render(scene, config={"spp": 32, "seed": 1})
+        ref = m.render(scene, config={"spp": 256, "seed": 0})   # the PSNR floor is validated from 256 spp
+        other = m.render(scene, config={"spp": 256, "seed": 1})
     return scene, ref, other
 
 
@@ -205,7 +211,8 @@ def test_real_reference_against_independent_render(cornell_frames):
         # theory: 3.01 dB; Monte Carlo noise is heavy-tailed and the tone curve clips
         assert 2.2 < gap < 3.8, (c, gap)
         assert res.metrics[f"{c}.stripe_score"] < 0.05
-    assert res.metrics["indirect.leak_fraction"] < 0.02
+    # at 256 spp the 64x64 Cornell reference may have no pixel below the dark threshold (NaN)
+    assert not res.metrics["indirect.leak_fraction"] >= 0.02
 
 
 def test_real_direct_only_technique(cornell_frames):

@@ -18,7 +18,7 @@ from .ciede2000 import DE2000_PERCENTILE, ciede2000, srgb_to_lab
 from .flip import FLIP_TONEMAPPERS, flip
 from .interval import BOOTSTRAP_LEVEL, BOOTSTRAP_SAMPLES, BOOTSTRAP_SEED, BOOTSTRAP_TILE_PX, tile_bootstrap
 from .mare import MARE_EPSILON, mare
-from .noise_floor import noise_floor, noise_floor_pair, relmse_floor_hi, ssim_noise_floor
+from .noise_floor import noise_floor, noise_floor_pair, psnr_floor_hi, relmse_floor_hi, ssim_noise_floor
 from .psnr import psnr
 from .relmse import RELMSE_EPSILON, relmse
 from .ssim import SSIM_SIGMA, SSIM_UNIFORM_WIN_SIZE, SSIM_WIN_SIZE, SSIM_WINDOWS, ssim, ssim_window
@@ -43,6 +43,7 @@ __all__ = [
     "noise_floor_pair",
     "ssim_noise_floor",
     "relmse_floor_hi",
+    "psnr_floor_hi",
     "LDR_TOLERANCE",
     "NEGATIVE_ABS_TOLERANCE",
     "NEGATIVE_REL_TOLERANCE",

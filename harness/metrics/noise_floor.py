@@ -55,7 +55,7 @@ import numpy as np
 from ._validate import MetricResult, validate_pair
 from .ssim import ssim_window
 
-__all__ = ["noise_floor_pair", "noise_floor", "ssim_noise_floor", "relmse_floor_hi"]
+__all__ = ["noise_floor_pair", "noise_floor", "ssim_noise_floor", "relmse_floor_hi", "psnr_floor_hi"]
 
 
 def noise_floor_pair(half_a: np.ndarray, half_b: np.ndarray, *,
@@ -243,3 +243,31 @@ def relmse_floor_hi(reference: np.ndarray, hi_a: np.ndarray, hi_b: np.ndarray, *
     corr = float((var_h / (r * r + res.params["eps_abs"])).mean())
     return MetricResult(value=res.value - corr, params={**res.params, "noise_floor": "relMSE(R, H) - var_H term"},
                         map=None, stats={"uncorrected": res.value, "correction": corr})
+
+
+def psnr_floor_hi(reference: np.ndarray, hi_a: np.ndarray, hi_b: np.ndarray, *,
+                  weights: tuple[float, float] = (0.5, 0.5),
+                  transform: Callable[[np.ndarray], np.ndarray] | None = None, data_range: float = 1.0) -> MetricResult:
+    """PSNR floor from a higher-spp reference ``H``: the MSE of ``(T(R), T(H))`` less ``H``'s own noise.
+
+    ``MSE(T(R), T(H)) - mean(w_a w_b (T(H_A) - T(H_B))²)`` (``T`` the tone map), then
+    ``10 log10(data_range² / MSE)``; as :func:`relmse_floor_hi`, unbiased whatever the noise
+    distribution of ``R``, up to the linearisation of ``T`` on ``H``'s (small) noise.
+
+    Returns
+    -------
+    MetricResult
+        ``value``: the PSNR floor (dB, higher is better).
+    """
+    hr, _ = noise_floor_pair(hi_a, hi_b, weights=weights)
+    r, a, b = reference, np.asarray(hi_a), np.asarray(hi_b)
+    if transform is not None:
+        r, hr, a, b = transform(r), transform(hr), transform(a), transform(b)
+    wa, wb = (float(w) for w in weights)
+    r64 = np.asarray(r, dtype=np.float64)
+    mse = float(((r64 - np.asarray(hr, dtype=np.float64)) ** 2).mean())
+    corr = float((wa * wb * (np.asarray(a, dtype=np.float64) - np.asarray(b, dtype=np.float64)) ** 2).mean())
+    m = mse - corr
+    value = float(10.0 * np.log10(data_range ** 2 / m)) if m > 0 else float("inf")
+    return MetricResult(value=value, params={"data_range": float(data_range), "noise_floor": "PSNR of MSE(R, H) - var_H"},
+                        map=None, stats={"mse": m, "correction": corr})

@@ -1,0 +1,102 @@
+"""Which noise-floor estimator each metric gets, and where it was validated.
+
+The floor of a metric is the score a perfect technique (the noise-free image) would get
+against this reference.  ``bench/floor_validation.py`` measured every estimator of
+:mod:`harness.metrics.noise_floor` against converged references (Cornell 64x64, Sponza
+96x54, 16/64/256 spp; table and tolerances in ``docs/NOISE_FLOORS.md``).  Only estimators
+within tolerance are used, and only from the smallest reference spp at which they passed;
+elsewhere the floor is NaN and :func:`floor_notes` says why.
+
+Two sources:
+
+* the reference's halves (always rendered): :data:`HALVES_FLOORS`;
+* a *floor reference* ``H``, an independent reference of many more samples (16x in the
+  validation) with its own halves: :data:`FLOOR_REFERENCE_FLOORS`, every metric.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from . import metrics as _metrics
+from .tonemap import tonemap
+
+__all__ = ["HALVES_FLOORS", "FLOOR_REFERENCE_FLOORS", "NO_HALVES_FLOOR_REASON", "floor_notes",
+           "floors_from_halves", "floors_from_reference"]
+
+#: metric -> (estimator, smallest validated reference spp) using the reference's halves, or None.
+#: ``"halves"`` is ``metric(R, A)``; ``"ssim_nc"`` :func:`harness.metrics.ssim_noise_floor`.
+HALVES_FLOORS: dict[str, tuple[str, int] | None] = {
+    "psnr": ("halves", 256),
+    "ssim": ("ssim_nc", 64),
+    "relmse": None,
+    "mare": None,
+    "flip": ("halves", 16),
+    "de2000_mean": ("halves", 64),
+    "de2000_p95": ("halves", 16),
+}
+
+#: metric -> estimator with a floor reference ``H`` (validated at 16x the reference's spp):
+#: ``"hi_ref_c"`` the error against ``H`` less ``H``'s own noise (relMSE, PSNR), ``"hi_ref"``
+#: ``metric(R, H)``.
+FLOOR_REFERENCE_FLOORS = {"psnr": "hi_ref_c", "ssim": "hi_ref", "relmse": "hi_ref_c", "mare": "hi_ref",
+                          "flip": "hi_ref", "de2000_mean": "hi_ref", "de2000_p95": "hi_ref"}
+
+#: Why a metric has no floor from the halves alone.
+NO_HALVES_FLOOR_REASON = {
+    "relmse": "metric(R, A) is 0.1-0.8x the true floor (Monte Carlo noise is skewed and correlated "
+              "with R, which relMSE divides by); give a floor reference (16x spp) for one",
+    "mare": "metric(R, A) is 0.15-0.93x the true floor (same cause as relMSE); give a floor reference "
+            "(16x spp) for one",
+}
+
+
+def floor_notes(spp: float | None) -> dict[str, str]:
+    """metric -> how its floor is obtained from the halves of a ``spp`` reference, or why it is NaN."""
+    out = {}
+    for m, spec in HALVES_FLOORS.items():
+        if spec is None:
+            out[m] = "none: " + NO_HALVES_FLOOR_REASON[m]
+        elif spp is not None and spp < spec[1]:
+            out[m] = f"none: the {spec[0]} estimator is validated from {spec[1]} spp, this reference has {spp:g}"
+        elif spp is None and spec[1] > 16:
+            out[m] = f"none: the reference's spp is unknown and the {spec[0]} estimator is validated from {spec[1]} spp"
+        else:
+            out[m] = {"halves": "metric(R, A) of the reference halves (harness.metrics.noise_floor)",
+                      "ssim_nc": "noise-corrected SSIM of the halves (harness.metrics.ssim_noise_floor)"}[spec[0]]
+    return out
+
+
+def floors_from_halves(values_of, half_a: np.ndarray, half_b: np.ndarray, *, weights: tuple[float, float],
+                       spp: float | None, exposure: float) -> dict[str, float]:
+    """Floors of :data:`HALVES_FLOORS` (NaN where :func:`floor_notes` says none).
+
+    ``values_of(reference, test)`` returns the metric dict of a linear pair (the comparison's own
+    metric code, so the floor is measured exactly as the score).
+    """
+    notes = floor_notes(spp)
+    nr, nt = _metrics.noise_floor_pair(half_a, half_b, weights=weights)
+    vals = values_of(nr, nt)
+    out = {}
+    for m in HALVES_FLOORS:
+        if notes[m].startswith("none:"):
+            out[m] = float("nan")
+        elif HALVES_FLOORS[m][0] == "ssim_nc":
+            out[m] = _metrics.ssim_noise_floor(half_a, half_b, weights=weights,
+                                               transform=lambda x: tonemap(x, exposure)).value
+        else:
+            out[m] = float(vals[m])
+    return out
+
+
+def floors_from_reference(values_of, reference: np.ndarray, hi_a: np.ndarray, hi_b: np.ndarray, *,
+                          weights: tuple[float, float], exposure: float) -> dict[str, float]:
+    """Floors of every metric from a floor reference ``H = w_a H_A + w_b H_B`` (:data:`FLOOR_REFERENCE_FLOORS`)."""
+    hr, _ = _metrics.noise_floor_pair(hi_a, hi_b, weights=weights)
+    vals = values_of(reference, hr)
+    out = {m: float(vals[m]) for m in FLOOR_REFERENCE_FLOORS}
+    out["relmse"] = _metrics.relmse_floor_hi(reference, hi_a, hi_b, weights=weights).value
+    out["psnr"] = _metrics.psnr_floor_hi(reference, hi_a, hi_b, weights=weights,
+                                         transform=lambda x: tonemap(x, exposure)).value
+    return {k: (v if math.isfinite(v) or k == "psnr" else float("nan")) for k, v in out.items()}
