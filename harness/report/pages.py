@@ -38,6 +38,8 @@ __all__ = [
     "LEGEND_STOPS",
     "FALLBACK_LEGENDS",
     "PREFERRED_COLUMNS",
+    "INTERVAL_SUFFIXES",
+    "interval_text",
 ]
 
 _HERE = Path(__file__).resolve().parent
@@ -77,6 +79,16 @@ SCIENTIFIC_BELOW, SCIENTIFIC_ABOVE = 1e-3, 1e5
 #: Column name endings where a higher value is better (everything else: lower is better).
 _HIGHER_BETTER = (".psnr", ".ssim", "eq.spp", "eq.seconds", "eq.speedup")
 _METRIC_PREFIXES = ("total.", "indirect.", "direct.")
+#: Column endings of a metric's 95 % interval (``total.ssim.lo`` / ``total.ssim.hi``); shown with the metric.
+INTERVAL_SUFFIXES = (".lo", ".hi")
+
+
+def interval_text(row: dict, col: str) -> str:
+    """``"[lo, hi]"`` of column ``col``'s 95 % interval in ``row``, "" when the row has none."""
+    lo, hi = row.get(f"{col}.lo"), row.get(f"{col}.hi")
+    if is_number(lo) and is_number(hi):
+        return f"[{_fmt(float(lo))}, {_fmt(float(hi))}]"
+    return ""
 
 
 def metric_direction(col: str) -> str:
@@ -91,7 +103,8 @@ def overview_columns(columns: list[str], rows: list[dict] | None = None) -> list
     disabled) is left out.
     """
     present = [c for c in PREFERRED_COLUMNS if c in columns]
-    extra = [c for c in columns if c.startswith(_METRIC_PREFIXES) and c not in present]
+    extra = [c for c in columns if c.startswith(_METRIC_PREFIXES) and c not in present
+             and not c.endswith(INTERVAL_SUFFIXES)]
     cols = present + extra
     if rows is not None:
         cols = [c for c in cols if any(is_number(r.get(c)) for r in rows)]
@@ -160,6 +173,7 @@ class Cell:
     floor: str = ""
     title: str = ""
     cls: str = ""
+    interval: str = ""
 
 
 @dataclass
@@ -212,10 +226,14 @@ def _overview(model: RunModel) -> tuple[list[dict], list[OverviewRow]]:
         for c in metric_cols:
             v = job.row.get(c)
             floor = job.row.get(f"noise.{c}")
-            cell = Cell(_cell_text(job.row, c), repr(float(v)) if is_number(v) else "", bg=_bg(bads[c][i]))
+            cell = Cell(_cell_text(job.row, c), repr(float(v)) if is_number(v) else "", bg=_bg(bads[c][i]),
+                        interval=interval_text(job.row, c))
             if is_number(floor):
                 cell.floor = _fmt(float(floor))
-                cell.title = f"reference noise floor of {c}: {_fmt(float(floor))}"
+                cell.title = (f"noise floor of {c}: {_fmt(float(floor))}, the score a perfect technique "
+                              f"would get against this reference")
+            if cell.interval:
+                cell.title = (cell.title + "; " if cell.title else "") + f"95 % interval {cell.interval}"
             orow.cells.append(cell)
         rows.append(orow)
     if DEFAULT_SORT in metric_cols:  # worst first
@@ -367,7 +385,8 @@ def _job_context(model: RunModel, job: JobView, img_dir: Path, cache: dict) -> d
              "summary": m.summary, "legend": _legend(m.legend, m.name, m.values)} for m in job.maps]
     row_items = [(k, _fmt(v)) for k, v in job.row.items() if not k.startswith("cfg.")]
     metrics = [{"key": c, "value": _cell_text(job.row, c), "dir": metric_direction(c),
-                "floor": _fmt(job.row.get(f"noise.{c}")) if is_number(job.row.get(f"noise.{c}")) else ""}
+                "floor": _fmt(job.row.get(f"noise.{c}")) if is_number(job.row.get(f"noise.{c}")) else "",
+                "interval": interval_text(job.row, c)}
                for c in overview_columns(model.columns, model.rows)
                if is_number(job.row.get(c)) or _cell_text(job.row, c) != "–"]
     return {
