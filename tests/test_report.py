@@ -434,3 +434,35 @@ def test_rewriting_removes_stale_report_files(report):
     assert not stale_plot.exists() and not stale_page.exists()
     assert (run / "report" / "plots" / "quality-vs-time-cornell.svg").is_file()
     assert len(list((run / "report" / "jobs").glob("*.html"))) == len(_jobs())
+
+
+def test_claims_compare_with_intervals_and_say_not_distinguishable():
+    from harness.report.claims import NOT_DISTINGUISHABLE, NOT_SUPPORTED, SUPPORTED, compare_intervals, evaluate_claims
+
+    a = {"m": 0.10, "m.lo": 0.08, "m.hi": 0.12}
+    b = {"m": 0.13, "m.lo": 0.11, "m.hi": 0.15}
+    c = {"m": 0.30, "m.lo": 0.25, "m.hi": 0.35}
+    assert compare_intervals(a, b, "m", higher_is_better=False) == NOT_DISTINGUISHABLE   # they overlap
+    assert compare_intervals(a, c, "m", higher_is_better=False) == "better"
+    assert compare_intervals(c, a, "m", higher_is_better=False) == "worse"
+    assert compare_intervals(c, a, "m", higher_is_better=True) == "better"
+    # an allowance moves the threshold: a within 1.25x of b's relMSE is "better than the threshold"
+    assert compare_intervals({"m": 0.1}, {"m": 0.09}, "m", higher_is_better=False, ratio=1.25) == "better"
+    assert compare_intervals({"m": 0.1}, {"m": 0.09}, "m", higher_is_better=False) == "worse"   # point values
+    assert compare_intervals({"m": 0.1}, {}, "m", higher_is_better=False) is None
+
+    def rows(lrsm_iv, vct_iv):
+        base = {"scene": "cornell", "total.ssim": 0.9, "total.ssim.lo": 0.89, "total.ssim.hi": 0.91}
+        return [{**base, "renderer": "lrsm", "total.relmse": sum(lrsm_iv) / 2, "total.relmse.lo": lrsm_iv[0],
+                 "total.relmse.hi": lrsm_iv[1]},
+                {**base, "renderer": "vct", "total.relmse": sum(vct_iv) / 2, "total.relmse.lo": vct_iv[0],
+                 "total.relmse.hi": vct_iv[1]}]
+
+    verdict = {c.claim: c for c in evaluate_claims(rows((0.10, 0.12), (0.10, 0.12)))}
+    vct = next(c for k, c in verdict.items() if "voxel cone" in k)
+    assert vct.verdict == SUPPORTED and "[0.1, 0.12]" in vct.measured
+    # LRSM's relMSE interval straddles 1.25x VCT's: neither similar nor worse
+    vct = next(c for c in evaluate_claims(rows((0.12, 0.20), (0.10, 0.12))) if "voxel cone" in c.claim)
+    assert vct.verdict == NOT_DISTINGUISHABLE and "not distinguishable" in vct.measured
+    vct = next(c for c in evaluate_claims(rows((0.30, 0.40), (0.10, 0.12))) if "voxel cone" in c.claim)
+    assert vct.verdict == NOT_SUPPORTED

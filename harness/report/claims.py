@@ -24,6 +24,8 @@ __all__ = [
     "NOT_SUPPORTED",
     "NOT_MEASURABLE",
     "NOT_MEASURED",
+    "NOT_DISTINGUISHABLE",
+    "compare_intervals",
     "PAPER_FPS",
     "PAPER_RESOLUTION",
     "PAPER_GPU",
@@ -38,6 +40,7 @@ SUPPORTED = "supported"
 NOT_SUPPORTED = "not supported"
 NOT_MEASURABLE = "not measurable here"
 NOT_MEASURED = "not measured in this run"
+NOT_DISTINGUISHABLE = "not distinguishable"
 
 #: The paper's headline speed: 69.2 fps at 1280x720 in Crytek Sponza on an NVIDIA GTX 980 Ti.
 PAPER_FPS = 69.2
@@ -102,24 +105,88 @@ def _f(v, fmt=".4g") -> str:
     return format(v, fmt) if is_number(v) else "n/a"
 
 
-def _similar(a: dict, b: dict) -> tuple[bool | None, str]:
-    """(LRSM row ``a`` similar to VCT row ``b``?, text)."""
-    sa, sb = a.get("total.ssim"), b.get("total.ssim")
-    ea, eb = a.get("total.relmse"), b.get("total.relmse")
-    parts, ok = [], []
-    if is_number(sa) and is_number(sb):
-        parts.append(f"SSIM {_f(sa, '.3f')} vs {_f(sb, '.3f')}")
-        ok.append(sa >= sb - SIMILAR_SSIM_DELTA)
-    if is_number(ea) and is_number(eb):
-        parts.append(f"relMSE {_f(ea)} vs {_f(eb)}")
-        ok.append(ea <= eb * SIMILAR_RELMSE_RATIO)
-    return (all(ok) if ok else None), ", ".join(parts)
+def _interval(row: dict, metric: str) -> tuple[float, float] | None:
+    """``(lo, hi)`` of ``row[metric]``: its 95 % interval columns, or the point value when it has none."""
+    v, lo, hi = row.get(metric), row.get(f"{metric}.lo"), row.get(f"{metric}.hi")
+    if is_number(lo) and is_number(hi):
+        return float(lo), float(hi)
+    return (float(v), float(v)) if is_number(v) else None
+
+
+def compare_intervals(a: dict, b: dict, metric: str, *, higher_is_better: bool, slack: float = 0.0,
+                      ratio: float = 1.0) -> str | None:
+    """Is row ``a``'s ``metric`` better than row ``b``'s threshold, using both 95 % intervals?
+
+    The threshold is ``b``'s value moved by the allowance towards "worse": ``b - slack`` when
+    higher is better, ``b * ratio`` when lower is better (``slack=0, ratio=1``: plain "better than").
+
+    Returns
+    -------
+    str or None
+        ``"better"`` when ``a``'s whole interval is on the good side of the threshold's interval,
+        ``"worse"`` when it is wholly on the bad side, ``"not distinguishable"`` when they overlap
+        (straddle), None when either value is missing.  Rows without ``.lo``/``.hi`` columns use
+        their point values.
+    """
+    ia, ib = _interval(a, metric), _interval(b, metric)
+    if ia is None or ib is None:
+        return None
+    if higher_is_better:
+        tlo, thi = ib[0] - slack, ib[1] - slack
+        if ia[0] >= thi and not (ia == ib and slack == 0):
+            return "better"
+        if ia[1] < tlo:
+            return "worse"
+    else:
+        tlo, thi = ib[0] * ratio, ib[1] * ratio
+        if ia[1] <= tlo and not (ia == ib and ratio == 1):
+            return "better"
+        if ia[0] > thi:
+            return "worse"
+    return NOT_DISTINGUISHABLE
+
+
+def _iv_text(row: dict, metric: str, fmt: str) -> str:
+    lo, hi = row.get(f"{metric}.lo"), row.get(f"{metric}.hi")
+    return f" [{_f(lo, fmt)}, {_f(hi, fmt)}]" if is_number(lo) and is_number(hi) else ""
+
+
+def _similar(a: dict, b: dict) -> tuple[bool | str | None, str]:
+    """(LRSM row ``a`` similar to VCT row ``b``? True / False / NOT_DISTINGUISHABLE, text)."""
+    parts, verdicts = [], []
+    for metric, label, fmt, hib in (("total.ssim", "SSIM", ".3f", True), ("total.relmse", "relMSE", ".4g", False)):
+        va, vb = a.get(metric), b.get(metric)
+        if not (is_number(va) and is_number(vb)):
+            continue
+        parts.append(f"{label} {_f(va, fmt)}{_iv_text(a, metric, fmt)} vs {_f(vb, fmt)}{_iv_text(b, metric, fmt)}")
+        verdicts.append(compare_intervals(a, b, metric, higher_is_better=hib, slack=SIMILAR_SSIM_DELTA if hib else 0.0,
+                                          ratio=1.0 if hib else SIMILAR_RELMSE_RATIO))
+    if not verdicts:
+        return None, ""
+    if "worse" in verdicts:
+        return False, ", ".join(parts)
+    if NOT_DISTINGUISHABLE in verdicts:
+        return NOT_DISTINGUISHABLE, ", ".join(parts)
+    return True, ", ".join(parts)
+
+
+def _word(ok) -> str:
+    return {True: "similar or better", False: "worse"}.get(ok, "not distinguishable from the threshold")
+
+
+def _overall(oks: list) -> str:
+    if any(o is False for o in oks):
+        return NOT_SUPPORTED
+    if any(o == NOT_DISTINGUISHABLE for o in oks):
+        return NOT_DISTINGUISHABLE
+    return SUPPORTED
 
 
 def _claim_vct(rows) -> Claim:
     claim = "Quality similar to voxel cone tracing (VCT)"
     basis = (f"best LRSM vs best VCT configuration per scene; similar = SSIM within {SIMILAR_SSIM_DELTA} "
-             f"and relMSE at most {SIMILAR_RELMSE_RATIO}x VCT's, on every scene")
+             f"and relMSE at most {SIMILAR_RELMSE_RATIO}x VCT's, on every scene, judged with both 95 % "
+             f"intervals (overlapping the threshold: not distinguishable)")
     scenes = sorted({_scene_of(r) for r in rows if r.get("renderer") == "lrsm"})
     texts, oks = [], []
     for s in scenes:
@@ -129,18 +196,19 @@ def _claim_vct(rows) -> Claim:
         ok, text = _similar(a, b)
         if ok is None:
             continue
-        texts.append(f"{s}: {text} (LRSM vs VCT) → {'similar or better' if ok else 'worse'}")
+        texts.append(f"{s}: {text} (LRSM vs VCT) → {_word(ok)}")
         oks.append(ok)
     if not oks:
         return Claim(claim, "no scene has both LRSM and VCT results (add renderers lrsm and vct to the run "
                      "config)", NOT_MEASURED, basis)
-    return Claim(claim, "; ".join(texts), SUPPORTED if all(oks) else NOT_SUPPORTED, basis)
+    return Claim(claim, "; ".join(texts), _overall(oks), basis)
 
 
 def _claim_rsm(rows) -> Claim:
     claim = "Better than plain RSM where occlusion matters (no light leaking through occluders)"
     basis = (f"scene '{OCCLUSION_SCENE}', best configurations: LRSM must have a lower indirect leak "
-             "fraction and a lower indirect relMSE than RSM")
+             "fraction and a lower indirect relMSE than RSM, the relMSE's 95 % intervals not overlapping "
+             "(overlapping: not distinguishable)")
     a = _best(rows, OCCLUSION_SCENE, "lrsm", "indirect.relmse") or _best(rows, OCCLUSION_SCENE, "lrsm")
     b = _best(rows, OCCLUSION_SCENE, "rsm", "indirect.relmse") or _best(rows, OCCLUSION_SCENE, "rsm")
     if a is None or b is None:
@@ -150,12 +218,13 @@ def _claim_rsm(rows) -> Claim:
     for key, label in (("indirect.leak_fraction", "leak fraction"), ("indirect.relmse", "indirect relMSE")):
         va, vb = a.get(key), b.get(key)
         if is_number(va) and is_number(vb):
-            parts.append(f"{label} {_f(va)} (LRSM) vs {_f(vb)} (RSM)")
-            checks.append(va < vb)
+            parts.append(f"{label} {_f(va)}{_iv_text(a, key, '.4g')} (LRSM) vs {_f(vb)}{_iv_text(b, key, '.4g')} (RSM)")
+            v = compare_intervals(a, b, key, higher_is_better=False)
+            point = _interval(a, key)[0] == _interval(a, key)[1] and _interval(b, key)[0] == _interval(b, key)[1]
+            checks.append({"better": True, "worse": False}.get(v, False if point else NOT_DISTINGUISHABLE))
     if not checks:
         return Claim(claim, "leak fraction / indirect relMSE columns missing", NOT_MEASURED, basis)
-    return Claim(claim, f"{OCCLUSION_SCENE}: " + "; ".join(parts), SUPPORTED if all(checks) else NOT_SUPPORTED,
-                 basis)
+    return Claim(claim, f"{OCCLUSION_SCENE}: " + "; ".join(parts), _overall(checks), basis)
 
 
 def _blur_knob(rows) -> str | None:
@@ -213,8 +282,7 @@ def _claim_glossy(rows) -> Claim:
     ok, text = _similar(a, b)
     if ok is None:
         return Claim(claim, "quality columns missing", NOT_MEASURED, basis)
-    return Claim(claim, f"{GLOSSY_SCENE}: {text} (LRSM vs VCT) → {'similar or better' if ok else 'worse'}",
-                 SUPPORTED if ok else NOT_SUPPORTED, basis)
+    return Claim(claim, f"{GLOSSY_SCENE}: {text} (LRSM vs VCT) → {_word(ok)}", _overall([ok]), basis)
 
 
 def _resolution(row: dict, run_info: dict) -> tuple[int, int] | None:
