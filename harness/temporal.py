@@ -279,7 +279,7 @@ def _write_csv(path: Path, rows: list[dict]) -> None:
     for r in rows:
         cols.extend(k for k in r if k not in cols)
     with atomic_path(path, ".csv") as tmp:
-        pd.DataFrame(rows, columns=cols).to_csv(tmp, index=False)
+        pd.DataFrame(rows, columns=cols).to_csv(tmp, index=False, float_format=lambda v: repr(float(v)))
 
 
 def write_temporal_tables(store, table) -> Path:

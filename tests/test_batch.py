@@ -485,3 +485,29 @@ def test_run_without_maps_records_maps_without_files(tmp_path, shared_cache):
     leak = rec["maps"]["indirect.leak"]["summary"]
     assert all(v is None or isinstance(v, (int, float)) for v in leak.values())  # strict JSON: NaN -> null
     assert result is not None
+
+
+def test_results_csv_has_full_precision_after_import_colour(tmp_path):
+    """CSV == Parquet to the last bit even after `import colour` switched numpy to legacy printing."""
+    import warnings
+
+    import numpy as np
+    import pandas as pd
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        import colour  # noqa: F401  (sets numpy's legacy print mode, which pandas' CSV writer followed)
+    from harness.batch.runner import write_table
+    from harness.batch.store import RunStore
+
+    rng = np.random.default_rng(0)
+    df = pd.DataFrame({"job_id": ["a", "b", "c"], "total.relmse": rng.uniform(0, 1, 3) / 3,
+                       "total.ssim.lo": [1 / 3, np.nan, 1e-300], "n": [1, 2, 3]})
+    store = RunStore(tmp_path, "t")
+    store.results_csv.parent.mkdir(parents=True, exist_ok=True)
+    write_table(df, store)
+    csv = pd.read_csv(store.results_csv, float_precision="round_trip")
+    pq = pd.read_parquet(store.results_parquet)
+    for col in ("total.relmse", "total.ssim.lo"):
+        np.testing.assert_array_equal(csv[col].to_numpy(), pq[col].to_numpy())
+    assert "0.3333333333333333" in store.results_csv.read_text()

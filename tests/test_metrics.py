@@ -126,7 +126,7 @@ def test_flip_reports_parameters_and_ignores_memory_layout():
     assert res.params["ppd"] == pytest.approx(67.02, abs=0.01)
     assert res.params["dynamic_range"] == "LDR"
     assert res.value == pytest.approx(float(res.map.mean()), rel=1e-5)
-    # flip_evaluator returns 0 for Fortran-ordered arrays; ours must not
+    # memory layout and dtype do not change the score
     assert M.flip(np.asfortranarray(r), np.asfortranarray(t)).value == pytest.approx(res.value, rel=1e-6)
     assert M.flip(r.astype(np.float64), t.astype(np.float64)).value == pytest.approx(res.value, rel=1e-6)
     assert M.flip(r, t, ppd=30.0).params["ppd"] == pytest.approx(30.0)

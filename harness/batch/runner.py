@@ -196,16 +196,23 @@ def build_table(rows: list[dict], curves: dict[str, object] | None = None):
     return pd.DataFrame(out, columns=cols)
 
 
+def CSV_FLOAT_FORMAT(v: float) -> str:  # noqa: N802 - a constant-like formatter passed to pandas
+    """Full-precision float text for CSV tables: ``repr`` (shortest round-trip form)."""
+    return repr(float(v))
+
+
 def write_table(df, store: RunStore) -> None:
     """Write ``results.csv`` and ``results.parquet`` atomically.
 
     CSV is for people, diffs and spreadsheets; Parquet (pyarrow) is what programs
     (report, gate) should load: it keeps column types exactly (float NaN vs
     missing vs string, ints stay ints), round-trips without parsing ambiguity and
-    loads columns selectively.  Both hold the same rows.
+    loads columns selectively.  Both hold the same rows, and the CSV's floats are the
+    shortest text that reads back to the same double (:data:`CSV_FLOAT_FORMAT`), whatever
+    numpy's print options are (``import colour`` switches them to legacy 12-digit mode).
     """
     with atomic_path(store.results_csv, ".csv") as tmp:
-        df.to_csv(tmp, index=False)
+        df.to_csv(tmp, index=False, float_format=CSV_FLOAT_FORMAT)
     with atomic_path(store.results_parquet, ".parquet") as tmp:
         df.to_parquet(tmp, index=False, engine="pyarrow")
 

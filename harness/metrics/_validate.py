@@ -1,8 +1,8 @@
 """Input checks shared by every metric, run *before* any library is called.
 
 Third-party metric code fails badly on bad input: ``flip_evaluator`` calls
-``sys.exit`` on some invalid arguments and silently returns 0 for a
-Fortran-ordered array, scikit-image raises terse messages.  Every metric in
+``sys.exit`` on some invalid arguments (1.6, 1.7; Fortran-ordered arrays give the
+same result as C-ordered ones there), scikit-image raises terse messages.  Every metric in
 this package therefore validates its two images here first and gets back
 C-contiguous floating-point copies it may hand to any library.
 """

@@ -44,9 +44,9 @@ def flip(reference: np.ndarray, test: np.ndarray, *, dynamic_range: str = "LDR",
 
     Notes
     -----
-    ``flip_evaluator`` calls ``sys.exit`` on invalid arguments and returns 0
-    for non C-contiguous arrays, so everything is validated here and the
-    library receives C-contiguous float32 (H, W, 3) arrays only.
+    ``flip_evaluator`` calls ``sys.exit`` on invalid arguments, so everything
+    is validated here and the library receives C-contiguous float32 (H, W, 3)
+    arrays only.
 
     References
     ----------
