@@ -177,7 +177,7 @@ def _reference_spp(reference: Frame) -> float | None:
         return None
 
 
-def _ldr_metrics(ref: np.ndarray, tst: np.ndarray, *, exposure: float, flip: bool, flip_hdr: bool,
+def _ldr_metrics(ref: np.ndarray, tst: np.ndarray, *, exposure: float, flip: bool, flip_hdr: bool | tuple,
                  params: dict) -> tuple[dict[str, float], dict]:
     """All scalar metrics of one validated linear pair, and the per-pixel maps they made."""
     ldr_r, ldr_t = tonemap(ref, exposure), tonemap(tst, exposure)
@@ -203,7 +203,9 @@ def _ldr_metrics(ref: np.ndarray, tst: np.ndarray, *, exposure: float, flip: boo
     else:
         out["flip"] = float("nan")
     if flip_hdr:
-        r = _metrics.flip(ref * exposure, tst * exposure, dynamic_range="HDR")
+        rng = flip_hdr if isinstance(flip_hdr, tuple) else (None, None)
+        r = _metrics.flip(ref * exposure, tst * exposure, dynamic_range="HDR", start_exposure=rng[0],
+                          stop_exposure=rng[1])
         out["flip_hdr"] = r.value
         params.setdefault("flip_hdr", r.params)
     r = _metrics.ciede2000(ldr_r, ldr_t)
@@ -230,7 +232,7 @@ def metric_intervals(pix: dict, *, seed: int = _metrics.BOOTSTRAP_SEED) -> dict[
 
 def compare_frames(reference: Frame, test: Frame, *, exposure: float, maps_dir: Path | None = None,
                    flip: bool = True, components=("total", "indirect"),
-                   flip_hdr: bool = False, noise_floor: bool = True, intervals: bool = True,
+                   flip_hdr: bool | tuple[float, float] = False, noise_floor: bool = True, intervals: bool = True,
                    interval_seed: int = _metrics.BOOTSTRAP_SEED, floor_reference: Frame | None = None
                    ) -> ComparisonResult:
     """Compare ``test`` with ``reference``: metrics, noise floor and artifact maps.
@@ -250,8 +252,10 @@ def compare_frames(reference: Frame, test: Frame, *, exposure: float, maps_dir: 
         Compute LDR-FLIP (the slowest metric: ~3 s per 1280x720 image on one core).
     components : sequence of str, keyword-only
         Frame components to compare (``total``, ``indirect``, ``direct``).
-    flip_hdr : bool, keyword-only
-        Also compute HDR-FLIP on ``exposure * linear`` (``<component>.flip_hdr``; slow).
+    flip_hdr : bool or (float, float), keyword-only
+        Also compute HDR-FLIP on ``exposure * linear`` (``<component>.flip_hdr``; slow); True: the
+        exposure range from the reference's lit pixels (:func:`harness.metrics.flip_exposure_range`),
+        ``(start, stop)``: that range in stops.
     noise_floor : bool, keyword-only
         Compute the ``noise.*`` metrics from the reference halves (doubles the
         metric cost); when False they are NaN, as for a reference without halves.

@@ -100,3 +100,12 @@ def test_compare_bad_input_is_one_line_exit_2(case, ref_dir, tmp_path, capsys):
     err = capsys.readouterr().err.strip()
     assert want in err and "fix:" in err
     assert len(err.splitlines()) == 1
+
+
+def test_compare_hdr_flip_with_given_exposures(ref_dir, capsys):
+    truth = str(ref_dir.parent / "truth.exr")
+    assert main(["compare", str(ref_dir / "total.exr"), truth, "--json", "--no-flip", "--hdr-flip", "-1", "2"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert 0 < out["total.flip_hdr"] < 1
+    assert main(["compare", str(ref_dir / "total.exr"), truth, "--hdr-flip", "1"]) == 2
+    assert "START STOP" in capsys.readouterr().err

@@ -377,3 +377,32 @@ def test_tile_bootstrap_is_wider_for_spatially_correlated_errors():
     lo, hi = M.tile_bootstrap({"e": m}, {"mean": ("e", "mean")})["mean"]
     se = blocks.std() / math.sqrt(blocks.size)
     assert 2.5 * se < hi - lo < 6 * se
+
+
+def test_hdr_flip_exposure_range_from_lit_pixels_when_the_median_is_black():
+    """Occluder case: most pixels black -> FLIP's own median rule runs to absurd exposures."""
+    import flip_evaluator
+
+    rng = np.random.default_rng(12)
+    r = np.zeros((48, 48, 3), np.float32)
+    r[:16] = rng.uniform(0.2, 0.6, (16, 48, 3))          # a third of the image is lit
+    r[2:6, 2:6] = 4.0                                     # a bright spot
+    t = (r * 1.1).astype(np.float32)
+    _, _, own = flip_evaluator.evaluate(r, t, "HDR", applyMagma=False, computeMeanError=True, parameters={})
+    start, stop, n = M.flip_exposure_range(r)
+    xmax = 2.0 ** own["startExposure"] * 4.0               # FLIP: start = log2(x_max / Y_max), Y_max = 4
+    assert start == pytest.approx(own["startExposure"], abs=1e-5)
+    lum = 0.2126 * r[..., 0] + 0.7152 * r[..., 1] + 0.0722 * r[..., 2]
+    assert stop == pytest.approx(math.log2(xmax / np.median(lum[lum > 0])), abs=1e-5)
+    assert n == max(2, math.ceil(stop - start)) and n < own["numExposures"]
+    res = M.flip(r, t, dynamic_range="HDR")
+    assert res.params["startExposure"] == pytest.approx(start, abs=1e-5)
+    assert res.params["numExposures"] == n
+    assert "lit pixels" in res.params["exposure_range"]
+    given = M.flip(r, t, dynamic_range="HDR", start_exposure=-1.0, stop_exposure=1.0)
+    assert given.params["startExposure"] == -1.0 and given.params["numExposures"] == 2
+    assert given.params["exposure_range"] == "given"
+    with pytest.raises(ValueError, match="below start_exposure"):
+        M.flip(r, t, dynamic_range="HDR", start_exposure=2.0, stop_exposure=1.0)
+    with pytest.raises(ValueError, match="HDR' only"):
+        M.flip(np.clip(r, 0, 1), np.clip(t, 0, 1), start_exposure=0.0)

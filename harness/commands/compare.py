@@ -29,6 +29,9 @@ def add_parser(sub):
                    "column names (total.ssim, total.ssim.lo, noise.total.ssim, ...)")
     p.add_argument("--maps", type=Path, default=None, metavar="DIR", help="write the artifact maps as PNGs here")
     p.add_argument("--no-flip", action="store_true", help="skip FLIP (the slowest metric)")
+    p.add_argument("--hdr-flip", nargs="*", type=float, default=None, metavar="STOPS",
+                   help="also compute HDR-FLIP (<component>.flip_hdr); optionally START STOP exposures in stops "
+                   "(default: the range of the reference's lit pixels)")
     p.add_argument("--png-reference", action="store_true",
                    help="accept an 8-bit PNG as the reference (decoded with the sRGB curve)")
     return p
@@ -71,7 +74,16 @@ def run(args) -> int:
     comps = _components(args)
     exposure, source = _exposure(args)
     ref, tst, info = load_pair(args.reference, args.test, components=comps, png_reference=args.png_reference)
-    res = compare_frames(ref, tst, exposure=exposure, maps_dir=args.maps, flip=not args.no_flip, components=comps)
+    flip_hdr: bool | tuple = False
+    if args.hdr_flip is not None:
+        if len(args.hdr_flip) not in (0, 2):
+            from harness.image_inputs import InputImageError
+
+            raise InputImageError(f"--hdr-flip takes no value or START STOP (two numbers), got {args.hdr_flip} "
+                                  f"(fix: e.g. --hdr-flip -2 6)")
+        flip_hdr = tuple(args.hdr_flip) if args.hdr_flip else True
+    res = compare_frames(ref, tst, exposure=exposure, maps_dir=args.maps, flip=not args.no_flip, components=comps,
+                         flip_hdr=flip_hdr)
     out = {k: (v if math.isfinite(v) else None) for k, v in res.metrics.items()}
     if args.json:
         print(json.dumps(out, sort_keys=True))
@@ -83,7 +95,7 @@ def run(args) -> int:
         has_floor = c in info["halves"]
         print(f"\n{c}" + ("" if has_floor else "  (no noise floor: the reference has no halves)"))
         print(f"  {'metric':<12} {'value':>10}  {'95 % interval':>23}  {'floor':>10}")
-        for m in METRIC_NAMES:
+        for m in METRIC_NAMES + (("flip_hdr",) if flip_hdr else ()):
             v = res.metrics.get(f"{c}.{m}", float("nan"))
             lo, hi = res.metrics.get(f"{c}.{m}.lo", float("nan")), res.metrics.get(f"{c}.{m}.hi", float("nan"))
             fl = res.metrics.get(f"noise.{c}.{m}", float("nan"))

@@ -15,7 +15,7 @@ from ._validate import (
     validate_pair,
 )
 from .ciede2000 import DE2000_PERCENTILE, ciede2000, srgb_to_lab
-from .flip import FLIP_TONEMAPPERS, flip
+from .flip import FLIP_LIT_FRACTION, FLIP_TONEMAPPERS, flip, flip_exposure_range
 from .interval import BOOTSTRAP_LEVEL, BOOTSTRAP_SAMPLES, BOOTSTRAP_SEED, BOOTSTRAP_TILE_PX, tile_bootstrap
 from .mare import MARE_EPSILON, mare
 from .noise_floor import noise_floor, noise_floor_pair, psnr_floor_hi, relmse_floor_hi, ssim_noise_floor
@@ -56,4 +56,6 @@ __all__ = [
     "ssim_window",
     "DE2000_PERCENTILE",
     "FLIP_TONEMAPPERS",
+    "FLIP_LIT_FRACTION",
+    "flip_exposure_range",
 ]

@@ -5,17 +5,64 @@ import numpy as np
 
 from ._validate import MetricResult, validate_pair
 
-__all__ = ["flip", "FLIP_TONEMAPPERS"]
+__all__ = ["flip", "flip_exposure_range", "FLIP_TONEMAPPERS", "FLIP_LIT_FRACTION"]
 
 #: Tone mappers FLIP's HDR mode accepts (``flip_evaluator`` exits the process on any other).
 FLIP_TONEMAPPERS = ("aces", "hable", "reinhard")
+
+#: A pixel is "lit" for the automatic HDR exposure range when its luminance exceeds this
+#: fraction of the image's maximum luminance.
+FLIP_LIT_FRACTION = 1e-4
 
 #: Keys of FLIP's parameter dictionary that only HDR-FLIP uses.
 _HDR_ONLY_PARAMS = ("startExposure", "stopExposure", "numExposures", "tonemapper")
 
 
+_XMAX: dict[str, float] = {}
+
+
+def _tonemapper_xmax(tonemapper: str) -> float:
+    """FLIP's ``x_max`` (the exposed value its tone mapper maps to 0.85), read back from FLIP itself:
+    for a constant image of luminance 1 its start exposure is ``log2(x_max)``."""
+    if tonemapper not in _XMAX:
+        import flip_evaluator
+
+        one = np.ones((8, 8, 3), np.float32)
+        _, _, used = flip_evaluator.evaluate(one, one, "HDR", applyMagma=False, computeMeanError=True,
+                                             parameters={"tonemapper": tonemapper})
+        _XMAX[tonemapper] = float(2.0 ** float(used["startExposure"]))
+    return _XMAX[tonemapper]
+
+
+def flip_exposure_range(reference: np.ndarray, *, tonemapper: str = "aces",
+                        lit_fraction: float = FLIP_LIT_FRACTION) -> tuple[float, float, int]:
+    """HDR-FLIP's exposure range computed from the *lit* pixels of ``reference``.
+
+    FLIP's own rule is ``start = log2(x_max / Y_max)``, ``stop = log2(x_max / median(Y))``; when
+    half the image is black (a shadowed scene, an indirect-only image) the median is 0 and the
+    range runs to absurd exposures (the occluder scene: 23 exposures up to +24 stops).  Here the
+    median is taken over pixels with ``Y > lit_fraction * Y_max``.
+
+    Returns
+    -------
+    (start, stop, count) : (float, float, int)
+        Exposures in stops and their number ``max(2, ceil(stop - start))``; ``(0, 0, 2)`` for a black image.
+    """
+    a = np.asarray(reference, dtype=np.float64)
+    y = 0.2126 * a[..., 0] + 0.7152 * a[..., 1] + 0.0722 * a[..., 2]
+    ymax = float(y.max()) if y.size else 0.0
+    if not ymax > 0:
+        return 0.0, 0.0, 2
+    lit = y[y > lit_fraction * ymax]
+    xmax = _tonemapper_xmax(tonemapper)
+    start = float(np.log2(xmax / ymax))
+    stop = float(np.log2(xmax / float(np.median(lit))))
+    return start, stop, int(max(2, np.ceil(stop - start)))
+
+
 def flip(reference: np.ndarray, test: np.ndarray, *, dynamic_range: str = "LDR",
-         ppd: float | None = None, tonemapper: str | None = None) -> MetricResult:
+         ppd: float | None = None, tonemapper: str | None = None, start_exposure: float | None = None,
+         stop_exposure: float | None = None, num_exposures: int | None = None) -> MetricResult:
     """Mean FLIP error and the FLIP error map.
 
     Parameters
@@ -32,6 +79,11 @@ def flip(reference: np.ndarray, test: np.ndarray, *, dynamic_range: str = "LDR",
         distance to a 24" 4K display) when None.
     tonemapper : {"aces", "hable", "reinhard"}, optional, keyword-only
         HDR-FLIP only: the tone mapper FLIP assumes; its default (ACES) when None.
+    start_exposure, stop_exposure : float, optional, keyword-only
+        HDR-FLIP only: the exposure range in stops; each one not given comes from
+        :func:`flip_exposure_range` (the lit pixels of ``reference``), not from FLIP's own rule.
+    num_exposures : int, optional, keyword-only
+        HDR-FLIP only: exposures evaluated (>= 2); default ``max(2, ceil(stop - start))``.
 
     Returns
     -------
@@ -70,6 +122,24 @@ def flip(reference: np.ndarray, test: np.ndarray, *, dynamic_range: str = "LDR",
             raise ValueError(f"tonemapper must be one of {FLIP_TONEMAPPERS}, got {tonemapper!r}")
         params["tonemapper"] = str(tonemapper).lower()
     ref, tst = validate_pair(reference, test, kind="ldr" if dr == "LDR" else "linear", channels=(3,))
+    given = {k: v for k, v in (("start_exposure", start_exposure), ("stop_exposure", stop_exposure),
+                               ("num_exposures", num_exposures)) if v is not None}
+    if given and dr != "HDR":
+        raise ValueError(f"{', '.join(given)} apply to dynamic_range='HDR' only (fix: drop them for LDR-FLIP)")
+    if dr == "HDR":
+        for k, v in given.items():
+            if not np.isfinite(v):
+                raise ValueError(f"{k} must be finite, got {v}")
+        auto = flip_exposure_range(ref, tonemapper=params.get("tonemapper", "aces"))
+        start = float(start_exposure) if start_exposure is not None else auto[0]
+        stop = float(stop_exposure) if stop_exposure is not None else auto[1]
+        if stop < start:
+            raise ValueError(f"stop_exposure ({stop:g}) is below start_exposure ({start:g}) "
+                             f"(fix: pass start <= stop, in stops)")
+        count = int(num_exposures) if num_exposures is not None else int(max(2, np.ceil(stop - start)))
+        if count < 2:
+            raise ValueError(f"num_exposures must be >= 2, got {num_exposures}")
+        params.update(startExposure=start, stopExposure=stop, numExposures=count)
     ref = np.ascontiguousarray(ref, dtype=np.float32)
     tst = np.ascontiguousarray(tst, dtype=np.float32)
     import flip_evaluator
@@ -86,4 +156,7 @@ def flip(reference: np.ndarray, test: np.ndarray, *, dynamic_range: str = "LDR",
         for k in _HDR_ONLY_PARAMS:
             out.pop(k, None)
     out["dynamic_range"] = dr
+    if dr == "HDR":
+        out["exposure_range"] = ("given" if start_exposure is not None and stop_exposure is not None
+                                 else f"from lit pixels (Y > {FLIP_LIT_FRACTION:g} Y_max) of the reference")
     return MetricResult(value=float(mean), params=out, map=err, stats={})
