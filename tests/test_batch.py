@@ -511,3 +511,46 @@ def test_results_csv_has_full_precision_after_import_colour(tmp_path):
     for col in ("total.relmse", "total.ssim.lo"):
         np.testing.assert_array_equal(csv[col].to_numpy(), pq[col].to_numpy())
     assert "0.3333333333333333" in store.results_csv.read_text()
+
+
+def test_job_row_records_median_and_iqr_of_repeated_frames(monkeypatch):
+    """time.<pass>_ms is the median of the timed frames, time.<pass>_iqr_ms their interquartile range."""
+    from harness.batch.worker import build_row
+    from harness.perf.measure import measure_renderer
+    from renderers.frame import Frame
+
+    import numpy as np
+
+    ms = iter([900.0, 100.0, 130.0, 110.0, 400.0, 120.0])      # warm-up, then 5 timed frames
+    img = np.zeros((4, 4, 3), np.float32)
+
+    def render():
+        t = next(ms)
+        return Frame(images={"total": img}, timings_ms={"shadow": t, "gather": 2 * t}, renderer="fake")
+
+    m = measure_renderer(render, warmup=1, repeats=5, min_repeats=5, keep_frame=True)
+
+    class Job:
+        job_id, scene, renderer, size, frame, knobs = "j", "s", "direct", (4, 4), None, {}
+        reference = {"spp": 4, "seed": 0, "variant": "scalar_rgb"}
+
+    row = build_row(Job(), m.frame, {}, ref_frame=m.frame, ref_prov={}, timing=m)
+    assert row["time.shadow_ms"] == 120.0                       # median of 100, 130, 110, 400, 120
+    assert row["time.shadow_iqr_ms"] == pytest.approx(130.0 - 110.0)
+    assert row["time.gather_ms"] == 240.0 and row["time.total_ms"] == 360.0
+    assert row["time.repeats"] == 5
+
+
+def test_timing_repeats_config_key(tmp_path):
+    from harness.batch.config import load_run_config
+    from scenes.errors import ConfigError
+
+    base = 'size = [32, 24]\n[[scenes]]\nname = "cornell"\n[renderers.direct]\n'
+    p = tmp_path / "a.toml"
+    p.write_text(base)
+    assert load_run_config(p).timing.repeats == 5
+    p.write_text(base + "[timing]\nrepeats = 3\n")
+    assert load_run_config(p).timing.repeats == 3
+    p.write_text(base + "[timing]\nrepeats = 0\n")
+    with pytest.raises(ConfigError, match="timing.repeats"):
+        load_run_config(p)

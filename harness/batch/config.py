@@ -37,9 +37,11 @@ DEFAULT_CONFIG = Path(__file__).resolve().parent.parent / "configs" / "default.t
 
 _TOP = {"name", "description", "size", "reference", "equal_quality", "comparison", "timing", "scenes",
         "renderers"}
-_TIMING = {"warmup"}
+_TIMING = {"warmup", "repeats"}
 #: Most warm-up renders per job accepted (more only wastes time).
 MAX_WARMUP = 10
+#: Most timed frames per job (``timing.repeats``).
+MAX_TIMING_REPEATS = 100
 _REFERENCE = {"spp", "seed", "variant", "cache_dir"}
 _EQ = {"enabled", "max_spp", "seed"}
 _COMPARISON = {"flip", "maps"}
@@ -139,14 +141,18 @@ class ComparisonSpec:
 
 @dataclass(frozen=True)
 class TimingSpec:
-    """Frame timing: ``warmup`` discarded renders of the same job before the timed one.
+    """Frame timing: ``warmup`` discarded renders of the same job, then ``repeats`` timed ones.
 
     The first render of a renderer (or of new knob values) compiles shaders and
-    allocates textures; on llvmpipe that is several times a steady frame.  Not part
-    of a job's id (it does not change images).
+    allocates textures; on llvmpipe that is several times a steady frame.  One timed
+    frame is one sample of a noisy clock (the same job measured 1500 and 2050-4156 ms
+    on a loaded 2-core machine), so each job records the median and interquartile range
+    of ``repeats`` frames (``time.<pass>_ms``, ``time.<pass>_iqr_ms``).  Not part of a
+    job's id (it does not change images).
     """
 
     warmup: int = 1
+    repeats: int = 5
 
 
 @dataclass(frozen=True)
@@ -284,7 +290,9 @@ def parse_run_config(data: dict, *, source: str = "<run config>", base_dir: Path
     comparison = _comparison(r, data.get("comparison", {}))
     tt = r.table(data.get("timing", {}), "timing")
     r.keys(tt, _TIMING, "timing")
-    timing = TimingSpec(warmup=r.integer(tt.get("warmup", TimingSpec.warmup), "timing.warmup", lo=0, hi=MAX_WARMUP))
+    timing = TimingSpec(warmup=r.integer(tt.get("warmup", TimingSpec.warmup), "timing.warmup", lo=0, hi=MAX_WARMUP),
+                        repeats=r.integer(tt.get("repeats", TimingSpec.repeats), "timing.repeats", lo=1,
+                                          hi=MAX_TIMING_REPEATS))
     scenes = _scenes(r, data.get("scenes"), default_size, size, base_dir, reference=reference, eq=eq,
                      spp_override=spp)
     renderers = _renderers(r, data.get("renderers"))

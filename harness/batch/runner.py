@@ -157,7 +157,8 @@ def _task_graph(plan: RunPlan, store: RunStore, cache_dir: Path, done: set, forc
             if j.scene_key == ps.key and j.job_id not in done:
                 tasks.append(Task(key=j.job_id, fn=execute_job, deps=(ref_key,), kind="job",
                                   arg=WorkItem(job=j, out_dir=str(store.out_dir), run_name=config.name,
-                                               cache_dir=str(cache_dir), warmup=config.timing.warmup)))
+                                               cache_dir=str(cache_dir), warmup=config.timing.warmup,
+                                               repeats=config.timing.repeats)))
     return tasks, scene_of
 
 

@@ -28,14 +28,16 @@ __all__ = ["WorkItem", "WorkerState", "STATE", "execute_job", "build_row", "writ
 
 @dataclass(frozen=True)
 class WorkItem:
-    """A job plus where its run folder is (``<out_dir>/<run_name>``), the reference cache and
-    how many discarded warm-up renders precede the timed one."""
+    """A job plus where its run folder is (``<out_dir>/<run_name>``), the reference cache,
+    how many discarded warm-up renders precede the timed ones and how many are timed (the batch
+    runner passes ``timing.repeats``, default 5; other callers such as the gate time separately)."""
 
     job: JobSpec
     out_dir: str
     run_name: str
     cache_dir: str | None = None
     warmup: int = 1
+    repeats: int = 1
 
 
 @dataclass
@@ -127,13 +129,15 @@ def _variant(ref_frame, ref_prov) -> str:
     return ref_frame.device or provenance.UNKNOWN
 
 
-def build_row(job: JobSpec, frame, metrics: dict, *, ref_frame, ref_prov: dict) -> dict:
+def build_row(job: JobSpec, frame, metrics: dict, *, ref_frame, ref_prov: dict, timing=None) -> dict:
     """One table row: identity, knobs, metrics, per-pass times, reference, versions, devices.
 
     Columns: ``job_id, scene, renderer, width, height`` (sequence frames add ``sequence, frame,
     scene_key``), ``cfg.<knob>...``, every metric key of
     compare_frames (``total.psnr``, ``indirect.relmse``, ``noise.total.psnr``, ...),
-    ``time.<pass>_ms`` and ``time.total_ms`` (milliseconds), ``stats.<name>``, ``ref.spp``,
+    ``time.<pass>_ms`` and ``time.total_ms`` (milliseconds; with ``timing``, a
+    :class:`harness.perf.measure.Measurement`, the median over its timed frames, plus
+    ``time.<pass>_iqr_ms``, ``time.total_iqr_ms`` and ``time.repeats``), ``stats.<name>``, ``ref.spp``,
     ``ref.seed``, ``ref.variant``, ``ver.<package>``, ``gl_renderer``, ``mitsuba_variant``,
     ``git_commit``.  The runner appends the ``eq.*`` equal-quality columns.
     """
@@ -147,9 +151,20 @@ def build_row(job: JobSpec, frame, metrics: dict, *, ref_frame, ref_prov: dict) 
         row[f"cfg.{k}"] = v
     for k, v in metrics.items():
         row[k] = float(v) if isinstance(v, (int, float)) and not isinstance(v, bool) else v
-    for p, ms in frame.timings_ms.items():
-        row[f"time.{p}_ms"] = float(ms)
-    row["time.total_ms"] = float(frame.total_ms)
+    if timing is None:
+        for p, ms in frame.timings_ms.items():
+            row[f"time.{p}_ms"] = float(ms)
+        row["time.total_ms"] = float(frame.total_ms)
+    else:
+        from harness.perf.measure import TOTAL, WALL
+
+        for p, st in timing.passes.items():
+            if p == WALL:
+                continue
+            name = "total" if p == TOTAL else p
+            row[f"time.{name}_ms"] = float(st.median)
+            row[f"time.{name}_iqr_ms"] = float(st.iqr)
+        row["time.repeats"] = int(timing.repeats)
     for k, v in (frame.stats or {}).items():
         if isinstance(v, (int, float, str, bool)):
             row[f"stats.{k}"] = v
@@ -196,9 +211,12 @@ def execute_job(item: WorkItem) -> dict:
     scene = STATE.scene(job)
     ref_frame, ref_prov = STATE.reference(job, item.cache_dir)
     renderer = STATE.renderer(job.renderer)
-    for _ in range(item.warmup):  # shader compilation, allocations: not part of the frame time
-        renderer.render(scene, config=dict(job.knobs))
-    frame = renderer.render(scene, config=dict(job.knobs))
+    from harness.perf.measure import measure_renderer
+
+    # warm-up frames (shader compilation, allocations) are discarded; the last timed frame is compared
+    timing = measure_renderer(lambda: renderer.render(scene, config=dict(job.knobs)), warmup=item.warmup,
+                              repeats=item.repeats, min_repeats=item.repeats, keep_frame=True)
+    frame = timing.frame
     images = write_components(folder, frame, scene.exposure)
     maps_dir = folder / "maps" if job.comparison.get("maps", True) else None
     result = compare_frames(ref_frame, frame, exposure=scene.exposure, maps_dir=maps_dir,
@@ -215,7 +233,7 @@ def execute_job(item: WorkItem) -> dict:
         maps[name] = {"path": rel, "description": info.description,
                       "summary": {k: _json_safe(v) for k, v in (info.summary or {}).items()},
                       "legend": _json_safe_tree(getattr(info, "legend", None))}
-    row = build_row(job, frame, result.metrics, ref_frame=ref_frame, ref_prov=ref_prov)
+    row = build_row(job, frame, result.metrics, ref_frame=ref_frame, ref_prov=ref_prov, timing=timing)
     return {
         "row": {k: _json_safe(v) for k, v in row.items()},
         "job": job.to_dict(),

@@ -265,7 +265,8 @@ def _timings(row: dict, record: dict) -> dict:
     """Per-pass times (ms) from the row's ``time.<pass>_ms`` columns (``time.total_ms`` excluded)."""
     out = {}
     for k, v in row.items():
-        if k.startswith("time.") and k.endswith("_ms") and k != "time.total_ms" and is_number(v):
+        if (k.startswith("time.") and k.endswith("_ms") and not k.endswith("_iqr_ms") and k != "time.total_ms"
+                and is_number(v)):
             out[k[len("time."):-len("_ms")]] = float(v)
     rec_t = record.get("timings_ms") if isinstance(record.get("timings_ms"), dict) else record.get("timings")
     if not out and isinstance(rec_t, dict):
