@@ -362,3 +362,30 @@ def test_tables_csv_union_of_columns_and_markdown_escaping():
     assert md[0] == "| A | B | C |" and md[3] == "| 3 |  | x\\|y |" and md[4] == "| 4 | n/a |  |"
     text = format_table(rows, cols).splitlines()
     assert text[0].split() == ["A", "B", "C"] and text[2].split() == ["1", "2.5"]
+
+
+def test_interleaved_ratios_cancel_a_load_swing():
+    """A machine slowdown that hits rounds 3-5 changes the frame times 3x but not the interleaved ratio;
+    timed one technique after the other, the same slowdown makes the ratio wrong."""
+    from harness.perf.interleaved import cost_ratios, interleaved_frames, sequential_frames
+    from renderers.frame import Frame
+
+    clock = {"n": 0}
+    img = np.zeros((2, 2, 3), np.float32)
+
+    def tech(cost):
+        def render():
+            clock["n"] += 1
+            load = 3.0 if clock["n"] > 8 else 1.0          # another process starts after 8 frames
+            return Frame(images={"total": img}, timings_ms={"p": cost * load})
+        return render
+
+    fr = interleaved_frames({"a": tech(100.0), "b": tech(250.0)}, warmup=1, rounds=6)
+    assert max(fr["a"]) / min(fr["a"]) == pytest.approx(3.0)
+    r = cost_ratios(fr, "a")
+    assert r["b"].median == pytest.approx(2.5) and r["b"].iqr == pytest.approx(0.0)
+    clock["n"] = 0
+    seq = cost_ratios(sequential_frames({"a": tech(100.0), "b": tech(250.0)}, warmup=1, rounds=6), "a")
+    assert seq["b"].median > 5.0                       # b ran under the load, a did not
+    with pytest.raises(ValueError, match="baseline"):
+        cost_ratios(fr, "c")
