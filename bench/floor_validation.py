@@ -2,7 +2,7 @@
 
 Usage::
 
-    .venv/bin/python bench/floor_validation.py                       # Cornell 64x64 + Sponza 96x54
+    .venv/bin/python bench/floor_validation.py                       # Cornell 64x64 + Sponza 64x36
     .venv/bin/python bench/floor_validation.py --scenes cornell --spp 16 64 --seeds 2 --truth-spp 16384
     .venv/bin/python bench/floor_validation.py --markdown docs/NOISE_FLOORS.md
 
@@ -49,7 +49,7 @@ __all__ = ["main", "validate", "TOLERANCES", "passes"]
 #: (kind, tolerance): "abs" absolute difference, "rel" relative to the truth.
 TOLERANCES = {"psnr": ("abs", 0.2), "ssim": ("abs", 0.02), "relmse": ("rel", 0.05), "mare": ("rel", 0.05),
               "flip": ("rel", 0.05), "de2000_mean": ("rel", 0.05), "de2000_p95": ("rel", 0.05)}
-SIZES = {"cornell": (64, 64), "sponza": (96, 54)}
+SIZES = {"cornell": (64, 64), "sponza": (64, 36)}
 
 
 def passes(metric: str, estimate: float, truth: float) -> bool:

@@ -22,20 +22,25 @@ import numpy as np
 from . import metrics as _metrics
 from .tonemap import tonemap
 
-__all__ = ["HALVES_FLOORS", "FLOOR_REFERENCE_FLOORS", "NO_HALVES_FLOOR_REASON", "floor_notes",
+__all__ = ["SSIM_NC_MIN", "HALVES_FLOORS", "FLOOR_REFERENCE_FLOORS", "NO_HALVES_FLOOR_REASON", "floor_notes",
            "floors_from_halves", "floors_from_reference"]
 
 #: metric -> (estimator, smallest validated reference spp) using the reference's halves, or None.
 #: ``"halves"`` is ``metric(R, A)``; ``"ssim_nc"`` :func:`harness.metrics.ssim_noise_floor`.
 HALVES_FLOORS: dict[str, tuple[str, int] | None] = {
     "psnr": ("halves", 256),
-    "ssim": ("ssim_nc", 64),
+    "ssim": ("ssim_nc", 16),
     "relmse": None,
     "mare": None,
     "flip": ("halves", 16),
     "de2000_mean": ("halves", 64),
     "de2000_p95": ("halves", 16),
 }
+
+#: The noise-corrected SSIM floor is used only where it is at least this high: below it (very noisy
+#: references: Cornell 16 spp, SSIM floor 0.48-0.66) it overestimated the floor by 0.05-0.08,
+#: above it it was within 0.015 in every validated case (Cornell 64/256 spp, synthetic Monte Carlo noise).
+SSIM_NC_MIN = 0.7
 
 #: metric -> estimator with a floor reference ``H`` (validated at 16x the reference's spp):
 #: ``"hi_ref_c"`` the error against ``H`` less ``H``'s own noise (relMSE, PSNR), ``"hi_ref"``
@@ -64,7 +69,9 @@ def floor_notes(spp: float | None) -> dict[str, str]:
             out[m] = f"none: the reference's spp is unknown and the {spec[0]} estimator is validated from {spec[1]} spp"
         else:
             out[m] = {"halves": "metric(R, A) of the reference halves (harness.metrics.noise_floor)",
-                      "ssim_nc": "noise-corrected SSIM of the halves (harness.metrics.ssim_noise_floor)"}[spec[0]]
+                      "ssim_nc": f"noise-corrected SSIM of the halves (harness.metrics.ssim_noise_floor); NaN "
+                                 f"where it is below {SSIM_NC_MIN} (too noisy a reference for the estimator)"
+                      }[spec[0]]
     return out
 
 
@@ -83,8 +90,9 @@ def floors_from_halves(values_of, half_a: np.ndarray, half_b: np.ndarray, *, wei
         if notes[m].startswith("none:"):
             out[m] = float("nan")
         elif HALVES_FLOORS[m][0] == "ssim_nc":
-            out[m] = _metrics.ssim_noise_floor(half_a, half_b, weights=weights,
-                                               transform=lambda x: tonemap(x, exposure)).value
+            v = _metrics.ssim_noise_floor(half_a, half_b, weights=weights,
+                                          transform=lambda x: tonemap(x, exposure)).value
+            out[m] = v if v >= SSIM_NC_MIN else float("nan")
         else:
             out[m] = float(vals[m])
     return out
