@@ -88,6 +88,8 @@ def measure(scene_names, techniques, *, size, spp: int, seed: int) -> list[dict]
                     "ind_ratio": (float(frame.images["indirect"].mean()) / ref_mean) if ref_mean > 0 else float("nan"),
                     "timings": dict(frame.timings_ms), "gpu_mb": frame.stats.get("gpu_bytes", 0) / 2 ** 20,
                     "ref_cached": hit, "ref_s": ref_s,
+                    "iv": {k: (m.get(f"{k}.lo", float("nan")), m.get(f"{k}.hi", float("nan")))
+                           for k in ("indirect.relmse", "indirect.ssim", "total.relmse", "total.ssim")},
                 })
     finally:
         for r in renderers.values():
@@ -111,6 +113,8 @@ def _format(rows, *, size, spp) -> str:
         out.append(f"{r['scene']:15s} {r['technique']:9s} {r['ind_relmse']:10.4f} {r['ind_ssim']:8.4f} "
                    f"{r['tot_relmse']:10.4f} {r['tot_ssim']:8.4f} {r['ind_ratio']:7.3f} {r['gpu_mb']:7.1f} "
                    f"{sum(t.values()):8.0f}  {passes}")
+        iv = r.get("iv") or {}
+        out.append(f"{'':25s} 95 % intervals: " + ", ".join(f"{k} [{lo:.4g}, {hi:.4g}]" for k, (lo, hi) in iv.items()))
     return "\n".join(out)
 
 
