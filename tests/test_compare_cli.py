@@ -109,3 +109,25 @@ def test_compare_hdr_flip_with_given_exposures(ref_dir, capsys):
     assert 0 < out["total.flip_hdr"] < 1
     assert main(["compare", str(ref_dir / "total.exr"), truth, "--hdr-flip", "1"]) == 2
     assert "START STOP" in capsys.readouterr().err
+
+
+def test_compare_floor_reference_gives_relmse_and_mare_floors(ref_dir, tmp_path, capsys):
+    g = _scene(seed=0)[0]
+    rng = np.random.default_rng(9)
+    hi = tmp_path / "hi"
+    hi.mkdir()
+    ha = (g * rng.gamma(256.0, 1 / 256.0, g.shape)).astype(np.float32)    # 16x the samples of a half
+    hb = (g * rng.gamma(256.0, 1 / 256.0, g.shape)).astype(np.float32)
+    write_exr(hi / "total.exr", (ha + hb) / 2)
+    write_exr(hi / "half0.total.exr", ha)
+    write_exr(hi / "half1.total.exr", hb)
+    truth = str(ref_dir.parent / "truth.exr")
+    assert main(["compare", str(ref_dir), truth, "--json", "--no-flip"]) == 0
+    plain = json.loads(capsys.readouterr().out)
+    assert plain["noise.total.relmse"] is None                # no estimator from the halves alone
+    assert main(["compare", str(ref_dir), truth, "--json", "--no-flip", "--floor-reference", str(hi)]) == 0
+    out = json.loads(capsys.readouterr().out)
+    # the truth is the perfect technique: its score is the floor (within the validated 5 %)
+    assert out["noise.total.relmse"] == pytest.approx(out["total.relmse"], rel=0.05)
+    assert out["noise.total.mare"] == pytest.approx(out["total.mare"], rel=0.05)
+    assert main(["compare", str(ref_dir), truth, "--floor-reference", str(ref_dir.parent / "truth.exr")]) == 2

@@ -28,6 +28,9 @@ def add_parser(sub):
     p.add_argument("--json", action="store_true", help="print one JSON object whose keys are the results table's "
                    "column names (total.ssim, total.ssim.lo, noise.total.ssim, ...)")
     p.add_argument("--maps", type=Path, default=None, metavar="DIR", help="write the artifact maps as PNGs here")
+    p.add_argument("--floor-reference", type=Path, default=None, metavar="DIR",
+                   help="an independent reference folder with many more samples (16x validated) and its halves: "
+                   "every metric's floor then comes from it, relMSE and MARE included (docs/NOISE_FLOORS.md)")
     p.add_argument("--no-flip", action="store_true", help="skip FLIP (the slowest metric)")
     p.add_argument("--hdr-flip", nargs="*", type=float, default=None, metavar="STOPS",
                    help="also compute HDR-FLIP (<component>.flip_hdr); optionally START STOP exposures in stops "
@@ -74,6 +77,18 @@ def run(args) -> int:
     comps = _components(args)
     exposure, source = _exposure(args)
     ref, tst, info = load_pair(args.reference, args.test, components=comps, png_reference=args.png_reference)
+    floor_ref = None
+    if args.floor_reference is not None:
+        from harness.image_inputs import InputImageError
+
+        floor_ref, _, finfo = load_pair(args.floor_reference, args.floor_reference, components=comps)
+        missing = [c for c in comps if c not in finfo["halves"]]
+        if missing:
+            raise InputImageError(f"{args.floor_reference}: no halves half0.{missing[0]}.exr / half1.{missing[0]}.exr "
+                                  f"(fix: export the floor reference with `lrsm reference`, which writes them)")
+        if floor_ref.images[comps[0]].shape != ref.images[comps[0]].shape:
+            raise InputImageError(f"{args.floor_reference}: floor reference size differs from the reference's "
+                                  f"(fix: render it at the same size)")
     flip_hdr: bool | tuple = False
     if args.hdr_flip is not None:
         if len(args.hdr_flip) not in (0, 2):
@@ -83,7 +98,7 @@ def run(args) -> int:
                                   f"(fix: e.g. --hdr-flip -2 6)")
         flip_hdr = tuple(args.hdr_flip) if args.hdr_flip else True
     res = compare_frames(ref, tst, exposure=exposure, maps_dir=args.maps, flip=not args.no_flip, components=comps,
-                         flip_hdr=flip_hdr)
+                         flip_hdr=flip_hdr, floor_reference=floor_ref)
     out = {k: (v if math.isfinite(v) else None) for k, v in res.metrics.items()}
     if args.json:
         print(json.dumps(out, sort_keys=True))
