@@ -62,9 +62,9 @@ def _exposure(args) -> tuple[float, str]:
     prov = args.reference / "provenance.json" if args.reference.is_dir() else None
     if prov is not None and prov.is_file():
         try:
-            e = float(json.loads(prov.read_text(encoding="utf-8")).get("preview_exposure", 1.0))
-            if math.isfinite(e) and e > 0:
-                return e, str(prov)
+            e = json.loads(prov.read_text(encoding="utf-8")).get("preview_exposure")
+            if e is not None and math.isfinite(float(e)) and float(e) > 0:
+                return float(e), str(prov)
         except (ValueError, TypeError, AttributeError):
             pass
     return 1.0, "default"
