@@ -31,7 +31,7 @@ HALVES_FLOORS: dict[str, tuple[str, int] | None] = {
     "psnr": ("halves", 256),
     "ssim": ("ssim_nc", 16),
     "relmse": None,
-    "mare": None,
+    "mare": ("halves", 256),
     "flip": ("halves", 16),
     "de2000_mean": ("halves", 64),
     "de2000_p95": ("halves", 16),
@@ -50,10 +50,8 @@ FLOOR_REFERENCE_FLOORS = {"psnr": "hi_ref_c", "ssim": "hi_ref", "relmse": "hi_re
 
 #: Why a metric has no floor from the halves alone.
 NO_HALVES_FLOOR_REASON = {
-    "relmse": "metric(R, A) is 0.1-0.8x the true floor (Monte Carlo noise is skewed and correlated "
+    "relmse": "metric(R, A) is 0.44-0.97x the true floor (Monte Carlo noise is skewed and correlated "
               "with R, which relMSE divides by); give a floor reference (16x spp) for one",
-    "mare": "metric(R, A) is 0.15-0.93x the true floor (same cause as relMSE); give a floor reference "
-            "(16x spp) for one",
 }
 
 

@@ -188,7 +188,7 @@ def compare_direct(scene: Scene, gl_direct: np.ndarray, ref_direct: np.ndarray, 
     if not keep.any():
         raise ValueError("the edge band covers the whole image; render larger")
     # the parity bars (relMSE <= 0.01) were set on the absolute-epsilon form (r^2 + 0.01): keep it here
-    r = relmse(ref_direct, gl_direct, scale=1.0)
+    r = relmse(ref_direct, gl_direct, eps=0.01, scale=1.0)
     s = ssim(tonemap(ref_direct, scene.exposure), tonemap(gl_direct, scene.exposure), data_range=1.0)
     # relmse map is the per-pixel ratio averaged over channels, so its masked mean is the masked relMSE
     values = {"relmse": float(r.value), "relmse_masked": float(r.map[keep].mean()),

@@ -15,8 +15,8 @@ def _scene(h=48, w=64, seed=0):
     rng = np.random.default_rng(seed)
     yy, xx = np.mgrid[0:h, 0:w]
     g = np.stack([0.2 + 0.3 * xx / w, 0.1 + 0.4 * yy / h, 0.3 + 0.1 * np.sin(xx / 4.0)], -1)
-    a = g * rng.gamma(16.0, 1 / 16.0, g.shape)       # two independent "half" renders, 16 spp each
-    b = g * rng.gamma(16.0, 1 / 16.0, g.shape)
+    a = g * rng.gamma(128.0, 1 / 128.0, g.shape)     # two independent "half" renders, 128 spp each
+    b = g * rng.gamma(128.0, 1 / 128.0, g.shape)
     return g.astype(np.float32), a.astype(np.float32), b.astype(np.float32)
 
 
@@ -28,7 +28,7 @@ def ref_dir(tmp_path):
     write_exr(d / "total.exr", (a + b) / 2)
     write_exr(d / "half0.total.exr", a)
     write_exr(d / "half1.total.exr", b)
-    (d / "provenance.json").write_text(json.dumps({"spp_halves": [16, 16], "preview_exposure": 1.0}))
+    (d / "provenance.json").write_text(json.dumps({"spp_halves": [128, 128], "preview_exposure": 1.0}))
     write_exr(tmp_path / "truth.exr", g)
     return d
 
@@ -116,8 +116,8 @@ def test_compare_floor_reference_gives_relmse_and_mare_floors(ref_dir, tmp_path,
     rng = np.random.default_rng(9)
     hi = tmp_path / "hi"
     hi.mkdir()
-    ha = (g * rng.gamma(256.0, 1 / 256.0, g.shape)).astype(np.float32)    # 16x the samples of a half
-    hb = (g * rng.gamma(256.0, 1 / 256.0, g.shape)).astype(np.float32)
+    ha = (g * rng.gamma(2048.0, 1 / 2048.0, g.shape)).astype(np.float32)    # 16x the samples of a half
+    hb = (g * rng.gamma(2048.0, 1 / 2048.0, g.shape)).astype(np.float32)
     write_exr(hi / "total.exr", (ha + hb) / 2)
     write_exr(hi / "half0.total.exr", ha)
     write_exr(hi / "half1.total.exr", hb)

@@ -72,7 +72,7 @@ def test_contract_keys_and_map_files(tmp_path):
         assert all(isinstance(v, float) for v in info.summary.values())
     assert not list((tmp_path / "maps").glob(".*"))          # atomic writes leave no temp files
     p = res.params
-    assert p["exposure"] == 1.5 and p["relmse_eps"] == 0.01 and p["mare_eps"] == 0.01
+    assert p["exposure"] == 1.5 and p["relmse_eps"] == 1.0 and p["mare_eps"] == 1.0
     for m in METRIC_NAMES:                   # the 95 % interval contains the score
         assert res.metrics[f"total.{m}.lo"] <= res.metrics[f"total.{m}"] <= res.metrics[f"total.{m}.hi"], m
     assert p["interval"]["tile_px"] == 16 and p["interval"]["level"] == 0.95
@@ -97,8 +97,8 @@ def test_identical_frames_score_ideal_and_floor_is_finite():
         assert 20 < m[f"noise.{c}.psnr"] < 80
         assert 0 < m[f"noise.{c}.ssim"] < 1
         assert 0 < m[f"noise.{c}.flip"] < 0.2
-        # no estimator from the halves alone is within 5 % for relMSE and MARE (docs/NOISE_FLOORS.md)
-        assert math.isnan(m[f"noise.{c}.relmse"]) and math.isnan(m[f"noise.{c}.mare"])
+        # no estimator from the halves alone is within 5 % for relMSE (docs/NOISE_FLOORS.md); MARE's from 256 spp
+        assert math.isnan(m[f"noise.{c}.relmse"]) and 0 < m[f"noise.{c}.mare"] < 0.1
     assert res.params["noise_floor"]["relmse"].startswith("none: ")
     assert res.params["noise_floor"]["ssim"].startswith("noise-corrected SSIM")
     assert res.metrics["indirect.leak_fraction"] == 0.0

@@ -1,6 +1,6 @@
 """LRSM ``gather_scale``: the gather at 1/n resolution + joint bilateral upsample (renderers/lrsm/passes/upsample.py).
 
-Tolerances are relMSE (absolute eps 1e-2: harness.metrics.relmse with scale=1) of the scale-n indirect against the scale-1
+Tolerances are relMSE (absolute eps 1e-2: harness.metrics.relmse with eps=0.01, scale=1) of the scale-n indirect against the scale-1
 indirect on Cornell 96x96, RSM 256.  Measured when written (llvmpipe): 8.0e-5 at scale 2, 1.1e-3 at
 scale 4 (for scale: the indirect's own error against Mitsuba is 7.2e-3 there).  Two deliberately
 broken upsamples were measured too: surface weights off (position sigma 1e6, normal power 0)
@@ -54,7 +54,7 @@ def test_low_res_gather_close_to_full(frames, scale, bound):
     assert "lrsm.upsample" in frames[scale].timings_ms
     # it really is a different (low-res) gather, not the full one
     assert not np.array_equal(low, full)
-    err = relmse(full, low, scale=1.0).value
+    err = relmse(full, low, eps=0.01, scale=1.0).value
     assert err < bound, f"gather_scale={scale}: relMSE {err:.2e} vs scale 1 exceeds {bound:.1e}"
 
 

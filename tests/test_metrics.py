@@ -48,14 +48,14 @@ def test_constant_offset_gives_analytic_values(dtype, shape):
     res = M.psnr(r, t)
     assert res.stats["mse"] == pytest.approx(0.01, rel=1e-5)
     assert res.value == pytest.approx(20.0, abs=1e-4)       # 10 log10(1 / 0.01)
-    # scale-free: m = mean(r) = 0.3; relMSE = 0.1^2 / (0.3^2 (1 + 0.01)); MARE = 0.1 / (0.3 (1 + 0.01))
-    assert M.relmse(r, t).value == pytest.approx(0.01 / (0.09 * 1.01), rel=1e-5)
-    assert M.relmse(r, t).params["eps"] == M.RELMSE_EPSILON == 0.01
-    assert M.relmse(r, t).params["eps_abs"] == pytest.approx(0.01 * 0.09, rel=1e-5)
-    assert M.mare(r, t).value == pytest.approx(0.1 / (0.3 * 1.01), rel=1e-5)
-    # scale=1 is the absolute form r^2 + eps: 0.1^2 / (0.09 + 0.01) = 0.1
-    assert M.relmse(r, t, scale=1.0).value == pytest.approx(0.1, rel=1e-5)
-    assert M.mare(r, t, scale=1.0).value == pytest.approx(0.1 / 0.31, rel=1e-5)
+    # scale-free: m = mean(r) = 0.3; relMSE = 0.1^2 / (0.3^2 (1 + 1)); MARE = 0.1 / (0.3 (1 + 1))
+    assert M.relmse(r, t).value == pytest.approx(0.01 / (0.09 * 2), rel=1e-5)
+    assert M.relmse(r, t).params["eps"] == M.RELMSE_EPSILON == 1.0
+    assert M.relmse(r, t).params["eps_abs"] == pytest.approx(0.09, rel=1e-5)
+    assert M.mare(r, t).value == pytest.approx(0.1 / (0.3 * 2), rel=1e-5)
+    # eps=0.01, scale=1 is the literature's absolute form r^2 + 0.01: 0.1^2 / (0.09 + 0.01) = 0.1
+    assert M.relmse(r, t, eps=0.01, scale=1.0).value == pytest.approx(0.1, rel=1e-5)
+    assert M.mare(r, t, eps=0.01, scale=1.0).value == pytest.approx(0.1 / 0.31, rel=1e-5)
     # SSIM of two constants: luminance term only, (2 mu_x mu_y + C1) / (mu_x^2 + mu_y^2 + C1), C1 = (0.01)^2
     c1 = 1e-4
     assert M.ssim(r, t).value == pytest.approx((2 * 0.12 + c1) / (0.25 + c1), abs=1e-6)
@@ -66,8 +66,8 @@ def test_relmse_is_per_channel_average():
     t = r.copy()
     t[..., 0] = 0.4                     # one channel off: mean over channels is a third
     m = 0.3
-    assert M.relmse(r, t).value == pytest.approx(0.01 / (0.09 + 0.01 * m * m) / 3, rel=1e-9)
-    assert M.relmse(r, t, eps=1.0).value == pytest.approx(0.01 / 0.18 / 3, rel=1e-9)
+    assert M.relmse(r, t).value == pytest.approx(0.01 / (0.09 + 1.0 * m * m) / 3, rel=1e-9)
+    assert M.relmse(r, t, eps=0.01).value == pytest.approx(0.01 / (0.09 + 0.01 * m * m) / 3, rel=1e-9)
 
 
 @pytest.mark.parametrize("k", (0.5, 2.0, 10.0))
@@ -82,7 +82,8 @@ def test_relative_errors_are_invariant_to_a_common_scale(k):
         base = fn(r, t).value
         assert fn(k * r, k * t).value == pytest.approx(base, rel=1e-9)
         # the absolute form is not invariant: the test can fail
-        assert fn(k * r, k * t, scale=1.0).value != pytest.approx(fn(r, t, scale=1.0).value, rel=1e-3)
+        assert fn(k * r, k * t, eps=0.01, scale=1.0).value != pytest.approx(fn(r, t, eps=0.01, scale=1.0).value,
+                                                                           rel=1e-3)
 
 
 def test_relative_error_of_black_reference_falls_back_to_unit_scale():
@@ -90,7 +91,7 @@ def test_relative_error_of_black_reference_falls_back_to_unit_scale():
     t = np.full((16, 16, 3), 0.1)
     res = M.relmse(r, t)
     assert res.params["scale_fallback"] is True
-    assert res.value == pytest.approx(0.01 / 0.01, rel=1e-9)
+    assert res.value == pytest.approx(0.01 / 1.0, rel=1e-9)       # 0.1^2 / (0 + eps * 1^2)
 
 
 # ---------------------------------------------------------------- known noise

@@ -11,7 +11,7 @@ __all__ = ["mare", "MARE_EPSILON"]
 #: Relative stabiliser: ``MARE_EPSILON * m`` is added to ``|reference|``, ``m`` the
 #: reference's mean radiance; same value and convention as
 #: :data:`~harness.metrics.relmse.RELMSE_EPSILON` so the two read alike.
-MARE_EPSILON = 0.01
+MARE_EPSILON = 1.0
 
 
 def mare(reference: np.ndarray, test: np.ndarray, *, eps: float = MARE_EPSILON,

@@ -9,11 +9,15 @@ from ._validate import MetricResult, validate_pair
 __all__ = ["relmse", "RELMSE_EPSILON"]
 
 #: Relative stabiliser: ``RELMSE_EPSILON * m**2`` is added to ``reference**2`` in the
-#: denominator, ``m`` being the reference's mean radiance (all pixels and channels), so
-#: pixels much darker than the image's average do not dominate.  Relative to ``m`` so that
-#: scaling both images by any k > 0 leaves the score unchanged (an absolute 0.01 made
-#: relMSE ~100x MSE on Cornell and scene exposures incomparable).
-RELMSE_EPSILON = 0.01
+#: denominator, ``m`` being the reference's mean radiance (all pixels and channels): pixels
+#: brighter than the image's mean are judged by their relative error, darker ones as if they
+#: had the mean's brightness.  Relative to ``m`` so that scaling both images by any k > 0 leaves
+#: the score unchanged (an absolute 0.01 made scene exposures incomparable).  1.0, not the 0.01
+#: of the literature's absolute form: with 0.01 m² single fireflies in dark reference pixels
+#: dominate, and the error of 2..16-spp Mitsuba renders fell 11.6x (Cornell 32², theory 6.6x)
+#: and 5.3x (64²); with 1.0 7.4x and 6.1x (docs/NOISE_FLOORS.md).  On Cornell (m ≈ 0.1) the
+#: old absolute 0.01 was about 1.0 m², so Cornell's numbers barely move.
+RELMSE_EPSILON = 1.0
 
 
 def relmse(reference: np.ndarray, test: np.ndarray, *, eps: float = RELMSE_EPSILON,
@@ -31,7 +35,7 @@ def relmse(reference: np.ndarray, test: np.ndarray, *, eps: float = RELMSE_EPSIL
         ``m`` in radiance units; default the mean of ``reference`` over all
         pixels and channels (1.0 for an all-black reference, flagged in
         ``params['scale_fallback']``).  ``scale=1`` gives the absolute-epsilon
-        form ``r^2 + eps`` of Rousselle et al., which depends on exposure.
+        form ``r^2 + eps`` of Rousselle et al. (with ``eps=0.01``), which depends on exposure.
 
     Returns
     -------
