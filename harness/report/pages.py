@@ -319,8 +319,6 @@ def _indirect_images(model: RunModel, job: JobView, out_dir: Path, cache: dict) 
     """Re-expose the indirect component (reference and technique share one exposure)."""
     from harness.imageio import ImageReadError, read_exr, write_preview
 
-    import numpy as np
-
     ref = model.reference_for(job)
     res = {"ref": None, "tech": None, "exposure": None, "note": ""}
     ref_exr = ref.exrs.get("indirect") if ref else None
