@@ -300,9 +300,10 @@ def compare_frames(reference: Frame, test: Frame, *, exposure: float, maps_dir: 
         "display_exposure": {},
         "negative_tolerance": {"abs": _metrics.NEGATIVE_ABS_TOLERANCE, "rel": _metrics.NEGATIVE_REL_TOLERANCE},
         "clamped_negative": {},
-        "noise_floor": (_floors.floor_notes(_reference_spp(reference)) if floor_reference is None else
-                        {m: f"{e} from the floor reference (harness.floors)"
-                         for m, e in _floors.FLOOR_REFERENCE_FLOORS.items()}),
+        "noise_floor": {**_floors.floor_notes(_reference_spp(reference)),
+                        **({m: f"{e} from the floor reference (harness.floors)"
+                            for m, e in _floors.FLOOR_REFERENCE_FLOORS.items() if e is not None}
+                           if floor_reference is not None else {})},
         "leak": {"dark_relative": _maps.LEAK_DARK_RELATIVE, "lit_relative": _maps.LEAK_LIT_RELATIVE,
                  "blur_px": _maps.LEAK_REFERENCE_BLUR_PX},
         "stripes": {"min_period_px": _maps.STRIPE_MIN_PERIOD_PX, "max_period_px": _maps.STRIPE_MAX_PERIOD_PX,
@@ -363,11 +364,11 @@ def compare_frames(reference: Frame, test: Frame, *, exposure: float, maps_dir: 
                 if ha.shape != ref.shape:
                     raise ComparisonError(f"floor reference is {ha.shape[1]}x{ha.shape[0]}, the reference "
                                           f"{ref.shape[1]}x{ref.shape[0]} (fix: render it at the same size)")
-                nvals = _floors.floors_from_reference(values_of, ref, ha, hb, weights=_halves_weights(floor_reference),
-                                                      exposure=exposure)
-            else:
-                nvals = _floors.floors_from_halves(values_of, np.asarray(a), np.asarray(b), weights=weights,
-                                                   spp=_reference_spp(reference), exposure=exposure)
+            nvals = _floors.floors_from_halves(values_of, np.asarray(a), np.asarray(b), weights=weights,
+                                               spp=_reference_spp(reference), exposure=exposure)
+            if fr_halves is not None:
+                nvals.update(_floors.floors_from_reference(values_of, ref, ha, hb,
+                                                           weights=_halves_weights(floor_reference), exposure=exposure))
             npix = {"ldr": (tonemap(nr, exposure), tonemap(nt, exposure))}
             params.setdefault("halves_mean_max_abs_diff", {})[comp] = float(np.max(np.abs(
                 nr.astype(np.float64) - ref.astype(np.float64))))

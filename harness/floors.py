@@ -31,27 +31,32 @@ HALVES_FLOORS: dict[str, tuple[str, int] | None] = {
     "psnr": ("halves", 256),
     "ssim": ("ssim_nc", 16),
     "relmse": None,
-    "mare": ("halves", 256),
-    "flip": ("halves", 16),
-    "de2000_mean": ("halves", 64),
-    "de2000_p95": ("halves", 16),
+    "mare": None,
+    "flip": ("halves", 64),
+    "de2000_mean": ("halves", 256),
+    "de2000_p95": ("halves", 256),
 }
 
-#: The noise-corrected SSIM floor is used only where it is at least this high: below it (very noisy
-#: references: Cornell 16 spp, SSIM floor 0.48-0.66) it overestimated the floor by 0.05-0.08,
-#: above it it was within 0.015 in every validated case (Cornell 64/256 spp, synthetic Monte Carlo noise).
-SSIM_NC_MIN = 0.7
+#: The noise-corrected SSIM floor is used only where it is at least this high: on very noisy
+#: references (16 spp: true floors 0.48-0.66) it overestimated the floor by 0.05-0.11 (estimates
+#: 0.56-0.71); at and above 0.75 it was within 0.015 in every validated case (Cornell and Sponza
+#: 64/256 spp, synthetic Monte Carlo noise).
+SSIM_NC_MIN = 0.75
 
 #: metric -> estimator with a floor reference ``H`` (validated at 16x the reference's spp):
 #: ``"hi_ref_c"`` the error against ``H`` less ``H``'s own noise (relMSE, PSNR), ``"hi_ref"``
 #: ``metric(R, H)``.
+#: None: the floor reference does not help (ΔE00 p95: ``metric(R, H)`` 5.1 % high on Sponza 64 spp
+#: indirect), the halves' estimator and its spp rule apply.
 FLOOR_REFERENCE_FLOORS = {"psnr": "hi_ref_c", "ssim": "hi_ref", "relmse": "hi_ref_c", "mare": "hi_ref",
-                          "flip": "hi_ref", "de2000_mean": "hi_ref", "de2000_p95": "hi_ref"}
+                          "flip": "hi_ref", "de2000_mean": "hi_ref", "de2000_p95": None}
 
 #: Why a metric has no floor from the halves alone.
 NO_HALVES_FLOOR_REASON = {
     "relmse": "metric(R, A) is 0.44-0.97x the true floor (Monte Carlo noise is skewed and correlated "
               "with R, which relMSE divides by); give a floor reference (16x spp) for one",
+    "mare": "metric(R, A) is 0.55-0.97x the true floor (0.94x on Sponza at 256 spp); give a floor "
+            "reference (16x spp) for one",
 }
 
 
@@ -98,10 +103,11 @@ def floors_from_halves(values_of, half_a: np.ndarray, half_b: np.ndarray, *, wei
 
 def floors_from_reference(values_of, reference: np.ndarray, hi_a: np.ndarray, hi_b: np.ndarray, *,
                           weights: tuple[float, float], exposure: float) -> dict[str, float]:
-    """Floors of every metric from a floor reference ``H = w_a H_A + w_b H_B`` (:data:`FLOOR_REFERENCE_FLOORS`)."""
+    """Floors from a floor reference ``H = w_a H_A + w_b H_B``: the metrics of :data:`FLOOR_REFERENCE_FLOORS`
+    that are not None (the caller takes the others from :func:`floors_from_halves`)."""
     hr, _ = _metrics.noise_floor_pair(hi_a, hi_b, weights=weights)
     vals = values_of(reference, hr)
-    out = {m: float(vals[m]) for m in FLOOR_REFERENCE_FLOORS}
+    out = {m: float(vals[m]) for m, e in FLOOR_REFERENCE_FLOORS.items() if e is not None}
     out["relmse"] = _metrics.relmse_floor_hi(reference, hi_a, hi_b, weights=weights).value
     out["psnr"] = _metrics.psnr_floor_hi(reference, hi_a, hi_b, weights=weights,
                                          transform=lambda x: tonemap(x, exposure)).value

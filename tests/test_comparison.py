@@ -97,8 +97,9 @@ def test_identical_frames_score_ideal_and_floor_is_finite():
         assert 20 < m[f"noise.{c}.psnr"] < 80
         assert 0 < m[f"noise.{c}.ssim"] < 1
         assert 0 < m[f"noise.{c}.flip"] < 0.2
-        # no estimator from the halves alone is within 5 % for relMSE (docs/NOISE_FLOORS.md); MARE's from 256 spp
-        assert math.isnan(m[f"noise.{c}.relmse"]) and 0 < m[f"noise.{c}.mare"] < 0.1
+        assert 0 < m[f"noise.{c}.de2000_p95"] < 10
+        # no estimator from the halves alone is within 5 % for relMSE and MARE (docs/NOISE_FLOORS.md)
+        assert math.isnan(m[f"noise.{c}.relmse"]) and math.isnan(m[f"noise.{c}.mare"])
     assert res.params["noise_floor"]["relmse"].startswith("none: ")
     assert res.params["noise_floor"]["ssim"].startswith("noise-corrected SSIM")
     assert res.metrics["indirect.leak_fraction"] == 0.0

@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 
 from harness.comparison import FLOOR_METRICS, compare_frames
-from harness.floors import HALVES_FLOORS, SSIM_NC_MIN
+from harness.floors import FLOOR_REFERENCE_FLOORS, HALVES_FLOORS, SSIM_NC_MIN
 from renderers.frame import Frame
 
 SIZE = 48
@@ -70,7 +70,10 @@ def _means(spp):
 def test_every_floor_is_within_tolerance_of_a_perfect_technique(spp):
     means, notes = _means(spp)
     for (c, m), (truth, hi_floor, halves_floor) in means.items():
-        assert _within(m, hi_floor, truth), ("floor reference", spp, c, m, hi_floor, truth)
+        if FLOOR_REFERENCE_FLOORS[m] is None:             # the halves' estimator serves both
+            assert hi_floor == halves_floor or (math.isnan(hi_floor) and math.isnan(halves_floor)), (c, m)
+        else:
+            assert _within(m, hi_floor, truth), ("floor reference", spp, c, m, hi_floor, truth)
         spec = HALVES_FLOORS[m]
         if spec is None or spp < spec[1]:
             assert math.isnan(halves_floor), (spp, c, m)
