@@ -143,6 +143,11 @@ def table(rows: list[dict], hi_factor: int, truth_spp: int, seeds: int) -> str:
             math.isfinite(r.get(e, float("nan"))) and passes(m, r[e], r["truth"])
             for r in rows if r["metric"] == m)]
         summary.append(f"- {m}: {', '.join(ok) if ok else 'none'}")
+    shipped = [r for r in rows if math.isfinite(r.get("shipped", float("nan")))]
+    bad = [f"{r['scene']} {r['spp']} {r['component']} {r['metric']}" for r in shipped
+           if not passes(r["metric"], r["shipped"], r["truth"])]
+    summary += ["", f"shipped (compare_frames from the halves): {len(shipped)} of {len(rows)} floors reported, "
+                f"{len(shipped) - len(bad)} within tolerance" + (f"; outside: {', '.join(bad)}" if bad else "")]
     return "\n".join(lines + summary) + "\n"
 
 
