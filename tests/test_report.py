@@ -466,3 +466,16 @@ def test_claims_compare_with_intervals_and_say_not_distinguishable():
     assert vct.verdict == NOT_DISTINGUISHABLE and "not distinguishable" in vct.measured
     vct = next(c for c in evaluate_claims(rows((0.30, 0.40), (0.10, 0.12))) if "voxel cone" in c.claim)
     assert vct.verdict == NOT_SUPPORTED
+
+
+def test_intervals_are_shown_with_their_metric_not_as_columns():
+    from harness.report.pages import interval_text, overview_columns
+
+    cols = ["total.ssim", "total.ssim.lo", "total.ssim.hi", "indirect.leak_fraction", "total.custom"]
+    rows = [{"total.ssim": 0.9, "total.ssim.lo": 0.88, "total.ssim.hi": 0.93, "indirect.leak_fraction": 0.1,
+             "total.custom": 1.0}]
+    shown = overview_columns(cols, rows)
+    assert "total.ssim" in shown and "total.custom" in shown
+    assert not any(c.endswith((".lo", ".hi")) for c in shown)
+    assert interval_text(rows[0], "total.ssim") == "[0.88, 0.93]"
+    assert interval_text(rows[0], "indirect.leak_fraction") == ""
