@@ -316,8 +316,13 @@ def test_results_table_and_layout(uninterrupted):
     assert (df["time.total_ms"] > 0).all()
     assert df["gl_renderer"].str.len().min() > 0
     assert df["mitsuba_variant"].isin(["scalar_rgb", "llvm_ad_rgb", "cuda_ad_rgb"]).all()
-    # direct-only has no indirect light: its indirect error is the whole reference indirect
-    assert (df["indirect.relmse"] > df["noise.indirect.relmse"]).all()
+    # direct-only has no indirect light: its indirect error is the whole reference indirect;
+    # relMSE has no floor from the halves alone (docs/NOISE_FLOORS.md), PSNR only from 256 spp
+    assert df["noise.indirect.relmse"].isna().all() and df["noise.indirect.psnr"].isna().all()
+    assert (df["indirect.ssim"] < df["noise.indirect.ssim"].fillna(1.0)).all()
+    for m in ("total.relmse", "total.ssim"):   # the 95 % interval brackets the score
+        assert (df[f"{m}.lo"] <= df[m]).all() and (df[m] <= df[f"{m}.hi"]).all()
+    assert (df["time.repeats"] == 5).all() and (df["time.total_iqr_ms"] >= 0).all()
     # equal quality: a value, or NaN with a bound note
     for _, row in df.iterrows():
         assert (pd.notna(row["eq.spp"]) and row["eq.note"] in ("", None) or pd.isna(row["eq.note"])) or \
@@ -442,8 +447,9 @@ def test_failed_job_is_recorded_and_retried(tmp_path, shared_cache, monkeypatch)
     from harness.imageio import read_exr
 
     ref = read_exr(res.run_dir / "references" / "cornell" / "total.exr").astype(np.float64)
-    # a black image's relMSE is mean(r^2 / (r^2 + eps)) over the reference written beside the jobs
-    assert df["total.relmse"].iloc[0] == pytest.approx(np.mean(ref**2 / (ref**2 + 0.01)), rel=1e-5)
+    # a black image's relMSE is mean(r^2 / (r^2 + eps m^2)) over the reference written beside the jobs
+    m2 = ref.mean() ** 2
+    assert df["total.relmse"].iloc[0] == pytest.approx(np.mean(ref**2 / (ref**2 + 1.0 * m2)), rel=1e-5)
     # rerun: the finished job is skipped, the failed one retried (and fails again)
     with pytest.raises(BatchError) as ei2:
         run_batch(load_run_config(cfg), out_dir=out)

@@ -187,7 +187,9 @@ def test_cli_reference_writes_outputs_and_hits_the_cache(tmp_path, reference_cac
     argv = ["reference", "--scene", "cornell", "--spp", "4", "--size", "16x12", "--seed", "2", "--out", str(out)]
     assert main(argv) == 0
     names = {p.name for p in out.iterdir()}
-    assert names == {f"{c}.{e}" for c in ("direct", "indirect", "total") for e in ("exr", "png")} | {"provenance.json"}
+    assert names == ({f"{c}.{e}" for c in ("direct", "indirect", "total") for e in ("exr", "png")}
+                     | {f"half{h}.{c}.exr" for h in (0, 1) for c in ("direct", "indirect", "total")}
+                     | {"provenance.json"})     # the halves give `lrsm compare` its noise floors
     assert read_exr(out / "total.exr").shape == (12, 16, 3)
     prov = json.loads((out / "provenance.json").read_text())
     assert prov["spp"] == 4 and prov["seed"] == 2 and prov["resolution"] == [16, 12]
