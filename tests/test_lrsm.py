@@ -36,7 +36,7 @@ CLEAR_CHROMA = 0.15
 
 
 def _relmse(test: np.ndarray, ref: np.ndarray, eps: float = 1e-2) -> float:
-    """Relative MSE with the same epsilon convention as harness/metrics/relmse (eps added to ref^2)."""
+    """Relative MSE, absolute form (eps added to ref^2): harness.metrics.relmse(ref, test, eps=0.01, scale=1)."""
     return float(np.mean((test - ref) ** 2 / (ref ** 2 + eps)))
 
 
