@@ -38,7 +38,7 @@ Second-order biases, measured against converged references in
   ``A - R`` is symmetric, and the metrics' nonlinearities (absolute value,
   perceptual thresholds) do not commute with the noise.  Whether ``metric(R, A)``
   is within tolerance of the truth is measured per metric in ``docs/NOISE_FLOORS.md``;
-  the comparison reports NaN for those that are not (:data:`FLOOR_ESTIMATORS`).
+  the comparison reports NaN for those that are not (:mod:`harness.floors`).
 
 The floor is the score a perfect technique would get against this reference:
 a technique can score at, and by chance slightly beyond, its floor.
