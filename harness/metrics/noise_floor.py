@@ -29,8 +29,8 @@ Second-order biases, measured against converged references in
   so its floor is low by a factor of about ``1 - 6 s²``, ``s`` being the
   per-pixel relative noise of ``R``: a Taylor expansion of ``1 / ((G + n)² + eps)``.
 * For SSIM ``metric(R, A)`` is far too *optimistic* (too high): ``R`` and ``A``
-  share half their noise, which SSIM reads as matching structure (Cornell 64 spp:
-  0.88 against 0.79 for a converged image).  :func:`ssim_noise_floor` is the
+  share half their noise, which SSIM reads as matching structure (Cornell 64x64, 64 spp,
+  Wang SSIM: 0.89 against 0.82 for a converged image).  :func:`ssim_noise_floor` is the
   estimator used instead: it subtracts the local noise variance measured from the
   halves from the reference's local variance (the expected SSIM of ``R`` against
   the noise-free image, to first order).
