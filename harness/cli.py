@@ -23,7 +23,8 @@ EXIT_CODES = ("exit status: 0 success; 1 a failed check (gate regression, failed
               "names the path; free space or choose another --out, then rerun to resume); 130 interrupted.")
 
 #: subcommand modules, in --help order
-COMMANDS = ["scenes", "inspect", "reference", "render", "parity", "run", "tune", "report", "gate", "bench"]
+COMMANDS = ["scenes", "inspect", "reference", "render", "parity", "run", "tune", "report", "gate", "bench",
+            "compare"]
 
 
 def build_parser() -> tuple[argparse.ArgumentParser, dict]:

@@ -9,9 +9,13 @@ For every component (``total`` and ``indirect`` by default):
   for the indirect component too: its metrics judge the indirect light as it
   contributes to the displayed image, not magnified.
 * relMSE and MARE on the linear radiance.
-* The noise floor ``noise.<component>.<metric>``: the same metric on the
-  reference's own halves (see :mod:`harness.metrics.noise_floor`); NaN when
-  the reference Frame has no ``aux['halves']``.
+* The noise floor ``noise.<component>.<metric>``: the score a perfect technique
+  would get against this reference, from the reference's own halves or from a
+  higher-spp floor reference, by the estimator validated for that metric
+  (:mod:`harness.floors`, docs/NOISE_FLOORS.md); NaN when the reference Frame has no
+  ``aux['halves']`` or no estimator is trusted (``params['noise_floor']`` says why).
+* A 95 % interval ``<component>.<metric>.lo`` / ``.hi`` for every metric
+  (block bootstrap over image tiles, :func:`harness.metrics.tile_bootstrap`).
 * Maps: signed luminance error, SSIM, FLIP, ΔE00 and stripes for every
   component, the leak map for ``indirect``.
 
@@ -37,10 +41,11 @@ import numpy as np
 from renderers.frame import Frame
 from scenes.errors import LrsmError
 
+from . import floors as _floors
 from . import maps as _maps
 from . import metrics as _metrics
 from .imageio import write_png
-from .tonemap import tonemap
+from .tonemap import DISPLAY_PERCENTILE, DISPLAY_TARGET, display_exposure, tonemap
 
 __all__ = [
     "MapInfo",
@@ -52,23 +57,19 @@ __all__ = [
     "DISPLAY_PERCENTILE",
     "DISPLAY_TARGET",
     "MIN_IMAGE_PX",
+    "FLOOR_METRICS",
+    "metric_values",
+    "metric_intervals",
 ]
 
 #: Metrics computed per component (keys ``<component>.<name>``), in report order.
 METRIC_NAMES = ("psnr", "ssim", "relmse", "mare", "flip", "de2000_mean", "de2000_p95")
 
-#: Percentile of the reference's per-pixel max channel that :func:`display_exposure` maps to
-#: :data:`DISPLAY_TARGET`: only the brightest 1 % of pixels may clip.
-DISPLAY_PERCENTILE = 99.0
+#: Smallest image side compared (pixels): the stripe detector needs 8, SSIM's Gaussian window 11.
+MIN_IMAGE_PX = 11
 
-#: Linear display value (before the sRGB curve) the :data:`DISPLAY_PERCENTILE` pixel maps to;
-#: 0.8 (sRGB 0.91) keeps headroom below white.
-DISPLAY_TARGET = 0.8
-
-
-#: Smallest image side compared (pixels): the stripe detector needs 8, SSIM's window 7.
-MIN_IMAGE_PX = 8
-
+#: Metrics that get a noise floor ``noise.<component>.<metric>``.
+FLOOR_METRICS = ("psnr", "ssim", "relmse", "mare", "flip", "de2000_mean", "de2000_p95")
 
 class ComparisonError(LrsmError, ValueError):
     """Two Frames cannot be compared (missing component, shape, NaN, negative radiance...)."""
@@ -122,30 +123,6 @@ class ComparisonResult:
     params: dict
 
 
-def display_exposure(linear: np.ndarray, *, percentile: float = DISPLAY_PERCENTILE,
-                     target: float = DISPLAY_TARGET) -> float:
-    """Exposure that maps the ``percentile`` of the per-pixel max channel to ``target``.
-
-    Parameters
-    ----------
-    linear : numpy.ndarray
-        Linear radiance (H, W, 3).
-    percentile : float, keyword-only
-        In (0, 100].
-    target : float, keyword-only
-        Linear display value in (0, 1].
-
-    Returns
-    -------
-    float
-        The exposure (1/radiance units); 1.0 for an all-black image.
-    """
-    a = np.asarray(linear, dtype=np.float64)
-    peak = a.max(axis=2) if a.ndim == 3 else a
-    p = float(np.percentile(peak[np.isfinite(peak)], percentile)) if np.isfinite(peak).any() else 0.0
-    return float(target / p) if p > 0 else 1.0
-
-
 def _image(frame: Frame, component: str, role: str) -> np.ndarray:
     try:
         return frame.images[component]
@@ -170,25 +147,57 @@ def _halves_weights(reference: Frame) -> tuple[float, float]:
     return (na / (na + nb), nb / (na + nb))
 
 
-def _ldr_metrics(ref: np.ndarray, tst: np.ndarray, *, exposure: float, flip: bool, flip_hdr: bool,
+def metric_values(reference: np.ndarray, test: np.ndarray, *, exposure: float, flip: bool = True) -> dict[str, float]:
+    """The scalar metrics :data:`METRIC_NAMES` of one linear (H, W, 3) pair, as :func:`compare_frames` computes them.
+
+    Parameters
+    ----------
+    reference, test : numpy.ndarray
+        Linear radiance, non-negative.
+    exposure : float, keyword-only
+        The tone map's exposure for the LDR metrics.
+    flip : bool, keyword-only
+        Compute FLIP (NaN otherwise).
+
+    Returns
+    -------
+    dict
+        metric name -> value.
+    """
+    ref, tst = _metrics.validate_pair(reference, test, kind="linear", channels=(3,), min_size=MIN_IMAGE_PX)
+    return _ldr_metrics(ref, tst, exposure=float(exposure), flip=flip, flip_hdr=False, params={})[0]
+
+
+def _reference_spp(reference: Frame) -> float | None:
+    """Total spp of the reference from ``aux['spp_halves']``, None when not recorded."""
+    spp = (reference.aux or {}).get("spp_halves")
+    try:
+        return float(sum(float(x) for x in spp)) if spp is not None else None
+    except (TypeError, ValueError):
+        return None
+
+
+def _ldr_metrics(ref: np.ndarray, tst: np.ndarray, *, exposure: float, flip: bool, flip_hdr: bool | tuple,
                  params: dict) -> tuple[dict[str, float], dict]:
     """All scalar metrics of one validated linear pair, and the per-pixel maps they made."""
     ldr_r, ldr_t = tonemap(ref, exposure), tonemap(tst, exposure)
     out: dict[str, float] = {}
     pix: dict = {"ldr": (ldr_r, ldr_t)}
     r = _metrics.psnr(ldr_r, ldr_t)
-    out["psnr"] = r.value
+    out["psnr"], pix["sqerr"] = r.value, r.map
     r = _metrics.ssim(ldr_r, ldr_t)
-    out["ssim"], pix["ssim"] = r.value, r.map
+    out["ssim"], pix["ssim"], pix["ssim_crop"] = r.value, r.map, r.params["crop"]
     params.setdefault("ssim", r.params)
     r = _metrics.relmse(ref, tst)
-    out["relmse"] = r.value
+    out["relmse"], pix["relmse"] = r.value, r.map
     params.setdefault("relmse_eps", r.params["eps"])
     r = _metrics.scale_fitted_relmse(ref, tst)  # wrong energy vs wrong shape (issue 16)
     out["relmse_scaled"], out["relmse_scale"] = r.value, r.stats["scale"]
+    params.setdefault("relmse_eps_abs", r.params["eps_abs"])
     r = _metrics.mare(ref, tst)
-    out["mare"] = r.value
+    out["mare"], pix["mare"] = r.value, r.map
     params.setdefault("mare_eps", r.params["eps"])
+    params.setdefault("mare_eps_abs", r.params["eps_abs"])
     if flip:
         r = _metrics.flip(ldr_r, ldr_t)
         out["flip"], pix["flip"] = r.value, r.map
@@ -196,7 +205,9 @@ def _ldr_metrics(ref: np.ndarray, tst: np.ndarray, *, exposure: float, flip: boo
     else:
         out["flip"] = float("nan")
     if flip_hdr:
-        r = _metrics.flip(ref * exposure, tst * exposure, dynamic_range="HDR")
+        rng = flip_hdr if isinstance(flip_hdr, tuple) else (None, None)
+        r = _metrics.flip(ref * exposure, tst * exposure, dynamic_range="HDR", start_exposure=rng[0],
+                          stop_exposure=rng[1])
         out["flip_hdr"] = r.value
         params.setdefault("flip_hdr", r.params)
     r = _metrics.ciede2000(ldr_r, ldr_t)
@@ -204,9 +215,28 @@ def _ldr_metrics(ref: np.ndarray, tst: np.ndarray, *, exposure: float, flip: boo
     return out, pix
 
 
+#: Metric -> (per-pixel map, statistic) for :func:`harness.metrics.tile_bootstrap`.
+_INTERVAL_STATS = {"psnr": ("sqerr", "psnr"), "ssim": ("ssim", "mean"), "relmse": ("relmse", "mean"),
+                   "mare": ("mare", "mean"), "flip": ("flip", "mean"), "de2000_mean": ("de2000", "mean"),
+                   "de2000_p95": ("de2000", "p95")}
+
+
+def metric_intervals(pix: dict, *, seed: int = _metrics.BOOTSTRAP_SEED) -> dict[str, tuple[float, float]]:
+    """95 % block-bootstrap intervals of the metrics whose per-pixel maps ``pix`` holds (see :func:`_ldr_metrics`)."""
+    stats = {m: v for m, v in _INTERVAL_STATS.items() if v[0] in pix}
+    h, w = pix["ssim"].shape
+    c = int(pix["ssim_crop"])
+    inner = np.zeros((h, w), bool)
+    inner[c:h - c, c:w - c] = True
+    return _metrics.tile_bootstrap({k: pix[k] for k in {v[0] for v in stats.values()}}, stats, seed=seed,
+                                   valid={"ssim": inner})
+
+
 def compare_frames(reference: Frame, test: Frame, *, exposure: float, maps_dir: Path | None = None,
                    flip: bool = True, components=("total", "indirect"),
-                   flip_hdr: bool = False, noise_floor: bool = True) -> ComparisonResult:
+                   flip_hdr: bool | tuple[float, float] = False, noise_floor: bool = True, intervals: bool = True,
+                   interval_seed: int = _metrics.BOOTSTRAP_SEED, floor_reference: Frame | None = None
+                   ) -> ComparisonResult:
     """Compare ``test`` with ``reference``: metrics, noise floor and artifact maps.
 
     Parameters
@@ -224,11 +254,23 @@ def compare_frames(reference: Frame, test: Frame, *, exposure: float, maps_dir: 
         Compute LDR-FLIP (the slowest metric: ~3 s per 1280x720 image on one core).
     components : sequence of str, keyword-only
         Frame components to compare (``total``, ``indirect``, ``direct``).
-    flip_hdr : bool, keyword-only
-        Also compute HDR-FLIP on ``exposure * linear`` (``<component>.flip_hdr``; slow).
+    flip_hdr : bool or (float, float), keyword-only
+        Also compute HDR-FLIP on ``exposure * linear`` (``<component>.flip_hdr``; slow); True: the
+        exposure range from the reference's lit pixels (:func:`harness.metrics.flip_exposure_range`),
+        ``(start, stop)``: that range in stops.
     noise_floor : bool, keyword-only
         Compute the ``noise.*`` metrics from the reference halves (doubles the
         metric cost); when False they are NaN, as for a reference without halves.
+    floor_reference : Frame, optional, keyword-only
+        An independent reference of many more samples (validated: 16x) with its own
+        ``aux['halves']``: every metric's floor then comes from it (:mod:`harness.floors`);
+        without it, the floors that the reference's halves alone support (relMSE and MARE: none).
+    intervals : bool, keyword-only
+        Add ``<component>.<metric>.lo`` / ``.hi``: the 95 % interval of every metric of
+        :data:`METRIC_NAMES` by block bootstrap over 16-pixel tiles
+        (:func:`harness.metrics.tile_bootstrap`).
+    interval_seed : int, keyword-only
+        Seed of the bootstrap.
 
     Returns
     -------
@@ -260,13 +302,18 @@ def compare_frames(reference: Frame, test: Frame, *, exposure: float, maps_dir: 
         "display_exposure": {},
         "negative_tolerance": {"abs": _metrics.NEGATIVE_ABS_TOLERANCE, "rel": _metrics.NEGATIVE_REL_TOLERANCE},
         "clamped_negative": {},
-        "noise_floor": "metric(w_a A + w_b B, A) of the reference halves A, B, weights from "
-                       "aux['spp_halves'] (harness.metrics.noise_floor)",
+        "noise_floor": {**_floors.floor_notes(_reference_spp(reference)),
+                        **({m: f"{e} from the floor reference (harness.floors)"
+                            for m, e in _floors.FLOOR_REFERENCE_FLOORS.items() if e is not None}
+                           if floor_reference is not None else {})},
         "leak": {"dark_relative": _maps.LEAK_DARK_RELATIVE, "lit_relative": _maps.LEAK_LIT_RELATIVE,
                  "blur_px": _maps.LEAK_REFERENCE_BLUR_PX},
         "stripes": {"min_period_px": _maps.STRIPE_MIN_PERIOD_PX, "max_period_px": _maps.STRIPE_MAX_PERIOD_PX,
                     "flank_bins": _maps.STRIPE_FLANK_BINS, "peak_factor": _maps.STRIPE_PEAK_FACTOR},
         "timings_ms": {},
+        "interval": {"method": "block bootstrap over image tiles (harness.metrics.tile_bootstrap)",
+                     "tile_px": _metrics.BOOTSTRAP_TILE_PX, "samples": _metrics.BOOTSTRAP_SAMPLES,
+                     "level": _metrics.BOOTSTRAP_LEVEL, "seed": int(interval_seed)} if intervals else None,
     }
 
     def add_map(name: str, m: _maps.MapResult) -> None:
@@ -292,6 +339,9 @@ def compare_frames(reference: Frame, test: Frame, *, exposure: float, maps_dir: 
         vals, pix = _ldr_metrics(ref, tst, exposure=exposure, flip=flip, flip_hdr=flip_hdr, params=params)
         for k, v in vals.items():
             metrics[f"{comp}.{k}"] = float(v)
+        if intervals:
+            for k, (lo, hi) in metric_intervals(pix, seed=interval_seed).items():
+                metrics[f"{comp}.{k}.lo"], metrics[f"{comp}.{k}.hi"] = lo, hi
 
         halves = halves_all.get(comp) if noise_floor else None
         weights = _halves_weights(reference)
@@ -305,20 +355,36 @@ def compare_frames(reference: Frame, test: Frame, *, exposure: float, maps_dir: 
             except (ValueError, TypeError) as exc:
                 raise ComparisonError(f"reference aux['halves']['{comp}'] is unusable: {exc} (fix: store "
                                       f"two float32 (H, W, 3) half-spp renders as a tuple (a, b))") from exc
-            nvals, npix = _ldr_metrics(nr, nt, exposure=exposure, flip=flip, flip_hdr=flip_hdr, params={})
+            def values_of(r_, t_):
+                return _ldr_metrics(r_, t_, exposure=exposure, flip=flip, flip_hdr=False, params={})[0]
+            fr_halves = ((floor_reference.aux or {}).get("halves") or {}).get(comp) if floor_reference else None
+            if floor_reference is not None and fr_halves is None:
+                raise ComparisonError(f"floor reference (renderer '{floor_reference.renderer or '?'}') has no "
+                                      f"halves for '{comp}' (fix: pass a reference rendered by lrsm, with halves)")
+            if fr_halves is not None:
+                ha, hb = (np.asarray(x) for x in fr_halves)
+                if ha.shape != ref.shape:
+                    raise ComparisonError(f"floor reference is {ha.shape[1]}x{ha.shape[0]}, the reference "
+                                          f"{ref.shape[1]}x{ref.shape[0]} (fix: render it at the same size)")
+            nvals = _floors.floors_from_halves(values_of, np.asarray(a), np.asarray(b), weights=weights,
+                                               spp=_reference_spp(reference), exposure=exposure)
+            if fr_halves is not None:
+                nvals.update(_floors.floors_from_reference(values_of, ref, ha, hb,
+                                                           weights=_halves_weights(floor_reference), exposure=exposure))
+            npix = {"ldr": (tonemap(nr, exposure), tonemap(nt, exposure))}
             params.setdefault("halves_mean_max_abs_diff", {})[comp] = float(np.max(np.abs(
                 nr.astype(np.float64) - ref.astype(np.float64))))
             metrics[f"noise.{comp}.stripe_score"] = _maps.stripe_map(*npix["ldr"]).summary["stripe_score"]
         else:
             nvals = {k: float("nan") for k in vals}
             metrics[f"noise.{comp}.stripe_score"] = float("nan")
-        for k, v in nvals.items():
-            metrics[f"noise.{comp}.{k}"] = float(v)
+        for k in vals:
+            metrics[f"noise.{comp}.{k}"] = float(nvals.get(k, float("nan")))
 
         signed = _maps.signed_error_map(ref, tst, exposure=exposure)
         add_map(f"{comp}.signed_error", signed)
         metrics[f"{comp}.bias_rel"] = signed.summary["bias_rel"]
-        add_map(f"{comp}.ssim", _maps.ssim_map(pix["ssim"]))
+        add_map(f"{comp}.ssim", _maps.ssim_map(pix["ssim"], crop=pix["ssim_crop"]))
         if "flip" in pix:
             add_map(f"{comp}.flip", _maps.flip_map(pix["flip"]))
         add_map(f"{comp}.de2000", _maps.de2000_map(pix["de2000"]))

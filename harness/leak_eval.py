@@ -2,11 +2,11 @@
 
 For a scene with a ``[leak]`` table (:mod:`scenes.leak`) the batch worker also renders the paired
 scene without the occluder with the same technique and knobs, and calls :func:`leak_metrics`.
-Columns (all on the **indirect** image; ``_lo``/``_hi`` = 95 % tile-bootstrap interval, seeded):
+Columns (all on the **indirect** image; ``.lo``/``.hi`` = 95 % tile-bootstrap interval, seeded):
 
-* ``leak.leaked_light`` (+ ``_lo``, ``_hi``): the technique's zero-region light / its own lit-region
+* ``leak.leaked_light`` (+ ``.lo``, ``.hi``): the technique's zero-region light / its own lit-region
   light (0 = the truth; :func:`harness.metrics.leaked_light`); ``leak.ref_leaked_light``: Mitsuba's.
-* ``leak.blocked_fraction`` (+ ``_lo``, ``_hi``): ``1 - with/without`` on the zero region, the light
+* ``leak.blocked_fraction`` (+ ``.lo``, ``.hi``): ``1 - with/without`` on the zero region, the light
   only occlusion can remove (1 = the truth; :func:`harness.metrics.blocked_fraction`);
   ``leak.ref_blocked_fraction``: Mitsuba's.
 * ``leak.lit_ratio``: the technique's lit-region light / Mitsuba's (1 = right brightness).
@@ -20,8 +20,8 @@ import numpy as np
 __all__ = ["leak_metrics", "LEAK_COLUMNS"]
 
 #: Result columns written for a leak scene, in report order.
-LEAK_COLUMNS = ("leak.leaked_light", "leak.leaked_light_lo", "leak.leaked_light_hi", "leak.ref_leaked_light",
-                "leak.blocked_fraction", "leak.blocked_fraction_lo", "leak.blocked_fraction_hi",
+LEAK_COLUMNS = ("leak.leaked_light", "leak.leaked_light.lo", "leak.leaked_light.hi", "leak.ref_leaked_light",
+                "leak.blocked_fraction", "leak.blocked_fraction.lo", "leak.blocked_fraction.hi",
                 "leak.ref_blocked_fraction", "leak.lit_ratio")
 
 

@@ -319,8 +319,13 @@ def test_results_table_and_layout(uninterrupted):
     assert (df["time.total_ms"] > 0).all()
     assert df["gl_renderer"].str.len().min() > 0
     assert df["mitsuba_variant"].isin(["scalar_rgb", "llvm_ad_rgb", "cuda_ad_rgb"]).all()
-    # direct-only has no indirect light: its indirect error is the whole reference indirect
-    assert (df["indirect.relmse"] > df["noise.indirect.relmse"]).all()
+    # direct-only has no indirect light: its indirect error is the whole reference indirect;
+    # relMSE has no floor from the halves alone (docs/NOISE_FLOORS.md), PSNR only from 256 spp
+    assert df["noise.indirect.relmse"].isna().all() and df["noise.indirect.psnr"].isna().all()
+    assert (df["indirect.ssim"] < df["noise.indirect.ssim"].fillna(1.0)).all()
+    for m in ("total.relmse", "total.ssim"):   # the 95 % interval brackets the score
+        assert (df[f"{m}.lo"] <= df[m]).all() and (df[m] <= df[f"{m}.hi"]).all()
+    assert (df["time.repeats"] == 5).all() and (df["time.total_iqr_ms"] >= 0).all()
     # equal quality: a value, or NaN with a bound note
     for _, row in df.iterrows():
         assert (pd.notna(row["eq.spp"]) and row["eq.note"] in ("", None) or pd.isna(row["eq.note"])) or \
@@ -449,8 +454,9 @@ def test_failed_job_is_recorded_and_retried(tmp_path, shared_cache, monkeypatch)
     from harness.imageio import read_exr
 
     ref = read_exr(res.run_dir / "references" / "cornell" / "total.exr").astype(np.float64)
-    # a black image's relMSE is mean(r^2 / (r^2 + eps)) over the reference written beside the jobs
-    assert df["total.relmse"].iloc[0] == pytest.approx(np.mean(ref**2 / (ref**2 + 0.01)), rel=1e-5)
+    # a black image's relMSE is mean(r^2 / (r^2 + eps m^2)) over the reference written beside the jobs
+    m2 = ref.mean() ** 2
+    assert df["total.relmse"].iloc[0] == pytest.approx(np.mean(ref**2 / (ref**2 + 1.0 * m2)), rel=1e-5)
     # rerun: the finished job is skipped, the failed one retried (and fails again)
     with pytest.raises(BatchError) as ei2:
         run_batch(load_run_config(cfg), out_dir=out)
@@ -492,3 +498,72 @@ def test_run_without_maps_records_maps_without_files(tmp_path, shared_cache):
     leak = rec["maps"]["indirect.leak"]["summary"]
     assert all(v is None or isinstance(v, (int, float)) for v in leak.values())  # strict JSON: NaN -> null
     assert result is not None
+
+
+def test_results_csv_has_full_precision_after_import_colour(tmp_path):
+    """CSV == Parquet to the last bit even after `import colour` switched numpy to legacy printing."""
+    import warnings
+
+    import numpy as np
+    import pandas as pd
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        import colour  # noqa: F401  (sets numpy's legacy print mode, which pandas' CSV writer followed)
+    from harness.batch.runner import write_table
+    from harness.batch.store import RunStore
+
+    rng = np.random.default_rng(0)
+    df = pd.DataFrame({"job_id": ["a", "b", "c"], "total.relmse": rng.uniform(0, 1, 3) / 3,
+                       "total.ssim.lo": [1 / 3, np.nan, 1e-300], "n": [1, 2, 3]})
+    store = RunStore(tmp_path, "t")
+    store.results_csv.parent.mkdir(parents=True, exist_ok=True)
+    write_table(df, store)
+    csv = pd.read_csv(store.results_csv, float_precision="round_trip")
+    pq = pd.read_parquet(store.results_parquet)
+    for col in ("total.relmse", "total.ssim.lo"):
+        np.testing.assert_array_equal(csv[col].to_numpy(), pq[col].to_numpy())
+    assert "0.3333333333333333" in store.results_csv.read_text()
+
+
+def test_job_row_records_median_and_iqr_of_repeated_frames(monkeypatch):
+    """time.<pass>_ms is the median of the timed frames, time.<pass>_iqr_ms their interquartile range."""
+    from harness.batch.worker import build_row
+    from harness.perf.measure import measure_renderer
+    from renderers.frame import Frame
+
+    import numpy as np
+
+    ms = iter([900.0, 100.0, 130.0, 110.0, 400.0, 120.0])      # warm-up, then 5 timed frames
+    img = np.zeros((4, 4, 3), np.float32)
+
+    def render():
+        t = next(ms)
+        return Frame(images={"total": img}, timings_ms={"shadow": t, "gather": 2 * t}, renderer="fake")
+
+    m = measure_renderer(render, warmup=1, repeats=5, min_repeats=5, keep_frame=True)
+
+    class Job:
+        job_id, scene, renderer, size, frame, knobs = "j", "s", "direct", (4, 4), None, {}
+        reference = {"spp": 4, "seed": 0, "variant": "scalar_rgb"}
+
+    row = build_row(Job(), m.frame, {}, ref_frame=m.frame, ref_prov={}, timing=m)
+    assert row["time.shadow_ms"] == 120.0                       # median of 100, 130, 110, 400, 120
+    assert row["time.shadow_iqr_ms"] == pytest.approx(130.0 - 110.0)
+    assert row["time.gather_ms"] == 240.0 and row["time.total_ms"] == 360.0
+    assert row["time.repeats"] == 5
+
+
+def test_timing_repeats_config_key(tmp_path):
+    from harness.batch.config import load_run_config
+    from scenes.errors import ConfigError
+
+    base = 'size = [32, 24]\n[[scenes]]\nname = "cornell"\n[renderers.direct]\n'
+    p = tmp_path / "a.toml"
+    p.write_text(base)
+    assert load_run_config(p).timing.repeats == 5
+    p.write_text(base + "[timing]\nrepeats = 3\n")
+    assert load_run_config(p).timing.repeats == 3
+    p.write_text(base + "[timing]\nrepeats = 0\n")
+    with pytest.raises(ConfigError, match="timing.repeats"):
+        load_run_config(p)

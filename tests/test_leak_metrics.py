@@ -122,7 +122,7 @@ name = "leak-thin"
     row = df[df["renderer"] == "rsm"].iloc[0]
     assert row["leak.ref_leaked_light"] == 0.0 and row["leak.ref_blocked_fraction"] == 1.0
     assert row["leak.leaked_light"] > 0.1  # plain RSM lights the receiver through the wall
-    assert row["leak.leaked_light_lo"] <= row["leak.leaked_light"] <= row["leak.leaked_light_hi"]
+    assert row["leak.leaked_light.lo"] <= row["leak.leaked_light"] <= row["leak.leaked_light.hi"]
     assert abs(row["leak.blocked_fraction"]) < 0.05  # RSM has no visibility: the wall changes nothing
     assert row["leak.lit_ratio"] > 0
     assert list((tmp_path / "out").rglob("indirect.region_leak.png"))

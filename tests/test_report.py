@@ -279,11 +279,11 @@ def test_claims_not_supported_and_not_measurable():
         dict(base, renderer="lrsm", **{"total.ssim": 0.80, "total.relmse": 0.21, "time.total_ms": 5100.0,
                                          "cfg.blur": 2, "total.stripe_score": 0.095}),
         dict(base, renderer="vct", **{"total.ssim": 0.90, "total.relmse": 0.05, "time.total_ms": 9000.0}),
-        dict(scene="leak-thin", renderer="lrsm", **{"leak.leaked_light": 0.3, "leak.leaked_light_lo": 0.25,
-                                                     "leak.leaked_light_hi": 0.35, "indirect.relmse": 0.2,
+        dict(scene="leak-thin", renderer="lrsm", **{"leak.leaked_light": 0.3, "leak.leaked_light.lo": 0.25,
+                                                     "leak.leaked_light.hi": 0.35, "indirect.relmse": 0.2,
                                                      "total.relmse": 0.2}),
-        dict(scene="leak-thin", renderer="rsm", **{"leak.leaked_light": 0.2, "leak.leaked_light_lo": 0.15,
-                                                    "leak.leaked_light_hi": 0.25, "indirect.relmse": 0.3,
+        dict(scene="leak-thin", renderer="rsm", **{"leak.leaked_light": 0.2, "leak.leaked_light.lo": 0.15,
+                                                    "leak.leaked_light.hi": 0.25, "indirect.relmse": 0.3,
                                                     "total.relmse": 0.3}),
     ]
     fps, vct, rsm, stripes, glossy = evaluate_claims(rows)
@@ -453,25 +453,70 @@ def test_rewriting_removes_stale_report_files(report):
 
 
 def test_rsm_claim_on_leak_scenes_needs_separated_intervals():
-    from harness.report.claims import NOT_SUPPORTED, SUPPORTED, evaluate_claims
+    from harness.report.claims import NOT_DISTINGUISHABLE, NOT_SUPPORTED, SUPPORTED, evaluate_claims
 
     def rows(lrsm_hi, blocked_lo):
         out = []
         for scene in ("leak-thin", "leak-window"):
             out.append(dict(scene=scene, renderer="lrsm", **{
-                "total.relmse": 0.1, "leak.leaked_light": 0.02, "leak.leaked_light_lo": 0.01,
-                "leak.leaked_light_hi": lrsm_hi, "leak.ref_leaked_light": 0.0, "leak.blocked_fraction": 0.9,
-                "leak.blocked_fraction_lo": blocked_lo, "leak.blocked_fraction_hi": 0.95,
+                "total.relmse": 0.1, "leak.leaked_light": 0.02, "leak.leaked_light.lo": 0.01,
+                "leak.leaked_light.hi": lrsm_hi, "leak.ref_leaked_light": 0.0, "leak.blocked_fraction": 0.9,
+                "leak.blocked_fraction.lo": blocked_lo, "leak.blocked_fraction.hi": 0.95,
                 "leak.ref_blocked_fraction": 1.0}))
             out.append(dict(scene=scene, renderer="rsm", **{
-                "total.relmse": 0.2, "leak.leaked_light": 0.5, "leak.leaked_light_lo": 0.4,
-                "leak.leaked_light_hi": 0.6, "leak.blocked_fraction": 0.0, "leak.blocked_fraction_lo": -0.01,
-                "leak.blocked_fraction_hi": 0.01}))
+                "total.relmse": 0.2, "leak.leaked_light": 0.5, "leak.leaked_light.lo": 0.4,
+                "leak.leaked_light.hi": 0.6, "leak.blocked_fraction": 0.0, "leak.blocked_fraction.lo": -0.01,
+                "leak.blocked_fraction.hi": 0.01}))
         return out
 
     good = evaluate_claims(rows(0.03, 0.8))[2]
     assert good.verdict == SUPPORTED and good.measured.count("→ better") == 2 and "Mitsuba 0" in good.measured
-    assert evaluate_claims(rows(0.45, 0.8))[2].verdict == NOT_SUPPORTED  # leak intervals overlap
-    assert evaluate_claims(rows(0.03, 0.0))[2].verdict == NOT_SUPPORTED  # blocked intervals overlap
+    assert evaluate_claims(rows(0.45, 0.8))[2].verdict == NOT_DISTINGUISHABLE  # leak intervals overlap
+    assert evaluate_claims(rows(0.03, 0.0))[2].verdict == NOT_DISTINGUISHABLE  # blocked intervals overlap
     half = [r for r in rows(0.03, 0.8) if not (r["scene"] == "leak-window" and r["renderer"] == "rsm")]
     assert evaluate_claims(half)[2].verdict == NOT_SUPPORTED  # a leak scene without RSM is not a pass
+
+
+def test_claims_compare_with_intervals_and_say_not_distinguishable():
+    from harness.report.claims import NOT_DISTINGUISHABLE, NOT_SUPPORTED, SUPPORTED, compare_intervals, evaluate_claims
+
+    a = {"m": 0.10, "m.lo": 0.08, "m.hi": 0.12}
+    b = {"m": 0.13, "m.lo": 0.11, "m.hi": 0.15}
+    c = {"m": 0.30, "m.lo": 0.25, "m.hi": 0.35}
+    assert compare_intervals(a, b, "m", higher_is_better=False) == NOT_DISTINGUISHABLE   # they overlap
+    assert compare_intervals(a, c, "m", higher_is_better=False) == "better"
+    assert compare_intervals(c, a, "m", higher_is_better=False) == "worse"
+    assert compare_intervals(c, a, "m", higher_is_better=True) == "better"
+    # an allowance moves the threshold: a within 1.25x of b's relMSE is "better than the threshold"
+    assert compare_intervals({"m": 0.1}, {"m": 0.09}, "m", higher_is_better=False, ratio=1.25) == "better"
+    assert compare_intervals({"m": 0.1}, {"m": 0.09}, "m", higher_is_better=False) == "worse"   # point values
+    assert compare_intervals({"m": 0.1}, {}, "m", higher_is_better=False) is None
+
+    def rows(lrsm_iv, vct_iv):
+        base = {"scene": "cornell", "total.ssim": 0.9, "total.ssim.lo": 0.89, "total.ssim.hi": 0.91}
+        return [{**base, "renderer": "lrsm", "total.relmse": sum(lrsm_iv) / 2, "total.relmse.lo": lrsm_iv[0],
+                 "total.relmse.hi": lrsm_iv[1]},
+                {**base, "renderer": "vct", "total.relmse": sum(vct_iv) / 2, "total.relmse.lo": vct_iv[0],
+                 "total.relmse.hi": vct_iv[1]}]
+
+    verdict = {c.claim: c for c in evaluate_claims(rows((0.10, 0.12), (0.10, 0.12)))}
+    vct = next(c for k, c in verdict.items() if "voxel cone" in k)
+    assert vct.verdict == SUPPORTED and "[0.1, 0.12]" in vct.measured
+    # LRSM's relMSE interval straddles 1.25x VCT's: neither similar nor worse
+    vct = next(c for c in evaluate_claims(rows((0.12, 0.20), (0.10, 0.12))) if "voxel cone" in c.claim)
+    assert vct.verdict == NOT_DISTINGUISHABLE and "not distinguishable" in vct.measured
+    vct = next(c for c in evaluate_claims(rows((0.30, 0.40), (0.10, 0.12))) if "voxel cone" in c.claim)
+    assert vct.verdict == NOT_SUPPORTED
+
+
+def test_intervals_are_shown_with_their_metric_not_as_columns():
+    from harness.report.pages import interval_text, overview_columns
+
+    cols = ["total.ssim", "total.ssim.lo", "total.ssim.hi", "indirect.leak_fraction", "total.custom"]
+    rows = [{"total.ssim": 0.9, "total.ssim.lo": 0.88, "total.ssim.hi": 0.93, "indirect.leak_fraction": 0.1,
+             "total.custom": 1.0}]
+    shown = overview_columns(cols, rows)
+    assert "total.ssim" in shown and "total.custom" in shown
+    assert not any(c.endswith((".lo", ".hi")) for c in shown)
+    assert interval_text(rows[0], "total.ssim") == "[0.88, 0.93]"
+    assert interval_text(rows[0], "indirect.leak_fraction") == ""

@@ -38,9 +38,11 @@ DEFAULT_CONFIG = Path(__file__).resolve().parent.parent / "configs" / "default.t
 
 _TOP = {"name", "description", "size", "reference", "equal_quality", "comparison", "timing", "scenes",
         "renderers", "presets"}
-_TIMING = {"warmup", "counters"}
+_TIMING = {"warmup", "repeats", "counters"}
 #: Most warm-up renders per job accepted (more only wastes time).
 MAX_WARMUP = 10
+#: Most timed frames per job (``timing.repeats``).
+MAX_TIMING_REPEATS = 100
 _REFERENCE = {"spp", "seed", "variant", "cache_dir"}
 _EQ = {"enabled", "max_spp", "seed"}
 _COMPARISON = {"flip", "maps"}
@@ -145,16 +147,20 @@ class ComparisonSpec:
 
 @dataclass(frozen=True)
 class TimingSpec:
-    """Frame timing: ``warmup`` discarded renders of the same job before the timed one.
+    """Frame timing: ``warmup`` discarded renders of the same job, then ``repeats`` timed ones.
 
     The first render of a renderer (or of new knob values) compiles shaders and
-    allocates textures; on llvmpipe that is several times a steady frame.  Not part
-    of a job's id (it does not change images).  ``counters``: after the timed frame, render
+    allocates textures; on llvmpipe that is several times a steady frame.  One timed
+    frame is one sample of a noisy clock (the same job measured 1500 and 2050-4156 ms
+    on a loaded 2-core machine), so each job records the median and interquartile range
+    of ``repeats`` frames (``time.<pass>_ms``, ``time.<pass>_iqr_ms``).  Not part of a
+    job's id (it does not change images).  ``counters``: after the timed frames, render
     the job once more with the counted shaders (GL renderers; ``renderers/gl/counters.py``)
-    and add its ``work.*`` figures to the job's stats (untimed: the timed frame is uncounted).
+    and add its ``work.*`` figures to the job's stats (untimed: the timed frames are uncounted).
     """
 
     warmup: int = 1
+    repeats: int = 5
     counters: bool = True
 
 
@@ -296,6 +302,8 @@ def parse_run_config(data: dict, *, source: str = "<run config>", base_dir: Path
     tt = r.table(data.get("timing", {}), "timing")
     r.keys(tt, _TIMING, "timing")
     timing = TimingSpec(warmup=r.integer(tt.get("warmup", TimingSpec.warmup), "timing.warmup", lo=0, hi=MAX_WARMUP),
+                        repeats=r.integer(tt.get("repeats", TimingSpec.repeats), "timing.repeats", lo=1,
+                                          hi=MAX_TIMING_REPEATS),
                         counters=r.boolean(tt.get("counters", TimingSpec.counters), "timing.counters"))
     scenes = _scenes(r, data.get("scenes"), default_size, size, base_dir, reference=reference, eq=eq,
                      spp_override=spp)

@@ -160,7 +160,7 @@ def _task_graph(plan: RunPlan, store: RunStore, cache_dir: Path, done: set, forc
                 tasks.append(Task(key=j.job_id, fn=execute_job, deps=(ref_key,), kind="job",
                                   arg=WorkItem(job=j, out_dir=str(store.out_dir), run_name=config.name,
                                                cache_dir=str(cache_dir), warmup=config.timing.warmup,
-                                               counters=config.timing.counters)))
+                                               repeats=config.timing.repeats, counters=config.timing.counters)))
     return tasks, scene_of
 
 
@@ -199,13 +199,20 @@ def build_table(rows: list[dict], curves: dict[str, object] | None = None):
     return pd.DataFrame(out, columns=cols)
 
 
+def CSV_FLOAT_FORMAT(v: float) -> str:  # noqa: N802 - a constant-like formatter passed to pandas
+    """Full-precision float text for CSV tables: ``repr`` (shortest round-trip form)."""
+    return repr(float(v))
+
+
 def write_table(df, store: RunStore) -> None:
     """Write ``results.csv`` and ``results.parquet`` atomically.
 
     CSV is for people, diffs and spreadsheets; Parquet (pyarrow) is what programs
     (report, gate) should load: it keeps column types exactly (float NaN vs
     missing vs string, ints stay ints), round-trips without parsing ambiguity and
-    loads columns selectively.  Both hold the same rows.
+    loads columns selectively.  Both hold the same rows, and the CSV's floats are the
+    shortest text that reads back to the same double (:data:`CSV_FLOAT_FORMAT`), whatever
+    numpy's print options are (``import colour`` switches them to legacy 12-digit mode).
     """
     import contextlib
 
@@ -214,7 +221,7 @@ def write_table(df, store: RunStore) -> None:
     with contextlib.ExitStack() as stack:
         csv_tmp = stack.enter_context(atomic_path(store.results_csv, ".csv"))
         pq_tmp = stack.enter_context(atomic_path(store.results_parquet, ".parquet"))
-        df.to_csv(csv_tmp, index=False)
+        df.to_csv(csv_tmp, index=False, float_format=CSV_FLOAT_FORMAT)
         df.to_parquet(pq_tmp, index=False, engine="pyarrow")
 
 

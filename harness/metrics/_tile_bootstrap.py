@@ -36,7 +36,7 @@ class RatioEstimate:
     n_tiles: int
 
     def as_dict(self, prefix: str) -> dict[str, float]:
-        return {prefix: self.value, f"{prefix}_lo": self.low, f"{prefix}_hi": self.high}
+        return {prefix: self.value, f"{prefix}.lo": self.low, f"{prefix}.hi": self.high}
 
 
 def tile_sums(values: np.ndarray, mask: np.ndarray, tile: int) -> tuple[np.ndarray, np.ndarray]:

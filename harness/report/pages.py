@@ -19,6 +19,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from harness.atomic import write_text
+from harness.tonemap import display_exposure
 
 from .claims import evaluate_claims
 from .model import JobView, RunModel, is_number, job_folder_name
@@ -37,6 +38,8 @@ __all__ = [
     "LEGEND_STOPS",
     "FALLBACK_LEGENDS",
     "PREFERRED_COLUMNS",
+    "INTERVAL_SUFFIXES",
+    "interval_text",
 ]
 
 _HERE = Path(__file__).resolve().parent
@@ -81,6 +84,16 @@ _METRIC_PREFIXES = ("total.", "indirect.", "direct.")
 #: Columns kept in the table files but not in the overview: the guessed-dark-pixel leak figures,
 #: superseded by the leak scenes' leak.* columns (issue 15: confounded by direct shadowing).
 _NOT_HEADLINE = ("indirect.leak_fraction", "indirect.leak_mean")
+#: Column endings of a metric's 95 % interval (``total.ssim.lo`` / ``total.ssim.hi``); shown with the metric.
+INTERVAL_SUFFIXES = (".lo", ".hi")
+
+
+def interval_text(row: dict, col: str) -> str:
+    """``"[lo, hi]"`` of column ``col``'s 95 % interval in ``row``, "" when the row has none."""
+    lo, hi = row.get(f"{col}.lo"), row.get(f"{col}.hi")
+    if is_number(lo) and is_number(hi):
+        return f"[{_fmt(float(lo))}, {_fmt(float(hi))}]"
+    return ""
 
 
 def metric_direction(col: str) -> str:
@@ -95,7 +108,8 @@ def overview_columns(columns: list[str], rows: list[dict] | None = None) -> list
     disabled) is left out.
     """
     present = [c for c in PREFERRED_COLUMNS if c in columns]
-    extra = [c for c in columns if c.startswith(_METRIC_PREFIXES) and c not in present and c not in _NOT_HEADLINE]
+    extra = [c for c in columns if c.startswith(_METRIC_PREFIXES) and c not in present and c not in _NOT_HEADLINE
+             and not c.endswith(INTERVAL_SUFFIXES)]
     cols = present + extra
     if rows is not None:
         cols = [c for c in cols if any(is_number(r.get(c)) for r in rows)]
@@ -164,6 +178,7 @@ class Cell:
     floor: str = ""
     title: str = ""
     cls: str = ""
+    interval: str = ""
 
 
 @dataclass
@@ -216,10 +231,14 @@ def _overview(model: RunModel) -> tuple[list[dict], list[OverviewRow]]:
         for c in metric_cols:
             v = job.row.get(c)
             floor = job.row.get(f"noise.{c}")
-            cell = Cell(_cell_text(job.row, c), repr(float(v)) if is_number(v) else "", bg=_bg(bads[c][i]))
+            cell = Cell(_cell_text(job.row, c), repr(float(v)) if is_number(v) else "", bg=_bg(bads[c][i]),
+                        interval=interval_text(job.row, c))
             if is_number(floor):
                 cell.floor = _fmt(float(floor))
-                cell.title = f"reference noise floor of {c}: {_fmt(float(floor))}"
+                cell.title = (f"noise floor of {c}: {_fmt(float(floor))}, the score a perfect technique "
+                              f"would get against this reference")
+            if cell.interval:
+                cell.title = (cell.title + "; " if cell.title else "") + f"95 % interval {cell.interval}"
             orow.cells.append(cell)
         rows.append(orow)
     if DEFAULT_SORT in metric_cols:  # worst first
@@ -305,8 +324,6 @@ def _indirect_images(model: RunModel, job: JobView, out_dir: Path, cache: dict) 
     """Re-expose the indirect component (reference and technique share one exposure)."""
     from harness.imageio import ImageReadError, read_exr, write_preview
 
-    import numpy as np
-
     ref = model.reference_for(job)
     res = {"ref": None, "tech": None, "exposure": None, "note": ""}
     ref_exr = ref.exrs.get("indirect") if ref else None
@@ -321,8 +338,7 @@ def _indirect_images(model: RunModel, job: JobView, out_dir: Path, cache: dict) 
         key = str(ref_exr) if ref_exr else f"job:{tech_exr}"
         if key not in cache:
             base = read_exr(ref_exr) if ref_exr else tech
-            level = float(np.percentile(base.max(axis=2), INDIRECT_PERCENTILE))
-            cache[key] = (INDIRECT_DISPLAY_LEVEL / level) if level > 0 else 1.0
+            cache[key] = display_exposure(base, percentile=INDIRECT_PERCENTILE, target=INDIRECT_DISPLAY_LEVEL)
         exposure = cache[key]
         folder = out_dir / job_folder_name(job.job_id or "job")
         write_preview(folder / "indirect-tech.png", tech, exposure)
@@ -382,7 +398,8 @@ def _job_context(model: RunModel, job: JobView, img_dir: Path, cache: dict) -> d
              "summary": m.summary, "legend": _legend(m.legend, m.name, m.values)} for m in job.maps]
     row_items = [(k, _fmt(v)) for k, v in job.row.items() if not k.startswith("cfg.")]
     metrics = [{"key": c, "value": _cell_text(job.row, c), "dir": metric_direction(c),
-                "floor": _fmt(job.row.get(f"noise.{c}")) if is_number(job.row.get(f"noise.{c}")) else ""}
+                "floor": _fmt(job.row.get(f"noise.{c}")) if is_number(job.row.get(f"noise.{c}")) else "",
+                "interval": interval_text(job.row, c)}
                for c in overview_columns(model.columns, model.rows)
                if is_number(job.row.get(c)) or _cell_text(job.row, c) != "–"]
     return {
