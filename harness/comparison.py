@@ -191,9 +191,9 @@ def _ldr_metrics(ref: np.ndarray, tst: np.ndarray, *, exposure: float, flip: boo
     r = _metrics.relmse(ref, tst)
     out["relmse"], pix["relmse"] = r.value, r.map
     params.setdefault("relmse_eps", r.params["eps"])
+    params.setdefault("relmse_eps_abs", r.params["eps_abs"])
     r = _metrics.scale_fitted_relmse(ref, tst)  # wrong energy vs wrong shape (issue 16)
     out["relmse_scaled"], out["relmse_scale"] = r.value, r.stats["scale"]
-    params.setdefault("relmse_eps_abs", r.params["eps_abs"])
     r = _metrics.mare(ref, tst)
     out["mare"], pix["mare"] = r.value, r.map
     params.setdefault("mare_eps", r.params["eps"])

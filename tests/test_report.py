@@ -279,7 +279,7 @@ def test_claims_not_supported_and_not_measurable():
         dict(base, renderer="lrsm", **{"total.ssim": 0.80, "total.relmse": 0.21, "time.total_ms": 5100.0,
                                          "cfg.blur": 2, "total.stripe_score": 0.095}),
         dict(base, renderer="vct", **{"total.ssim": 0.90, "total.relmse": 0.05, "time.total_ms": 9000.0}),
-        dict(scene="leak-thin", renderer="lrsm", **{"leak.leaked_light": 0.3, "leak.leaked_light.lo": 0.25,
+        dict(scene="leak-thin", renderer="lrsm", **{"leak.leaked_light": 0.3, "leak.leaked_light.lo": 0.27,
                                                      "leak.leaked_light.hi": 0.35, "indirect.relmse": 0.2,
                                                      "total.relmse": 0.2}),
         dict(scene="leak-thin", renderer="rsm", **{"leak.leaked_light": 0.2, "leak.leaked_light.lo": 0.15,
@@ -295,7 +295,7 @@ def test_claims_not_supported_and_not_measurable():
     assert fps.verdict == NOT_MEASURABLE and "software rasterizer" in fps.measured and "0.20 fps" in fps.measured
     assert vct.verdict == NOT_SUPPORTED and vct.measured.endswith("→ worse")
     assert rsm.verdict == NOT_SUPPORTED  # leaks more than RSM even though relMSE is better
-    assert "leak-thin: leaked light 0.3 [0.25, 0.35] (LRSM) vs 0.2 [0.15, 0.25] (RSM)" in rsm.measured
+    assert "leak-thin: leaked light 0.3 [0.27, 0.35] (LRSM) vs 0.2 [0.15, 0.25] (RSM)" in rsm.measured
     assert stripes.verdict == NOT_SUPPORTED  # 0.10 vs 0.095: blur barely changes the score
     # on the paper's GPU and resolution the fps claim becomes decidable
     gpu = [dict(r, gl_renderer="NVIDIA GeForce GTX 980 Ti/PCIe/SSE2", **{"time.total_ms": 12.0})
