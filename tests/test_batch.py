@@ -380,7 +380,8 @@ def test_default_config_is_the_paper_evaluation():
 
     cfg = load_run_config()  # what `lrsm run` with no argument runs
     assert [(s.name, s.optional) for s in cfg.scenes] == [
-        ("cornell", False), ("cornell-glossy", False), ("occluder", False), ("sponza", True)]
+        ("cornell", False), ("cornell-glossy", False), ("occluder", False), ("leak-thin", False),
+        ("leak-thick", False), ("leak-window", False), ("sponza", True)]
     names = [r.name for r in cfg.renderers]
     assert set(names) == {"direct", "lrsm", "rsm", "vct"}
     lrsm = cfg.renderers[names.index("lrsm")]
