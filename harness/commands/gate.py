@@ -72,6 +72,9 @@ def _progress(event: str, info: dict) -> None:
         print(f"lrsm gate: warning: {info['message']}", file=sys.stderr)
     elif event == "reference":
         print(f"lrsm gate: rebuilt reference of {info['scene']} ({info['seconds']:.1f} s)", file=sys.stderr)
+    elif event == "sample":
+        print(f"lrsm gate: reference sample of {info['scene']} agrees ({info['seconds']:.1f} s): {info['summary']}",
+              file=sys.stderr)
     elif event == "job" and info.get("error"):
         print(f"lrsm gate: job {info['job']} failed: {info['error']}", file=sys.stderr)
 

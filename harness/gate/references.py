@@ -16,10 +16,17 @@ the halves remain available for the noise estimate of
 :mod:`harness.gate.statistics`.
 
 Staleness: a committed reference is only valid for the scene content, size
-and sampling it was rendered with.  :func:`load_committed` compares the
-provenance with the current scene's :meth:`~scenes.model.Scene.content_hash`
-(at the suite's resolution) and the suite's spp/seed, and raises
-:class:`StaleReferenceError` when anything changed.
+and sampling it was rendered with, and for the reference code that rendered it.
+:func:`load_committed` compares the provenance with the current scene's
+:meth:`~scenes.model.Scene.content_hash` (at the suite's resolution), the suite's
+spp/seed and, given the variant, the reference fingerprint
+(:mod:`harness.gate.fingerprint`: Mitsuba renderer source, depths, integrator,
+Mitsuba/Dr.Jit versions, variant), and raises :class:`StaleReferenceError` when
+anything changed.  Drift the fingerprint cannot see is caught by
+:func:`check_sample`: a cheap fresh render z-tested against the committed one
+(:func:`harness.gate.statistics.consistency_test`), raising
+:class:`ReferenceDriftError`.  Both exit 1 (the gate failed), with the scene,
+what differs and the regeneration command.
 """
 from __future__ import annotations
 
@@ -35,9 +42,15 @@ from harness.imageio import ImageReadError, read_exr, write_exr, write_preview
 from renderers.frame import Frame
 from scenes.errors import LrsmError
 
+from .fingerprint import FINGERPRINT_KEY, fingerprint_diff, reference_fingerprint
+from .statistics import consistency_test
+
 __all__ = [
     "StaleReferenceError",
+    "ReferenceDriftError",
     "MissingReferenceError",
+    "SampleCheck",
+    "check_sample",
     "STALE_MESSAGE",
     "PROVENANCE_FILE",
     "STORED_COMPONENTS",
@@ -59,7 +72,16 @@ LAYOUT_VERSION = 1
 
 
 class StaleReferenceError(LrsmError):
-    """A committed reference no longer matches its scene (or the suite's size/spp/seed)."""
+    """A committed reference no longer matches its scene, the suite's size/spp/seed or the reference code.
+
+    Exit status 1: the gate ran and found the committed data wrong (not a usage error).
+    """
+
+    exit_code = 1
+
+
+class ReferenceDriftError(StaleReferenceError):
+    """A fresh low-spp Mitsuba render disagrees with the committed reference beyond its noise."""
 
 
 class MissingReferenceError(LrsmError):
@@ -82,6 +104,10 @@ def reference_identity(scene, *, spp: int, seed: int) -> dict:
     }
 
 
+def _command_text(command: str | None) -> str:
+    return f"; regenerate with `{command}`, review and commit gate/references" if command else ""
+
+
 def _half_name(comp: str, h: int) -> str:
     return f"{comp}.half{h}.exr"
 
@@ -99,7 +125,8 @@ def frame_from_halves(halves: dict[str, tuple[np.ndarray, np.ndarray]], spp_halv
                  aux={"halves": h, "spp_halves": tuple(spp_halves)})
 
 
-def load_committed(root: Path, scene, *, spp: int, seed: int) -> tuple[Frame, dict]:
+def load_committed(root: Path, scene, *, spp: int, seed: int, variant: str | None = None,
+                   command: str | None = None) -> tuple[Frame, dict]:
     """The committed reference of ``scene`` and its provenance, after checking it is not stale.
 
     Parameters
@@ -110,13 +137,19 @@ def load_committed(root: Path, scene, *, spp: int, seed: int) -> tuple[Frame, di
         Loaded at the suite's resolution.
     spp, seed : int, keyword-only
         The suite's reference sampling.
+    variant : str, keyword-only, optional
+        The concrete Mitsuba variant a reference would be rendered with now; given, the committed
+        fingerprint (:mod:`harness.gate.fingerprint`) must match the current one.
+    command : str, keyword-only, optional
+        The exact regeneration command for this suite, appended to the message.
 
     Raises
     ------
     MissingReferenceError
         No reference folder, provenance or image for the scene.
     StaleReferenceError
-        The scene content hash, size, spp or seed differ from the committed provenance.
+        The scene content hash, size, spp or seed (or, given ``variant``, the fingerprint) differ
+        from the committed provenance.
     """
     folder = reference_dir(root, scene.name)
     prov_path = folder / PROVENANCE_FILE
@@ -131,9 +164,12 @@ def load_committed(root: Path, scene, *, spp: int, seed: int) -> tuple[Frame, di
                                     "rebuild with `lrsm gate SUITE.toml --rebuild-references`") from exc
     want = reference_identity(scene, spp=spp, seed=seed)
     changed = [k for k in want if prov.get(k) != want[k]]
-    if changed:
-        details = ", ".join(f"{k}: committed {prov.get(k)!r}, now {want[k]!r}" for k in changed)
-        raise StaleReferenceError(f"{STALE_MESSAGE} (scene '{scene.name}', {folder}: {details})")
+    details = [f"{k}: committed {prov.get(k)!r}, now {want[k]!r}" for k in changed]
+    if variant is not None:
+        details += fingerprint_diff(prov.get(FINGERPRINT_KEY), reference_fingerprint(scene, variant=variant))
+    if details:
+        raise StaleReferenceError(f"{STALE_MESSAGE} (scene '{scene.name}', {folder}: {'; '.join(details)})"
+                                  + _command_text(command))
     halves = {}
     try:
         for c in STORED_COMPONENTS:
@@ -180,6 +216,7 @@ def write_committed(root: Path, scene, frame: Frame, *, spp: int, seed: int) -> 
     stats = {k: v for k, v in (frame.stats or {}).items() if isinstance(v, (int, float, str, bool))}
     prov = {
         **reference_identity(scene, spp=spp, seed=seed),
+        FINGERPRINT_KEY: reference_fingerprint(scene, variant=frame.device),
         "scene": scene.name,
         "spp_halves": [int(s) for s in frame.aux["spp_halves"]],
         "variant": frame.device,
@@ -190,3 +227,59 @@ def write_committed(root: Path, scene, frame: Frame, *, spp: int, seed: int) -> 
     }
     write_json(folder / PROVENANCE_FILE, prov)
     return prov
+
+
+#: Components z-tested by :func:`check_sample` (``indirect`` is derived from the other two).
+SAMPLE_COMPONENTS = ("direct", "indirect", "total")
+
+
+class SampleCheck(dict):
+    """Component -> :class:`~harness.gate.statistics.ConsistencyResult` of one scene's fresh sample."""
+
+    @property
+    def passed(self) -> bool:
+        return all(r.passed for r in self.values())
+
+    def describe(self) -> str:
+        return "; ".join(f"{c}: {r.summary()}" + (f" FAILS ({', '.join(r.reasons)})" if not r.passed else "")
+                         for c, r in self.items())
+
+
+def check_sample(scene, committed: Frame, *, spp: int, seed: int, variant: str, renderer=None,
+                 folder: Path | None = None, command: str | None = None) -> SampleCheck:
+    """Render a cheap fresh reference of ``scene`` and z-test it against the committed one.
+
+    Catches reference drift the fingerprint misses (a changed Mitsuba default, a depth set
+    elsewhere): every component of :data:`SAMPLE_COMPONENTS` must pass
+    :func:`~harness.gate.statistics.consistency_test` (per-pixel z from both images' halves;
+    bounds calibrated there).  Deterministic for a given ``seed``, so the verdict repeats.
+
+    Parameters
+    ----------
+    scene : scenes.model.Scene
+        At the suite's size.
+    committed : Frame
+        From :func:`load_committed` (with ``aux['halves']``).
+    spp, seed : int, keyword-only
+        The sample's spp (e.g. 64) and seed (must differ from the committed reference's seed).
+    variant : str, keyword-only
+    renderer : MitsubaRenderer, keyword-only, optional
+        Reused across scenes.
+
+    Raises
+    ------
+    ReferenceDriftError
+        Naming the scene, the failing components with their statistics and the regeneration command.
+    """
+    fresh = render_reference(scene, spp=spp, seed=seed, variant=variant, renderer=renderer)
+    res = SampleCheck()
+    for c in SAMPLE_COMPONENTS:
+        res[c] = consistency_test(fresh.images[c], fresh.aux["halves"][c],
+                                  committed.images[c], committed.aux["halves"][c])
+    if not res.passed:
+        where = f", {folder}" if folder is not None else ""
+        raise ReferenceDriftError(
+            f"{STALE_MESSAGE} (scene '{scene.name}'{where}: reference sample: the committed reference disagrees "
+            f"with a fresh {spp}-spp Mitsuba render (seed {seed}) beyond its noise: {res.describe()})"
+            + _command_text(command))
+    return res

@@ -7,17 +7,24 @@ Steps of :func:`run_gate` (nothing is rendered before every check passed):
 2. load each scene's *committed* reference (:mod:`harness.gate.references`), failing with
    :data:`~harness.gate.references.STALE_MESSAGE` when a scene changed -- or, with
    ``rebuild_references``, render and commit fresh ones;
+   Each committed reference must also carry the current reference fingerprint
+   (:mod:`harness.gate.fingerprint`), and a fresh ``sample_spp`` Mitsuba render of each scene is
+   z-tested against it (:func:`~harness.gate.references.check_sample`); either failure raises
+   (exit 1) with the scene, what differs and the regeneration command;
 3. prime the batch worker's reference cache with them and run every job with
    :func:`harness.batch.worker.execute_job` through an :class:`~harness.batch.executors.Executor`
    (render, images, ``compare_frames``, the row); records go into an ordinary run folder
    ``<out>/<suite name>/`` (``run.json``, ``results.csv/parquet``, ``references/``, ``jobs/``);
-4. time each job ``timing_repeats`` more times, round-robin over the scene's jobs (the job's own render
-   was the warm-up), and gate the
-   *ratio* of its cheapest frame to the cost-base renderer's on the same scene, measured in the
-   same run (absolute milliseconds are not comparable between machines or loads); the clock is the
-   suite's ``cost_clock`` (see :func:`_cost_ms`);
+4. time ``timing_repeats`` rounds, each rendering every job of the scene once in turn (the job's own
+   render above was the warm-up), and gate the **median over rounds of the per-round ratio** of the
+   job's frame cost to the cost-base renderer's (absolute milliseconds are not comparable between
+   machines or loads; a ratio within one round sees the same load); the clock is the suite's
+   ``cost_clock`` (see :func:`frame_cost_ms`).  The first timed frame also gives the ``direct.*``
+   metrics against Mitsuba's *direct* image (the batch row compares ``total`` and ``indirect``);
 5. judge every gated metric against the reviewed baseline file (:mod:`harness.gate.verdict`), or,
-   with ``update``, rewrite the baseline file from this run and return its diff.
+   with ``update``, rewrite the baseline file from this run and return its diff; tolerances of the
+   metrics marked ``from_noise`` are then ``noise_z * sqrt(2) * sigma`` with ``sigma`` the metric's
+   spread under the reference's own Monte Carlo noise (:mod:`harness.gate.noise`).
 
 The gate always measures afresh: the previous gate run folder (marked by ``gate.json``) is replaced.
 """
@@ -35,11 +42,12 @@ from harness.atomic import write_json
 from scenes.errors import ConfigError
 
 from . import baselines as bl
-from .references import load_committed, render_reference, write_committed
+from .references import check_sample, load_committed, reference_dir, render_reference, write_committed
 from .suite import GateSuite, job_name
-from .verdict import Check, judge_all, sort_checks
+from .noise import metric_noise, noise_tolerance
+from .verdict import Check, Tolerance, judge_all, sort_checks
 
-__all__ = ["GateResult", "run_gate", "GATE_FILE", "DEFAULT_OUT"]
+__all__ = ["GateResult", "run_gate", "frame_cost_ms", "regenerate_hint", "GATE_FILE", "DEFAULT_OUT"]
 
 #: Marker and summary of a gate run folder (a folder without it is never deleted).
 GATE_FILE = "gate.json"
@@ -132,17 +140,39 @@ def _scenes_for_only(suite: GateSuite):
     return dataclasses.replace(suite.run, scenes=keep)
 
 
-def _cost_ms(renderer, scene, knobs: dict, clock: str) -> float:
+def frame_cost_ms(renderer, scene, knobs: dict, clock: str):
     """Milliseconds one frame costs: process CPU time of ``render()`` (``cpu``) or its frame time (``frame``).
 
     ``cpu`` is :func:`time.process_time` (all threads of this process: with llvmpipe, the rasterizer's
     worker threads do the GL work), which other processes' load hardly changes; ``frame`` is the sum
     of the renderer's synchronised pass timings (``Frame.total_ms``), the right clock on a real GPU.
+    Returns ``(ms, frame)``.
     """
     p0 = time.process_time()
     frame = renderer.render(scene, config=dict(knobs))
     cpu = time.process_time() - p0
-    return cpu * 1e3 if clock == "cpu" else float(frame.total_ms)
+    return (cpu * 1e3 if clock == "cpu" else float(frame.total_ms)), frame
+
+
+#: Components the batch row compares (harness.batch.worker); the gate adds the others it gates.
+_ROW_COMPONENTS = ("total", "indirect")
+
+
+def _extra_components(suite: GateSuite) -> tuple[str, ...]:
+    """Components some gated metric needs beyond the batch row's (e.g. ``direct``)."""
+    comps = {m.split(".", 1)[0] for lst in suite.metrics.values() for m in lst if not m.startswith("cost.")}
+    return tuple(sorted(comps - set(_ROW_COMPONENTS)))
+
+
+def _median(xs):
+    import statistics
+
+    return statistics.median(xs) if xs else None
+
+
+def regenerate_hint(suite: GateSuite) -> str:
+    """The exact command that regenerates this suite's committed references."""
+    return f"lrsm gate {_relative(suite.file)} --rebuild-references"
 
 
 def run_gate(suite: GateSuite, *, out_dir: Path | str = DEFAULT_OUT, update: bool = False,
@@ -214,8 +244,32 @@ def run_gate(suite: GateSuite, *, out_dir: Path | str = DEFAULT_OUT, update: boo
                 _emit(progress, "reference", scene=ps.name, rebuilt=True, seconds=time.perf_counter() - t0)
         finally:
             mitsuba.close()
-    refs = {key: load_committed(suite.references, by_scene[key].scene, spp=ref.spp, seed=ref.seed)
+    hint = regenerate_hint(suite)
+    variant_now = None
+    if scene_keys:
+        from renderers.mitsuba.variant import choose_variant
+
+        variant_now = choose_variant(ref.variant)[0]
+    refs = {key: load_committed(suite.references, by_scene[key].scene, spp=ref.spp, seed=ref.seed,
+                                variant=variant_now, command=hint)
             for key in scene_keys}  # every staleness check before anything is rendered
+    samples = {}
+    if suite.sample_spp and scene_keys:  # drift the fingerprint cannot see: a fresh cheap sample, z-tested
+        from renderers.registry import create_renderer
+
+        mitsuba = create_renderer("mitsuba")
+        try:
+            for key in scene_keys:
+                ps = by_scene[key]
+                t0 = time.perf_counter()
+                res = check_sample(ps.scene, refs[key][0], spp=suite.sample_spp, seed=suite.sample_seed,
+                                   variant=variant_now, renderer=mitsuba,
+                                   folder=reference_dir(suite.references, ps.name), command=hint)
+                samples[ps.name] = {c: {"outlier_fraction": r.outlier_fraction, "mean_z2": r.mean_z2}
+                                    for c, r in res.items()}
+                _emit(progress, "sample", scene=ps.name, seconds=time.perf_counter() - t0, summary=res.describe())
+        finally:
+            mitsuba.close()
 
     store = RunStore(Path(out_dir), cfg.name)
     _fresh_run_dir(store)
@@ -230,7 +284,9 @@ def run_gate(suite: GateSuite, *, out_dir: Path | str = DEFAULT_OUT, update: boo
     executor = executor or InProcessExecutor()
     errors: dict[str, str] = {}
     records: dict[str, dict] = {}
-    min_ms: dict[str, float] = {}
+    rounds_ms: dict[str, list[float]] = {}
+    extra = _extra_components(suite)
+    noise: dict[str, dict[str, float]] = {}
     try:
         for key in scene_keys:
             ps = by_scene[key]
@@ -253,36 +309,49 @@ def run_gate(suite: GateSuite, *, out_dir: Path | str = DEFAULT_OUT, update: boo
                     continue
                 records[j.job_id] = outcome
                 _emit(progress, "job", job=name, error=None)
-            # timing: the job's render above was the warm-up (shader compilation, uploads); the scene's
-            # jobs are timed round-robin so that a change of machine load hits every renderer alike
+            # timing: the job's render above was the warm-up (shader compilation, uploads); each round
+            # renders every job of the scene once, so a change of machine load hits a round's frames alike
             timed = [j for j in jobs if j.scene_key == key and j.job_id in records]
-            for _ in range(suite.timing_repeats):
+            for rnd in range(suite.timing_repeats):
                 for j in timed:
-                    if name_of[j.job_id] in errors:
+                    name = name_of[j.job_id]
+                    if name in errors:
                         continue
                     try:
-                        ms = _cost_ms(STATE.renderer(j.renderer), ps.scene, j.knobs, suite.cost_clock)
+                        ms, tframe = frame_cost_ms(STATE.renderer(j.renderer), ps.scene, j.knobs, suite.cost_clock)
+                        if rnd == 0 and extra:
+                            _add_component_metrics(records[j.job_id]["row"], frame, tframe, extra, ps.scene.exposure)
+                        if rnd == 0 and update and j in selected:
+                            want = [m for m in suite.gated_metrics(j.renderer)
+                                    if m in suite.noise_metrics and not m.startswith("cost.")]
+                            if want:
+                                noise[name] = metric_noise(frame, tframe, want, exposure=ps.scene.exposure,
+                                                           draws=suite.noise_draws, seed=ref.seed)
                     except Exception as exc:  # a renderer that rendered once but not again is a failure
-                        errors[name_of[j.job_id]] = f"timing: {type(exc).__name__}: {exc}"
+                        errors[name] = f"timing: {type(exc).__name__}: {exc}"
                         continue
-                    min_ms[j.job_id] = min(ms, min_ms.get(j.job_id, math.inf))
+                    rounds_ms.setdefault(j.job_id, []).append(ms)
             for j in timed:
-                _emit(progress, "timing", job=name_of[j.job_id], ms=min_ms.get(j.job_id))
+                _emit(progress, "timing", job=name_of[j.job_id], ms=_median(rounds_ms.get(j.job_id, [])))
     finally:
         STATE.close()
         executor.close()
 
-    # cost ratios, measured in this run
-    base_ms = {j.scene_key: min_ms.get(j.job_id) for j in jobs if j.renderer == suite.cost_base}
+    # cost ratios, measured in this run: per round, job / cost base of the same scene; the median counts
+    base_ms = {j.scene_key: rounds_ms.get(j.job_id) for j in jobs if j.renderer == suite.cost_base}
     measured: dict[str, dict[str, float]] = {}
     for j in jobs:
         if j.job_id not in records:
             continue
         row = records[j.job_id]["row"]
-        b = base_ms.get(j.scene_key)
-        mine = min_ms.get(j.job_id)
-        row["time.gate_min_ms"] = mine
-        row[suite.cost_metric] = (mine / b) if (mine is not None and b) else None
+        b = base_ms.get(j.scene_key) or []
+        mine = rounds_ms.get(j.job_id) or []
+        ratios = [m / x for m, x in zip(mine, b) if x > 0] if len(mine) == len(b) else []
+        row["time.gate_median_ms"] = _median(mine)
+        row["time.gate_rounds"] = len(mine)
+        row[suite.cost_metric] = _median(ratios)
+        row[suite.cost_metric + ".spread"] = ((max(ratios) - min(ratios)) / _median(ratios)
+                                              if len(ratios) > 1 and _median(ratios) else None)
         if j not in selected:
             continue
         vals = {}
@@ -307,7 +376,7 @@ def run_gate(suite: GateSuite, *, out_dir: Path | str = DEFAULT_OUT, update: boo
             if name in errors:
                 raise ConfigError(str(suite.baselines), name, f"cannot update: the job failed ({errors[name]})",
                                   "fix the renderer first")
-            new[name] = {m: (v, suite.tolerances[m]) for m, v in vals.items()}
+            new[name] = {m: (v, _tolerance(suite, m, noise.get(name, {}).get(m))) for m, v in vals.items()}
         meta = {"suite": cfg.name, "scenes": sorted({n.split("/", 1)[0] for n in new}),
                 "renderers": sorted({n.split("/", 1)[1] for n in new})}
         label = _relative(suite.file)
@@ -343,11 +412,31 @@ def run_gate(suite: GateSuite, *, out_dir: Path | str = DEFAULT_OUT, update: boo
     summary = {"state": "finished", "passed": result.passed, "seconds": result.seconds,
                "checks": [c.to_row() for c in result.checks], "job_errors": errors, "warnings": warnings,
                "baselines": str(suite.baselines), "references": str(suite.references),
-               "updated": result.updated, "rebuilt_references": rebuilt}
+               "updated": result.updated, "rebuilt_references": rebuilt, "reference_samples": samples,
+               "metric_noise": noise}
     write_json(store.root / GATE_FILE, summary)
     run_json["status"] = {"state": "finished", "computed": len(records), "failed": sorted(errors)}
     write_json(store.run_json, run_json)
     return result
+
+
+def _add_component_metrics(row: dict, reference, frame, components, exposure: float) -> None:
+    """Add ``<component>.<metric>`` of ``frame`` against ``reference`` for ``components`` (e.g. direct) to ``row``."""
+    from harness.comparison import compare_frames
+
+    res = compare_frames(reference, frame, exposure=exposure, maps_dir=None, flip=False, components=tuple(components),
+                         noise_floor=False)
+    for k, v in res.metrics.items():
+        if k.split(".", 1)[0] in components and isinstance(v, (int, float)):
+            row[k] = float(v)
+
+
+def _tolerance(suite: GateSuite, metric: str, sigma: float | None) -> Tolerance:
+    """The tolerance ``--update`` writes: noise-derived for ``from_noise`` metrics with sigma > 0, else the suite's."""
+    tol = suite.tolerances[metric]
+    if metric in suite.noise_metrics and sigma is not None and math.isfinite(sigma) and sigma > 0:
+        return Tolerance(better=tol.better, abs=float(f"{noise_tolerance(sigma, z=suite.noise_z):.3g}"), rel=0.0)
+    return tol
 
 
 def _relative(p: Path) -> str:

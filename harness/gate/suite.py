@@ -10,7 +10,12 @@ jobs through the same machinery as a batch.  The ``[gate]`` table adds::
     references = "references"      # committed references folder, relative to the suite file
     cost_base = "direct"           # frame costs are gated as ratios to this renderer's, same scene, same run
     cost_clock = "cpu"             # "cpu": process CPU time of a frame (llvmpipe CI); "frame": pass timings (GPU)
-    timing_repeats = 3             # timed renders per job after one warm-up; the minimum is used
+    timing_repeats = 5             # timed rounds (round-robin over a scene's jobs) after one warm-up; the
+                                   # median of the per-round ratios is the cost
+    sample_spp = 64                # fresh low-spp Mitsuba sample z-tested against each committed reference (0 = off)
+    sample_seed = 1007             # its seed (must differ from [reference] seed)
+    noise_z = 4.0                  # tolerance = noise_z * sqrt(2) * sigma for metrics marked from_noise
+    noise_draws = 16               # bootstrap draws of the reference per job (harness.gate.noise), --update only
 
     [gate.metrics]                 # renderer -> gated metric names ("default" for the others)
     default = ["total.ssim", "total.relmse", "cost.vs_direct"]
@@ -18,6 +23,7 @@ jobs through the same machinery as a batch.  The ``[gate]`` table adds::
 
     [gate.tolerances]              # metric -> tolerance written into the baselines by --update
     "total.ssim" = { better = "higher", abs = 0.01 }
+    "direct.relmse" = { better = "lower", from_noise = true, abs = 1e-4 }   # abs: used only where sigma = 0
 
 A gate suite runs each renderer at exactly one configuration (no sweeps), so a
 job is named ``<scene>/<renderer>``.  ``--set RENDERER.KNOB=VALUE`` overrides
@@ -43,7 +49,8 @@ __all__ = ["GateSuite", "load_suite", "parse_suite", "job_name", "COST_PREFIX", 
 COST_PREFIX = "cost."
 #: Key of ``[gate.metrics]`` used for renderers without their own list.
 DEFAULT_METRICS_KEY = "default"
-_GATE_KEYS = {"baselines", "references", "cost_base", "cost_clock", "timing_repeats", "metrics", "tolerances"}
+_GATE_KEYS = {"baselines", "references", "cost_base", "cost_clock", "timing_repeats", "metrics", "tolerances",
+              "sample_spp", "sample_seed", "noise_z", "noise_draws"}
 #: Clocks a cost ratio can be measured with (see harness.gate.run._cost_ms).
 COST_CLOCKS = ("cpu", "frame")
 #: Upper bound of ``timing_repeats`` (more would only slow CI down).
@@ -79,6 +86,15 @@ class GateSuite:
         Metric name -> :class:`Tolerance` (used when ``--update`` writes the baselines).
     only : tuple of str
         Job-name glob patterns this run is restricted to (``--only``); empty = all.
+    sample_spp, sample_seed : int
+        The fresh reference sample z-tested every run (:func:`harness.gate.references.check_sample`);
+        ``sample_spp = 0`` turns it off.
+    noise_z : float
+        Tolerance multiplier for the metrics in ``noise_metrics`` (:mod:`harness.gate.noise`).
+    noise_draws : int
+        Bootstrap draws per job when ``--update`` measures the metrics' reference noise.
+    noise_metrics : frozenset of str
+        Metrics whose tolerance ``--update`` derives from their measured reference noise.
     """
 
     file: Path
@@ -91,6 +107,11 @@ class GateSuite:
     metrics: dict
     tolerances: dict
     only: tuple = ()
+    sample_spp: int = 64
+    sample_seed: int = 1007
+    noise_z: float = 4.0
+    noise_draws: int = 16
+    noise_metrics: frozenset = frozenset()
 
     @property
     def cost_metric(self) -> str:
@@ -218,7 +239,35 @@ def parse_suite(data: dict, *, source: str, base_dir: Path, sets: dict[str, str]
     tol_t = gate.get("tolerances", {})
     if not isinstance(tol_t, dict):
         raise ConfigError(source, "gate.tolerances", "expected a table metric -> {better, abs, rel}")
-    tolerances = {m: Tolerance.from_mapping(v, source=source, key=f'gate.tolerances."{m}"') for m, v in tol_t.items()}
+    tolerances, noise_metrics = {}, set()
+    for m, v in tol_t.items():
+        key = f'gate.tolerances."{m}"'
+        if isinstance(v, dict) and "from_noise" in v:
+            v = dict(v)
+            flag = v.pop("from_noise")
+            if not isinstance(flag, bool):
+                raise ConfigError(source, f"{key}.from_noise", f"expected true or false, got {flag!r}")
+            if flag:
+                noise_metrics.add(m)
+        tolerances[m] = Tolerance.from_mapping(v, source=source, key=key)
+
+    def int_key(key: str, default: int, lo: int, hi: int) -> int:
+        v = gate.get(key, default)
+        if isinstance(v, bool) or not isinstance(v, int) or not lo <= v <= hi:
+            raise ConfigError(source, f"gate.{key}", f"expected an integer {lo}..{hi}, got {v!r}")
+        return v
+
+    sample_spp = int_key("sample_spp", 64, 0, 1 << 16)
+    if sample_spp == 1:
+        raise ConfigError(source, "gate.sample_spp", "the sample needs two halves: use 0 (off) or >= 2")
+    sample_seed = int_key("sample_seed", 1007, 0, 2**31 - 1)
+    if sample_spp and sample_seed == run.reference.seed:
+        raise ConfigError(source, "gate.sample_seed", f"equals the reference seed {sample_seed}: the sample "
+                          "would repeat the committed noise", "choose another seed")
+    noise_draws = int_key("noise_draws", 16, 2, 256)
+    noise_z = gate.get("noise_z", 4.0)
+    if isinstance(noise_z, bool) or not isinstance(noise_z, (int, float)) or not noise_z > 0:
+        raise ConfigError(source, "gate.noise_z", f"expected a number > 0, got {noise_z!r}")
     cost_metric = f"{COST_PREFIX}vs_{cost_base}"
     for rname, lst in metrics.items():
         for m in lst:
@@ -232,4 +281,6 @@ def parse_suite(data: dict, *, source: str, base_dir: Path, sets: dict[str, str]
     return GateSuite(file=Path(source).resolve(), run=run, baselines=path_key("baselines", "baselines.toml"),
                      references=path_key("references", "references"), cost_base=cost_base, cost_clock=clock,
                      timing_repeats=reps,
-                     metrics=metrics, tolerances=tolerances, only=only_t)
+                     metrics=metrics, tolerances=tolerances, only=only_t, sample_spp=sample_spp,
+                     sample_seed=sample_seed, noise_z=float(noise_z), noise_draws=noise_draws,
+                     noise_metrics=frozenset(noise_metrics))

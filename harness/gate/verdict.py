@@ -7,6 +7,8 @@ a value may move the other way before it is a regression::
     better = "higher" (e.g. SSIM):   FAIL when measured < baseline - slack
     better = "lower"  (e.g. relMSE): FAIL when measured > baseline + slack
 
+    better = "either" (e.g. a signed bias): FAIL when |measured - baseline| > slack
+
 A move in the better direction by more than the slack still passes, but is
 reported as ``improved`` (so the baseline can be tightened with
 ``lrsm gate --update``).  Every number comes from the suite or baseline file;
@@ -55,7 +57,7 @@ NO_BASELINE = "FAIL:no-baseline"
 NOT_MEASURED = "FAIL:not-measured"
 #: Verdicts that make the gate exit 1.
 FAILING = frozenset({FAIL, NO_BASELINE, NOT_MEASURED})
-_DIRECTIONS = ("higher", "lower")
+_DIRECTIONS = ("higher", "lower", "either")
 
 
 @dataclass(frozen=True)
@@ -64,8 +66,9 @@ class Tolerance:
 
     Attributes
     ----------
-    better : {"higher", "lower"}
-        The direction of an improvement.
+    better : {"higher", "lower", "either"}
+        The direction of an improvement; ``either``: a signed quantity (e.g. ``direct.bias_rel``)
+        that may move neither way.
     abs : float
         Absolute slack, in the metric's unit (>= 0).
     rel : float
@@ -87,7 +90,7 @@ class Tolerance:
                               "allowed: better, abs, rel (and value in a baseline file)")
         better = data.get("better")
         if better not in _DIRECTIONS:
-            raise ConfigError(source, f"{key}.better", f"expected 'higher' or 'lower', got {better!r}",
+            raise ConfigError(source, f"{key}.better", f"expected 'higher', 'lower' or 'either', got {better!r}",
                               'e.g. better = "lower" for an error metric')
         vals = {}
         for k in ("abs", "rel"):
@@ -106,7 +109,7 @@ class Tolerance:
 
     def describe(self) -> str:
         """Short human form, e.g. ``"may rise <= 10% + 0.0001"``."""
-        verb = "may drop" if self.better == "higher" else "may rise"
+        verb = {"higher": "may drop", "lower": "may rise", "either": "may move"}[self.better]
         parts = []
         if self.rel:
             parts.append(f"{self.rel * 100:g}%")
@@ -160,6 +163,9 @@ def judge(job: str, metric: str, baseline: float | None, measured: float | None,
     if not _finite(measured):
         return Check(job, metric, baseline, measured, tolerance, NOT_MEASURED)
     slack = tolerance.slack(baseline)
+    if tolerance.better == "either":
+        verdict = FAIL if abs(measured - baseline) > slack else PASS
+        return Check(job, metric, float(baseline), float(measured), tolerance, verdict)
     worse = (baseline - measured) if tolerance.better == "higher" else (measured - baseline)
     if worse > slack:
         verdict = FAIL
