@@ -229,10 +229,124 @@ def test_cli_fails_with_the_exact_stale_message(tmp_path, capsys):
     prov_path.write_text(json.dumps(prov))
     rc = cli.main(["gate", str(suite), "--only", "cornell/direct", "--out", str(tmp_path / "out"), "--no-report"])
     err = capsys.readouterr().err
-    assert rc == 2
+    assert rc == 1  # the gate ran and found the committed data wrong
     assert "reference is stale, run `lrsm gate --rebuild-references`" in err
     assert "scene 'cornell'" in err
+    assert "--rebuild-references`, review and commit" in err  # the exact command for this suite
     assert not (tmp_path / "out" / "gate" / "jobs").exists()  # nothing was rendered
+
+
+# -- reference fingerprint and the fresh sample ------------------------------------------------------
+
+def test_fingerprint_changes_with_reference_code_and_names_what_differs(tmp_path):
+    from harness.gate import fingerprint as fp
+
+    src = Path(fp._mitsuba_dir())
+    dst = tmp_path / "mitsuba"
+    shutil.copytree(src, dst)
+    assert fp.code_hash(dst) == fp.code_hash()
+    f = dst / "renderer.py"
+    f.write_text(f.read_text().replace("TOTAL_DEPTH = 3", "TOTAL_DEPTH = 4"))
+    assert fp.code_hash(dst) != fp.code_hash()
+    from scenes.loader import load_scene
+
+    scene = load_scene("cornell", size=(16, 16))
+    now = fp.reference_fingerprint(scene, variant="llvm_ad_rgb")
+    assert fp.fingerprint_diff(now, now) == []
+    old = json.loads(json.dumps(now))
+    old["constants"]["total_depth"] = 4
+    old["mitsuba"] = "3.0.0"
+    old["code"] = "f" * 64
+    diff = fp.fingerprint_diff(old, now)
+    assert any("total_depth: committed 4, now 3" in d for d in diff)
+    assert any("mitsuba: committed '3.0.0', now" in d for d in diff)
+    assert any("renderers/mitsuba/*.py" in d for d in diff)
+    assert len(fp.fingerprint_diff(None, now)) == len(now) - 1 + len(now["constants"])  # unrecorded: all differ
+
+
+@pytest.mark.parametrize("field, value, named", [
+    (("constants", "total_depth"), 4, "total_depth: committed 4, now 3"),
+    (("mitsuba",), "3.5.0", "mitsuba: committed '3.5.0'"),
+    (("drjit",), "0.4.6", "drjit: committed '0.4.6'"),
+    (("code",), "0" * 64, "reference renderer code"),
+])
+def test_references_of_another_reference_code_or_version_fail_with_the_command(tmp_path, capsys, field, value,
+                                                                               named):
+    suite = _copy_gate_folder(tmp_path)
+    prov_path = reference_dir(suite.parent / "references", "cornell") / "provenance.json"
+    prov = json.loads(prov_path.read_text())
+    node = prov["fingerprint"]
+    for k in field[:-1]:
+        node = node[k]
+    node[field[-1]] = value
+    prov_path.write_text(json.dumps(prov))
+    rc = cli.main(["gate", str(suite), "--only", "cornell/direct", "--out", str(tmp_path / "out"), "--no-report"])
+    err = capsys.readouterr().err
+    assert rc == 1, err
+    assert STALE_MESSAGE in err and "scene 'cornell'" in err and named in err
+    assert f"lrsm gate {suite} --rebuild-references" in err or "suite.toml --rebuild-references" in err
+    assert "Traceback" not in err
+    assert not (tmp_path / "out" / "gate" / "jobs").exists()  # nothing was rendered
+
+
+def _cornell_committed():
+    suite = load_suite(SUITE)
+    ref = suite.run.reference
+    spec = next(s for s in suite.run.scenes if s.name == "cornell")
+    from scenes.loader import load_scene
+
+    scene = load_scene(spec.source, size=spec.size)
+    committed, _ = load_committed(suite.references, scene, spp=ref.spp, seed=ref.seed)
+    return suite, scene, committed
+
+
+def test_fresh_sample_catches_reference_drift_the_fingerprint_cannot_see(monkeypatch):
+    """max_depth 4 (a second bounce) set where no fingerprint looks: the 64-spp sample's z-test fails."""
+    from harness.gate.references import ReferenceDriftError, check_sample
+    from renderers.mitsuba import renderer as mr
+
+    suite, scene, committed = _cornell_committed()
+    ok = check_sample(scene, committed, spp=suite.sample_spp, seed=suite.sample_seed, variant="auto")
+    assert ok.passed and set(ok) == {"direct", "indirect", "total"}
+    monkeypatch.setattr(mr, "TOTAL_DEPTH", 4)
+    with pytest.raises(ReferenceDriftError) as exc:
+        check_sample(scene, committed, spp=suite.sample_spp, seed=suite.sample_seed, variant="auto",
+                     command="lrsm gate gate/suite.toml --rebuild-references")
+    msg = str(exc.value)
+    assert STALE_MESSAGE in msg and "scene 'cornell'" in msg and "reference sample" in msg
+    assert "total:" in msg and "FAILS" in msg and "--rebuild-references" in msg
+    assert "direct: outliers" in msg and msg.split("direct: ")[1].split(";")[0].count("FAILS") == 0  # direct unchanged
+
+
+# -- noise-derived tolerances ------------------------------------------------------------------------
+
+def test_metric_noise_matches_the_analytic_spread_of_a_known_case():
+    """Reference 0.5 everywhere with halves 0.5 +- d: bias_rel's sigma is d * |w| / sqrt(N) / 0.5 (Rec. 709 w)."""
+    from harness.gate.noise import metric_noise, noise_tolerance
+    from renderers.frame import Frame
+
+    n, d = 32, 0.05
+    flat = np.full((n, n, 3), 0.5, np.float32)
+    sign = np.where((np.indices((n, n)).sum(0) % 2) == 0, 1.0, -1.0)[..., None].astype(np.float32)
+    halves = {"direct": (flat + d * sign, flat - d * sign), "indirect": (flat * 0.5, flat * 0.5)}
+    ref = Frame(images={"direct": flat, "indirect": flat * 0.5, "total": flat * 1.5}, renderer="mitsuba",
+                aux={"halves": {**halves, "total": tuple(a + b for a, b in zip(halves["direct"], halves["indirect"]))},
+                     "spp_halves": (8, 8)})
+    test = Frame(images=dict(ref.images), renderer="t")
+    sig = metric_noise(ref, test, ["direct.bias_rel", "indirect.bias_rel"], exposure=1.0, draws=64, seed=3)
+    w = np.array([0.2126, 0.7152, 0.0722])
+    truth = d * np.sqrt((w ** 2).sum()) / n / 0.5
+    assert sig["direct.bias_rel"] == pytest.approx(truth, rel=0.3)
+    assert sig["indirect.bias_rel"] == 0.0  # noiseless halves: no spread
+    assert noise_tolerance(truth, z=4.0) == pytest.approx(4 * math.sqrt(2) * truth)
+
+
+def test_either_tolerance_is_two_sided():
+    tol = Tolerance(better="either", abs=0.01)
+    assert judge("j", "direct.bias_rel", 0.02, 0.029, tol).verdict == PASS
+    assert judge("j", "direct.bias_rel", 0.02, 0.031, tol).verdict == FAIL
+    assert judge("j", "direct.bias_rel", 0.02, 0.009, tol).verdict == FAIL  # no "improved" for a signed bias
+    assert tol.describe() == "may move <= 0.01"
 
 
 def test_suite_errors_name_the_key():

@@ -45,7 +45,7 @@ def perturbed_reference(reference: Frame, rng: np.random.Generator) -> Frame:
     out = {}
     for c in ("direct", "indirect"):
         img = np.asarray(reference.images[c], np.float64)
-        sd = np.sqrt(half_variance(*halves[c]))
+        sd = np.sqrt(np.maximum(half_variance(*halves[c]), 0.0))  # pooling may round to tiny negatives
         out[c] = np.maximum(img + rng.standard_normal(img.shape) * sd, 0.0)
     out["total"] = out["direct"] + out["indirect"]
     return Frame(images={k: v.astype(np.float32) for k, v in out.items()}, renderer=reference.renderer,

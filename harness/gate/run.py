@@ -38,7 +38,10 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
+import numpy as np
+
 from harness.atomic import write_json
+from renderers.frame import Frame
 from scenes.errors import ConfigError
 
 from . import baselines as bl
@@ -360,6 +363,11 @@ def run_gate(suite: GateSuite, *, out_dir: Path | str = DEFAULT_OUT, update: boo
             vals[m] = float(v) if isinstance(v, (int, float)) and not isinstance(v, bool) else math.nan
         measured[name_of[j.job_id]] = vals
     gated_jobs = [name_of[j.job_id] for j in selected]
+    for key in scene_keys:  # the metrics themselves, on a fixed pair: a changed definition moves them
+        pname = job_name(by_scene[key].name, PROBE_RENDERER)
+        if suite.metrics_probe and suite.selected(pname):
+            measured[pname] = probe_metrics(refs[key][0], probe_metric_names(suite), exposure=by_scene[key].scene.exposure)
+            gated_jobs.append(pname)
     for name in gated_jobs:  # a job that raised has every gated metric missing
         if name not in measured:
             renderer = name.split("/", 1)[1]
@@ -376,6 +384,9 @@ def run_gate(suite: GateSuite, *, out_dir: Path | str = DEFAULT_OUT, update: boo
             if name in errors:
                 raise ConfigError(str(suite.baselines), name, f"cannot update: the job failed ({errors[name]})",
                                   "fix the renderer first")
+            if name.endswith("/" + PROBE_RENDERER):
+                new[name] = {m: (v, PROBE_TOLERANCE) for m, v in vals.items()}
+                continue
             new[name] = {m: (v, _tolerance(suite, m, noise.get(name, {}).get(m))) for m, v in vals.items()}
         meta = {"suite": cfg.name, "scenes": sorted({n.split("/", 1)[0] for n in new}),
                 "renderers": sorted({n.split("/", 1)[1] for n in new})}
@@ -429,6 +440,36 @@ def _add_component_metrics(row: dict, reference, frame, components, exposure: fl
     for k, v in res.metrics.items():
         if k.split(".", 1)[0] in components and isinstance(v, (int, float)):
             row[k] = float(v)
+
+
+#: Pseudo-renderer of the metrics probe job ``<scene>/probe``.
+PROBE_RENDERER = "probe"
+#: Tolerance of a probe metric: the pair is fixed and the computation deterministic, so only a changed metric
+#: definition (or numerics) moves it; 1e-4 relative sits far above float64 rounding and the 6 stored digits (5e-7).
+PROBE_TOLERANCE = Tolerance(better="either", abs=1e-9, rel=1e-4)
+
+
+def probe_metric_names(suite: GateSuite) -> list[str]:
+    """Every quality metric the suite gates for any renderer (what the probe job measures)."""
+    return sorted({m for lst in suite.metrics.values() for m in lst if not m.startswith("cost.")})
+
+
+def probe_metrics(reference, metrics, *, exposure: float) -> dict[str, float]:
+    """The metrics of the reference's first half (as a test frame) against the whole reference.
+
+    A fixed, noisy-but-committed pair whose metric values depend only on the metric definitions: the probe
+    job ``<scene>/probe`` that catches a changed or broken metric (which might otherwise read as an
+    improvement and pass).
+    """
+    from harness.comparison import compare_frames
+
+    halves = reference.aux["halves"]
+    test = Frame(images={c: np.asarray(halves[c][0], np.float32) for c in ("direct", "indirect", "total")},
+                 renderer="mitsuba-half0", device=reference.device)
+    comps = tuple(sorted({m.split(".", 1)[0] for m in metrics}))
+    res = compare_frames(reference, test, exposure=exposure, maps_dir=None, flip=False, components=comps,
+                         noise_floor=False)
+    return {m: float(res.metrics.get(m, math.nan)) for m in metrics}
 
 
 def _tolerance(suite: GateSuite, metric: str, sigma: float | None) -> Tolerance:

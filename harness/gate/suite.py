@@ -16,6 +16,7 @@ jobs through the same machinery as a batch.  The ``[gate]`` table adds::
     sample_seed = 1007             # its seed (must differ from [reference] seed)
     noise_z = 4.0                  # tolerance = noise_z * sqrt(2) * sigma for metrics marked from_noise
     noise_draws = 16               # bootstrap draws of the reference per job (harness.gate.noise), --update only
+    metrics_probe = true           # gate <scene>/probe: the metrics of the reference's half 0 vs the reference
 
     [gate.metrics]                 # renderer -> gated metric names ("default" for the others)
     default = ["total.ssim", "total.relmse", "cost.vs_direct"]
@@ -50,7 +51,7 @@ COST_PREFIX = "cost."
 #: Key of ``[gate.metrics]`` used for renderers without their own list.
 DEFAULT_METRICS_KEY = "default"
 _GATE_KEYS = {"baselines", "references", "cost_base", "cost_clock", "timing_repeats", "metrics", "tolerances",
-              "sample_spp", "sample_seed", "noise_z", "noise_draws"}
+              "sample_spp", "sample_seed", "noise_z", "noise_draws", "metrics_probe"}
 #: Clocks a cost ratio can be measured with (see harness.gate.run._cost_ms).
 COST_CLOCKS = ("cpu", "frame")
 #: Upper bound of ``timing_repeats`` (more would only slow CI down).
@@ -95,6 +96,9 @@ class GateSuite:
         Bootstrap draws per job when ``--update`` measures the metrics' reference noise.
     noise_metrics : frozenset of str
         Metrics whose tolerance ``--update`` derives from their measured reference noise.
+    metrics_probe : bool
+        Gate the job ``<scene>/probe``: the gated metrics of the reference's half 0 against the whole
+        reference (a fixed pair), so a changed metric definition fails (:func:`harness.gate.run.probe_metrics`).
     """
 
     file: Path
@@ -112,6 +116,7 @@ class GateSuite:
     noise_z: float = 4.0
     noise_draws: int = 16
     noise_metrics: frozenset = frozenset()
+    metrics_probe: bool = True
 
     @property
     def cost_metric(self) -> str:
@@ -265,6 +270,9 @@ def parse_suite(data: dict, *, source: str, base_dir: Path, sets: dict[str, str]
         raise ConfigError(source, "gate.sample_seed", f"equals the reference seed {sample_seed}: the sample "
                           "would repeat the committed noise", "choose another seed")
     noise_draws = int_key("noise_draws", 16, 2, 256)
+    probe = gate.get("metrics_probe", True)
+    if not isinstance(probe, bool):
+        raise ConfigError(source, "gate.metrics_probe", f"expected true or false, got {probe!r}")
     noise_z = gate.get("noise_z", 4.0)
     if isinstance(noise_z, bool) or not isinstance(noise_z, (int, float)) or not noise_z > 0:
         raise ConfigError(source, "gate.noise_z", f"expected a number > 0, got {noise_z!r}")
@@ -283,4 +291,4 @@ def parse_suite(data: dict, *, source: str, base_dir: Path, sets: dict[str, str]
                      timing_repeats=reps,
                      metrics=metrics, tolerances=tolerances, only=only_t, sample_spp=sample_spp,
                      sample_seed=sample_seed, noise_z=float(noise_z), noise_draws=noise_draws,
-                     noise_metrics=frozenset(noise_metrics))
+                     noise_metrics=frozenset(noise_metrics), metrics_probe=probe)
