@@ -261,7 +261,8 @@ def test_fingerprint_changes_with_reference_code_and_names_what_differs(tmp_path
     assert any("total_depth: committed 4, now 3" in d for d in diff)
     assert any("mitsuba: committed '3.0.0', now" in d for d in diff)
     assert any("renderers/mitsuba/*.py" in d for d in diff)
-    assert len(fp.fingerprint_diff(None, now)) == len(now) - 1 + len(now["constants"])  # unrecorded: all differ
+    unrecorded = fp.fingerprint_diff(None, now)  # a provenance from before fingerprints: every field differs
+    assert len(unrecorded) == len(now) and all("committed" in d for d in unrecorded)
 
 
 @pytest.mark.parametrize("field, value, named", [
@@ -339,6 +340,34 @@ def test_metric_noise_matches_the_analytic_spread_of_a_known_case():
     assert sig["direct.bias_rel"] == pytest.approx(truth, rel=0.3)
     assert sig["indirect.bias_rel"] == 0.0  # noiseless halves: no spread
     assert noise_tolerance(truth, z=4.0) == pytest.approx(4 * math.sqrt(2) * truth)
+
+
+def test_metrics_probe_catches_a_changed_metric_definition(monkeypatch):
+    """The probe job's values repeat exactly, and a relMSE that returns the median instead of the mean fails."""
+    import harness.metrics as hm
+    from harness.gate import baselines as gbl
+    from harness.gate.run import PROBE_TOLERANCE, probe_metric_names, probe_metrics
+
+    suite, scene, committed = _cornell_committed()
+    names = probe_metric_names(suite)
+    assert {"direct.relmse", "total.ssim", "indirect.bias_rel"} <= set(names)
+    a = probe_metrics(committed, names, exposure=scene.exposure)
+    again = probe_metrics(committed, names, exposure=scene.exposure)
+    assert all(a[m] == again[m] or (math.isnan(a[m]) and math.isnan(again[m])) for m in names)  # deterministic
+    base, _ = gbl.read_baselines(suite.baselines)
+    for m in names:  # the committed baselines are today's probe values
+        assert judge("cornell/probe", m, base["cornell/probe"][m][0], a[m], PROBE_TOLERANCE).verdict == PASS, m
+    orig = hm.relmse
+
+    def median_relmse(reference, test, **kw):
+        r = orig(reference, test, **kw)
+        return dataclasses.replace(r, value=float(np.median(r.map)))
+
+    monkeypatch.setattr(hm, "relmse", median_relmse)
+    b = probe_metrics(committed, names, exposure=scene.exposure)
+    for m in ("total.relmse", "indirect.relmse", "direct.relmse"):
+        assert judge("cornell/probe", m, a[m], b[m], PROBE_TOLERANCE).verdict == FAIL, (m, a[m], b[m])
+    assert b["total.ssim"] == a["total.ssim"]
 
 
 def test_either_tolerance_is_two_sided():
