@@ -44,11 +44,13 @@ def main(argv=None) -> int:
     ap.add_argument("--repeats", type=int, default=5)
     ap.add_argument("--rounds", type=int, default=None, help="default: the suite's timing_repeats")
     ap.add_argument("--no-sponza", action="store_true")
+    ap.add_argument("--scene", action="append", default=[], help="only these scenes (repeatable)")
     args = ap.parse_args(argv)
     suite = load_suite(args.suite)
     rounds = args.rounds or suite.timing_repeats
     renderers = {r.name: (create_renderer(r.name), dict(r.configs[0])) for r in suite.run.renderers}
     print(f"cost protocol: {rounds} rounds after 1 warm-up, clock={suite.cost_clock}, {args.repeats} repeats, "
+          f"LP_NUM_THREADS={os.environ.get('LP_NUM_THREADS', 'default')}, "
           f"load average at start {os.getloadavg()[0]:.1f}")
     print("| job | ratios (one per repeat) | median | spread (max-min)/median | max dev from median |")
     print("|---|---|---|---|---|")
@@ -56,7 +58,7 @@ def main(argv=None) -> int:
     t0 = time.perf_counter()
     try:
         for spec in suite.run.scenes:
-            if args.no_sponza and spec.name == "sponza":
+            if (args.no_sponza and spec.name == "sponza") or (args.scene and spec.name not in args.scene):
                 continue
             try:
                 scene = load_scene(spec.source, size=spec.size)

@@ -19,7 +19,8 @@ Steps of :func:`run_gate` (nothing is rendered before every check passed):
    render above was the warm-up), and gate the **median over rounds of the per-round ratio** of the
    job's frame cost to the cost-base renderer's (absolute milliseconds are not comparable between
    machines or loads; a ratio within one round sees the same load); the clock is the suite's
-   ``cost_clock`` (see :func:`frame_cost_ms`).  The first timed frame also gives the ``direct.*``
+   ``cost_clock`` (see :func:`frame_cost_ms`); ``update`` times :data:`UPDATE_ROUNDS_FACTOR` times more
+   rounds, so the recorded baseline is more precise than one judging run.  The first timed frame also gives the ``direct.*``
    metrics against Mitsuba's *direct* image (the batch row compares ``total`` and ``indirect``);
 5. judge every gated metric against the reviewed baseline file (:mod:`harness.gate.verdict`), or,
    with ``update``, rewrite the baseline file from this run and return its diff; tolerances of the
@@ -156,6 +157,10 @@ def frame_cost_ms(renderer, scene, knobs: dict, clock: str):
     cpu = time.process_time() - p0
     return (cpu * 1e3 if clock == "cpu" else float(frame.total_ms)), frame
 
+
+#: ``--update`` times this many times more rounds than a judging run: a baseline carries its own timing noise
+#: into every later verdict, so it is measured more precisely (same protocol, median over more rounds).
+UPDATE_ROUNDS_FACTOR = 3
 
 #: Components the batch row compares (harness.batch.worker); the gate adds the others it gates.
 _ROW_COMPONENTS = ("total", "indirect")
@@ -315,7 +320,8 @@ def run_gate(suite: GateSuite, *, out_dir: Path | str = DEFAULT_OUT, update: boo
             # timing: the job's render above was the warm-up (shader compilation, uploads); each round
             # renders every job of the scene once, so a change of machine load hits a round's frames alike
             timed = [j for j in jobs if j.scene_key == key and j.job_id in records]
-            for rnd in range(suite.timing_repeats):
+            rounds = suite.timing_repeats * (UPDATE_ROUNDS_FACTOR if update else 1)
+            for rnd in range(rounds):
                 for j in timed:
                     name = name_of[j.job_id]
                     if name in errors:
