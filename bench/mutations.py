@@ -136,7 +136,7 @@ def run_gate_on_copy(tree: Path, out: Path, *, prelude: str = "", no_sponza: boo
         summary = json.loads(gj.read_text())
         if summary.get("state") == "finished":
             for c in summary["checks"]:
-                verdicts[(c["job"], c["metric"])] = (c["verdict"], c["measured"])
+                verdicts[(c["job"], c["metric"])] = (c["verdict"], c["measured"], c["baseline"], c["tolerance"])
                 if c["verdict"].startswith("FAIL"):
                     failing.append((c["job"], c["metric"]))
     failing += [(f"{s}/*", m) for s, m in _reference_failures(p.stderr)]
@@ -158,10 +158,33 @@ def judge_spec(spec: dict, res: dict) -> tuple[str, str]:
         status = "MISSED"
     else:
         status = f"error (exit {res['rc']})"
-    shown = hits[:4] + (["..."] if len(hits) > 4 else [])
+    margins = []
+    for j, m in res["failing"]:
+        v = res["verdicts"].get((j, m))
+        if m in spec["expect"] and v is not None:
+            k = _margin(*v[1:])
+            if k is not None:
+                margins.append((k, f"{j} {m}"))
+    if margins:  # show the check that failed by the widest margin first
+        best = max(margins)[1]
+        hits = [best] + [h for h in hits if h != best]
+    shown = hits[:3] + (["..."] if len(hits) > 3 else [])
     text = "; ".join(shown) if hits else "; ".join(others[:4]) or "-"
     n = len(hits) + len(others)
+    if margins:
+        text += f"; widest: {max(margins)[0]:.3g}x its tolerance"
     return status, f"{text} ({n} failing)" if n else text
+
+
+def _margin(measured, baseline, tolerance: str):
+    """|measured - baseline| / allowed slack, from a check row's tolerance text ("may rise <= 10% + 0.0001")."""
+    if not isinstance(measured, (int, float)) or not isinstance(baseline, (int, float)) or not tolerance:
+        return None
+    rel = sum(float(x) for x in re.findall(r"([0-9.eE+-]+)%", tolerance)) / 100.0
+    rest = re.sub(r"[0-9.eE+-]+%", "", tolerance.split("<=", 1)[-1])
+    absv = sum(float(x) for x in re.findall(r"[0-9][0-9.eE+-]*", rest))
+    slack = absv + rel * abs(baseline)
+    return abs(measured - baseline) / slack if slack > 0 else None
 
 
 def main(argv=None) -> int:

@@ -46,7 +46,7 @@ def add_parser(sub):
     p.add_argument("--only", action="append", default=[], metavar="GLOB",
                    help="run only jobs whose name matches, e.g. --only 'cornell/*' (repeatable)")
     p.add_argument("--timing-repeats", type=int, default=None, metavar="N",
-                   help="timed frames per job instead of the suite's gate.timing_repeats (quick checks; the cost "
+                   help="timed rounds per scene instead of the suite's gate.timing_repeats (quick checks; the cost "
                    "baselines were measured with the suite's value, so fewer repeats make cost verdicts noisier)")
     p.add_argument("--no-report", action="store_true", help="do not write the HTML report")
     return p
