@@ -1,6 +1,9 @@
-"""The CI regression gate (``lrsm gate``): suite, committed references, baselines, verdicts, statistics."""
+"""The CI regression gate (``lrsm gate``): suite, committed references + fingerprint, baselines, verdicts, noise, statistics."""
 from .baselines import read_baselines, render_baselines
-from .references import MissingReferenceError, StaleReferenceError, STALE_MESSAGE, load_committed
+from .fingerprint import fingerprint_diff, reference_fingerprint
+from .noise import metric_noise
+from .references import (MissingReferenceError, ReferenceDriftError, StaleReferenceError, STALE_MESSAGE, check_sample,
+                         load_committed)
 from .run import GateResult, run_gate
 from .statistics import ConsistencyResult, consistency_test
 from .suite import GateSuite, job_name, load_suite
@@ -8,7 +11,9 @@ from .verdict import Check, Tolerance, judge
 
 __all__ = [
     "read_baselines", "render_baselines",
-    "MissingReferenceError", "StaleReferenceError", "STALE_MESSAGE", "load_committed",
+    "fingerprint_diff", "reference_fingerprint", "metric_noise",
+    "MissingReferenceError", "ReferenceDriftError", "StaleReferenceError", "STALE_MESSAGE", "check_sample",
+    "load_committed",
     "GateResult", "run_gate",
     "ConsistencyResult", "consistency_test",
     "GateSuite", "job_name", "load_suite",
