@@ -128,7 +128,10 @@ def run_gate_on_copy(tree: Path, out: Path, *, prelude: str = "", no_sponza: boo
     args = [sys.executable, "-c", _RUNNER, str(pre), "gate", str(tree / "gate" / "suite.toml"),
             "--out", str(out / "gate-out"), "--no-report", *(extra or [])]
     t0 = time.perf_counter()
-    p = subprocess.run(args, cwd=tree, env=env, capture_output=True, text=True, timeout=GATE_TIMEOUT_S)
+    try:
+        p = subprocess.run(args, cwd=tree, env=env, capture_output=True, text=True, timeout=GATE_TIMEOUT_S)
+    except (OSError, subprocess.TimeoutExpired) as exc:  # the interpreter could not start, or the gate hung
+        p = subprocess.CompletedProcess(args, -1, "", f"{type(exc).__name__}: {exc}")
     secs = time.perf_counter() - t0
     failing, verdicts = [], {}
     gj = out / "gate-out" / "gate" / "gate.json"
@@ -152,7 +155,7 @@ def judge_spec(spec: dict, res: dict) -> tuple[str, str]:
     others = sorted({f"{j} {m}" for j, m in res["failing"]} - set(hits))
     if res["rc"] == 1 and hits:
         status = "caught"
-    elif res["rc"] == 1:
+    elif res["rc"] == 1 and others:
         status = "caught (other metric)"
     elif res["rc"] == 0:
         status = "MISSED"
