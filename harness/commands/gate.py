@@ -46,7 +46,7 @@ def add_parser(sub):
     p.add_argument("--only", action="append", default=[], metavar="GLOB",
                    help="run only jobs whose name matches, e.g. --only 'cornell/*' (repeatable)")
     p.add_argument("--timing-repeats", type=int, default=None, metavar="N",
-                   help="timed frames per job instead of the suite's gate.timing_repeats (quick checks; the cost "
+                   help="timed rounds per scene instead of the suite's gate.timing_repeats (quick checks; the cost "
                    "baselines were measured with the suite's value, so fewer repeats make cost verdicts noisier)")
     p.add_argument("--no-report", action="store_true", help="do not write the HTML report")
     return p
@@ -72,6 +72,9 @@ def _progress(event: str, info: dict) -> None:
         print(f"lrsm gate: warning: {info['message']}", file=sys.stderr)
     elif event == "reference":
         print(f"lrsm gate: rebuilt reference of {info['scene']} ({info['seconds']:.1f} s)", file=sys.stderr)
+    elif event == "sample":
+        print(f"lrsm gate: reference sample of {info['scene']} agrees ({info['seconds']:.1f} s): {info['summary']}",
+              file=sys.stderr)
     elif event == "job" and info.get("error"):
         print(f"lrsm gate: job {info['job']} failed: {info['error']}", file=sys.stderr)
 
