@@ -40,7 +40,7 @@ class WorkItem:
     cache_dir: str | None = None
     warmup: int = 1
     repeats: int = 1
-    counters: bool = True
+    counters: bool = False  # the batch runner passes timing.counters (default true)
 
 
 @dataclass
