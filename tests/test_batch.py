@@ -545,7 +545,7 @@ def test_job_row_records_median_and_iqr_of_repeated_frames(monkeypatch):
     m = measure_renderer(render, warmup=1, repeats=5, min_repeats=5, keep_frame=True)
 
     class Job:
-        job_id, scene, renderer, size, frame, knobs = "j", "s", "direct", (4, 4), None, {}
+        job_id, scene, renderer, size, frame, knobs, preset = "j", "s", "direct", (4, 4), None, {}, "default"
         reference = {"spp": 4, "seed": 0, "variant": "scalar_rgb"}
 
     row = build_row(Job(), m.frame, {}, ref_frame=m.frame, ref_prov={}, timing=m)

@@ -14,7 +14,7 @@ from ._validate import (
     negative_tolerance,
     validate_pair,
 )
-from ._tile_bootstrap import TILE_PX, RatioEstimate
+from ._tile_bootstrap import REGION_TILE_PX, RatioEstimate
 from .blocked_fraction import blocked_fraction
 from .ciede2000 import DE2000_PERCENTILE, ciede2000, srgb_to_lab
 from .flip import FLIP_LIT_FRACTION, FLIP_TONEMAPPERS, flip, flip_exposure_range
@@ -49,7 +49,7 @@ __all__ = [
     "leaked_light",
     "blocked_fraction",
     "RatioEstimate",
-    "TILE_PX",
+    "REGION_TILE_PX",
     "ssim_noise_floor",
     "relmse_floor_hi",
     "psnr_floor_hi",

@@ -1,19 +1,24 @@
-"""Seeded bootstrap over image tiles for ratios of region sums (shared by the leak metrics)."""
+"""Seeded bootstrap over image tiles for ratios of region sums (shared by the leak metrics).
+
+The same block bootstrap as :mod:`harness.metrics.interval` (whole tiles resampled with
+replacement, percentile interval at :data:`~harness.metrics.interval.BOOTSTRAP_LEVEL`), for a
+statistic that is a ratio of two region means rather than a per-pixel map's mean.
+"""
 from __future__ import annotations
 
 from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["RatioEstimate", "tile_sums", "bootstrap_ratio", "TILE_PX", "BOOTSTRAP_SAMPLES", "CONFIDENCE"]
+from .interval import BOOTSTRAP_LEVEL
 
-#: Tile side (pixels) of the bootstrap: 8 px tiles keep neighbouring, correlated pixels (filter
+__all__ = ["RatioEstimate", "tile_sums", "bootstrap_ratio", "REGION_TILE_PX", "REGION_BOOTSTRAP_SAMPLES"]
+
+#: Tile side (pixels) of the region bootstrap (the image-metric bootstrap uses 16): 8 px tiles keep neighbouring, correlated pixels (filter
 #: footprints, blur kernels) in one resampling unit, and a 160x90 region still has tens of tiles.
-TILE_PX = 8
+REGION_TILE_PX = 8
 #: Bootstrap resamples; 1000 gives percentile bounds stable to about 1 % of the interval width.
-BOOTSTRAP_SAMPLES = 1000
-#: Two-sided confidence level of the percentile interval.
-CONFIDENCE = 0.95
+REGION_BOOTSTRAP_SAMPLES = 1000
 
 
 @dataclass(frozen=True)
@@ -25,7 +30,7 @@ class RatioEstimate:
     value : float
         The ratio on the whole image (NaN when the denominator is 0).
     low, high : float
-        Bounds of the :data:`CONFIDENCE` percentile interval over tile resamples.
+        Bounds of the :data:`~harness.metrics.interval.BOOTSTRAP_LEVEL` percentile interval over tile resamples.
     n_tiles : int
         Number of tiles that hold a pixel of either region (the resampling units).
     """
@@ -53,7 +58,7 @@ def tile_sums(values: np.ndarray, mask: np.ndarray, tile: int) -> tuple[np.ndarr
 
 
 def bootstrap_ratio(num: np.ndarray, num_n: np.ndarray, den: np.ndarray, den_n: np.ndarray, *,
-                    n_boot: int, seed: int, confidence: float = CONFIDENCE) -> RatioEstimate:
+                    n_boot: int, seed: int, confidence: float = BOOTSTRAP_LEVEL) -> RatioEstimate:
     """Ratio of means ``(sum num / sum num_n) / (sum den / sum den_n)`` with a tile bootstrap.
 
     All four arrays are per-tile (same tiles); tiles are resampled jointly, with replacement.

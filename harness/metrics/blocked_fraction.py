@@ -5,14 +5,14 @@ import dataclasses
 
 import numpy as np
 
-from ._tile_bootstrap import BOOTSTRAP_SAMPLES, TILE_PX, RatioEstimate, bootstrap_ratio, tile_sums
+from ._tile_bootstrap import REGION_BOOTSTRAP_SAMPLES, REGION_TILE_PX, RatioEstimate, bootstrap_ratio, tile_sums
 from .leaked_light import _check_masks, _luminance
 
 __all__ = ["blocked_fraction"]
 
 
 def blocked_fraction(with_occluder: np.ndarray, without_occluder: np.ndarray, region: np.ndarray, *,
-                     tile: int = TILE_PX, n_boot: int = BOOTSTRAP_SAMPLES, seed: int = 0) -> RatioEstimate:
+                     tile: int = REGION_TILE_PX, n_boot: int = REGION_BOOTSTRAP_SAMPLES, seed: int = 0) -> RatioEstimate:
     """``1 - L_with / L_without``: mean luminance in ``region`` with the occluder over without it.
 
     Parameters

@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ._tile_bootstrap import BOOTSTRAP_SAMPLES, TILE_PX, RatioEstimate, bootstrap_ratio, tile_sums
+from ._tile_bootstrap import REGION_BOOTSTRAP_SAMPLES, REGION_TILE_PX, RatioEstimate, bootstrap_ratio, tile_sums
 
 __all__ = ["leaked_light"]
 
@@ -31,8 +31,8 @@ def _check_masks(y: np.ndarray, *masks: np.ndarray) -> list[np.ndarray]:
     return out
 
 
-def leaked_light(image: np.ndarray, zero: np.ndarray, lit: np.ndarray, *, tile: int = TILE_PX,
-                 n_boot: int = BOOTSTRAP_SAMPLES, seed: int = 0) -> RatioEstimate:
+def leaked_light(image: np.ndarray, zero: np.ndarray, lit: np.ndarray, *, tile: int = REGION_TILE_PX,
+                 n_boot: int = REGION_BOOTSTRAP_SAMPLES, seed: int = 0) -> RatioEstimate:
     """Mean luminance in the zero region divided by the mean luminance in the lit region.
 
     Parameters
