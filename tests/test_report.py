@@ -520,3 +520,24 @@ def test_intervals_are_shown_with_their_metric_not_as_columns():
     assert not any(c.endswith((".lo", ".hi")) for c in shown)
     assert interval_text(rows[0], "total.ssim") == "[0.88, 0.93]"
     assert interval_text(rows[0], "indirect.leak_fraction") == ""
+
+
+def test_rsm_claim_judges_default_configurations_not_a_black_preset():
+    """On a leak scene a nearly black image (the paper preset) has the lowest indirect relMSE and a 0/0
+    leaked-light ratio: the claim judges each technique's default configuration, and a technique whose
+    lit-region light is far below Mitsuba's is not judged on leaked light at all."""
+    from harness.report.claims import LEAK_MIN_LIT_RATIO, NOT_SUPPORTED, SUPPORTED, evaluate_claims
+
+    def row(renderer, preset, leaked, lo, hi, relmse, lit=1.0):
+        return dict(scene="leak-thick", renderer=renderer, preset=preset, **{
+            "leak.leaked_light": leaked, "leak.leaked_light.lo": lo, "leak.leaked_light.hi": hi,
+            "leak.lit_ratio": lit, "leak.ref_leaked_light": 0.0, "indirect.relmse": relmse, "total.relmse": relmse})
+
+    rows = [row("lrsm", "default", 0.30, 0.27, 0.33, 1.5), row("lrsm", "paper", 5e4, 3e4, 1e5, 0.2, lit=6e-6),
+            row("rsm", "default", 0.85, 0.66, 1.2, 2.4)]
+    rsm = evaluate_claims(rows)[2]
+    assert rsm.verdict == SUPPORTED and "leaked light 0.3 [0.27, 0.33] (LRSM)" in rsm.measured
+    dark = [dict(r, **{"leak.lit_ratio": LEAK_MIN_LIT_RATIO / 2}) if r["preset"] == "default" and r["renderer"] == "lrsm"
+            else r for r in rows]
+    verdict = evaluate_claims(dark)[2]
+    assert verdict.verdict == NOT_SUPPORTED and "no leak to measure" in verdict.measured

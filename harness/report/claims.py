@@ -63,6 +63,8 @@ SOFTWARE_GL_MARKERS = ("llvmpipe", "softpipe", "swiftshader", "lavapipe", "softw
 #: Scene names used as evidence (the shipped scenes, see scenes/data/*.toml).
 COMPLEX_SCENE = "sponza"
 OCCLUSION_SCENE = "occluder"
+#: Below this lit-region light (technique / Mitsuba) a leak scene's leaked-light ratio is 0/0-like: not judged.
+LEAK_MIN_LIT_RATIO = 0.1
 GLOSSY_SCENE = "cornell-glossy"
 
 
@@ -255,20 +257,31 @@ def _claim_rsm(rows) -> Claim:
     """Judged on the leak scenes (issue 15): light only occlusion can remove, with intervals."""
     claim = "Better than plain RSM where occlusion matters (no light leaking through occluders)"
     basis = ("every leak scene of the run (a region whose true indirect light is zero by occlusion alone, "
-             "scenes/leak.py), best configurations: LRSM's leaked light (zero-region / own lit-region light) "
-             "must be below RSM's and its blocked fraction (1 - with/without occluder) above RSM's, each with "
-             "the two 95 % tile-bootstrap intervals apart (overlapping: not distinguishable)")
+             "scenes/leak.py), each technique's default configuration (paper and tuned presets shown three "
+             "ways): LRSM's leaked light (zero-region / own lit-region light) must be below RSM's and its "
+             "blocked fraction (1 - with/without occluder) above RSM's, each with the two 95 % tile-bootstrap "
+             "intervals apart (overlapping: not distinguishable); a technique whose lit-region light is below "
+             f"{LEAK_MIN_LIT_RATIO:g}x Mitsuba's has no leak to measure")
     scenes = _leak_scenes(rows)
     if not scenes:
         return Claim(claim, "no leak scene in this run (add leak-thin, leak-thick, leak-window with renderers "
                      "lrsm and rsm to the run config)", NOT_MEASURED, basis)
     checks, parts = [], []
     for s in scenes:
-        a = _best(rows, s, "lrsm", "indirect.relmse") or _best(rows, s, "lrsm")
-        b = _best(rows, s, "rsm", "indirect.relmse") or _best(rows, s, "rsm")
+        # the default configuration, not the lowest indirect relMSE: on a leak scene a nearly black image
+        # (e.g. the paper preset) has the lowest indirect relMSE and would "leak" 0/0
+        a = _preset_row(rows, s, "lrsm", "default") or _best(rows, s, "lrsm")
+        b = _preset_row(rows, s, "rsm", "default") or _best(rows, s, "rsm")
         if a is None or b is None or not (is_number(a.get("leak.leaked_light"))
                                           and is_number(b.get("leak.leaked_light"))):
             parts.append(f"{s}: LRSM or RSM results missing")
+            continue
+        dark = [n for n, r in (("LRSM", a), ("RSM", b))
+                if is_number(r.get("leak.lit_ratio")) and r["leak.lit_ratio"] < LEAK_MIN_LIT_RATIO]
+        if dark:
+            parts.append(f"{s}: {' and '.join(dark)} lit-region light below {LEAK_MIN_LIT_RATIO:g}x Mitsuba's "
+                         "(no leak to measure)")
+            checks.append(False)
             continue
         verdicts = [compare_intervals(a, b, "leak.leaked_light", higher_is_better=False)]
         text = (f"{s}: leaked light {_iv(a, 'leak.leaked_light')} (LRSM) vs {_iv(b, 'leak.leaked_light')} (RSM), "
