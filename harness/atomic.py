@@ -22,7 +22,7 @@ from pathlib import Path
 
 from scenes.errors import DiskError
 
-__all__ = ["atomic_path", "write_bytes", "write_text", "write_json", "remove_stale_temps", "disk_error",
+__all__ = ["atomic_path", "write_bytes", "write_text", "write_json", "remove_stale_temps", "disk_error", "disk_errors",
            "DISK_ERRNOS", "is_temp_name", "pid_alive"]
 
 _UMASK = os.umask(0)
@@ -92,6 +92,19 @@ def disk_error(exc: BaseException, path: Path | str) -> DiskError | None:
 
 
 @contextlib.contextmanager
+def disk_errors(path: Path | str):
+    """Re-raise an OSError of the block as :func:`disk_error`'s :class:`DiskError` for ``path`` when the
+    file system refused the write (full, read-only, forbidden); any other OSError passes unchanged."""
+    try:
+        yield
+    except OSError as exc:
+        err = disk_error(exc, path)
+        if err is not None and err is not exc:
+            raise err from exc
+        raise
+
+
+@contextlib.contextmanager
 def atomic_path(path: Path, suffix: str | None = None):
     """Yield a temporary path beside ``path``; on success it is renamed over ``path``.
 
@@ -101,16 +114,11 @@ def atomic_path(path: Path, suffix: str | None = None):
         The folder is full, read-only or not writable (``path`` is left as it was).
     """
     path = Path(path)
-    try:
+    with disk_errors(path):
         path.parent.mkdir(parents=True, exist_ok=True)
         fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.{os.getpid()}.", suffix=".tmp" + (suffix or path.suffix),
                                    dir=path.parent)
         os.close(fd)
-    except OSError as exc:
-        err = disk_error(exc, path)
-        if err is not None:
-            raise err from exc
-        raise
     try:
         yield Path(tmp)
         with open(tmp, "rb+") as fh:

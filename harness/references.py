@@ -311,8 +311,9 @@ def get_reference(scene: Scene, *, spp: int, seed: int = 0, variant: str = "auto
     except OSError as exc:
         from harness.atomic import disk_error
 
-        if disk_error(exc, root / key) is not None:
-            raise disk_error(exc, root / key) from exc
+        err = disk_error(exc, root / key)
+        if err is not None:
+            raise err from exc
         raise ReferenceCacheError(f"{root}: cannot write the reference cache ({exc}) "
                                   f"(fix: make it writable, or pass another folder / set {CACHE_ENV})") from exc
     return frame, prov, False

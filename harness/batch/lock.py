@@ -24,7 +24,7 @@ import socket
 from collections.abc import Callable
 from pathlib import Path
 
-from harness.atomic import disk_error, pid_alive
+from harness.atomic import disk_errors, pid_alive
 from scenes.errors import LrsmError
 
 __all__ = ["LOCK_FILE", "RunLockedError", "run_lock", "read_lock"]
@@ -71,14 +71,9 @@ def run_lock(root: Path | str, *, wait: bool = False, note: Callable[[str], None
     """
     root = Path(root)
     path = root / LOCK_FILE
-    try:
+    with disk_errors(path):
         root.mkdir(parents=True, exist_ok=True)
         fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o644)
-    except OSError as exc:
-        err = disk_error(exc, path)
-        if err is not None:
-            raise err from exc
-        raise
     try:
         try:
             fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
@@ -100,14 +95,9 @@ def run_lock(root: Path | str, *, wait: bool = False, note: Callable[[str], None
         info = {"pid": os.getpid(), "host": socket.gethostname(), "command": what,
                 "started": _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds")}
         data = (json.dumps(info) + "\n").encode("utf-8")
-        try:
+        with disk_errors(path):
             os.ftruncate(fd, 0)
             os.pwrite(fd, data, 0)
-        except OSError as exc:
-            err = disk_error(exc, path)
-            if err is not None:
-                raise err from exc
-            raise
         try:
             yield info
         finally:

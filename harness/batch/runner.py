@@ -364,8 +364,9 @@ def _run_locked(config: RunConfig, plan: RunPlan, store: RunStore, prov: dict, *
                     _emit(progress, "curve", scene=ps.name, done=n, total=n)
                 continue
             j = task.arg.job
-            if isinstance(outcome, Exception) and disk_error(outcome, store.job_dir(j.job_id)) is not None:
-                raise disk_error(outcome, store.job_dir(j.job_id)) from outcome  # every later job would fail too
+            err = disk_error(outcome, store.job_dir(j.job_id)) if isinstance(outcome, Exception) else None
+            if err is not None:
+                raise err from outcome  # every later job would fail too
             if isinstance(outcome, BaseException):
                 failed.append(j.job_id)
                 write_json(store.job_dir(j.job_id) / "error.json",
