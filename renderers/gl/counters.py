@@ -13,12 +13,13 @@ caches are not modelled, so the figure is the traffic an uncached sampler would 
 """
 from __future__ import annotations
 
+import contextlib
 import warnings
 from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["FetchClass", "WorkCounters", "CountersUnavailableWarning", "counter_support", "SLOTS",
+__all__ = ["FetchClass", "WorkCounters", "CountersUnavailableWarning", "counter_support", "counted", "SLOTS",
            "SLOT_FRAGMENTS", "SLOT_SAMPLES", "SLOT_GBUFFER", "GBUFFER_CLASS", "COUNTER_BINDING",
            "summarize_frame"]
 
@@ -200,3 +201,15 @@ def warn_unavailable(renderer: str, missing: str) -> str:
            "the frame is rendered without counters (fix: a GL 4.3+ context, or counters=false)")
     warnings.warn(msg, CountersUnavailableWarning, stacklevel=3)
     return msg
+
+
+@contextlib.contextmanager
+def counted(counters, name: str, classes=()):
+    """Count the draws of the block as pass ``name`` (``counters.begin()`` before, ``collect`` after);
+    a no-op when ``counters`` is None (an uncounted frame)."""
+    if counters is None:
+        yield
+        return
+    counters.begin()
+    yield
+    counters.collect(name, classes)

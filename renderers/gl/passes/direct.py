@@ -4,7 +4,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from .fullscreen import fullscreen_program
-from ..counters import FetchClass
+from ..counters import FetchClass, counted
 from ..lights import set_light_uniforms
 from ..objects import GLObjects
 from .targets import TargetSet
@@ -49,9 +49,6 @@ class DirectPass:
                             slope_bias=slope_bias, pcf=(shadow_mode == "pcf"), pcf_radius=pcf_radius)
         set_light_uniforms(self.program, scene.light)
         self.program["u_camera_position"].value = tuple(float(c) for c in camera.position)
-        if counters is not None:
-            counters.begin()
-        self.vao.render(moderngl.TRIANGLES, vertices=3)
-        if counters is not None:
-            counters.collect("direct", DIRECT_CLASSES)
+        with counted(counters, "direct", DIRECT_CLASSES):
+            self.vao.render(moderngl.TRIANGLES, vertices=3)
         return self.targets.textures[0]

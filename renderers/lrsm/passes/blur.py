@@ -1,7 +1,7 @@
 """Separable (Gaussian or bilateral) blur of the indirect image, two full-screen passes."""
 from __future__ import annotations
 
-from renderers.gl.counters import FetchClass
+from renderers.gl.counters import FetchClass, counted
 from renderers.gl.passes.fullscreen import fullscreen_program
 from renderers.gl.lights import set_uniforms
 from renderers.gl.objects import GLObjects
@@ -43,8 +43,6 @@ class BlurPass:
         self.program, self.vao = self._plain if counters is None else counters.program(
             "lrsm.blur", lambda objs: fullscreen_program(self.gl, objs, glsl("lrsm_blur.frag"),
                                                          defines={"COUNTERS": 1}))
-        if counters is not None:
-            counters.begin()
         ctx = self.gl.ctx
         p = self.program
         gbuffer.use(p, first_unit=1)
@@ -52,15 +50,14 @@ class BlurPass:
                          "u_depth_sigma": BILATERAL_DEPTH_SIGMA, "u_normal_power": BILATERAL_NORMAL_POWER,
                          "u_camera_position": tuple(float(c) for c in camera_position)})
         src = source
-        for i, direction in enumerate(((1, 0), (0, 1))):
-            fbo = self.targets[i].ensure(gbuffer.width, gbuffer.height)
-            src.use(location=0)
-            p["u_source"].value = 0
-            p["u_direction"].value = direction
-            fbo.use()
-            ctx.enable_only(0)
-            self.vao.render(moderngl.TRIANGLES, vertices=3)
-            src = self.targets[i].textures[0]
-        if counters is not None:
-            counters.collect("lrsm.blur", BLUR_CLASSES)
+        with counted(counters, "lrsm.blur", BLUR_CLASSES):
+            for i, direction in enumerate(((1, 0), (0, 1))):
+                fbo = self.targets[i].ensure(gbuffer.width, gbuffer.height)
+                src.use(location=0)
+                p["u_source"].value = 0
+                p["u_direction"].value = direction
+                fbo.use()
+                ctx.enable_only(0)
+                self.vao.render(moderngl.TRIANGLES, vertices=3)
+                src = self.targets[i].textures[0]
         return src

@@ -9,7 +9,7 @@ import math
 from dataclasses import dataclass
 
 from renderers.gl.cones import cone_set
-from renderers.gl.counters import FetchClass
+from renderers.gl.counters import FetchClass, counted
 from renderers.gl.passes.fullscreen import fullscreen_program
 from renderers.gl.objects import GLObjects
 from renderers.gl.passes.targets import TargetSet
@@ -155,9 +155,6 @@ class GatherPass:
         })
         fbo.use()
         ctx.enable_only(0)
-        if counters is not None:
-            counters.begin()
-        self.vao.render(moderngl.TRIANGLES, vertices=3)
-        if counters is not None:
-            counters.collect("lrsm.gather", GATHER_CLASSES)
+        with counted(counters, "lrsm.gather", GATHER_CLASSES):
+            self.vao.render(moderngl.TRIANGLES, vertices=3)
         return self.targets.textures[0]

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import dataclasses
 
-from renderers.gl.counters import FetchClass
+from renderers.gl.counters import FetchClass, counted
 from renderers.gl.lights import set_uniforms
 from renderers.gl.objects import GLObjects
 from renderers.gl.passes.fullscreen import fullscreen_program
@@ -60,11 +60,8 @@ class InterleavePass:
         set_uniforms(p, {"u_k": int(k), "u_block": (bw, bh)})
         fbo.use()
         self.gl.ctx.enable_only(moderngl.NOTHING)
-        if counters is not None:
-            counters.begin()
-        vao.render(moderngl.TRIANGLES, vertices=3)
-        if counters is not None:
-            counters.collect("lrsm.deinterleave")
+        with counted(counters, "lrsm.deinterleave"):
+            vao.render(moderngl.TRIANGLES, vertices=3)
         t = self.gtargets.textures
         return dataclasses.replace(gbuffer, position=t[0], normal=t[1], albedo=t[2], geometry=t[3], depth=None,
                                    width=bw * k, height=bh * k)
@@ -82,9 +79,6 @@ class InterleavePass:
         set_uniforms(p, {"u_source": 0, "u_k": int(k), "u_block": (bw, bh)})
         fbo.use()
         self.gl.ctx.enable_only(moderngl.NOTHING)
-        if counters is not None:
-            counters.begin()
-        vao.render(moderngl.TRIANGLES, vertices=3)
-        if counters is not None:
-            counters.collect("lrsm.reinterleave", REINTERLEAVE_CLASSES)
+        with counted(counters, "lrsm.reinterleave", REINTERLEAVE_CLASSES):
+            vao.render(moderngl.TRIANGLES, vertices=3)
         return self.targets.textures[0]

@@ -1,7 +1,7 @@
 """Per-pixel VPL gather from the RSM (no visibility), written to an RGBA32F indirect target."""
 from __future__ import annotations
 
-from renderers.gl.counters import FetchClass
+from renderers.gl.counters import FetchClass, counted
 from renderers.gl.passes.fullscreen import fullscreen_program
 from renderers.gl.lights import mat_bytes, set_uniforms
 from renderers.gl.passes.targets import TargetSet
@@ -93,9 +93,6 @@ class RSMGatherPass:
         p["u_rsm_view_proj"].write(mat_bytes(maps.light_view.view_proj))
         set_uniforms(p, {"u_sample_count": len(pattern.weights), "u_density": float(pattern.density),
                          "u_min_dist2": float(min_dist2)})
-        if counters is not None:
-            counters.begin()
-        self.vao.render(moderngl.TRIANGLES, vertices=3)
-        if counters is not None:
-            counters.collect(pass_name, GATHER_CLASSES)
+        with counted(counters, pass_name, GATHER_CLASSES):
+            self.vao.render(moderngl.TRIANGLES, vertices=3)
         return ts.textures[0]

@@ -6,7 +6,7 @@ import math
 import moderngl
 
 from renderers.gl.cones import ConeSet
-from renderers.gl.counters import FetchClass
+from renderers.gl.counters import FetchClass, counted
 from renderers.gl.passes.fullscreen import fullscreen_program
 from renderers.gl.lights import set_uniforms
 from renderers.gl.passes.targets import TargetSet
@@ -72,9 +72,6 @@ class TracePass:
                          "u_max_lod": float(grid.levels - 1),
                          "u_grid_border": GRID_BORDERS.index(grid_border),
                          "u_camera_position": tuple(float(c) for c in camera.position)})
-        if counters is not None:
-            counters.begin()
-        self.vao.render(moderngl.TRIANGLES, vertices=3)
-        if counters is not None:
-            counters.collect("vct.trace", TRACE_CLASSES)
+        with counted(counters, "vct.trace", TRACE_CLASSES):
+            self.vao.render(moderngl.TRIANGLES, vertices=3)
         return self.targets.textures[0]
