@@ -59,7 +59,9 @@ def leak_metrics(scene, reference, test, *, reference_without=None, test_without
     lk = leaked_light(tst, zero, lit, seed=seed)
     out.update(lk.as_dict("leak.leaked_light"))
     out["leak.ref_leaked_light"] = leaked_light(ref, zero, lit, seed=seed).value
-    y = lambda a: np.asarray(a, np.float64) @ np.array([0.2126, 0.7152, 0.0722])  # noqa: E731
+    from harness.maps.colormaps import LUMINANCE_WEIGHTS
+
+    y = lambda a: np.asarray(a, np.float64) @ np.array(LUMINANCE_WEIGHTS)  # noqa: E731
     rl = float(y(ref)[lit].mean())
     out["leak.lit_ratio"] = float(y(tst)[lit].mean() / rl) if rl > 0 else float("nan")
     if reference_without is not None and test_without is not None:

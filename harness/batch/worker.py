@@ -183,6 +183,13 @@ def build_row(job: JobSpec, frame, metrics: dict, *, ref_frame, ref_prov: dict, 
     return row
 
 
+def _without_write_paths(knobs: dict) -> dict:
+    """``knobs`` less the write-path ones (``debug_dir``): an extra render must not overwrite the job's views."""
+    from harness.confine import WRITE_PATH_KNOBS
+
+    return {k: v for k, v in knobs.items() if k not in WRITE_PATH_KNOBS}
+
+
 def _add_work_counters(renderer, scene, job: JobSpec, frame) -> None:
     """Render ``job`` once more with ``counters=true`` and copy its ``work.*`` stats into ``frame.stats``."""
     import warnings
@@ -194,8 +201,7 @@ def _add_work_counters(renderer, scene, job: JobSpec, frame) -> None:
         return
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", CountersUnavailableWarning)
-        counted = renderer.render(scene, config={**{k: v for k, v in job.knobs.items() if k != "debug_dir"},
-                                                     "counters": True})
+        counted = renderer.render(scene, config={**_without_write_paths(job.knobs), "counters": True})
     frame.stats.update({k: v for k, v in counted.stats.items() if k.startswith("work.")})
     if counted.aux.get("counters_error"):
         frame.stats["work.error"] = str(counted.aux["counters_error"])
@@ -238,7 +244,6 @@ def _add_leak_metrics(job: JobSpec, item: WorkItem, scene, renderer, ref_frame, 
                       knobs: dict) -> None:
     """Leak columns (:mod:`harness.leak_eval`) into ``result``: renders the scene without its occluder too
     (with ``knobs`` less the write-path ones, so its debug views do not overwrite the job's)."""
-    from harness.confine import WRITE_PATH_KNOBS
     from harness.leak_eval import leak_metrics
     from harness.references import get_reference
     from scenes.leak import without_occluder
@@ -247,7 +252,7 @@ def _add_leak_metrics(job: JobSpec, item: WorkItem, scene, renderer, ref_frame, 
     r = job.reference
     ref_bare, _prov, _hit = get_reference(bare, spp=r["spp"], seed=r["seed"], variant=r["variant"],
                                           cache_dir=item.cache_dir)
-    test_bare = renderer.render(bare, config={k: v for k, v in knobs.items() if k not in WRITE_PATH_KNOBS})
+    test_bare = renderer.render(bare, config=_without_write_paths(knobs))
     cols, maps = leak_metrics(scene, ref_frame, frame, reference_without=ref_bare, test_without=test_bare,
                               maps_dir=maps_dir, seed=int(r["seed"]))
     result.metrics.update(cols)

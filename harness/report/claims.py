@@ -248,9 +248,8 @@ def _leak_scenes(rows) -> list[str]:
 
 
 def _iv(r: dict, key: str) -> str:
-    lo, hi = r.get(f"{key}.lo"), r.get(f"{key}.hi")
-    band = f" [{_f(lo)}, {_f(hi)}]" if is_number(lo) and is_number(hi) else ""
-    return f"{_f(r.get(key))}{band}"
+    """``"value [lo, hi]"`` of ``r[key]`` (the band only when the row has its interval)."""
+    return f"{_f(r.get(key))}{_iv_text(r, key, '.4g')}"
 
 
 def _claim_rsm(rows) -> Claim:
