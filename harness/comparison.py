@@ -68,8 +68,8 @@ METRIC_NAMES = ("psnr", "ssim", "relmse", "mare", "flip", "de2000_mean", "de2000
 #: Smallest image side compared (pixels): the stripe detector needs 8, SSIM's Gaussian window 11.
 MIN_IMAGE_PX = 11
 
-#: Metrics that get a noise floor ``noise.<component>.<metric>``.
-FLOOR_METRICS = ("psnr", "ssim", "relmse", "mare", "flip", "de2000_mean", "de2000_p95")
+#: Metrics that get a noise floor ``noise.<component>.<metric>``: every one of :data:`METRIC_NAMES`.
+FLOOR_METRICS = METRIC_NAMES
 
 class ComparisonError(LrsmError, ValueError):
     """Two Frames cannot be compared (missing component, shape, NaN, negative radiance...)."""
