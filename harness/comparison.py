@@ -376,9 +376,9 @@ def compare_frames(reference: Frame, test: Frame, *, exposure: float, maps_dir: 
                 nr.astype(np.float64) - ref.astype(np.float64))))
             metrics[f"noise.{comp}.stripe_score"] = _maps.stripe_map(*npix["ldr"]).summary["stripe_score"]
         else:
-            nvals = {k: float("nan") for k in vals}
+            nvals = {}
             metrics[f"noise.{comp}.stripe_score"] = float("nan")
-        for k in vals:
+        for k in FLOOR_METRICS:  # not the scale fit (relmse_scaled/_scale): no floor estimator exists for it
             metrics[f"noise.{comp}.{k}"] = float(nvals.get(k, float("nan")))
 
         signed = _maps.signed_error_map(ref, tst, exposure=exposure)

@@ -100,6 +100,9 @@ def test_identical_frames_score_ideal_and_floor_is_finite():
         assert 0 < m[f"noise.{c}.de2000_p95"] < 10
         # no estimator from the halves alone is within 5 % for relMSE and MARE (docs/NOISE_FLOORS.md)
         assert math.isnan(m[f"noise.{c}.relmse"]) and math.isnan(m[f"noise.{c}.mare"])
+        # the scale fit has no floor estimator: no all-NaN noise columns for it
+        assert f"noise.{c}.relmse_scaled" not in m and f"noise.{c}.relmse_scale" not in m
+    assert {k.split(".", 2)[2] for k in res.metrics if k.startswith("noise.total.")} == set(METRIC_NAMES) | {"stripe_score"}
     assert res.params["noise_floor"]["relmse"].startswith("none: ")
     assert res.params["noise_floor"]["ssim"].startswith("noise-corrected SSIM")
     assert res.metrics["indirect.leak_fraction"] == 0.0
@@ -238,7 +241,7 @@ def test_params_are_strict_json_and_options():
     text = json.dumps(res.params, allow_nan=False)          # no inf/NaN: reports parse it as JSON
     assert '"dynamic_range": "LDR"' in text and '"dynamic_range": "HDR"' in text
     assert 0 < res.metrics["total.flip_hdr"] < 1
-    assert math.isnan(res.metrics["noise.total.psnr"]) and math.isnan(res.metrics["noise.total.flip_hdr"])
+    assert math.isnan(res.metrics["noise.total.psnr"]) and "noise.total.flip_hdr" not in res.metrics  # no HDR-FLIP floor estimator
     assert res.params["display_exposure"]["total"] > 0
 
 
