@@ -14,11 +14,11 @@ from ._validate import (
     negative_tolerance,
     validate_pair,
 )
-from ._tile_bootstrap import REGION_TILE_PX, RatioEstimate
 from .blocked_fraction import blocked_fraction
 from .ciede2000 import DE2000_PERCENTILE, ciede2000, srgb_to_lab
 from .flip import FLIP_LIT_FRACTION, FLIP_TONEMAPPERS, flip, flip_exposure_range
-from .interval import BOOTSTRAP_LEVEL, BOOTSTRAP_SAMPLES, BOOTSTRAP_SEED, BOOTSTRAP_TILE_PX, tile_bootstrap
+from .interval import (BOOTSTRAP_LEVEL, BOOTSTRAP_SAMPLES, BOOTSTRAP_SEED, BOOTSTRAP_TILE_PX, REGION_TILE_PX,
+                       RatioEstimate, tile_bootstrap)
 from .leaked_light import leaked_light
 from .mare import MARE_EPSILON, mare
 from .noise_floor import noise_floor, noise_floor_pair, psnr_floor_hi, relmse_floor_hi, ssim_noise_floor

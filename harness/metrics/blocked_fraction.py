@@ -5,7 +5,7 @@ import dataclasses
 
 import numpy as np
 
-from ._tile_bootstrap import REGION_BOOTSTRAP_SAMPLES, REGION_TILE_PX, RatioEstimate, bootstrap_ratio, tile_sums
+from .interval import REGION_BOOTSTRAP_SAMPLES, REGION_TILE_PX, RatioEstimate, bootstrap_ratio, tile_sums
 from .leaked_light import _check_masks, _luminance
 
 __all__ = ["blocked_fraction"]

@@ -1,9 +1,16 @@
-"""95 % intervals of image metrics by block bootstrap over image tiles."""
+"""95 % intervals by block bootstrap over image tiles: of image metrics and of ratios of region means.
+
+One resampling scheme for every interval the harness reports: whole tiles are drawn with replacement
+(:func:`_tile_draws`), and a statistic is recomputed from per-tile sums on each draw.
+"""
 from __future__ import annotations
+
+from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["tile_bootstrap", "BOOTSTRAP_TILE_PX", "BOOTSTRAP_SAMPLES", "BOOTSTRAP_LEVEL", "BOOTSTRAP_SEED"]
+__all__ = ["tile_bootstrap", "tile_sums", "bootstrap_ratio", "RatioEstimate", "BOOTSTRAP_TILE_PX",
+           "BOOTSTRAP_SAMPLES", "BOOTSTRAP_LEVEL", "BOOTSTRAP_SEED", "REGION_TILE_PX", "REGION_BOOTSTRAP_SAMPLES"]
 
 #: Side of a bootstrap tile (pixels): larger than SSIM's 11-pixel window and than the
 #: correlation length of most artifacts, so tiles are nearly independent.
@@ -14,6 +21,27 @@ BOOTSTRAP_SAMPLES = 400
 BOOTSTRAP_LEVEL = 0.95
 #: Default seed of the resampling (a parameter: the same inputs and seed give the same interval).
 BOOTSTRAP_SEED = 0
+#: Tile side (pixels) of the region-ratio bootstrap (leak metrics): 8 px tiles keep neighbouring,
+#: correlated pixels (filter footprints, blur kernels) in one resampling unit, and a 160x90 region
+#: still has tens of tiles.
+REGION_TILE_PX = 8
+#: Resamples of the region-ratio bootstrap; 1000 gives percentile bounds stable to about 1 % of the width.
+REGION_BOOTSTRAP_SAMPLES = 1000
+
+
+def _tile_draws(n_tiles: int, samples: int, seed: int) -> np.ndarray:
+    """(samples, n_tiles) multiplicities: how often each tile is drawn in each bootstrap resample."""
+    rng = np.random.default_rng(seed)
+    draws = rng.integers(0, n_tiles, size=(samples, n_tiles))
+    return np.stack([np.bincount(d, minlength=n_tiles) for d in draws]).astype(np.float64)
+
+
+def _percentile_interval(stat: np.ndarray, level: float) -> tuple[float, float]:
+    stat = stat[np.isfinite(stat)]
+    if stat.size == 0:
+        return float("nan"), float("nan")
+    lo, hi = np.percentile(stat, ((1 - level) / 2 * 100, (1 + level) / 2 * 100))
+    return float(lo), float(hi)
 
 
 def tile_bootstrap(maps: dict[str, np.ndarray], statistics: dict, *, tile: int = BOOTSTRAP_TILE_PX,
@@ -66,10 +94,7 @@ def tile_bootstrap(maps: dict[str, np.ndarray], statistics: dict, *, tile: int =
     h, w = first.shape[:2]
     ty, tx = -(-h // tile), -(-w // tile)
     n = ty * tx
-    rng = np.random.default_rng(seed)
-    draws = rng.integers(0, n, size=(samples, n))
-    counts = np.stack([np.bincount(d, minlength=n) for d in draws])  # (samples, n)
-    q = ((1 - level) / 2 * 100, (1 + level) / 2 * 100)
+    counts = _tile_draws(n, samples, seed)  # (samples, n)
     tile_id = (np.arange(h)[:, None] // tile) * tx + (np.arange(w)[None, :] // tile)
     out: dict[str, tuple[float, float]] = {}
     for metric, (name, how) in statistics.items():
@@ -92,12 +117,69 @@ def tile_bootstrap(maps: dict[str, np.ndarray], statistics: dict, *, tile: int =
             starts = np.searchsorted(ids_s, np.arange(n))
             ends = np.searchsorted(ids_s, np.arange(n), side="right")
             stat = np.empty(samples)
-            for i, c in enumerate(counts):
+            for i, c in enumerate(counts.astype(np.int64)):
                 sel = np.concatenate([np.tile(vals_s[starts[t]:ends[t]], c[t]) for t in np.nonzero(c)[0]])
                 stat[i] = np.percentile(sel, 95.0)
         else:
             raise ValueError(f"unknown statistic {how!r} for {metric} (fix: 'mean', 'psnr' or 'p95')")
-        stat = stat[np.isfinite(stat)] if np.isfinite(stat).any() else stat
-        lo, hi = np.percentile(stat, q) if np.isfinite(stat).all() and stat.size else (np.nan, np.nan)
-        out[metric] = (float(lo), float(hi))
+        out[metric] = _percentile_interval(stat, level)
     return out
+
+
+@dataclass(frozen=True)
+class RatioEstimate:
+    """A ratio of region means and its bootstrap percentile interval.
+
+    Attributes
+    ----------
+    value : float
+        The ratio on the whole image (NaN when the denominator is 0).
+    low, high : float
+        Bounds of the :data:`BOOTSTRAP_LEVEL` percentile interval over tile resamples.
+    n_tiles : int
+        Number of tiles that hold a pixel of either region (the resampling units).
+    """
+
+    value: float
+    low: float
+    high: float
+    n_tiles: int
+
+    def as_dict(self, prefix: str) -> dict[str, float]:
+        return {prefix: self.value, f"{prefix}.lo": self.low, f"{prefix}.hi": self.high}
+
+
+def tile_sums(values: np.ndarray, mask: np.ndarray, tile: int) -> tuple[np.ndarray, np.ndarray]:
+    """Per-tile sum of ``values`` over ``mask`` and per-tile masked pixel count (row-major tile order)."""
+    h, w = mask.shape
+    tx = -(-w // tile)
+    tile_id = (np.arange(h)[:, None] // tile) * tx + (np.arange(w)[None, :] // tile)
+    n = -(-h // tile) * tx
+    m = np.asarray(mask, bool)
+    s = np.bincount(tile_id[m], weights=np.asarray(values, np.float64)[m], minlength=n)
+    c = np.bincount(tile_id[m], minlength=n).astype(np.float64)
+    return s, c
+
+
+def bootstrap_ratio(num: np.ndarray, num_n: np.ndarray, den: np.ndarray, den_n: np.ndarray, *,
+                    n_boot: int = REGION_BOOTSTRAP_SAMPLES, seed: int = BOOTSTRAP_SEED,
+                    confidence: float = BOOTSTRAP_LEVEL) -> RatioEstimate:
+    """Ratio of means ``(sum num / sum num_n) / (sum den / sum den_n)`` with the tile bootstrap.
+
+    All four arrays are per tile (the same tiles, e.g. from :func:`tile_sums`); tiles holding a pixel
+    of either region are resampled jointly, with replacement, as in :func:`tile_bootstrap`.
+    """
+    keep = (num_n > 0) | (den_n > 0)
+    num, num_n, den, den_n = (np.asarray(x, np.float64)[keep] for x in (num, num_n, den, den_n))
+    n = int(keep.sum())
+
+    def ratio(a, an, b, bn):
+        with np.errstate(divide="ignore", invalid="ignore"):
+            return (a / an) / (b / bn)
+
+    value = float(ratio(num.sum(), num_n.sum(), den.sum(), den_n.sum())) if den.sum() > 0 else float("nan")
+    if n == 0 or not np.isfinite(value):
+        return RatioEstimate(value, float("nan"), float("nan"), n)
+    c = _tile_draws(n, n_boot, seed)
+    lo, hi = _percentile_interval(ratio(c @ num, c @ num_n, c @ den, c @ den_n), confidence)
+    return RatioEstimate(value, lo, hi, n)

@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ._tile_bootstrap import REGION_BOOTSTRAP_SAMPLES, REGION_TILE_PX, RatioEstimate, bootstrap_ratio, tile_sums
+from .interval import REGION_BOOTSTRAP_SAMPLES, REGION_TILE_PX, RatioEstimate, bootstrap_ratio, tile_sums
 
 __all__ = ["leaked_light"]
 
