@@ -42,6 +42,7 @@ from pathlib import Path
 import numpy as np
 
 from harness.atomic import write_json
+from harness.perf.interleaved import cost_ratios
 from renderers.frame import Frame
 from scenes.errors import ConfigError
 
@@ -322,7 +323,9 @@ def run_gate(suite: GateSuite, *, out_dir: Path | str = DEFAULT_OUT, update: boo
             timed = [j for j in jobs if j.scene_key == key and j.job_id in records]
             rounds = suite.timing_repeats * (UPDATE_ROUNDS_FACTOR if update else 1)
             for rnd in range(rounds):
-                for j in timed:
+                # rotate the order each round (as harness.perf.interleaved does): no job is always first
+                order = timed[rnd % len(timed):] + timed[:rnd % len(timed)] if timed else []
+                for j in order:
                     name = name_of[j.job_id]
                     if name in errors:
                         continue
@@ -356,12 +359,14 @@ def run_gate(suite: GateSuite, *, out_dir: Path | str = DEFAULT_OUT, update: boo
         row = records[j.job_id]["row"]
         b = base_ms.get(j.scene_key) or []
         mine = rounds_ms.get(j.job_id) or []
-        ratios = [m / x for m, x in zip(mine, b) if x > 0] if len(mine) == len(b) else []
+        # the per-round ratio's median (harness.perf.interleaved.cost_ratios); none if a round is missing
+        ratio = (cost_ratios({"job": mine, "base": b}, "base")["job"]
+                 if mine and len(mine) == len(b) and min(b) > 0 else None)
         row["time.gate_median_ms"] = _median(mine)
         row["time.gate_rounds"] = len(mine)
-        row[suite.cost_metric] = _median(ratios)
-        row[suite.cost_metric + ".spread"] = ((max(ratios) - min(ratios)) / _median(ratios)
-                                              if len(ratios) > 1 and _median(ratios) else None)
+        row[suite.cost_metric] = ratio.median if ratio else _median([])
+        row[suite.cost_metric + ".spread"] = (ratio.relative_spread if ratio and len(mine) > 1 and ratio.median > 0
+                                              else None)
         if j not in selected:
             continue
         vals = {}
