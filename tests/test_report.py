@@ -541,3 +541,16 @@ def test_rsm_claim_judges_default_configurations_not_a_black_preset():
             else r for r in rows]
     verdict = evaluate_claims(dark)[2]
     assert verdict.verdict == NOT_SUPPORTED and "no leak to measure" in verdict.measured
+
+
+def test_preset_tables_show_each_named_preset_as_its_diff_from_the_defaults():
+    from harness.report.pages import preset_tables
+
+    info = {"config": {"renderers": [
+        {"name": "lrsm", "labels": ["default", "paper", "", "tuned"],
+         "configs": [{"cones": 9, "falloff": "w"}, {"cones": 9, "falloff": "linear"}, {"cones": 5, "falloff": "w"},
+                     {"cones": 9, "falloff": "w"}]},
+        {"name": "direct", "labels": ["default"], "configs": [{"shadow": "hard"}]}]}}
+    tables = preset_tables(info)
+    assert tables == [{"renderer": "lrsm", "rows": [("paper", "falloff = linear"), ("tuned", "same as the defaults")]}]
+    assert preset_tables({}) == []

@@ -456,6 +456,31 @@ def _provenance(info: dict) -> tuple[list, list]:
     return prov, cfg
 
 
+def preset_tables(info: dict) -> list[dict]:
+    """Per renderer, each named preset's knobs that differ from the renderer's defaults (from run.json).
+
+    Returns ``[{"renderer", "rows": [(label, "knob = value, ...")]}]`` for renderers that ran more
+    than the defaults (``paper``, ``tuned`` or sweep labels), so a reader sees what "tuned" means.
+    """
+    out = []
+    for r in ((info.get("config") or {}).get("renderers") or []):
+        configs, labels = r.get("configs") or [], r.get("labels") or []
+        if len(configs) != len(labels) or len(set(labels)) < 2:
+            continue
+        base = configs[labels.index("default")] if "default" in labels else {}
+        rows, seen = [], set()
+        for label, cfg in zip(labels, configs):
+            if not label or label == "default" or label in seen:  # "" = a sweep point, not a preset
+                continue
+            seen.add(label)
+            diff = {k: v for k, v in cfg.items() if base.get(k) != v}
+            text = ", ".join(f"{k} = {_fmt(v) if isinstance(v, float) else v}" for k, v in sorted(diff.items()))
+            rows.append((label, text or "same as the defaults"))
+        if rows:
+            out.append({"renderer": r.get("name", "?"), "rows": rows})
+    return out
+
+
 # -- writing ---------------------------------------------------------------------------------------
 
 _env = environment
@@ -548,7 +573,7 @@ def write_pages(model: RunModel) -> Path:
     index = run_dir / "index.html"
     write_text(index, env.get_template("index.html").render(
         run_name=model.name, heads=heads, rows=rows, best_cols=best_cols, best_rows=best_rows, plots=plots, curves=curves, claims=claims,
-        provenance=prov, config=cfg, notes=notes, n_jobs=len(model.jobs),
+        provenance=prov, config=cfg, presets=preset_tables(model.run_info), notes=notes, n_jobs=len(model.jobs),
         scenes=sorted({j.scene for j in model.jobs}), default_sort=DEFAULT_SORT,
         sequence_page=seq_page.relative_to(run_dir).as_posix() if seq_page else None))
     return index
