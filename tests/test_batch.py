@@ -568,3 +568,68 @@ def test_timing_repeats_config_key(tmp_path):
     p.write_text(base + "[timing]\nrepeats = 0\n")
     with pytest.raises(ConfigError, match="timing.repeats"):
         load_run_config(p)
+
+
+TWO_CAMERAS = """
+name = "cams"
+size = [24, 24]
+[reference]
+spp = 8
+cache_dir = "{cache}"
+[equal_quality]
+max_spp = 2
+[comparison]
+flip = false
+[[scenes]]
+name = "cornell"
+[[scenes]]
+name = "cornell"
+[scenes.camera]
+position = [0.0, 1.0, 2.0]
+target = [0.0, 0.0, -1.0]
+fov = 70
+[renderers.direct]
+"""
+
+
+def test_a_scene_per_camera_renders_from_that_camera(tmp_path, shared_cache):
+    """``[scenes.camera]`` replaces the scene's camera: two entries of one scene are two scenes, two references."""
+    from scenes.loader import load_scene
+
+    cfg = load_run_config(write_config(tmp_path, text=TWO_CAMERAS.format(cache=shared_cache.as_posix())))
+    assert cfg.scenes[0].camera is None and cfg.scenes[1].camera["fov"] == 70.0
+    result = run_batch(cfg, out_dir=tmp_path / "out")
+    df = result.table
+    assert len(df) == 2 and df["job_id"].nunique() == 2
+    moved = load_scene("cornell", size=(24, 24), camera=cfg.scenes[1].camera)
+    assert [float(x) for x in moved.camera.position] == [0.0, 1.0, 2.0]
+    # the two jobs saw different images: the moved camera's total differs from the default view's
+    assert df["total.psnr"].nunique() == 2
+
+
+@pytest.mark.parametrize("camera, key, fragment", [
+    ("position = [0, 1]\ntarget = [0, 0, 0]\nfov = 60", "scenes[1].camera.position", "three finite numbers"),
+    ("position = [0, 1, 2]\nfov = 60", "scenes[1].camera.target", "missing"),
+    ("position = [0, 1, 2]\ntarget = [0, 0, 0]\nfov = 190", "scenes[1].camera.fov", "(0, 180)"),
+    ("position = [0, 1, 2]\ntarget = [0, 1, 2]\nfov = 60", "scenes[1].camera.target", "equals the camera position"),
+    ("position = [0, 1, 2]\ntarget = [0, 0, 0]\nfov = 60\nlens = 2", "scenes[1].camera", "unknown key 'lens'"),
+])
+def test_bad_scene_camera_is_a_config_error(tmp_path, camera, key, fragment):
+    from scenes.errors import ConfigError
+
+    text = TWO_CAMERAS.format(cache=tmp_path.as_posix()).replace(
+        "position = [0.0, 1.0, 2.0]\ntarget = [0.0, 0.0, -1.0]\nfov = 70", camera)
+    cfg = write_config(tmp_path, text=text)
+    with pytest.raises(ConfigError) as ei:
+        load_run_config(cfg)
+    assert ei.value.key.startswith(key) and fragment in str(ei.value), str(ei.value)
+
+
+def test_the_same_scene_and_camera_twice_is_rejected(tmp_path):
+    from scenes.errors import ConfigError
+
+    text = TWO_CAMERAS.format(cache=tmp_path.as_posix()).replace('[[scenes]]\nname = "cornell"\n[[scenes]]', "[[scenes]]", 1)
+    text = text.replace("[renderers.direct]", '[[scenes]]\nname = "cornell"\n[scenes.camera]\nposition = [0.0, 1.0, 2.0]\n'
+                        'target = [0.0, 0.0, -1.0]\nfov = 70\n[renderers.direct]')
+    with pytest.raises(ConfigError, match="same camera"):
+        load_run_config(write_config(tmp_path, text=text))

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import itertools
 import json
+import math
 import tomllib
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
@@ -46,7 +47,9 @@ MAX_TIMING_REPEATS = 100
 _REFERENCE = {"spp", "seed", "variant", "cache_dir"}
 _EQ = {"enabled", "max_spp", "seed"}
 _COMPARISON = {"flip", "maps"}
-_SCENE = {"name", "size", "optional", "spp", "max_spp", "frames", "stride"}
+_SCENE = {"name", "size", "optional", "spp", "max_spp", "frames", "stride", "camera"}
+#: Keys of a ``[scenes.camera]`` table (as the scene file's ``[camera]`` and the CLI's ``--camera``).
+_SCENE_CAMERA = {"position", "target", "fov", "up"}
 _RENDERER = {"knobs", "sweep", "include_base", "preset"}
 #: Sweep axis that is not a knob: a list of preset names (renderers/presets.py).
 PRESET_AXIS = "preset"
@@ -78,6 +81,10 @@ class SceneSpec:
         scene's frame count by :func:`resolve_frames` once the scene is loaded.
     stride : int
         Every ``stride``-th frame when ``frames`` is not given (``[[scenes]] stride``, >= 1).
+    camera : dict, optional
+        ``[scenes.camera]``: ``position``, ``target``, ``fov`` (degrees, horizontal), ``up`` replacing
+        the scene's camera (as ``--camera`` does; a glTF file without a camera needs one).  The same
+        scene may be listed once per camera.
     index : int
         Position in ``[[scenes]]`` (for error messages naming ``scenes[i]``).
     """
@@ -90,6 +97,7 @@ class SceneSpec:
     max_spp: int = 64
     frames: tuple[int, ...] | None = None
     stride: int = 1
+    camera: dict | None = None
     index: int = 0
 
 
@@ -403,9 +411,12 @@ def _scenes(r: _Reader, items, default_size, size_override, base_dir, *, referen
                             f"use one of {', '.join(shipped_scenes())} or a path to a scene .toml "
                             "(relative to the run config)")
             src = str(cand.resolve())
-        if src in seen:
-            raise r.err(f"{key}.name", f"scene '{nm}' is listed twice")
-        seen.add(src)
+        camera = _scene_camera(r, t["camera"], f"{key}.camera") if "camera" in t else None
+        ident = (src, json.dumps(camera, sort_keys=True))
+        if ident in seen:
+            raise r.err(f"{key}.name", f"scene '{nm}' is listed twice" + (" with the same camera" if camera else ""),
+                        "list a scene once per camera (give each entry its own [scenes.camera])")
+        seen.add(ident)
         if size_override is not None:
             sz = size_override
         elif "size" in t:
@@ -450,7 +461,7 @@ def _scenes(r: _Reader, items, default_size, size_override, base_dir, *, referen
         if frames is not None and "stride" in t:
             raise r.err(f"{key}.stride", "give either frames or stride, not both")
         out.append(SceneSpec(name=nm, source=src, size=sz, optional=optional, spp=spp, max_spp=cap,
-                             frames=frames, stride=stride, index=i))
+                             frames=frames, stride=stride, camera=camera, index=i))
     return tuple(out)
 
 
@@ -525,6 +536,32 @@ def _validate_knobs(r: _Reader, cls, values: dict, key: str) -> dict:
             check_relative(full[k], source=r.source, key=f"{key}.{k}" if not key.endswith(k) else key,
                            base_label="the job's folder (jobs/<id>/)")
     return full
+
+
+def _scene_camera(r: _Reader, value, key: str) -> dict:
+    """A ``[scenes.camera]`` table: 3-vectors ``position``/``target``/``up`` and ``fov`` in (0, 180) degrees."""
+    t = r.table(value, key)
+    r.keys(t, _SCENE_CAMERA, key)
+    out: dict = {}
+    for k in ("position", "target", "up"):
+        if k not in t:
+            if k == "up":
+                continue
+            raise r.err(f"{key}.{k}", "missing", f'e.g. {k} = [0.0, 1.0, 5.0]')
+        v = t[k]
+        if (not isinstance(v, list) or len(v) != 3
+                or not all(isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x) for x in v)):
+            raise r.err(f"{key}.{k}", f"expected three finite numbers, got {v!r}", f"e.g. {k} = [0.0, 1.0, 5.0]")
+        out[k] = [float(x) for x in v]
+    if "fov" not in t:
+        raise r.err(f"{key}.fov", "missing", "e.g. fov = 60 (horizontal field of view, degrees)")
+    fov = t["fov"]
+    if not isinstance(fov, (int, float)) or isinstance(fov, bool) or not 0 < fov < 180:
+        raise r.err(f"{key}.fov", f"expected degrees in (0, 180), got {fov!r}", "e.g. fov = 60")
+    out["fov"] = float(fov)
+    if out["position"] == out["target"]:
+        raise r.err(f"{key}.target", "equals the camera position", "move the target away from the camera")
+    return out
 
 
 def _presets_files(r: _Reader, value, base_dir) -> dict:

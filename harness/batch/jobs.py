@@ -84,6 +84,9 @@ class JobSpec:
     preset : str
         The named preset the knobs came from (``default``, ``paper``, ``tuned``...), ``""`` for a
         plain sweep point.  A label only: not part of the job's id.
+    camera : dict, optional
+        The run config's ``[scenes.camera]`` replacing the scene's camera (the worker reloads the
+        scene with it); part of the id through ``scene_hash``, which covers the camera.
     """
 
     job_id: str
@@ -99,6 +102,7 @@ class JobSpec:
     frame: int | None = None
     sequence: str | None = None
     preset: str = ""
+    camera: dict | None = None
 
     def to_dict(self) -> dict:
         d = asdict(self)
@@ -143,5 +147,6 @@ def expand_jobs(config: RunConfig, scenes: list[PlannedScene]) -> list[JobSpec]:
                     job_id=f"{ps.key}-{safe_name(rs.name)}-{h}", scene=ps.name, scene_key=ps.key,
                     scene_source=ps.spec.source, size=tuple(ps.spec.size), scene_hash=ps.content_hash,
                     renderer=rs.name, knobs=dict(knobs), reference=ref, comparison=comp,
-                    frame=ps.frame, sequence=ps.sequence, preset=label))
+                    frame=ps.frame, sequence=ps.sequence, preset=label,
+                    camera=ps.spec.camera))
     return jobs

@@ -107,7 +107,7 @@ def plan_run(config: RunConfig) -> RunPlan:
     scenes, warnings, keys = [], [], set()
     for spec in config.scenes:
         try:
-            scene = load_scene(spec.source, size=spec.size)
+            scene = load_scene(spec.source, size=spec.size, camera=spec.camera)
         except AssetNotFoundError as exc:
             if not spec.optional:
                 raise
@@ -123,7 +123,7 @@ def plan_run(config: RunConfig) -> RunPlan:
         if frames is None:
             scenes.append(PlannedScene(spec=spec, key=key, content_hash=scene.content_hash(), scene=scene))
             continue
-        STATE.scenes[STATE.scene_key(spec.source, spec.size)] = scene  # workers derive frames from it
+        STATE.scenes[STATE.scene_key(spec.source, spec.size, camera=spec.camera)] = scene  # workers derive frames from it
         for t in frames:  # a sequence: one planned scene (own reference, own jobs) per frame
             st = scene.at_frame(t)
             fkey = f"{key}-f{t:03d}"
@@ -144,7 +144,7 @@ def _task_graph(plan: RunPlan, store: RunStore, cache_dir: Path, done: set, forc
     config = plan.config
     tasks, scene_of = [], {}
     for ps in plan.scenes:
-        STATE.scenes[STATE.scene_key(ps.spec.source, ps.spec.size, ps.frame)] = ps.scene
+        STATE.scenes[STATE.scene_key(ps.spec.source, ps.spec.size, ps.frame, ps.spec.camera)] = ps.scene
         item = SceneItem(scene=ps.name, scene_key=ps.key, scene_source=ps.spec.source, size=tuple(ps.spec.size),
                          frame=ps.frame, scene_hash=ps.content_hash, reference=asdict(config.reference_for(ps.spec)),
                          out_dir=str(store.out_dir), run_name=config.name, cache_dir=str(cache_dir),

@@ -12,6 +12,7 @@ returned record, after adding the equal-quality columns.
 """
 from __future__ import annotations
 
+import json
 import functools
 import math
 from dataclasses import dataclass, field
@@ -52,19 +53,21 @@ class WorkerState:
     renderers: dict = field(default_factory=dict)
 
     @staticmethod
-    def scene_key(source: str, size, frame: int | None = None) -> tuple:
-        """Cache key of a scene: ``(source, (w, h))``, plus the frame index for a sequence frame."""
-        return (source, tuple(size)) if frame is None else (source, tuple(size), int(frame))
+    def scene_key(source: str, size, frame: int | None = None, camera: dict | None = None) -> tuple:
+        """Cache key of a scene: ``(source, (w, h))``, plus the run config's camera and a sequence frame's index."""
+        key = (source, tuple(size)) if camera is None else (source, tuple(size), json.dumps(camera, sort_keys=True))
+        return key if frame is None else (*key, int(frame))
 
     def scene(self, job: JobSpec):
         """The job's scene (a sequence job: the scene at ``job.frame``; the base scene is loaded once)."""
-        key = self.scene_key(job.scene_source, job.size, job.frame)
+        camera = getattr(job, "camera", None)
+        key = self.scene_key(job.scene_source, job.size, job.frame, camera)
         if key not in self.scenes:
-            base_key = self.scene_key(job.scene_source, job.size)
+            base_key = self.scene_key(job.scene_source, job.size, camera=camera)
             if base_key not in self.scenes:
                 from scenes.loader import load_scene
 
-                self.scenes[base_key] = load_scene(job.scene_source, size=tuple(job.size))
+                self.scenes[base_key] = load_scene(job.scene_source, size=tuple(job.size), camera=camera)
             if job.frame is not None:
                 self.scenes[key] = self.scenes[base_key].at_frame(job.frame)
         return self.scenes[key]
