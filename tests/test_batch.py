@@ -633,3 +633,18 @@ def test_the_same_scene_and_camera_twice_is_rejected(tmp_path):
                         'target = [0.0, 0.0, -1.0]\nfov = 70\n[renderers.direct]')
     with pytest.raises(ConfigError, match="same camera"):
         load_run_config(write_config(tmp_path, text=text))
+
+
+def test_a_worker_that_reloads_the_scene_applies_the_run_configs_camera():
+    """Pool/Dask workers start without the planner's scenes: jobs and scene tasks carry the camera."""
+    from harness.batch.scene_tasks import SceneItem
+    from harness.batch.worker import WorkerState
+
+    cam = {"position": [0.0, 1.0, 2.0], "target": [0.0, 0.0, -1.0], "fov": 70.0}
+    item = SceneItem(scene="cornell", scene_key="cornell", scene_source="cornell", size=(24, 24), frame=None,
+                     scene_hash="x", reference={}, out_dir="/tmp", run_name="r", cache_dir=None, max_spp=2,
+                     curve_seed=0, camera=cam)
+    fresh = WorkerState()
+    assert [float(x) for x in fresh.scene(item).camera.position] == [0.0, 1.0, 2.0]
+    plain = WorkerState().scene(SceneItem(**{**item.__dict__, "camera": None}))
+    assert [float(x) for x in plain.camera.position] != [0.0, 1.0, 2.0]

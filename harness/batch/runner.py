@@ -148,7 +148,8 @@ def _task_graph(plan: RunPlan, store: RunStore, cache_dir: Path, done: set, forc
         item = SceneItem(scene=ps.name, scene_key=ps.key, scene_source=ps.spec.source, size=tuple(ps.spec.size),
                          frame=ps.frame, scene_hash=ps.content_hash, reference=asdict(config.reference_for(ps.spec)),
                          out_dir=str(store.out_dir), run_name=config.name, cache_dir=str(cache_dir),
-                         max_spp=ps.spec.max_spp, curve_seed=config.equal_quality.seed, force=force)
+                         max_spp=ps.spec.max_spp, curve_seed=config.equal_quality.seed, force=force,
+                         camera=ps.spec.camera)
         ref_key = f"reference/{ps.key}"
         tasks.append(Task(key=ref_key, fn=reference_task, arg=item, kind="reference"))
         scene_of[ref_key] = ps

@@ -54,6 +54,8 @@ class SceneItem:
         Equal-quality curve cap (spp) and base seed.
     force : bool
         Measure the curve again even when ``spp_curve.json`` matches.
+    camera : dict, optional
+        The run config's ``[scenes.camera]`` (a worker that reloads the scene applies it).
     """
 
     scene: str
@@ -69,6 +71,7 @@ class SceneItem:
     max_spp: int
     curve_seed: int
     force: bool = False
+    camera: dict | None = None
 
 
 def _reference_frame(item: SceneItem, *, memo: bool = True):
