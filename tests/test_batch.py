@@ -648,3 +648,27 @@ def test_a_worker_that_reloads_the_scene_applies_the_run_configs_camera():
     assert [float(x) for x in fresh.scene(item).camera.position] == [0.0, 1.0, 2.0]
     plain = WorkerState().scene(SceneItem(**{**item.__dict__, "camera": None}))
     assert [float(x) for x in plain.camera.position] != [0.0, 1.0, 2.0]
+
+
+def test_interleaved_cost_columns_are_per_round_ratios_of_the_default_jobs(tmp_path, shared_cache):
+    """``timing.interleaved``: cost.json holds each default job's frames; cost.vs_* are medians of per-round ratios."""
+    import json
+    import statistics
+
+    text = QUICK.format(name="cost", scene="cornell", cache=shared_cache.as_posix()).replace(
+        "[renderers.direct]\n[[renderers.direct.sweep]]\nshadow_map_size = [128, 256, 512]\n",
+        "[timing]\nrepeats = 3\n[renderers.direct]\n[renderers.rsm]\n[[renderers.rsm.sweep]]\nsamples = [50]\n")
+    result = run_batch(load_run_config(write_config(tmp_path, text=text)), out_dir=tmp_path / "out")
+    cost = json.loads((result.run_dir / "references" / "cornell" / "cost.json").read_text())
+    assert set(cost["frames_ms"]) == {"direct", "rsm"} and cost["rounds"] == 3
+    f = cost["frames_ms"]
+    want = statistics.median(a / b for a, b in zip(f["rsm"], f["direct"]))
+    df = result.table.set_index("job_id")
+    row = df.loc[cost["jobs"]["rsm"]]
+    assert row["cost.vs_direct"] == pytest.approx(want) and row["cost.vs_direct.lo"] <= want <= row["cost.vs_direct.hi"]
+    assert int(row["cost.rounds"]) == 3
+    sweep = df[(df["renderer"] == "rsm") & (df.index != cost["jobs"]["rsm"])]
+    assert len(sweep) == 1 and sweep["cost.vs_direct"].isna().all()  # only the default job is measured
+    # a resumed run reuses the stored measurement (same identity): the same columns
+    again = run_batch(load_run_config(write_config(tmp_path, text=text)), out_dir=tmp_path / "out")
+    assert again.table.set_index("job_id").loc[cost["jobs"]["rsm"], "cost.vs_direct"] == pytest.approx(want)

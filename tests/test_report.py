@@ -261,7 +261,8 @@ def test_claims_verdicts(report):
     # fps: llvmpipe -> not measurable; VCT similarity: LRSM 0.045*1.0 vs VCT 0.05 and SSIM within 0.02 -> supported;
     # RSM claim: judged on leak scenes only (issue 15), none in this run -> not measured;
     # stripes 0.20 vs 0.05 -> supported; glossy scene not run.
-    assert verdicts == [NOT_MEASURED, SUPPORTED, NOT_MEASURED, SUPPORTED, NOT_MEASURED]
+    # no interleaved cost in this fixture's rows -> the cost claim is not measured
+    assert verdicts == [NOT_MEASURED, SUPPORTED, NOT_MEASURED, NOT_MEASURED, SUPPORTED, NOT_MEASURED]
     assert "no leak scene" in claims[2].measured
     assert "llvmpipe" in claims[0].measured
     assert "0.045" in claims[1].measured and "0.05" in claims[1].measured
@@ -286,12 +287,12 @@ def test_claims_not_supported_and_not_measurable():
                                                     "leak.leaked_light.hi": 0.25, "indirect.relmse": 0.3,
                                                     "total.relmse": 0.3}),
     ]
-    fps, vct, rsm, stripes, glossy = evaluate_claims(rows)
+    fps, vct, rsm, cost, stripes, glossy = evaluate_claims(rows)
     # no stripes at all (score 0 with and without blur): on Sponza the claim fails, elsewhere it is open
     flat = [dict(r, **{"total.stripe_score": 0.0}) for r in rows]
-    assert evaluate_claims(flat)[3].verdict == NOT_SUPPORTED and "no stripes" in evaluate_claims(flat)[3].measured
+    assert evaluate_claims(flat)[4].verdict == NOT_SUPPORTED and "no stripes" in evaluate_claims(flat)[4].measured
     flat_cornell = [dict(r, scene="cornell") for r in flat]
-    assert evaluate_claims(flat_cornell)[3].verdict == "not measured in this run"
+    assert evaluate_claims(flat_cornell)[4].verdict == "not measured in this run"
     assert fps.verdict == NOT_MEASURABLE and "software rasterizer" in fps.measured and "0.20 fps" in fps.measured
     assert vct.verdict == NOT_SUPPORTED and vct.measured.endswith("→ worse")
     assert rsm.verdict == NOT_SUPPORTED  # leaks more than RSM even though relMSE is better
@@ -554,3 +555,28 @@ def test_preset_tables_show_each_named_preset_as_its_diff_from_the_defaults():
     tables = preset_tables(info)
     assert tables == [{"renderer": "lrsm", "rows": [("paper", "falloff = linear"), ("tuned", "same as the defaults")]}]
     assert preset_tables({}) == []
+
+
+def test_cost_claim_judges_the_interleaved_ratio_with_its_quartiles():
+    from harness.report.claims import NOT_DISTINGUISHABLE, NOT_MEASURED, NOT_SUPPORTED, SUPPORTED, evaluate_claims
+
+    def rows(lo, med, hi, scene="cornell"):
+        return [dict(scene=scene, renderer="lrsm", preset="default", gl_renderer="NVIDIA GeForce", **{
+                    "cost.vs_vct": med, "cost.vs_vct.lo": lo, "cost.vs_vct.hi": hi, "cost.rounds": 5,
+                    "stats.work.fetches_per_px": 999.0, "stats.work.direct.fetches_per_px": 50.0,
+                    "stats.work.lrsm.gather.fetches_per_px": 140.0, "stats.work.lrsm.blur.fetches_per_px": 3.0}),
+                dict(scene=scene, renderer="vct", preset="default", **{
+                    "stats.work.vct.trace.fetches_per_px": 206.0, "stats.work.direct.fetches_per_px": 50.0})]
+
+    cost = evaluate_claims(rows(0.6, 0.7, 0.8))[3]
+    assert cost.verdict == SUPPORTED
+    # the frame total (999) and the shared direct pass are not the technique's work: 140 + 3 vs 206
+    assert "0.70x [0.60, 0.80]" in cost.measured and "texel lookups/px 143 vs 206" in cost.measured
+    assert evaluate_claims(rows(1.1, 1.2, 1.3))[3].verdict == NOT_SUPPORTED
+    assert evaluate_claims(rows(0.9, 0.99, 1.05))[3].verdict == NOT_DISTINGUISHABLE
+    both = rows(0.6, 0.7, 0.8) + rows(1.1, 1.2, 1.3, scene="sponza")
+    assert evaluate_claims(both)[3].verdict == NOT_SUPPORTED  # every scene counts
+    plain = [{k: v for k, v in r.items() if not k.startswith("cost.")} for r in rows(0.6, 0.7, 0.8)]
+    assert evaluate_claims(plain)[3].verdict == NOT_MEASURED
+    soft = [dict(r, gl_renderer="llvmpipe (LLVM 15)") for r in rows(0.6, 0.7, 0.8)]
+    assert "software rasterizer" in evaluate_claims(soft)[3].measured

@@ -39,7 +39,7 @@ DEFAULT_CONFIG = Path(__file__).resolve().parent.parent / "configs" / "default.t
 
 _TOP = {"name", "description", "size", "reference", "equal_quality", "comparison", "timing", "scenes",
         "renderers", "presets"}
-_TIMING = {"warmup", "repeats", "counters"}
+_TIMING = {"warmup", "repeats", "counters", "interleaved"}
 #: Most warm-up renders per job accepted (more only wastes time).
 MAX_WARMUP = 10
 #: Most timed frames per job (``timing.repeats``).
@@ -165,11 +165,15 @@ class TimingSpec:
     job's id (it does not change images).  ``counters``: after the timed frames, render
     the job once more with the counted shaders (GL renderers; ``renderers/gl/counters.py``)
     and add its ``work.*`` figures to the job's stats (untimed: the timed frames are uncounted).
+    ``interleaved``: per scene, also render the default configuration of every GL technique once per
+    round for ``repeats`` rounds in one process (:mod:`harness.batch.cost`), giving the load-proof
+    ``cost.vs_vct`` / ``cost.vs_direct`` ratios the claims judge.
     """
 
     warmup: int = 1
     repeats: int = 5
     counters: bool = True
+    interleaved: bool = True
 
 
 @dataclass(frozen=True)
@@ -312,7 +316,8 @@ def parse_run_config(data: dict, *, source: str = "<run config>", base_dir: Path
     timing = TimingSpec(warmup=r.integer(tt.get("warmup", TimingSpec.warmup), "timing.warmup", lo=0, hi=MAX_WARMUP),
                         repeats=r.integer(tt.get("repeats", TimingSpec.repeats), "timing.repeats", lo=1,
                                           hi=MAX_TIMING_REPEATS),
-                        counters=r.boolean(tt.get("counters", TimingSpec.counters), "timing.counters"))
+                        counters=r.boolean(tt.get("counters", TimingSpec.counters), "timing.counters"),
+                        interleaved=r.boolean(tt.get("interleaved", TimingSpec.interleaved), "timing.interleaved"))
     scenes = _scenes(r, data.get("scenes"), default_size, size, base_dir, reference=reference, eq=eq,
                      spp_override=spp)
     presets = _presets_files(r, data.get("presets"), base_dir)

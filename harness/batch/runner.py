@@ -41,6 +41,7 @@ from .config import RunConfig, resolve_frames
 from .executors import Executor, InProcessExecutor, Task
 from .jobs import JobSpec, PlannedScene, expand_jobs
 from .store import RunStore, safe_name
+from .cost import CostItem, cost_columns, cost_task
 from .scene_tasks import SceneItem, curve_task, reference_task
 from .worker import STATE, WorkItem, execute_job
 
@@ -162,7 +163,42 @@ def _task_graph(plan: RunPlan, store: RunStore, cache_dir: Path, done: set, forc
                                   arg=WorkItem(job=j, out_dir=str(store.out_dir), run_name=config.name,
                                                cache_dir=str(cache_dir), warmup=config.timing.warmup,
                                                repeats=config.timing.repeats, counters=config.timing.counters)))
+        entries = _cost_entries(plan, ps) if config.timing.interleaved else ()
+        if len(entries) > 1:  # after the scene's jobs in list order: the in-process executor runs it last
+            key = f"cost/{ps.key}"
+            tasks.append(Task(key=key, fn=cost_task, deps=(ref_key,), kind="cost",
+                              arg=CostItem(scene=item, entries=entries, warmup=config.timing.warmup,
+                                           rounds=config.timing.repeats, force=force)))
+            scene_of[key] = ps
     return tasks, scene_of
+
+
+def _cost_entries(plan: RunPlan, ps) -> tuple:
+    """``(renderer, job_id, knobs)`` of each GL technique's default-preset job on ``ps`` (first one per renderer)."""
+    from renderers.registry import is_gl
+
+    out, seen = [], set()
+    for j in plan.jobs:
+        if j.scene_key != ps.key or j.preset != "default" or j.renderer in seen:
+            continue
+        try:
+            gl = is_gl(j.renderer)
+        except Exception:  # an unregistered technique: its jobs report the error
+            gl = False
+        if gl:
+            seen.add(j.renderer)
+            out.append((j.renderer, j.job_id, dict(j.knobs)))
+    return tuple(out)
+
+
+def _cost_of(row: dict, costs: dict) -> dict:
+    """``cost.*`` columns of ``row`` if it is the job a scene's interleaved cost measured (else none)."""
+    for result in costs.values():
+        jobs = result.get("jobs") or {}
+        for renderer, job_id in jobs.items():
+            if job_id == row.get("job_id"):
+                return cost_columns(result, renderer)
+    return {}
 
 
 def _eq_columns(row: dict, curve) -> dict:
@@ -341,7 +377,7 @@ def _run_locked(config: RunConfig, plan: RunPlan, store: RunStore, prov: dict, *
     _emit(progress, "plan", jobs=len(plan.jobs), done=len(done), scenes=[p.name for p in plan.scenes])
 
     executor = executor or InProcessExecutor()
-    computed, skipped, failed, curves = [], [], [], {}
+    computed, skipped, failed, curves, costs = [], [], [], {}, {}
     gl_renderer, variant = provenance.UNKNOWN, provenance.UNKNOWN
     tasks, scene_of = _task_graph(plan, store, cache_dir, done, force)
     for j in plan.jobs:
@@ -350,6 +386,19 @@ def _run_locked(config: RunConfig, plan: RunPlan, store: RunStore, prov: dict, *
             _emit(progress, "job_skip", job=j)
     try:
         for task, outcome in executor.run(tasks):
+            if task.kind == "cost":  # the interleaved cost: its failure is a warning, never the end of the run
+                ps = scene_of[task.key]
+                if isinstance(outcome, BaseException):
+                    err = disk_error(outcome, store.reference_dir(ps.key)) if isinstance(outcome, Exception) else None
+                    if err is not None:
+                        raise err from outcome
+                    plan.warnings.append(f"interleaved cost of scene '{ps.name}' failed: "
+                                         f"{type(outcome).__name__}: {outcome}")
+                    _emit(progress, "warning", message=plan.warnings[-1])
+                else:
+                    costs[ps.key] = outcome
+                    _emit(progress, "cost", scene=ps.name, rounds=outcome.get("rounds"))
+                continue
             if task.kind != "job":  # a scene's reference or curve: its failure stops the run, as before
                 ps = scene_of[task.key]
                 if isinstance(outcome, BaseException):
@@ -399,6 +448,7 @@ def _run_locked(config: RunConfig, plan: RunPlan, store: RunStore, prov: dict, *
     labels = {j.job_id: j.preset for j in plan.jobs}
     rows = [{**row, "preset": labels.get(row.get("job_id"), row.get("preset", ""))}
             for row in store.rows([j.job_id for j in plan.jobs])]
+    rows = [{**row, **_cost_of(row, costs)} for row in rows]
     df = build_table(rows, curves)
     write_table(df, store)
     _emit(progress, "table", path=store.results_parquet)

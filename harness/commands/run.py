@@ -73,6 +73,8 @@ class _Bar:
                        f"{'from cache' if info['hit'] else 'rendered'} ({info['seconds']:.1f} s)")
         elif event == "curve" and info["done"] == info["total"]:
             self.write(f"lrsm run: equal-quality spp curve for '{info['scene']}' measured")
+        elif event == "cost":
+            self.write(f"lrsm run: interleaved cost of '{info['scene']}' ({info['rounds']} rounds)")
         elif event in ("job_skip", "job_done", "job_failed"):
             if event == "job_failed":
                 self.write(f"lrsm run: job {info['job'].job_id} failed: {info['error']}")

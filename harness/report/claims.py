@@ -426,6 +426,43 @@ def _claim_fps(rows, run_info) -> Claim:
     return Claim(claim, text, SUPPORTED if fps >= PAPER_FPS else NOT_SUPPORTED, basis)
 
 
+def _work_text(a: dict, b: dict) -> str:
+    """``"; texel lookups/px A vs B"`` from the technique passes' work counters, or ``""`` without them."""
+    def lookups(r):
+        # per-pass keys stats.work.<pass>.fetches_per_px (not the frame total, not the shared direct pass)
+        vals = [float(v) for k, v in r.items() if k.startswith("stats.work.") and k.endswith(".fetches_per_px")
+                and len(k.split(".")) > 3 and k.split(".")[2] != "direct" and is_number(v)]
+        return sum(vals) if vals else None
+    fa, fb = lookups(a), lookups(b)
+    return f"; texel lookups/px {fa:.0f} vs {fb:.0f}" if fa is not None and fb is not None else ""
+
+
+def _claim_cost(rows, info) -> Claim:
+    claim = "Faster than voxel cone tracing, because it skips voxelization"
+    basis = ("each technique's default configuration; frame time of LRSM / VCT per round of frames interleaved "
+             "in one process (harness/batch/cost.py, timing.interleaved), median and quartiles over rounds: "
+             "faster if the third quartile is below 1, slower if the first is above 1, else not "
+             "distinguishable; on every scene. Texel lookups are the work counters of the techniques' own passes "
+             "(hardware-independent); frame times on a software rasterizer say nothing about a GPU")
+    texts, oks = [], []
+    for s in sorted({_scene_of(r) for r in rows if r.get("renderer") == "lrsm"}):
+        a, b = _preset_row(rows, s, "lrsm", "default"), _preset_row(rows, s, "vct", "default")
+        if a is None or b is None or not is_number(a.get("cost.vs_vct")):
+            continue
+        med, lo, hi = (float(a.get(k, "nan")) for k in ("cost.vs_vct", "cost.vs_vct.lo", "cost.vs_vct.hi"))
+        ok = True if hi < 1.0 else False if lo > 1.0 else NOT_DISTINGUISHABLE
+        texts.append(f"{s}: {med:.2f}x [{lo:.2f}, {hi:.2f}] of VCT's frame over {int(a.get('cost.rounds') or 0)} "
+                     f"rounds{_work_text(a, b)} → "
+                     + {True: "faster", False: "slower"}.get(ok, "not distinguishable"))
+        oks.append(ok)
+    if not oks:
+        return Claim(claim, "no scene has interleaved LRSM and VCT default frames (run both with "
+                     "timing.interleaved = true)", NOT_MEASURED, basis)
+    gl = _gl_renderer(next(r for r in rows if r.get("renderer") == "lrsm"), info)
+    where = f" (on {gl}, a software rasterizer: not a GPU)" if any(m in gl.lower() for m in SOFTWARE_GL_MARKERS) else ""
+    return Claim(claim, "; ".join(texts) + where, _overall(oks), basis)
+
+
 def evaluate_claims(rows: list[dict], *, run_info: dict | None = None) -> list[Claim]:
     """The paper's claims, each with this run's measurement and verdict.
 
@@ -439,7 +476,9 @@ def evaluate_claims(rows: list[dict], *, run_info: dict | None = None) -> list[C
     Returns
     -------
     list of Claim
-        Speed, similarity to VCT, advantage over RSM, stripes/blur, glossy support — in that order.
+        Speed, similarity to VCT, advantage over RSM, cost against VCT, stripes/blur, glossy support — in
+        that order.
     """
     info = run_info or {}
-    return [_claim_fps(rows, info), _claim_vct(rows), _claim_rsm(rows), _claim_stripes(rows), _claim_glossy(rows)]
+    return [_claim_fps(rows, info), _claim_vct(rows), _claim_rsm(rows), _claim_cost(rows, info),
+            _claim_stripes(rows), _claim_glossy(rows)]

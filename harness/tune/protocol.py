@@ -63,6 +63,7 @@ def _run_data(cfg: TuneConfig, name: str, scenes, renderers: dict, presets: Path
     ref = {"spp": int(cfg.reference.get("spp", 64)), "seed": int(cfg.reference.get("seed", 1))}
     return {"name": name, "size": list(cfg.size), "presets": str(presets), "reference": ref,
             "equal_quality": {"enabled": False}, "comparison": {"flip": False, "maps": False},
+            "timing": {"interleaved": False},  # the tuning page's cost axis is each candidate's own frame median
             "scenes": [{"name": s} for s in scenes], "renderers": renderers}
 
 
