@@ -5,7 +5,8 @@ indirect there is exactly 0.  Each technique's leak is its mean indirect radianc
 pixels, compared with what it gives when the wall is removed (``*_open``).
 
 Measured at 160x90 (llvmpipe, reference 32 spp): Mitsuba 0 (unoccluded 1.59e-2); rsm 1.45e-3
-(open 6.45e-3, 22 %), rsm with r_max 1.0 7.2e-4; vct 5.0e-4 (open 6.5e-3, 8 %); lrsm 2.5e-3
+(open 6.45e-3, 22 %), rsm with r_max 1.0 7.2e-4; vct 1.11e-3 (open 1.09e-2, 10 %; with the dir^2 blend
+before issue 16's projected blend 5.0e-4, open 6.5e-3, 8 %); lrsm 2.5e-3
 (open 1.16e-2, 22 %), lrsm with occlusion off 4.8e-3.  Measured ordering of the absolute leak:
 lrsm > rsm > vct > reference; relative to their own unoccluded light, lrsm ~ rsm > vct.  The
 LRSM's depth-distribution occlusion halves its leak but does not beat plain RSM here.
@@ -92,13 +93,19 @@ def test_rsm_leaks_through_the_wall(measured):
 
 
 def test_vct_leaks_less_than_rsm(measured):
-    assert measured["vct"] < 0.6 * measured["rsm"]  # measured 0.34x (pre-issue-16 VCT), 0.58x (occupancy, grid_border exit)
-    assert measured["vct"] < 0.2 * measured["vct_open"]  # the wall removes most of it (measured 92 %)
+    # Absolute receiver light: measured 0.76x RSM's (0.34x pre-issue-16, 0.58x with the dir^2 blend,
+    # which lost ~30 % of VCT's light everywhere: its lit side was 0.47x Mitsuba's, now 0.79x).
+    assert measured["vct"] < measured["rsm"]
+    # Relative to each technique's own unoccluded receiver light (measured 10 % vs 22 %):
+    assert measured["vct"] / measured["vct_open"] < 0.6 * measured["rsm"] / measured["rsm_open"]
+    assert measured["vct"] < 0.2 * measured["vct_open"]  # the wall removes most of it (measured 90 %)
 
 
 def test_vct_isotropic_voxels_add_self_illumination(measured):
-    # lit side: isotropic voxels light a surface with itself; measured 2.9x the one-sided voxels' light
-    assert measured["vct_iso_lit"] > 1.5 * measured["vct_lit"]
+    # lit side: isotropic voxels light a surface with itself, which lifts it above the truth
+    # (measured 1.14x Mitsuba's) while the one-sided voxels stay below it (0.79x; 1.45x less light
+    # than the isotropic ones, 2.9x less with the dir^2 blend before it was replaced)
+    assert measured["vct_iso_lit"] > measured["ref_lit"] > measured["vct_lit"]
 
 
 def test_lrsm_leak_ordering(measured):

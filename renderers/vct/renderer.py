@@ -45,6 +45,7 @@ class VCTRenderer(GLRenderer):
         self.trace_pass = TracePass(gl_context, objects=self.objects)
         self.grid = None
         self._last_stats: dict = {}
+        self._transmittance = False
 
     def _indirect(self, inputs: FrameInputs):
         cfg: VCTConfig = inputs.config
@@ -57,9 +58,11 @@ class VCTRenderer(GLRenderer):
                                    conservative=cfg.conservative)
         with inputs.timer("vct.inject"):
             maps = self.map_pass.run(inputs.resources, scene, light_view(scene, size=cfg.rsm_size))
-            self.inject_pass.run(maps, scene, grid, self.storage, opacity_model=cfg.opacity_model)
+            self.inject_pass.run(maps, scene, grid, self.storage, opacity_model=cfg.opacity_model,
+                                 opacity_interp=cfg.opacity_interp)
+        optical_depth = cfg.opacity_interp == "optical_depth"
         with inputs.timer("vct.mipmap"):
-            self.mipmap_pass.run(self.storage, mode=cfg.mipmap)
+            self.mipmap_pass.run(self.storage, mode=cfg.mipmap, optical_depth=optical_depth)
         lo, hi = scene.bounds()
         with inputs.timer("vct.trace"):
             out = self.trace_pass.run(inputs.gbuffer, inputs.camera, grid, self.storage,
@@ -69,10 +72,30 @@ class VCTRenderer(GLRenderer):
                                       max_distance=cfg.max_distance * float(np.linalg.norm(hi - lo)),
                                       specular=cfg.specular, anisotropic=(cfg.mipmap == "anisotropic"),
                                       normalised_blend=(cfg.opacity_model != "projected_area"),
-                                      grid_border=cfg.grid_border, counters=inputs.counters)
+                                      grid_border=cfg.grid_border, aniso_blend=cfg.aniso_blend,
+                                      optical_depth=optical_depth, counters=inputs.counters,
+                                      transmittance=self._transmittance)
         self._last_stats = {"voxel_bytes": self.storage.gpu_bytes(), "voxel_resolution": cfg.resolution,
                             "voxel_size": grid.voxel_size}
         return out
+
+    def cone_transmittance(self, scene, config=None) -> tuple[np.ndarray, np.ndarray]:
+        """Diagnostic: per pixel, the cosine-weighted share of the diffuse cone set that ends
+        unblocked, ``sum_k w_k (1 - a_k)`` (``glsl/trace.frag`` ``CONE_TRANSMITTANCE``).
+
+        Returns ``(share, covered)``: float32 (H, W, 3) -- total, of it the cones that left the grid,
+        those wider than the grid -- and the (H, W) bool mask of pixels that hold a surface, both in
+        the frame's orientation (row 0 at the top).  In a closed box the truth is 0 everywhere.
+        """
+        self._transmittance = True
+        try:
+            frame = self.render(scene, config=config, capture_buffers=True)
+        finally:
+            self._transmittance = False
+        b = frame.aux["buffers"]
+        s = b["supersample"]
+        covered = b["position"][s // 2::s, s // 2::s][..., 3] > 0
+        return frame.images["indirect"], covered
 
     def _stats(self, inputs: FrameInputs) -> dict:
         return dict(self._last_stats)

@@ -6,7 +6,13 @@
 //   c = c_f + (1 - a_f) c_b,   a = a_f + (1 - a_f) a_b        (premultiplied radiance, opacity)
 // so a wall perpendicular to the ray stays opaque at every level instead of being averaged with
 // the empty space beside it.  Directions: 0 +x, 1 -x, 2 +y, 3 -y, 4 +z, 5 -z.
+// With u_opacity_interp == 1 the textures hold (tau L, tau) (voxel_grid.glsl): children are turned
+// into (a L, a) for the composite and the average, and the parent back into (tau L, tau).
+#include "voxel_grid.glsl"
+
 layout(local_size_x = 4, local_size_y = 4, local_size_z = 4) in;
+
+uniform int u_opacity_interp;
 
 uniform int u_src_level;    // mip level of the directional textures holding the children
 uniform int u_dst_res;      // parent resolution
@@ -23,13 +29,18 @@ layout(rgba16f, binding = 3) writeonly uniform image3D u_dst3;
 layout(rgba16f, binding = 4) writeonly uniform image3D u_dst4;
 layout(rgba16f, binding = 5) writeonly uniform image3D u_dst5;
 
-vec4 child(int dir, ivec3 p) {
+vec4 stored_child(int dir, ivec3 p) {
     if (dir == 0) return texelFetch(u_src0, p, u_src_level);
     if (dir == 1) return texelFetch(u_src1, p, u_src_level);
     if (dir == 2) return texelFetch(u_src2, p, u_src_level);
     if (dir == 3) return texelFetch(u_src3, p, u_src_level);
     if (dir == 4) return texelFetch(u_src4, p, u_src_level);
     return texelFetch(u_src5, p, u_src_level);
+}
+
+vec4 child(int dir, ivec3 p) {
+    vec4 s = stored_child(dir, p);
+    return u_opacity_interp == 1 ? depth_to_opacity(s) : s;
 }
 
 vec4 composite(vec4 f, vec4 b) {
@@ -52,7 +63,8 @@ vec4 directional(int dir, ivec3 base) {
             ivec3 back = base + o + (positive ? e : ivec3(0));
             sum += composite(child(dir, front), child(dir, back));
         }
-    return 0.25 * sum;
+    vec4 parent = 0.25 * sum;
+    return u_opacity_interp == 1 ? opacity_to_depth(parent, TAU_OPAQUE) : parent;
 }
 
 void main() {

@@ -1,5 +1,7 @@
 #version 450 core
-// Voxel SSBO -> level 0 of the voxel textures, premultiplied (radiance * opacity, opacity):
+// Voxel SSBO -> level 0 of the voxel textures, premultiplied (radiance * opacity, opacity), stored
+// as such (opacity_interp "opacity") or as (radiance * optical depth, optical depth) ("optical_depth",
+// voxel_grid.glsl opacity_to_depth):
 //   isotropic   a = min(1, A / vs^2)                 L = flux / (pi A)
 //   direction D a_D = min(1, P_D / vs^2)             a_D L_D = flux_D / (pi vs^2) * (a_D / (P_D / vs^2))
 //     (axis i of D; P_D = sum A |n_i| over surfaces facing the ray: their area projected on the face
@@ -28,7 +30,8 @@ layout(rgba16f, binding = 5) writeonly uniform image3D u_dir4;
 layout(rgba16f, binding = 6) writeonly uniform image3D u_dir5;
 
 uniform float u_flux_scale;
-uniform int u_opacity_model;   // 0 projected area, 1 occupancy
+uniform int u_opacity_model;   // 0 projected area, 1 occupancy, 2 solid
+uniform int u_opacity_interp;  // 0 store (a L, a); 1 store (tau L, tau) (voxel_grid.glsl)
 
 // Smallest projected area (voxel faces) the occupancy model divides flux by: one fragment of
 // voxel_supersample 2 on a face-parallel surface.
@@ -49,6 +52,11 @@ vec4 directional(int base, int slot, float proj, bool occupied) {
     float a = min(proj, 1.0);
     vec3 f = flux_at(base + VOX_DIR_FLUX + 3 * slot);
     return vec4(f / (PI * u_vox_size * u_vox_size) * (a / proj), a);
+}
+
+// premultiplied (a L, a) in the form the textures hold (u_opacity_interp)
+vec4 stored(vec4 p) {
+    return u_opacity_interp == 1 ? opacity_to_depth(p, TAU_OPAQUE) : p;
 }
 
 void main() {
@@ -76,11 +84,11 @@ void main() {
             iso = vec4(a * flux / (PI * area * u_vox_size * u_vox_size), a);
         }
     }
-    imageStore(u_iso, v, iso);
-    imageStore(u_dir0, v, directional(base, 0, proj[0], occupied));
-    imageStore(u_dir1, v, directional(base, 1, proj[1], occupied));
-    imageStore(u_dir2, v, directional(base, 2, proj[2], occupied));
-    imageStore(u_dir3, v, directional(base, 3, proj[3], occupied));
-    imageStore(u_dir4, v, directional(base, 4, proj[4], occupied));
-    imageStore(u_dir5, v, directional(base, 5, proj[5], occupied));
+    imageStore(u_iso, v, stored(iso));
+    imageStore(u_dir0, v, stored(directional(base, 0, proj[0], occupied)));
+    imageStore(u_dir1, v, stored(directional(base, 1, proj[1], occupied)));
+    imageStore(u_dir2, v, stored(directional(base, 2, proj[2], occupied)));
+    imageStore(u_dir3, v, stored(directional(base, 3, proj[3], occupied)));
+    imageStore(u_dir4, v, stored(directional(base, 4, proj[4], occupied)));
+    imageStore(u_dir5, v, stored(directional(base, 5, proj[5], occupied)));
 }

@@ -19,6 +19,8 @@ uniform sampler2D u_g_geometry;   // w = glossy alpha
 uniform sampler3D u_voxels;       // isotropic texture and its box-filtered mips (u_aniso == 0)
 uniform int u_aniso;              // 1: sample the six directional textures instead
 uniform int u_aniso_norm;         // 1: renormalise the dir^2 blend over the axes that hold surfaces
+uniform int u_aniso_blend;        // 0 dir^2 on opacities (Crassin et al.), 1 |dir| on optical depths
+uniform int u_opacity_interp;     // 0 textures hold (a L, a), 1 (tau L, tau) (voxel_grid.glsl)
 uniform sampler3D u_aniso0;       // ray directions +x, -x, +y, -y, +z, -z (resolve.comp, mipmap_aniso.comp)
 uniform sampler3D u_aniso1;
 uniform sampler3D u_aniso2;
@@ -42,38 +44,61 @@ const float OPACITY_DONE = 0.99;
 // Widest specular cone half-angle, radians (just under 90 deg, keeps tan() finite).
 const float MAX_CONE_HALF_ANGLE = 1.5;
 
-// Pre-filtered voxel value seen by a ray travelling along dir at mip level lod: directional
-// textures weighted by dir^2 (Crassin et al. 2011).
-// Renormalised blend (u_aniso_norm, with the occupancy models): a texture whose axis holds no surface
-// at all (both signs transparent: a floor seen along x) drops out of the dir^2 weights instead of
-// counting as empty space, so an opaque one-sided voxel crossed obliquely from its front stays
-// opaque (alpha 1 instead of dir_axis^2) and shows its full Lambertian radiance.
-const float AXIS_EMPTY = 1e-3;
-vec4 sample_voxels_norm(vec3 uvw, float lod, vec3 dir) {
-    vec3 w = dir * dir;
-    vec4 px = textureLod(u_aniso0, uvw, lod), nx = textureLod(u_aniso1, uvw, lod);
-    vec4 py = textureLod(u_aniso2, uvw, lod), ny = textureLod(u_aniso3, uvw, lod);
-    vec4 pz = textureLod(u_aniso4, uvw, lod), nz = textureLod(u_aniso5, uvw, lod);
-    vec3 rel = step(vec3(AXIS_EMPTY), vec3(px.a + nx.a, py.a + ny.a, pz.a + nz.a));
-    vec3 wr = w * rel;
-    float norm = wr.x + wr.y + wr.z;
-    if (norm <= 0.0) return vec4(0.0);
-    vec4 s = wr.x * (dir.x > 0.0 ? px : nx) + wr.y * (dir.y > 0.0 ? py : ny) + wr.z * (dir.z > 0.0 ? pz : nz);
-    return s / norm;
+// Stored texel (u_opacity_interp: (a L, a) or (tau L, tau), voxel_grid.glsl) -> (tau L, tau), the
+// optical depth of one texel crossing.
+vec4 as_depth(vec4 s) {
+    return u_opacity_interp == 1 ? s : opacity_to_depth(s, TAU_SOLID);
+}
+vec4 as_opacity(vec4 s) {
+    return u_opacity_interp == 1 ? depth_to_opacity(s) : s;
 }
 
+// Pre-filtered voxel value seen by a ray travelling along dir at mip level lod, as (tau L, tau) per
+// texel length.
+// u_aniso_blend 0 "dir2" (Crassin et al. 2011): the directional textures' opacities weighted by
+// dir^2.  Renormalised (u_aniso_norm, with the occupancy models): a texture whose axis holds no
+// surface at all (both signs transparent: a floor seen along x) drops out of the dir^2 weights
+// instead of counting as empty space, so an opaque one-sided voxel crossed obliquely from its front
+// stays opaque (alpha 1 instead of dir_axis^2) and shows its full Lambertian radiance.
+// u_aniso_blend 1 "projected": optical depths weighted by |dir_i|.  A surface layer perpendicular
+// to axis i with opacity a_i along i (its coverage of the cross-section) is crossed by a ray along
+// dir over a path 1/|dir_i| texels long; tau_i |dir_i| per texel of path gives it the same opacity
+// a_i at every angle (its projected area grows as |dir_i| and so does the cross-section it covers),
+// and an opaque wall stays opaque however obliquely a cone meets it.  Empty axes add nothing, so
+// no renormalisation is needed.
+const float AXIS_EMPTY = 1e-3;
 vec4 sample_voxels(vec3 uvw, float lod, vec3 dir) {
-    if (u_aniso == 0) return textureLod(u_voxels, uvw, lod);
-    if (u_aniso_norm == 1) return sample_voxels_norm(uvw, lod, dir);
-    float al = lod;
+    if (u_aniso == 0) return as_depth(textureLod(u_voxels, uvw, lod));
+    vec4 sx = dir.x > 0.0 ? textureLod(u_aniso0, uvw, lod) : textureLod(u_aniso1, uvw, lod);
+    vec4 sy = dir.y > 0.0 ? textureLod(u_aniso2, uvw, lod) : textureLod(u_aniso3, uvw, lod);
+    vec4 sz = dir.z > 0.0 ? textureLod(u_aniso4, uvw, lod) : textureLod(u_aniso5, uvw, lod);
+    if (u_aniso_blend == 1) {
+        vec3 w = abs(dir);
+        return w.x * as_depth(sx) + w.y * as_depth(sy) + w.z * as_depth(sz);
+    }
     vec3 w = dir * dir;
-    vec4 s = w.x * (dir.x > 0.0 ? textureLod(u_aniso0, uvw, al) : textureLod(u_aniso1, uvw, al))
-           + w.y * (dir.y > 0.0 ? textureLod(u_aniso2, uvw, al) : textureLod(u_aniso3, uvw, al))
-           + w.z * (dir.z > 0.0 ? textureLod(u_aniso4, uvw, al) : textureLod(u_aniso5, uvw, al));
-    return s;
+    sx = as_opacity(sx);
+    sy = as_opacity(sy);
+    sz = as_opacity(sz);
+    if (u_aniso_norm == 1) {
+        vec4 ox = as_opacity(dir.x > 0.0 ? textureLod(u_aniso1, uvw, lod) : textureLod(u_aniso0, uvw, lod));
+        vec4 oy = as_opacity(dir.y > 0.0 ? textureLod(u_aniso3, uvw, lod) : textureLod(u_aniso2, uvw, lod));
+        vec4 oz = as_opacity(dir.z > 0.0 ? textureLod(u_aniso5, uvw, lod) : textureLod(u_aniso4, uvw, lod));
+        w *= step(vec3(AXIS_EMPTY), vec3(sx.a + ox.a, sy.a + oy.a, sz.a + oz.a));
+        float norm = w.x + w.y + w.z;
+        if (norm <= 0.0) return vec4(0.0);
+        w /= norm;
+    }
+    return opacity_to_depth(w.x * sx + w.y * sy + w.z * sz, TAU_SOLID);
 }
+
+// How the last traced cone ended (read by the CONE_TRANSMITTANCE diagnostic, passes/trace.py):
+// its final opacity and why it stopped (0 opaque or max distance, 1 left the grid, 2 wider than the grid).
+float g_cone_alpha = 0.0;
+int g_cone_end = 0;
 
 vec3 trace_cone(vec3 origin, vec3 dir, float tan_half) {
+    g_cone_end = 0;
     vec3 c = vec3(0.0);
     float a = 0.0;
     float extent = u_vox_size * float(u_vox_res);
@@ -89,14 +114,20 @@ vec3 trace_cone(vec3 origin, vec3 dir, float tan_half) {
     while (t < u_max_distance && a < OPACITY_DONE) {
         float dia = max(u_vox_size, 2.0 * t * tan_half);
         float lod = log2(dia / u_vox_size);
-        if (lod > u_max_lod) break;
+        if (lod > u_max_lod) {
+            g_cone_end = 2;
+            break;
+        }
         vec3 uvw = (origin + t * dir - u_vox_origin) / extent;
         // u_grid_border: 0 "stop" (the cone ends when its axis leaves the grid); 1 "empty" (it ends
         // when its whole footprint has left; samples near a face get the share a zero border would
         // leave: 1 a texel from the face, 0.5 on it, 0 beyond); 2 "clamp" (as 1, reading the border
         // voxels replicated outward: a closed exterior, walls on the border act as thick walls)
         float margin = (u_grid_border > 0 ? 0.5 * dia : 0.0) / extent;
-        if (any(lessThan(uvw, vec3(-margin))) || any(greaterThan(uvw, vec3(1.0 + margin)))) break;
+        if (any(lessThan(uvw, vec3(-margin))) || any(greaterThan(uvw, vec3(1.0 + margin)))) {
+            g_cone_end = 1;
+            break;
+        }
         vec4 s = sample_voxels(clamp(uvw, vec3(0.0), vec3(1.0)), lod, dir);
         if (u_grid_border == 1) {
             vec3 beyond = max(-uvw, uvw - 1.0) * extent;  // signed distance past the nearer face, world
@@ -107,19 +138,24 @@ vec3 trace_cone(vec3 origin, vec3 dir, float tan_half) {
         COUNT_FETCH(3, u_aniso == 0 ? 1 : 3);
         float step_len = u_step * dia;
         if (s.a > 0.0) {
-            float as = 1.0 - pow(1.0 - min(s.a, 1.0), step_frac);
+            // s = (tau L, tau) per texel length: opacity of this step 1 - exp(-tau step / texel)
+            float as = 1.0 - exp(-s.a * step_frac);
             c += (1.0 - a) * s.rgb * (as / s.a);
             a += (1.0 - a) * as;
         }
         step_frac = u_step;
         if (u_grid_border == 3 && t + step_len > t_exit) {
-            if (exit_sampled || t >= t_exit) break;
+            if (exit_sampled || t >= t_exit) {
+                g_cone_end = 1;
+                break;
+            }
             step_frac = max(t_exit - t, 0.0) / step_len * u_step;
             step_len = t_exit - t;
             exit_sampled = true;
         }
         t += step_len;
     }
+    g_cone_alpha = a;
     return c;
 }
 
@@ -136,6 +172,20 @@ void main() {
     vec3 origin = x + n * (u_normal_offset * u_vox_size);
     mat3 frame = tangentFrame(n);
     vec3 Ld = vec3(0.0);
+#ifdef CONE_TRANSMITTANCE
+    // Diagnostic: the cosine-weighted share of the diffuse cone set that ends unblocked,
+    // sum_k w_k (1 - a_k), in total (r), for cones that left the grid (g), for cones wider than the
+    // grid (b); a closed box gives 0 wherever it is truly closed.
+    vec3 tr = vec3(0.0);
+    for (int k = 0; k < u_cone_count; ++k) {
+        trace_cone(origin, coneDirection(k, frame), u_cone_tan_half);
+        float open = coneWeight(k) * (1.0 - g_cone_alpha);
+        tr += vec3(open, g_cone_end == 1 ? open : 0.0, g_cone_end == 2 ? open : 0.0);
+    }
+    o_indirect = vec4(tr, 1.0);
+    COUNTERS_FLUSH();
+    return;
+#endif
     for (int k = 0; k < u_cone_count; ++k)
         Ld += coneWeight(k) * trace_cone(origin, coneDirection(k, frame), u_cone_tan_half);
     vec3 L = (1.0 - ga.w) * ga.rgb * Ld;

@@ -30,6 +30,30 @@ int facing_slot(int i, float n_i) {
     return 2 * i + (n_i > 0.0 ? 1 : 0);
 }
 
+// What the voxel textures hold in alpha (renderers/vct/config.py OPACITY_INTERPS, uniform
+// u_opacity_interp): 0 "opacity" a (Crassin et al. 2011: rgb = a L, filtered and interpolated as is),
+// 1 "optical_depth" tau = -ln(1 - a) of one texel crossing (rgb = tau L): the quantity that adds up
+// along a ray and averages over a mixture (emission-absorption volume rendering), so trilinear
+// interpolation between an opaque texel and an empty one keeps the crossing's total opacity.
+// An opaque texel (a = 1) holds TAU_OPAQUE: one crossing leaves 1 %, the trace's stop criterion.
+// The trace converts interpolated opacities with TAU_SOLID (a = 1 stays opaque over any step).
+const float TAU_OPAQUE = 4.60517;   // -ln(0.01)
+const float TAU_SOLID = 80.0;
+
+// premultiplied (a L, a) -> (tau L, tau), tau at most tau_max
+vec4 opacity_to_depth(vec4 p, float tau_max) {
+    if (p.a <= 0.0) return vec4(0.0);
+    float tau = -log(max(1.0 - p.a, exp(-tau_max)));
+    return vec4(p.rgb * (tau / p.a), tau);
+}
+
+// (tau L, tau) -> premultiplied (a L, a)
+vec4 depth_to_opacity(vec4 d) {
+    if (d.a <= 0.0) return vec4(0.0);
+    float a = 1.0 - exp(-d.a);
+    return vec4(d.rgb * (a / d.a), a);
+}
+
 bool voxel_inside(ivec3 v) {
     return all(greaterThanEqual(v, ivec3(0))) && all(lessThan(v, ivec3(u_vox_res)));
 }

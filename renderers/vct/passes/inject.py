@@ -10,11 +10,17 @@ from renderers.gl.shaders import load_compute
 
 from .grid import GLSL_DIR, GridStorage, VoxelGrid
 
-__all__ = ["InjectPass", "FLUX_HEADROOM_TEXELS", "flux_scale", "OPACITY_MODELS"]
+__all__ = ["InjectPass", "FLUX_HEADROOM_TEXELS", "flux_scale", "OPACITY_MODELS", "OPACITY_INTERPS"]
 
 #: Level-0 opacity models (index = ``u_opacity_model`` of ``glsl/resolve.comp``): ``'projected_area'``
 #: a_D = min(1, projected area / voxel face); ``'occupancy'`` a = 1 for an occupied voxel (Crassin et al. 2011).
 OPACITY_MODELS = ("projected_area", "occupancy", "solid")
+
+#: What the voxel textures hold, filter (mips) and interpolate (index = ``u_opacity_interp`` of the
+#: shaders, ``glsl/voxel_grid.glsl``): ``'opacity'`` premultiplied (a L, a) as Crassin et al. 2011;
+#: ``'optical_depth'`` (tau L, tau) with tau = -ln(1 - a) per texel crossing, capped at
+#: ``TAU_OPAQUE`` = -ln(0.01) for an opaque texel.
+OPACITY_INTERPS = ("opacity", "optical_depth")
 
 #: The fixed-point flux scale is chosen so that this many map texels of the largest possible
 #: texel flux (albedo 1, peak intensity, largest texel) fit in one 32-bit voxel accumulator.
@@ -37,12 +43,15 @@ class InjectPass:
         self.inject = objects.track(load_compute(gl.ctx, GLSL_DIR / "inject.comp"))
         self.resolve = objects.track(load_compute(gl.ctx, GLSL_DIR / "resolve.comp"))
 
-    def run(self, maps, scene, grid: VoxelGrid, storage: GridStorage, *, opacity_model: str = "occupancy") -> None:
+    def run(self, maps, scene, grid: VoxelGrid, storage: GridStorage, *, opacity_model: str = "occupancy",
+            opacity_interp: str = "opacity") -> None:
         """Inject ``maps`` (an :class:`renderers.rsm.passes.RSMMaps`) into the voxelized ``storage``
         and write level 0 of its textures (isotropic + six directions); ``opacity_model`` is one of
-        :data:`OPACITY_MODELS`."""
+        :data:`OPACITY_MODELS`, ``opacity_interp`` (what the textures hold) one of :data:`OPACITY_INTERPS`."""
         if opacity_model not in OPACITY_MODELS:
             raise ValueError(f"opacity_model {opacity_model!r} is not one of {OPACITY_MODELS}")
+        if opacity_interp not in OPACITY_INTERPS:
+            raise ValueError(f"opacity_interp {opacity_interp!r} is not one of {OPACITY_INTERPS}")
         ctx = self.gl.ctx
         scale = flux_scale(scene, maps.light_view)
         storage.ssbo.bind_to_storage_buffer(0)
@@ -60,7 +69,8 @@ class InjectPass:
         for k, t in enumerate(storage.aniso):
             t.bind_to_image(1 + k, read=False, write=True, level=0)
         set_uniforms(r, {**grid.uniforms(), "u_flux_scale": scale,
-                         "u_opacity_model": OPACITY_MODELS.index(opacity_model)})
+                         "u_opacity_model": OPACITY_MODELS.index(opacity_model),
+                         "u_opacity_interp": OPACITY_INTERPS.index(opacity_interp)})
         g = math.ceil(grid.resolution / 4)
         r.run(g, g, g)
         ctx.memory_barrier()

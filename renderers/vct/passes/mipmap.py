@@ -27,8 +27,11 @@ class MipmapPass:
         self.gl = gl
         self.program = objects.track(load_compute(gl.ctx, GLSL_DIR / "mipmap_aniso.comp"))
 
-    def run(self, storage: GridStorage, *, mode: str) -> None:
-        """Fill levels 1.. of ``storage``'s textures; ``mode`` is one of :data:`MIPMAP_MODES`."""
+    def run(self, storage: GridStorage, *, mode: str, optical_depth: bool = False) -> None:
+        """Fill levels 1.. of ``storage``'s textures; ``mode`` is one of :data:`MIPMAP_MODES`;
+        ``optical_depth``: the textures hold (tau L, tau) (``opacity_interp='optical_depth'``: the
+        anisotropic composite converts to opacity and back; the isotropic box filter averages tau,
+        a mixture's optical depth)."""
         if mode == "isotropic":
             storage.texture.build_mipmaps()
             return
@@ -36,7 +39,7 @@ class MipmapPass:
         p = self.program
         for k, t in enumerate(storage.aniso):
             t.use(location=k)
-        set_uniforms(p, {f"u_src{k}": k for k in range(6)})
+        set_uniforms(p, {**{f"u_src{k}": k for k in range(6)}, "u_opacity_interp": int(bool(optical_depth))})
         res = storage.resolution // 2
         level = 1
         while res >= 1:

@@ -13,7 +13,7 @@ from renderers.gl.passes.targets import TargetSet
 
 from .grid import GLSL_DIR, GridStorage, VoxelGrid
 
-__all__ = ["TracePass", "GRID_BORDERS", "TRACE_CLASSES"]
+__all__ = ["TracePass", "GRID_BORDERS", "ANISO_BLENDS", "TRACE_CLASSES"]
 
 #: What a cone meets at the grid's faces (index = ``u_grid_border`` of ``glsl/trace.frag``):
 #: ``stop`` it ends when its axis leaves the grid (Crassin et al.'s volume); ``empty`` it ends when its
@@ -21,6 +21,11 @@ __all__ = ["TracePass", "GRID_BORDERS", "TRACE_CLASSES"]
 #: are replicated outward (a closed exterior: walls on the grid's faces act as thick walls); ``exit``
 #: as ``stop``, but the step that would leave the grid is shortened to end just inside it.
 GRID_BORDERS = ("stop", "empty", "clamp", "exit")
+
+#: How a ray direction combines the three directional textures it faces (index = ``u_aniso_blend`` of
+#: ``glsl/trace.frag``): ``dir2`` opacities weighted by dir_i^2 (Crassin et al. 2011);
+#: ``projected`` optical depths weighted by |dir_i| (a surface layer keeps its opacity at every angle).
+ANISO_BLENDS = ("dir2", "projected")
 
 #: Lookups the counted trace reports: voxel texels (RGBA16F 3-D textures, quadrilinear over the mips:
 #: 16 texels a lookup); an anisotropic sample is 3 lookups (one per axis), an isotropic one 1.
@@ -35,23 +40,37 @@ class TracePass:
         self.objs = objects
         self.program, self.vao = fullscreen_program(gl, objects, GLSL_DIR / "trace.frag")
         self._plain = (self.program, self.vao)
+        self._transmittance = None
         self.targets = TargetSet(objects, [(4, "f4")], depth=False)
 
     def run(self, gbuffer, camera, grid: VoxelGrid, storage: GridStorage, cones: ConeSet, *,
             step: float, start_offset: float, normal_offset: float, max_distance: float, specular: bool,
             anisotropic: bool, half_angle: float | None = None, normalised_blend: bool = False,
-            grid_border: str = "stop", counters=None):
+            grid_border: str = "stop", aniso_blend: str = "dir2", optical_depth: bool = False, counters=None,
+            transmittance: bool = False):
         """Trace; returns the RGBA32F texture (GL orientation).  Offsets in voxels, distance in world
         units; ``half_angle`` (radians) replaces the cone set's own half-angle when given;
         ``normalised_blend`` drops axes without any surface from the directional dir^2 blend;
         ``grid_border`` is one of :data:`GRID_BORDERS` (what a cone meets at the grid's faces);
-        ``counters`` (WorkCounters) runs the counted variant and collects pass ``vct.trace``."""
+        ``aniso_blend`` one of :data:`ANISO_BLENDS`; ``optical_depth``: the textures hold (tau L, tau);
+        ``counters`` (WorkCounters) runs the counted variant and collects pass ``vct.trace``;
+        ``transmittance`` runs the ``CONE_TRANSMITTANCE`` diagnostic instead of the lighting: rgb =
+        the cosine-weighted share of the diffuse cone set that ends unblocked (total, of it the cones
+        that left the grid, those wider than the grid)."""
         if grid_border not in GRID_BORDERS:
             raise ValueError(f"grid_border {grid_border!r} is not one of {GRID_BORDERS}")
+        if aniso_blend not in ANISO_BLENDS:
+            raise ValueError(f"aniso_blend {aniso_blend!r} is not one of {ANISO_BLENDS}")
         tan_half = math.tan(half_angle) if half_angle is not None else cones.tan_half_angle
-        self.program, self.vao = self._plain if counters is None else counters.program(
-            "vct.trace", lambda objs: fullscreen_program(self.gl, objs, GLSL_DIR / "trace.frag",
-                                                 defines={"COUNTERS": 1}))
+        if transmittance:
+            if self._transmittance is None:
+                self._transmittance = fullscreen_program(self.gl, self.objs, GLSL_DIR / "trace.frag",
+                                                         defines={"CONE_TRANSMITTANCE": 1})
+            self.program, self.vao = self._transmittance
+        else:
+            self.program, self.vao = self._plain if counters is None else counters.program(
+                "vct.trace", lambda objs: fullscreen_program(self.gl, objs, GLSL_DIR / "trace.frag",
+                                                     defines={"COUNTERS": 1}))
         ctx = self.gl.ctx
         fbo = self.targets.ensure(gbuffer.width, gbuffer.height)
         fbo.use()
@@ -63,7 +82,9 @@ class TracePass:
         for k, t in enumerate(storage.aniso):
             t.use(location=unit + 1 + k)
         set_uniforms(p, {f"u_aniso{k}": unit + 1 + k for k in range(6)})
-        set_uniforms(p, {"u_aniso": int(bool(anisotropic)), "u_aniso_norm": int(bool(normalised_blend))})
+        set_uniforms(p, {"u_aniso": int(bool(anisotropic)), "u_aniso_norm": int(bool(normalised_blend)),
+                         "u_aniso_blend": ANISO_BLENDS.index(aniso_blend),
+                         "u_opacity_interp": int(bool(optical_depth))})
         p["u_cones"].write(cones.uniform_array().tobytes())
         set_uniforms(p, {**grid.uniforms(), "u_voxels": unit, "u_cone_count": cones.n,
                          "u_cone_tan_half": float(tan_half), "u_step": float(step),

@@ -1,0 +1,93 @@
+"""Where VCT's missing energy went (issue 16): cones that cross walls instead of stopping on them.
+
+Known truth: inside a closed box every cone of every receiver must end on a wall, so the
+cosine-weighted share of the diffuse cone set that ends unblocked (``VCTRenderer.cone_transmittance``)
+is exactly 0.  With Crassin et al.'s dir^2 blend of the directional opacities a wall crossed at angle
+theta to its normal is only cos^2(theta) opaque per texel; cones that meet the box's walls obliquely
+leave the grid with 13 % of the hemisphere on average (measured), which is where the light went
+(Cornell mean indirect 0.72x Mitsuba's).  The projected blend (optical depths weighted by |dir_i|)
+keeps a wall's opacity at every angle: 3 %, and Cornell's mean indirect is 0.95x Mitsuba's.
+"""
+from __future__ import annotations
+
+import tomllib
+
+import numpy as np
+import pytest
+
+from harness.references import get_reference
+from renderers.registry import create_renderer
+from scenes import load_scene
+from scenes.errors import ConfigError
+from scenes.loader import load_scene_dict, scene_path
+
+
+@pytest.fixture(scope="module")
+def vct():
+    r = create_renderer("vct")
+    yield r
+    r.close()
+
+
+def _closed_box():
+    """Cornell with its open side closed by a white wall and the camera inside, looking at the back wall."""
+    path = scene_path("cornell")
+    data = tomllib.loads(path.read_text())
+    data["camera"]["resolution"] = [64, 48]
+    data["camera"]["position"] = [0.0, 0.0, 0.95]
+    data["shapes"].append({"name": "front", "type": "rectangle", "material": "white",
+                           "to_world": [{"rotate": [0, 1, 0, 180]}, {"translate": [0, 0, 1]}]})
+    return load_scene_dict(data, file=path)
+
+
+@pytest.fixture(scope="module")
+def closed_box_open_share(vct):
+    scene = _closed_box()
+    out = {}
+    for name, cfg in (("default", {}), ("dir2", {"aniso_blend": "dir2"}),
+                      ("optical_depth", {"opacity_interp": "optical_depth"})):
+        share, covered = vct.cone_transmittance(scene, config=cfg)
+        assert covered.sum() == covered.size  # the camera sees walls only
+        out[name] = share[covered]
+    return out
+
+
+def test_closed_box_cones_end_on_the_walls(closed_box_open_share):
+    d = closed_box_open_share["default"]
+    # measured: mean 0.032, max 0.076 (truth 0); almost all of it is cones that left the grid
+    assert d[:, 0].mean() < 0.05
+    assert d[:, 0].max() < 0.12
+    np.testing.assert_array_less(d[:, 1] + d[:, 2], d[:, 0] + 1e-6)  # parts never exceed the total
+
+
+def test_dir2_blend_lets_cones_through_walls(closed_box_open_share):
+    """The old model, kept as a knob: measured mean 0.127, max 0.30, 4x the projected blend's."""
+    old, new = closed_box_open_share["dir2"][:, 0], closed_box_open_share["default"][:, 0]
+    assert old.mean() > 0.1
+    assert old.mean() > 3.0 * new.mean()
+
+
+def test_optical_depth_interpolation_closes_the_rest(closed_box_open_share):
+    """Interpolating optical depth instead of opacity: a one-texel wall spread over two texels by
+    trilinear filtering still stops the cone (measured 0.015 vs 0.032)."""
+    od, new = closed_box_open_share["optical_depth"][:, 0], closed_box_open_share["default"][:, 0]
+    assert od.mean() < 0.7 * new.mean()
+
+
+def test_cornell_energy_matches_mitsuba(vct):
+    """Mean indirect over the image vs Mitsuba at 96x72 (64 spp): measured 0.953 (dir^2 blend 0.722)."""
+    scene = load_scene("cornell", size=(96, 72))
+    ref = get_reference(scene, spp=64, seed=0)[0].images["indirect"]
+    ratios = {name: float(vct.render(scene, config=cfg).images["indirect"].mean() / ref.mean())
+              for name, cfg in (("default", {}), ("dir2", {"aniso_blend": "dir2"}))}
+    assert 0.85 <= ratios["default"] <= 1.15
+    assert ratios["dir2"] < 0.8
+
+
+def test_new_knobs_validated(vct):
+    with pytest.raises(ConfigError, match="aniso_blend"):
+        vct.make_config({"aniso_blend": "dir3"})
+    with pytest.raises(ConfigError, match="opacity_interp"):
+        vct.make_config({"opacity_interp": "alpha"})
+    cfg = vct.make_config({})
+    assert (cfg.aniso_blend, cfg.opacity_interp) == ("projected", "opacity")
