@@ -33,17 +33,23 @@ __all__ = ["MODELS", "floor_bleeding", "main"]
 #: Named configurations per technique (the first is the default).
 MODELS = {
     "vct": [
-        ("default (occupancy, conservative, offsets 3/3, grid_border exit)", {}),
-        ("occupancy, grid_border stop", {"grid_border": "stop"}),
-        ("occupancy, not conservative", {"conservative": False}),
-        ("projected_area (offsets 3/3)", {"opacity_model": "projected_area"}),
-        ("projected_area, offsets 1/1, not conservative, grid_border stop (pre-issue-16 default)",
+        ("default (occupancy, conservative, offsets 3/3, grid_border exit, aniso_blend projected, "
+         "opacity_interp optical_depth)", {}),
+        ("opacity_interp opacity, aniso_blend dir2 (Crassin's; the default before this change)",
+         {"opacity_interp": "opacity", "aniso_blend": "dir2"}),
+        ("opacity_interp opacity (projected blend alone)", {"opacity_interp": "opacity"}),
+        ("aniso_blend dir2 (optical depth alone)", {"aniso_blend": "dir2"}),
+        ("grid_border stop", {"grid_border": "stop"}),
+        ("grid_border clamp", {"grid_border": "clamp"}),
+        ("not conservative", {"conservative": False}),
+        ("opacity_model projected_area", {"opacity_model": "projected_area"}),
+        ("projected_area, offsets 1/1, not conservative, stop, dir2 (pre-issue-16 default)",
          {"opacity_model": "projected_area", "conservative": False, "start_offset": 1.0, "normal_offset": 1.0,
-          "grid_border": "stop"}),
+          "grid_border": "stop", "aniso_blend": "dir2", "opacity_interp": "opacity"}),
         ("solid (Crassin: opaque from every side)", {"opacity_model": "solid"}),
-        ("occupancy, grid_border clamp", {"grid_border": "clamp"}),
-        ("occupancy, grid_border empty", {"grid_border": "empty"}),
-        ("occupancy, cones 16", {"cones": 16}),
+        ("step 0.25", {"step": 0.25}),
+        ("arrangement fibonacci", {"arrangement": "fibonacci"}),
+        ("cones 16", {"cones": 16}),
     ],
     "rsm": [
         ("default: 2005 disc, xi1^2 weights, 400 samples", {}),
@@ -81,7 +87,10 @@ def measure(technique: str, *, size, spp: int, rounds: int, scene_name: str = "c
     scene = load_scene(scene_name, size=size)
     ref, _, _ = get_reference(scene, spp=spp, seed=0)
     R = ref.images["indirect"]
-    models = [(technique, n, c) for n, c in MODELS[technique]] + ([("lrsm", "LRSM default", {})] if lrsm_row else [])
+    from renderers.presets import builtin_presets
+
+    lrsm_rows = [("lrsm", "LRSM default", {}), ("lrsm", "LRSM paper preset", builtin_presets("lrsm").get("paper", {}))]
+    models = [(technique, n, c) for n, c in MODELS[technique]] + (lrsm_rows if lrsm_row else [])
     renderers = {t: create_renderer(t) for t in {m[0] for m in models}}
     rows = [{"technique": t, "model": n, "config": c, "ms": []} for t, n, c in models]
     try:

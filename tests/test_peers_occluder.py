@@ -5,8 +5,8 @@ indirect there is exactly 0.  Each technique's leak is its mean indirect radianc
 pixels, compared with what it gives when the wall is removed (``*_open``).
 
 Measured at 160x90 (llvmpipe, reference 32 spp): Mitsuba 0 (unoccluded 1.59e-2); rsm 1.45e-3
-(open 6.45e-3, 22 %), rsm with r_max 1.0 7.2e-4; vct 1.11e-3 (open 1.09e-2, 10 %; with the dir^2 blend
-before issue 16's projected blend 5.0e-4, open 6.5e-3, 8 %); lrsm 2.5e-3
+(open 6.45e-3, 22 %), rsm with r_max 1.0 7.2e-4; vct 6.3e-4 (open 1.29e-2, 4.9 %; with the dir^2 blend
+and opacity interpolation before issue 16's fix 5.0e-4, open 6.5e-3, 8 %); lrsm 2.5e-3
 (open 1.16e-2, 22 %), lrsm with occlusion off 4.8e-3.  Measured ordering of the absolute leak:
 lrsm > rsm > vct > reference; relative to their own unoccluded light, lrsm ~ rsm > vct.  The
 LRSM's depth-distribution occlusion halves its leak but does not beat plain RSM here.
@@ -56,8 +56,7 @@ def measured():
     ref = get_reference(scene, spp=SPP, seed=0)[0].images["indirect"]
     ref_open = get_reference(open_scene, spp=SPP, seed=0)[0].images["indirect"]
     runs = [("rsm", "rsm", {}), ("rsm_r1", "rsm", {"radius": 1.0}), ("vct", "vct", {}),
-            ("vct_iso", "vct", {"mipmap": "isotropic", "opacity_model": "projected_area",
-                                "start_offset": 1.0, "normal_offset": 1.0})]  # the pre-issue-16 leaves
+            ("vct_iso", "vct", {"mipmap": "isotropic"})]  # the default's leaves, pre-filtered isotropically
     try:
         importlib.import_module("renderers.lrsm.renderer")
         runs += [("lrsm", "lrsm", {}), ("lrsm_noocc", "lrsm", {"occlusion": False})]
@@ -93,19 +92,21 @@ def test_rsm_leaks_through_the_wall(measured):
 
 
 def test_vct_leaks_less_than_rsm(measured):
-    # Absolute receiver light: measured 0.76x RSM's (0.34x pre-issue-16, 0.58x with the dir^2 blend,
-    # which lost ~30 % of VCT's light everywhere: its lit side was 0.47x Mitsuba's, now 0.79x).
-    assert measured["vct"] < measured["rsm"]
-    # Relative to each technique's own unoccluded receiver light (measured 10 % vs 22 %):
-    assert measured["vct"] / measured["vct_open"] < 0.6 * measured["rsm"] / measured["rsm_open"]
-    assert measured["vct"] < 0.2 * measured["vct_open"]  # the wall removes most of it (measured 90 %)
+    # Absolute receiver light: measured 0.43x RSM's (0.34x pre-issue-16, 0.58x with the dir^2 blend
+    # and opacity interpolation, which lost ~30 % of VCT's light everywhere: its lit side was 0.47x
+    # Mitsuba's, now 1.04x).
+    assert measured["vct"] < 0.6 * measured["rsm"]
+    # Relative to each technique's own unoccluded receiver light (measured 4.9 % vs 22 %):
+    assert measured["vct"] / measured["vct_open"] < 0.4 * measured["rsm"] / measured["rsm_open"]
+    assert measured["vct"] < 0.1 * measured["vct_open"]  # the wall removes most of it (measured 95 %)
 
 
 def test_vct_isotropic_voxels_add_self_illumination(measured):
-    # lit side: isotropic voxels light a surface with itself, which lifts it above the truth
-    # (measured 1.14x Mitsuba's) while the one-sided voxels stay below it (0.79x; 1.45x less light
-    # than the isotropic ones, 2.9x less with the dir^2 blend before it was replaced)
-    assert measured["vct_iso_lit"] > measured["ref_lit"] > measured["vct_lit"]
+    # The same knobs with isotropic pre-filtering: a lit surface lights itself through its own voxels
+    # and the wall's voxels shine on the receiver from both sides; measured lit side 1.35x and
+    # receiver 6.7x the one-sided (anisotropic) voxels' light
+    assert measured["vct_iso_lit"] > 1.2 * measured["vct_lit"]
+    assert measured["vct_iso"] > 3.0 * measured["vct"]
 
 
 def test_lrsm_leak_ordering(measured):

@@ -37,9 +37,6 @@ def _surface_area(scene) -> float:
     return total
 
 
-def _read3d(tex, res) -> np.ndarray:
-    return np.frombuffer(tex.read(), dtype=np.float16).reshape(res, res, res, 4).astype(np.float64)
-
 
 def _rsm_flux_total(r, scene, size) -> np.ndarray:
     maps = r.map_pass.run(r.resources, scene, light_view(scene, size=size))
@@ -79,8 +76,8 @@ def test_lit_plane_level0_radiance_and_one_sidedness(vct):
     })
     vct.render(scene, config={"resolution": 32, "rsm_size": 512, "supersample": 1})
     res = vct.grid.resolution
-    down, up = _read3d(vct.storage.aniso[3], res), _read3d(vct.storage.aniso[2], res)
-    iso = _read3d(vct.storage.texture, res)
+    down, up = vct.read_level0(vct.storage.aniso[3]), vct.read_level0(vct.storage.aniso[2])
+    iso = vct.read_level0(vct.storage.texture)
     occupied = iso[..., 3] > 0.99
     # interior voxels of the plane (the outermost ring is partly covered)
     interior = occupied.copy()
@@ -92,7 +89,7 @@ def test_lit_plane_level0_radiance_and_one_sidedness(vct):
     assert np.all(down[interior][:, 3] > 0.99)
     assert np.abs(up[occupied]).max() == 0.0
     for k in (0, 1, 4, 5):  # rays parallel to the plane: no opacity, no light
-        assert np.abs(_read3d(vct.storage.aniso[k], res)[occupied]).max() < 1e-3
+        assert np.abs(vct.read_level0(vct.storage.aniso[k])[occupied]).max() < 1e-3
 
 
 @pytest.mark.parametrize("n", CONE_COUNTS)

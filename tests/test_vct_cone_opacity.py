@@ -6,7 +6,9 @@ is exactly 0.  With Crassin et al.'s dir^2 blend of the directional opacities a 
 theta to its normal is only cos^2(theta) opaque per texel; cones that meet the box's walls obliquely
 leave the grid with 13 % of the hemisphere on average (measured), which is where the light went
 (Cornell mean indirect 0.72x Mitsuba's).  The projected blend (optical depths weighted by |dir_i|)
-keeps a wall's opacity at every angle: 3 %, and Cornell's mean indirect is 0.95x Mitsuba's.
+keeps a wall's opacity at every angle (3 %, Cornell 0.95x); interpolating optical depth instead of
+opacity keeps a one-texel wall spread over two texels by trilinear filtering opaque (1.5 %, Cornell
+1.12x, the default).
 """
 from __future__ import annotations
 
@@ -44,8 +46,8 @@ def _closed_box():
 def closed_box_open_share(vct):
     scene = _closed_box()
     out = {}
-    for name, cfg in (("default", {}), ("dir2", {"aniso_blend": "dir2"}),
-                      ("optical_depth", {"opacity_interp": "optical_depth"})):
+    for name, cfg in (("default", {}), ("dir2", {"aniso_blend": "dir2", "opacity_interp": "opacity"}),
+                      ("opacity", {"opacity_interp": "opacity"})):
         share, covered = vct.cone_transmittance(scene, config=cfg)
         assert covered.sum() == covered.size  # the camera sees walls only
         out[name] = share[covered]
@@ -54,32 +56,34 @@ def closed_box_open_share(vct):
 
 def test_closed_box_cones_end_on_the_walls(closed_box_open_share):
     d = closed_box_open_share["default"]
-    # measured: mean 0.032, max 0.076 (truth 0); almost all of it is cones that left the grid
-    assert d[:, 0].mean() < 0.05
-    assert d[:, 0].max() < 0.12
+    # measured: mean 0.015, max 0.040 (truth 0); almost all of it is cones that left the grid
+    assert d[:, 0].mean() < 0.025
+    assert d[:, 0].max() < 0.07
     np.testing.assert_array_less(d[:, 1] + d[:, 2], d[:, 0] + 1e-6)  # parts never exceed the total
 
 
 def test_dir2_blend_lets_cones_through_walls(closed_box_open_share):
-    """The old model, kept as a knob: measured mean 0.127, max 0.30, 4x the projected blend's."""
+    """The old model (dir^2 blend, opacity interpolation), kept as knobs: measured mean 0.127, max
+    0.30, 8.6x the default's."""
     old, new = closed_box_open_share["dir2"][:, 0], closed_box_open_share["default"][:, 0]
     assert old.mean() > 0.1
-    assert old.mean() > 3.0 * new.mean()
+    assert old.mean() > 5.0 * new.mean()
 
 
 def test_optical_depth_interpolation_closes_the_rest(closed_box_open_share):
-    """Interpolating optical depth instead of opacity: a one-texel wall spread over two texels by
-    trilinear filtering still stops the cone (measured 0.015 vs 0.032)."""
-    od, new = closed_box_open_share["optical_depth"][:, 0], closed_box_open_share["default"][:, 0]
-    assert od.mean() < 0.7 * new.mean()
+    """Interpolating opacity instead of optical depth (projected blend kept): the spread one-texel
+    walls let more through (measured 0.032 vs the default's 0.015)."""
+    op, new = closed_box_open_share["opacity"][:, 0], closed_box_open_share["default"][:, 0]
+    assert op.mean() > 1.5 * new.mean()
 
 
 def test_cornell_energy_matches_mitsuba(vct):
-    """Mean indirect over the image vs Mitsuba at 96x72 (64 spp): measured 0.953 (dir^2 blend 0.722)."""
+    """Mean indirect over the image vs Mitsuba at 96x72 (64 spp): measured 1.119 (projected blend with
+    opacity interpolation 0.953, dir^2 blend with opacity interpolation 0.722)."""
     scene = load_scene("cornell", size=(96, 72))
     ref = get_reference(scene, spp=64, seed=0)[0].images["indirect"]
     ratios = {name: float(vct.render(scene, config=cfg).images["indirect"].mean() / ref.mean())
-              for name, cfg in (("default", {}), ("dir2", {"aniso_blend": "dir2"}))}
+              for name, cfg in (("default", {}), ("dir2", {"aniso_blend": "dir2", "opacity_interp": "opacity"}))}
     assert 0.85 <= ratios["default"] <= 1.15
     assert ratios["dir2"] < 0.8
 
@@ -90,4 +94,17 @@ def test_new_knobs_validated(vct):
     with pytest.raises(ConfigError, match="opacity_interp"):
         vct.make_config({"opacity_interp": "alpha"})
     cfg = vct.make_config({})
-    assert (cfg.aniso_blend, cfg.opacity_interp) == ("projected", "opacity")
+    assert (cfg.aniso_blend, cfg.opacity_interp) == ("projected", "optical_depth")
+
+
+def test_opaque_optical_depth_constant_matches_the_shaders():
+    import math
+    import re
+    from pathlib import Path
+
+    from renderers.vct.passes.inject import TAU_OPAQUE
+
+    glsl = (Path(__file__).parent.parent / "renderers" / "vct" / "glsl" / "voxel_grid.glsl").read_text()
+    value = float(re.search(r"const float TAU_OPAQUE = ([0-9.]+);", glsl).group(1))
+    assert value == pytest.approx(TAU_OPAQUE, abs=1e-6)
+    assert TAU_OPAQUE == pytest.approx(-math.log(0.01), rel=1e-6)  # one opaque texel leaves 1 %

@@ -22,9 +22,6 @@ def vct():
     r.close()
 
 
-def _read3d(tex, res) -> np.ndarray:
-    return np.frombuffer(tex.read(), dtype=np.float16).reshape(res, res, res, 4).astype(np.float64)
-
 
 def _tilted_plane(angle_deg: float):
     """A 2 x 2 plane through the origin, facing +y tilted by ``angle_deg`` about z, under a sun."""
@@ -72,10 +69,10 @@ def test_occupancy_makes_a_tilted_wall_opaque_and_projected_area_does_not(vct, a
         hit = _plane_voxels(vct.grid, normal, 0.9)
         assert hit.sum() > 200
         # rays travelling -y and +x meet the plane's front: textures 3 and 0
-        alphas[model] = np.concatenate([_read3d(vct.storage.aniso[k], res)[hit][:, 3] for k in (3, 0)])
+        alphas[model] = np.concatenate([vct.read_level0(vct.storage.aniso[k])[hit][:, 3] for k in (3, 0)])
         # rays travelling +y meet its back: transparent, except voxels that got injected flux but
         # no rasterised area (resolve.comp's fallback makes them a full voxel; measured 0-8 %)
-        up = _read3d(vct.storage.aniso[2], res)[hit][:, 3]
+        up = vct.read_level0(vct.storage.aniso[2])[hit][:, 3]
         print(model, "back-opaque fraction", float((up > 0).mean()))
         assert (up > 0).mean() < 0.12
     assert alphas["occupancy"].min() == pytest.approx(1.0, abs=1e-3)  # every crossed voxel is opaque
@@ -126,7 +123,8 @@ def test_thin_wall_blocks_the_cones(vct):
         open_img = vct.render(open_scene, config={"opacity_model": model}).images["indirect"]
         fractions[model] = float(img[receiver].mean() / open_img[receiver].mean())
     print(f"receiver leak (with wall / without): {fractions}")
-    # measured at 96x54 (defaults, grid_border exit): occupancy 0.097, projected_area 0.133 -- the
+    # measured at 96x54 (defaults: grid_border exit, projected blend, optical depth): occupancy 0.050,
+    # projected_area 0.061 (0.097 / 0.133 with the dir^2 blend and opacity interpolation) -- the
     # wall removes ~90 % of what the cones gather; the rest is the coarse-mip leak of wide cones
     # (renderers/vct/README.md)
     assert fractions["occupancy"] < 0.5

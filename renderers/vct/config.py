@@ -63,11 +63,12 @@ class VCTConfig(GLConfig):
     aperture : float
         Diffuse cone half-angle in degrees; 0 = the cone set's own ``acos(1 - 1/n)``.
     opacity_interp : str
-        What the voxel textures hold, pre-filter and interpolate: ``'opacity'`` (default, Crassin et
-        al. 2011: a itself; a one-texel opaque wall spread by trilinear interpolation over two texels
-        lets up to e^-2 ~ 14 % of a cone through) or ``'optical_depth'`` (tau = -ln(1 - a) per texel
-        crossing, capped at -ln(0.01) for an opaque texel: the quantity that adds along a ray, so
-        the spread wall still stops the cone; the result depends on that cap).
+        What the voxel textures hold, pre-filter and interpolate: ``'optical_depth'`` (default:
+        tau = -ln(1 - a) per texel crossing, capped at -ln(0.01) for an opaque texel, radiance stored
+        as tau L; optical depth is what adds up along a ray and averages over a mixture, so a
+        one-texel opaque wall spread over two texels by trilinear filtering still stops a cone that
+        crosses it) or ``'opacity'`` (Crassin et al. 2011: a itself; the spread wall lets up to
+        e^-2 ~ 14 % of a cone through).
     aniso_blend : str
         How a ray combines the directional textures it faces: ``'projected'`` (default: optical
         depths weighted by |dir_i|, a wall keeps its opacity at every crossing angle) or ``'dir2'``
@@ -91,7 +92,7 @@ class VCTConfig(GLConfig):
     grid_border: str = knob("exit", choices=GRID_BORDERS,
                             doc="grid faces: exit (last step shortened to end inside), stop (axis leaves), empty (footprint leaves), clamp (border replicated)")
     aperture: float = knob(0.0, lo=0.0, hi=60.0, doc="diffuse cone half-angle, degrees (0 = acos(1 - 1/n))")
-    opacity_interp: str = knob("opacity", choices=OPACITY_INTERPS,
-                               doc="what the voxel textures filter and interpolate: opacity a (Crassin 2011) or optical_depth -ln(1-a)")
+    opacity_interp: str = knob("optical_depth", choices=OPACITY_INTERPS,
+                               doc="what the voxel textures filter and interpolate: optical_depth -ln(1-a) or opacity a (Crassin 2011)")
     aniso_blend: str = knob("projected", choices=ANISO_BLENDS,
                             doc="directional textures per ray: projected (|dir_i| on optical depths) or dir2 (dir_i^2 on opacities, Crassin 2011)")

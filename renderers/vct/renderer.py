@@ -14,6 +14,10 @@ from renderers.rsm.passes import RSMMapPass
 from .config import VCTConfig
 from .passes import InjectPass, MipmapPass, TracePass, VoxelizePass, voxel_grid
 from .passes.grid import VOXEL_UINTS, GridStorage
+from .passes.inject import TAU_OPAQUE
+
+#: float16 spacing of the stored optical depth near TAU_OPAQUE (values within it are the cap).
+TAU_OPAQUE_F16_STEP = 2.0 ** -8 * 4
 
 __all__ = ["VCTRenderer"]
 
@@ -46,6 +50,7 @@ class VCTRenderer(GLRenderer):
         self.grid = None
         self._last_stats: dict = {}
         self._transmittance = False
+        self._opacity_interp = "opacity"
 
     def _indirect(self, inputs: FrameInputs):
         cfg: VCTConfig = inputs.config
@@ -61,6 +66,7 @@ class VCTRenderer(GLRenderer):
             self.inject_pass.run(maps, scene, grid, self.storage, opacity_model=cfg.opacity_model,
                                  opacity_interp=cfg.opacity_interp)
         optical_depth = cfg.opacity_interp == "optical_depth"
+        self._opacity_interp = cfg.opacity_interp
         with inputs.timer("vct.mipmap"):
             self.mipmap_pass.run(self.storage, mode=cfg.mipmap, optical_depth=optical_depth)
         lo, hi = scene.bounds()
@@ -101,11 +107,21 @@ class VCTRenderer(GLRenderer):
         return dict(self._last_stats)
 
     def read_voxels(self) -> np.ndarray:
-        """Level 0 of the voxel texture as float32 (z, y, x, 4): premultiplied radiance, opacity."""
-        t = self.storage.texture
+        """Level 0 of the isotropic voxel texture as float32 (z, y, x, 4): premultiplied radiance, opacity."""
+        return self.read_level0(self.storage.texture)
+
+    def read_level0(self, texture) -> np.ndarray:
+        """Level 0 of one of ``self.storage``'s 3D textures as float32 (z, y, x, 4), premultiplied
+        ``(a L, a)`` whatever the last frame's ``opacity_interp`` stored: ``(tau L, tau)`` is turned
+        back with ``a = 1 - exp(-tau)``, the cap :data:`TAU_OPAQUE` standing for ``a = 1``."""
         r = self.storage.resolution
-        data = np.frombuffer(t.read(), dtype=np.float16).reshape(r, r, r, 4)
-        return data.astype(np.float32)
+        data = np.frombuffer(texture.read(), dtype=np.float16).reshape(r, r, r, 4).astype(np.float32)
+        if self._opacity_interp != "optical_depth":
+            return data
+        tau = data[..., 3]
+        a = np.where(tau >= TAU_OPAQUE - TAU_OPAQUE_F16_STEP, 1.0, -np.expm1(-tau)).astype(np.float32)
+        scale = np.divide(a, tau, out=np.zeros_like(a), where=tau > 0)
+        return np.concatenate([data[..., :3] * scale[..., None], a[..., None]], axis=-1)
 
     def read_accumulators(self) -> np.ndarray:
         """The accumulation SSBO as uint32 (z, y, x, VOXEL_UINTS), layout of glsl/voxel_grid.glsl (fixed point)."""

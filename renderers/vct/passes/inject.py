@@ -10,7 +10,7 @@ from renderers.gl.shaders import load_compute
 
 from .grid import GLSL_DIR, GridStorage, VoxelGrid
 
-__all__ = ["InjectPass", "FLUX_HEADROOM_TEXELS", "flux_scale", "OPACITY_MODELS", "OPACITY_INTERPS"]
+__all__ = ["InjectPass", "FLUX_HEADROOM_TEXELS", "flux_scale", "OPACITY_MODELS", "OPACITY_INTERPS", "TAU_OPAQUE"]
 
 #: Level-0 opacity models (index = ``u_opacity_model`` of ``glsl/resolve.comp``): ``'projected_area'``
 #: a_D = min(1, projected area / voxel face); ``'occupancy'`` a = 1 for an occupied voxel (Crassin et al. 2011).
@@ -21,6 +21,9 @@ OPACITY_MODELS = ("projected_area", "occupancy", "solid")
 #: ``'optical_depth'`` (tau L, tau) with tau = -ln(1 - a) per texel crossing, capped at
 #: ``TAU_OPAQUE`` = -ln(0.01) for an opaque texel.
 OPACITY_INTERPS = ("opacity", "optical_depth")
+
+#: Optical depth stored for an opaque texel, -ln(0.01) (must match ``TAU_OPAQUE`` in glsl/voxel_grid.glsl).
+TAU_OPAQUE = 4.60517
 
 #: The fixed-point flux scale is chosen so that this many map texels of the largest possible
 #: texel flux (albedo 1, peak intensity, largest texel) fit in one 32-bit voxel accumulator.
