@@ -33,12 +33,12 @@ __all__ = ["MODELS", "floor_bleeding", "main"]
 #: Named configurations per technique (the first is the default).
 MODELS = {
     "vct": [
-        ("default (occupancy, conservative, offsets 3/3, grid_border exit, aniso_blend projected, "
+        ("default (occupancy, conservative, offsets 3/3, grid_border exit, aniso_blend dir2, "
          "opacity_interp optical_depth)", {}),
-        ("opacity_interp opacity, aniso_blend dir2 (Crassin's; the default before this change)",
-         {"opacity_interp": "opacity", "aniso_blend": "dir2"}),
-        ("opacity_interp opacity (projected blend alone)", {"opacity_interp": "opacity"}),
-        ("aniso_blend dir2 (optical depth alone)", {"aniso_blend": "dir2"}),
+        ("opacity_interp opacity (Crassin's interpolation; the default before this change)",
+         {"opacity_interp": "opacity"}),
+        ("aniso_blend projected", {"aniso_blend": "projected"}),
+        ("aniso_blend projected, opacity_interp opacity", {"aniso_blend": "projected", "opacity_interp": "opacity"}),
         ("grid_border stop", {"grid_border": "stop"}),
         ("grid_border clamp", {"grid_border": "clamp"}),
         ("not conservative", {"conservative": False}),

@@ -5,8 +5,8 @@ indirect there is exactly 0.  Each technique's leak is its mean indirect radianc
 pixels, compared with what it gives when the wall is removed (``*_open``).
 
 Measured at 160x90 (llvmpipe, reference 32 spp): Mitsuba 0 (unoccluded 1.59e-2); rsm 1.45e-3
-(open 6.45e-3, 22 %), rsm with r_max 1.0 7.2e-4; vct 6.3e-4 (open 1.29e-2, 4.9 %; with the dir^2 blend
-and opacity interpolation before issue 16's fix 5.0e-4, open 6.5e-3, 8 %); lrsm 2.5e-3
+(open 6.45e-3, 22 %), rsm with r_max 1.0 7.2e-4; vct 6.2e-4 (open 1.07e-2, 5.8 %; with opacity
+interpolated, before issue 16's optical-depth interpolation, 5.0e-4, open 6.5e-3, 8 %); lrsm 2.5e-3
 (open 1.16e-2, 22 %), lrsm with occlusion off 4.8e-3.  Measured ordering of the absolute leak:
 lrsm > rsm > vct > reference; relative to their own unoccluded light, lrsm ~ rsm > vct.  The
 LRSM's depth-distribution occlusion halves its leak but does not beat plain RSM here.
@@ -92,20 +92,19 @@ def test_rsm_leaks_through_the_wall(measured):
 
 
 def test_vct_leaks_less_than_rsm(measured):
-    # Absolute receiver light: measured 0.43x RSM's (0.34x pre-issue-16, 0.58x with the dir^2 blend
-    # and opacity interpolation, which lost ~30 % of VCT's light everywhere: its lit side was 0.47x
-    # Mitsuba's, now 1.04x).
+    # Absolute receiver light: measured 0.42x RSM's (0.34x pre-issue-16, 0.58x with opacity
+    # interpolated, which lost ~30 % of VCT's light everywhere: its lit side was 0.47x Mitsuba's, now 0.63x).
     assert measured["vct"] < 0.6 * measured["rsm"]
-    # Relative to each technique's own unoccluded receiver light (measured 4.9 % vs 22 %):
+    # Relative to each technique's own unoccluded receiver light (measured 5.8 % vs 22 %):
     assert measured["vct"] / measured["vct_open"] < 0.4 * measured["rsm"] / measured["rsm_open"]
-    assert measured["vct"] < 0.1 * measured["vct_open"]  # the wall removes most of it (measured 95 %)
+    assert measured["vct"] < 0.1 * measured["vct_open"]  # the wall removes most of it (measured 94 %)
 
 
 def test_vct_isotropic_voxels_add_self_illumination(measured):
     # The same knobs with isotropic pre-filtering: a lit surface lights itself through its own voxels
-    # and the wall's voxels shine on the receiver from both sides; measured lit side 1.35x and
-    # receiver 6.7x the one-sided (anisotropic) voxels' light
-    assert measured["vct_iso_lit"] > 1.2 * measured["vct_lit"]
+    # and the wall's voxels shine on the receiver from both sides; measured lit side 2.2x and
+    # receiver 6.8x the one-sided (anisotropic) voxels' light
+    assert measured["vct_iso_lit"] > 1.5 * measured["vct_lit"]
     assert measured["vct_iso"] > 3.0 * measured["vct"]
 
 

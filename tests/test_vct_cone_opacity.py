@@ -2,13 +2,15 @@
 
 Known truth: inside a closed box every cone of every receiver must end on a wall, so the
 cosine-weighted share of the diffuse cone set that ends unblocked (``VCTRenderer.cone_transmittance``)
-is exactly 0.  With Crassin et al.'s dir^2 blend of the directional opacities a wall crossed at angle
-theta to its normal is only cos^2(theta) opaque per texel; cones that meet the box's walls obliquely
-leave the grid with 13 % of the hemisphere on average (measured), which is where the light went
-(Cornell mean indirect 0.72x Mitsuba's).  The projected blend (optical depths weighted by |dir_i|)
-keeps a wall's opacity at every angle (3 %, Cornell 0.95x); interpolating optical depth instead of
-opacity keeps a one-texel wall spread over two texels by trilinear filtering opaque (1.5 %, Cornell
-1.12x, the default).
+is exactly 0.  Measured on the closed Cornell box (64x48), mean share:
+
+* opacity interpolated (Crassin et al. 2011, the default before this change): 0.127.  A one-texel
+  opaque wall is spread over two texels by trilinear filtering; summed along the cone with the step
+  correction its opacity is 1 - e^-2 at best, and the dir^2 blend makes a wall crossed at angle theta
+  ~cos^2(theta) opaque per texel, so cones leave the grid: Cornell mean indirect 0.72x Mitsuba's.
+* optical depth interpolated (``opacity_interp='optical_depth'``, the default): 0.077; Cornell 0.86x.
+* plus the projected blend (``aniso_blend='projected'``): 0.015, but it over-blocks Cornell's open
+  side and over-brightens lit regions (Cornell 1.12x; renderers/vct/README.md).
 """
 from __future__ import annotations
 
@@ -46,8 +48,8 @@ def _closed_box():
 def closed_box_open_share(vct):
     scene = _closed_box()
     out = {}
-    for name, cfg in (("default", {}), ("dir2", {"aniso_blend": "dir2", "opacity_interp": "opacity"}),
-                      ("opacity", {"opacity_interp": "opacity"})):
+    for name, cfg in (("default", {}), ("opacity", {"opacity_interp": "opacity"}),
+                      ("projected", {"aniso_blend": "projected"})):
         share, covered = vct.cone_transmittance(scene, config=cfg)
         assert covered.sum() == covered.size  # the camera sees walls only
         out[name] = share[covered]
@@ -56,36 +58,35 @@ def closed_box_open_share(vct):
 
 def test_closed_box_cones_end_on_the_walls(closed_box_open_share):
     d = closed_box_open_share["default"]
-    # measured: mean 0.015, max 0.040 (truth 0); almost all of it is cones that left the grid
-    assert d[:, 0].mean() < 0.025
-    assert d[:, 0].max() < 0.07
+    # measured: mean 0.077, max 0.23 (truth 0); almost all of it is cones that left the grid
+    assert d[:, 0].mean() < 0.1
+    assert d[:, 0].max() < 0.35
     np.testing.assert_array_less(d[:, 1] + d[:, 2], d[:, 0] + 1e-6)  # parts never exceed the total
 
 
-def test_dir2_blend_lets_cones_through_walls(closed_box_open_share):
-    """The old model (dir^2 blend, opacity interpolation), kept as knobs: measured mean 0.127, max
-    0.30, 8.6x the default's."""
-    old, new = closed_box_open_share["dir2"][:, 0], closed_box_open_share["default"][:, 0]
+def test_opacity_interpolation_lets_cones_through_walls(closed_box_open_share):
+    """The old model (opacity interpolated), kept as a knob: measured mean 0.127, 1.6x the default's."""
+    old, new = closed_box_open_share["opacity"][:, 0], closed_box_open_share["default"][:, 0]
     assert old.mean() > 0.1
-    assert old.mean() > 5.0 * new.mean()
+    assert old.mean() > 1.4 * new.mean()
 
 
-def test_optical_depth_interpolation_closes_the_rest(closed_box_open_share):
-    """Interpolating opacity instead of optical depth (projected blend kept): the spread one-texel
-    walls let more through (measured 0.032 vs the default's 0.015)."""
-    op, new = closed_box_open_share["opacity"][:, 0], closed_box_open_share["default"][:, 0]
-    assert op.mean() > 1.5 * new.mean()
+def test_projected_blend_closes_oblique_walls(closed_box_open_share):
+    """|dir_i|-weighted optical depths keep a wall opaque at every angle: measured 0.015 vs 0.077."""
+    pr, new = closed_box_open_share["projected"][:, 0], closed_box_open_share["default"][:, 0]
+    assert pr.mean() < 0.03
+    assert pr.mean() < 0.4 * new.mean()
 
 
 def test_cornell_energy_matches_mitsuba(vct):
-    """Mean indirect over the image vs Mitsuba at 96x72 (64 spp): measured 1.119 (projected blend with
-    opacity interpolation 0.953, dir^2 blend with opacity interpolation 0.722)."""
+    """Mean indirect over the image vs Mitsuba at 96x72 (64 spp): measured 0.868 (opacity
+    interpolated, the old default: 0.722; the issue's target is 0.85-1.15)."""
     scene = load_scene("cornell", size=(96, 72))
     ref = get_reference(scene, spp=64, seed=0)[0].images["indirect"]
     ratios = {name: float(vct.render(scene, config=cfg).images["indirect"].mean() / ref.mean())
-              for name, cfg in (("default", {}), ("dir2", {"aniso_blend": "dir2", "opacity_interp": "opacity"}))}
+              for name, cfg in (("default", {}), ("opacity", {"opacity_interp": "opacity"}))}
     assert 0.85 <= ratios["default"] <= 1.15
-    assert ratios["dir2"] < 0.8
+    assert ratios["opacity"] < 0.8
 
 
 def test_new_knobs_validated(vct):
@@ -94,7 +95,7 @@ def test_new_knobs_validated(vct):
     with pytest.raises(ConfigError, match="opacity_interp"):
         vct.make_config({"opacity_interp": "alpha"})
     cfg = vct.make_config({})
-    assert (cfg.aniso_blend, cfg.opacity_interp) == ("projected", "optical_depth")
+    assert (cfg.aniso_blend, cfg.opacity_interp) == ("dir2", "optical_depth")
 
 
 def test_opaque_optical_depth_constant_matches_the_shaders():

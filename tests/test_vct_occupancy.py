@@ -123,9 +123,9 @@ def test_thin_wall_blocks_the_cones(vct):
         open_img = vct.render(open_scene, config={"opacity_model": model}).images["indirect"]
         fractions[model] = float(img[receiver].mean() / open_img[receiver].mean())
     print(f"receiver leak (with wall / without): {fractions}")
-    # measured at 96x54 (defaults: grid_border exit, projected blend, optical depth): occupancy 0.050,
-    # projected_area 0.061 (0.097 / 0.133 with the dir^2 blend and opacity interpolation) -- the
-    # wall removes ~90 % of what the cones gather; the rest is the coarse-mip leak of wide cones
+    # measured at 96x54 (defaults: grid_border exit, optical-depth interpolation): occupancy 0.059,
+    # projected_area 0.093 (0.097 / 0.133 with opacity interpolated) -- the wall removes ~94 % of
+    # what the cones gather; the rest is the coarse-mip leak of wide cones
     # (renderers/vct/README.md)
     assert fractions["occupancy"] < 0.5
     assert fractions["occupancy"] <= fractions["projected_area"] * 1.02

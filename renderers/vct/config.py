@@ -70,9 +70,12 @@ class VCTConfig(GLConfig):
         crosses it) or ``'opacity'`` (Crassin et al. 2011: a itself; the spread wall lets up to
         e^-2 ~ 14 % of a cone through).
     aniso_blend : str
-        How a ray combines the directional textures it faces: ``'projected'`` (default: optical
-        depths weighted by |dir_i|, a wall keeps its opacity at every crossing angle) or ``'dir2'``
-        (Crassin et al. 2011: opacities weighted by dir_i^2, a wall crossed at 45 deg is half opaque per texel).
+        How a ray combines the directional textures it faces: ``'dir2'`` (default, Crassin et al.
+        2011: opacities weighted by dir_i^2, renormalised over the axes that hold surfaces with the
+        occupancy models; a wall crossed at angle theta to its normal is ~cos^2(theta) opaque per
+        texel) or ``'projected'`` (optical depths weighted by |dir_i|: a surface layer keeps its
+        opacity at every crossing angle; with ``opacity_interp='optical_depth'`` it over-blocks
+        openings and over-brightens lit regions, measured in renderers/vct/README.md).
     """
 
     resolution: int = knob(64, choices=RESOLUTIONS, doc="voxels per axis")
@@ -94,5 +97,5 @@ class VCTConfig(GLConfig):
     aperture: float = knob(0.0, lo=0.0, hi=60.0, doc="diffuse cone half-angle, degrees (0 = acos(1 - 1/n))")
     opacity_interp: str = knob("optical_depth", choices=OPACITY_INTERPS,
                                doc="what the voxel textures filter and interpolate: optical_depth -ln(1-a) or opacity a (Crassin 2011)")
-    aniso_blend: str = knob("projected", choices=ANISO_BLENDS,
-                            doc="directional textures per ray: projected (|dir_i| on optical depths) or dir2 (dir_i^2 on opacities, Crassin 2011)")
+    aniso_blend: str = knob("dir2", choices=ANISO_BLENDS,
+                            doc="directional textures per ray: dir2 (dir_i^2 on opacities, Crassin 2011) or projected (|dir_i| on optical depths)")
