@@ -2,7 +2,8 @@
 // Voxel cone tracing (Crassin et al. 2011) over the pre-filtered 3D texture (premultiplied
 // radiance, opacity; renderers/vct/glsl/resolve.comp), front to back:
 //   c += (1 - a) * c_s;   a += (1 - a) * a_s
-// (anisotropic pre-filtering: sample_voxels) with a_s corrected for the step length (a_s' = 1 - (1 - a_s)^(step / diameter)).
+// (anisotropic pre-filtering: sample_voxels) with a_s = 1 - exp(-tau_s step / diameter) from the sample's
+// optical depth per texel (= 1 - (1 - a_s)^(step / diameter) for an opacity-interpolated sample).
 // Diffuse:  L = (1 - w) * albedo * sum_k weight_k * L_k over the shared cone set (cones.glsl).
 // Specular: + w * L_spec, one cone along the mirror direction, half-angle 2 atan(alpha_GGX)
 //           (the GGX half-vector lobe holds half its energy within tan(theta_h) < alpha).
