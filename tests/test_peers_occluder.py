@@ -5,7 +5,8 @@ indirect there is exactly 0.  Each technique's leak is its mean indirect radianc
 pixels, compared with what it gives when the wall is removed (``*_open``).
 
 Measured at 160x90 (llvmpipe, reference 32 spp): Mitsuba 0 (unoccluded 1.59e-2); rsm 1.45e-3
-(open 6.45e-3, 22 %), rsm with r_max 1.0 7.2e-4; vct 5.0e-4 (open 6.5e-3, 8 %); lrsm 2.5e-3
+(open 6.45e-3, 22 %), rsm with r_max 1.0 7.2e-4; vct 6.2e-4 (open 1.07e-2, 5.8 %; with opacity
+interpolated, before issue 16's optical-depth interpolation, 5.0e-4, open 6.5e-3, 8 %); lrsm 2.5e-3
 (open 1.16e-2, 22 %), lrsm with occlusion off 4.8e-3.  Measured ordering of the absolute leak:
 lrsm > rsm > vct > reference; relative to their own unoccluded light, lrsm ~ rsm > vct.  The
 LRSM's depth-distribution occlusion halves its leak but does not beat plain RSM here.
@@ -55,8 +56,7 @@ def measured():
     ref = get_reference(scene, spp=SPP, seed=0)[0].images["indirect"]
     ref_open = get_reference(open_scene, spp=SPP, seed=0)[0].images["indirect"]
     runs = [("rsm", "rsm", {}), ("rsm_r1", "rsm", {"radius": 1.0}), ("vct", "vct", {}),
-            ("vct_iso", "vct", {"mipmap": "isotropic", "opacity_model": "projected_area",
-                                "start_offset": 1.0, "normal_offset": 1.0})]  # the pre-issue-16 leaves
+            ("vct_iso", "vct", {"mipmap": "isotropic"})]  # the default's leaves, pre-filtered isotropically
     try:
         importlib.import_module("renderers.lrsm.renderer")
         runs += [("lrsm", "lrsm", {}), ("lrsm_noocc", "lrsm", {"occlusion": False})]
@@ -92,13 +92,20 @@ def test_rsm_leaks_through_the_wall(measured):
 
 
 def test_vct_leaks_less_than_rsm(measured):
-    assert measured["vct"] < 0.6 * measured["rsm"]  # measured 0.34x (pre-issue-16 VCT), 0.58x (occupancy, grid_border exit)
-    assert measured["vct"] < 0.2 * measured["vct_open"]  # the wall removes most of it (measured 92 %)
+    # Absolute receiver light: measured 0.42x RSM's (0.34x pre-issue-16, 0.58x with opacity
+    # interpolated, which lost ~30 % of VCT's light everywhere: its lit side was 0.47x Mitsuba's, now 0.63x).
+    assert measured["vct"] < 0.6 * measured["rsm"]
+    # Relative to each technique's own unoccluded receiver light (measured 5.8 % vs 22 %):
+    assert measured["vct"] / measured["vct_open"] < 0.4 * measured["rsm"] / measured["rsm_open"]
+    assert measured["vct"] < 0.1 * measured["vct_open"]  # the wall removes most of it (measured 94 %)
 
 
 def test_vct_isotropic_voxels_add_self_illumination(measured):
-    # lit side: isotropic voxels light a surface with itself; measured 2.9x the one-sided voxels' light
+    # The same knobs with isotropic pre-filtering: a lit surface lights itself through its own voxels
+    # and the wall's voxels shine on the receiver from both sides; measured lit side 2.2x and
+    # receiver 6.8x the one-sided (anisotropic) voxels' light
     assert measured["vct_iso_lit"] > 1.5 * measured["vct_lit"]
+    assert measured["vct_iso"] > 3.0 * measured["vct"]
 
 
 def test_lrsm_leak_ordering(measured):

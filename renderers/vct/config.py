@@ -7,9 +7,9 @@ from renderers.config import knob
 from renderers.gl.base import GLConfig
 from renderers.gl.cones import ARRANGEMENTS, CONE_COUNTS
 
-from .passes.inject import OPACITY_MODELS
+from .passes.inject import OPACITY_INTERPS, OPACITY_MODELS
 from .passes.mipmap import MIPMAP_MODES
-from .passes.trace import GRID_BORDERS
+from .passes.trace import ANISO_BLENDS, GRID_BORDERS
 
 __all__ = ["VCTConfig", "RESOLUTIONS"]
 
@@ -62,6 +62,20 @@ class VCTConfig(GLConfig):
         outward: a closed exterior).
     aperture : float
         Diffuse cone half-angle in degrees; 0 = the cone set's own ``acos(1 - 1/n)``.
+    opacity_interp : str
+        What the voxel textures hold, pre-filter and interpolate: ``'optical_depth'`` (default:
+        tau = -ln(1 - a) per texel crossing, capped at -ln(0.01) for an opaque texel, radiance stored
+        as tau L; optical depth is what adds up along a ray and averages over a mixture, so a
+        one-texel opaque wall spread over two texels by trilinear filtering still stops a cone that
+        crosses it) or ``'opacity'`` (Crassin et al. 2011: a itself; the spread wall lets up to
+        e^-2 ~ 14 % of a cone through).
+    aniso_blend : str
+        How a ray combines the directional textures it faces: ``'dir2'`` (default, Crassin et al.
+        2011: opacities weighted by dir_i^2, renormalised over the axes that hold surfaces with the
+        occupancy models; a wall crossed at angle theta to its normal is ~cos^2(theta) opaque per
+        texel) or ``'projected'`` (optical depths weighted by |dir_i|: a surface layer keeps its
+        opacity at every crossing angle; with ``opacity_interp='optical_depth'`` it over-blocks
+        openings and over-brightens lit regions, measured in renderers/vct/README.md).
     """
 
     resolution: int = knob(64, choices=RESOLUTIONS, doc="voxels per axis")
@@ -81,3 +95,7 @@ class VCTConfig(GLConfig):
     grid_border: str = knob("exit", choices=GRID_BORDERS,
                             doc="grid faces: exit (last step shortened to end inside), stop (axis leaves), empty (footprint leaves), clamp (border replicated)")
     aperture: float = knob(0.0, lo=0.0, hi=60.0, doc="diffuse cone half-angle, degrees (0 = acos(1 - 1/n))")
+    opacity_interp: str = knob("optical_depth", choices=OPACITY_INTERPS,
+                               doc="what the voxel textures filter and interpolate: optical_depth -ln(1-a) or opacity a (Crassin 2011)")
+    aniso_blend: str = knob("dir2", choices=ANISO_BLENDS,
+                            doc="directional textures per ray: dir2 (dir_i^2 on opacities, Crassin 2011) or projected (|dir_i| on optical depths)")

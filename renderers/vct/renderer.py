@@ -14,6 +14,10 @@ from renderers.rsm.passes import RSMMapPass
 from .config import VCTConfig
 from .passes import InjectPass, MipmapPass, TracePass, VoxelizePass, voxel_grid
 from .passes.grid import VOXEL_UINTS, GridStorage
+from .passes.inject import TAU_OPAQUE
+
+#: float16 spacing of the stored optical depth near TAU_OPAQUE (values within it are the cap).
+TAU_OPAQUE_F16_STEP = 2.0 ** -8 * 4
 
 __all__ = ["VCTRenderer"]
 
@@ -45,6 +49,8 @@ class VCTRenderer(GLRenderer):
         self.trace_pass = TracePass(gl_context, objects=self.objects)
         self.grid = None
         self._last_stats: dict = {}
+        self._transmittance = False
+        self._opacity_interp = "opacity"
 
     def _indirect(self, inputs: FrameInputs):
         cfg: VCTConfig = inputs.config
@@ -57,9 +63,12 @@ class VCTRenderer(GLRenderer):
                                    conservative=cfg.conservative)
         with inputs.timer("vct.inject"):
             maps = self.map_pass.run(inputs.resources, scene, light_view(scene, size=cfg.rsm_size))
-            self.inject_pass.run(maps, scene, grid, self.storage, opacity_model=cfg.opacity_model)
+            self.inject_pass.run(maps, scene, grid, self.storage, opacity_model=cfg.opacity_model,
+                                 opacity_interp=cfg.opacity_interp)
+        optical_depth = cfg.opacity_interp == "optical_depth"
+        self._opacity_interp = cfg.opacity_interp
         with inputs.timer("vct.mipmap"):
-            self.mipmap_pass.run(self.storage, mode=cfg.mipmap)
+            self.mipmap_pass.run(self.storage, mode=cfg.mipmap, optical_depth=optical_depth)
         lo, hi = scene.bounds()
         with inputs.timer("vct.trace"):
             out = self.trace_pass.run(inputs.gbuffer, inputs.camera, grid, self.storage,
@@ -69,20 +78,50 @@ class VCTRenderer(GLRenderer):
                                       max_distance=cfg.max_distance * float(np.linalg.norm(hi - lo)),
                                       specular=cfg.specular, anisotropic=(cfg.mipmap == "anisotropic"),
                                       normalised_blend=(cfg.opacity_model != "projected_area"),
-                                      grid_border=cfg.grid_border, counters=inputs.counters)
+                                      grid_border=cfg.grid_border, aniso_blend=cfg.aniso_blend,
+                                      optical_depth=optical_depth, counters=inputs.counters,
+                                      transmittance=self._transmittance)
         self._last_stats = {"voxel_bytes": self.storage.gpu_bytes(), "voxel_resolution": cfg.resolution,
                             "voxel_size": grid.voxel_size}
         return out
+
+    def cone_transmittance(self, scene, config=None) -> tuple[np.ndarray, np.ndarray]:
+        """Diagnostic: per pixel, the cosine-weighted share of the diffuse cone set that ends
+        unblocked, ``sum_k w_k (1 - a_k)`` (``glsl/trace.frag`` ``CONE_TRANSMITTANCE``).
+
+        Returns ``(share, covered)``: float32 (H, W, 3) -- total, of it the cones that left the grid,
+        those wider than the grid -- and the (H, W) bool mask of pixels that hold a surface, both in
+        the frame's orientation (row 0 at the top).  In a closed box the truth is 0 everywhere.
+        """
+        self._transmittance = True
+        try:
+            frame = self.render(scene, config=config, capture_buffers=True)
+        finally:
+            self._transmittance = False
+        b = frame.aux["buffers"]
+        s = b["supersample"]
+        covered = b["position"][s // 2::s, s // 2::s][..., 3] > 0
+        return frame.images["indirect"], covered
 
     def _stats(self, inputs: FrameInputs) -> dict:
         return dict(self._last_stats)
 
     def read_voxels(self) -> np.ndarray:
-        """Level 0 of the voxel texture as float32 (z, y, x, 4): premultiplied radiance, opacity."""
-        t = self.storage.texture
+        """Level 0 of the isotropic voxel texture as float32 (z, y, x, 4): premultiplied radiance, opacity."""
+        return self.read_level0(self.storage.texture)
+
+    def read_level0(self, texture) -> np.ndarray:
+        """Level 0 of one of ``self.storage``'s 3D textures as float32 (z, y, x, 4), premultiplied
+        ``(a L, a)`` whatever the last frame's ``opacity_interp`` stored: ``(tau L, tau)`` is turned
+        back with ``a = 1 - exp(-tau)``, the cap :data:`TAU_OPAQUE` standing for ``a = 1``."""
         r = self.storage.resolution
-        data = np.frombuffer(t.read(), dtype=np.float16).reshape(r, r, r, 4)
-        return data.astype(np.float32)
+        data = np.frombuffer(texture.read(), dtype=np.float16).reshape(r, r, r, 4).astype(np.float32)
+        if self._opacity_interp != "optical_depth":
+            return data
+        tau = data[..., 3]
+        a = np.where(tau >= TAU_OPAQUE - TAU_OPAQUE_F16_STEP, 1.0, -np.expm1(-tau)).astype(np.float32)
+        scale = np.divide(a, tau, out=np.zeros_like(a), where=tau > 0)
+        return np.concatenate([data[..., :3] * scale[..., None], a[..., None]], axis=-1)
 
     def read_accumulators(self) -> np.ndarray:
         """The accumulation SSBO as uint32 (z, y, x, VOXEL_UINTS), layout of glsl/voxel_grid.glsl (fixed point)."""
