@@ -24,9 +24,11 @@ DEFAULT_PRESET = "default"
 #: Built-in presets per renderer name.  ``lrsm.paper`` is the paper's choices taken literally where
 #: our defaults differ (renderers/lrsm/README.md): the linear distance weight W = 1 - d / d_max,
 #: G as printed (eq. 4, a difference of densities), light-space coverage as the texel opacity,
-#: and only the layer containing the sample's depth.
+#: only the layer containing the sample's depth, and the gather at full resolution (our default since
+#: issue 19 gathers at half resolution and upsamples).
 BUILTIN_PRESETS: dict[str, dict[str, dict]] = {
-    "lrsm": {"paper": {"falloff": "linear", "g_form": "paper", "coverage": "light", "overlap_layers": False}},
+    "lrsm": {"paper": {"falloff": "linear", "g_form": "paper", "coverage": "light", "overlap_layers": False,
+                       "gather_scale": 1}},
     "rsm": {"paper": {}},  # Dachsbacher & Stamminger 2005 are the defaults (disc pattern, xi1^2 weights)
 }
 

@@ -1,4 +1,4 @@
-"""LRSM ``gather_scale``: the gather at 1/n resolution + joint bilateral upsample (renderers/lrsm/passes/upsample.py).
+"""LRSM ``gather_scale``: the gather at 1/n resolution + joint bilateral upsample (renderers/gl/passes/upsample.py).
 
 Tolerances are relMSE (absolute eps 1e-2: harness.metrics.relmse with eps=0.01, scale=1) of the scale-n indirect against the scale-1
 indirect on Cornell 96x96, RSM 256.  Measured when written (llvmpipe): 8.0e-5 at scale 2, 1.1e-3 at

@@ -17,7 +17,7 @@ def _cfg(renderers, **top):
 
 def test_paper_preset_is_the_papers_literal_choices():
     p = BUILTIN_PRESETS["lrsm"]["paper"]
-    assert p == {"falloff": "linear", "g_form": "paper", "coverage": "light", "overlap_layers": False}
+    assert p == {"falloff": "linear", "g_form": "paper", "coverage": "light", "overlap_layers": False, "gather_scale": 1}
     d = LRSMConfig()
     assert all(getattr(d, k) != v for k, v in p.items())  # every one differs from our defaults
 

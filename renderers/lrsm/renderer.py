@@ -6,8 +6,8 @@ Per frame (nothing is precomputed per scene or light position, so a moved light 
                   (flux, normal, depth moments per layer; passes/layered_rsm.py)
 ``lrsm.mipmaps``  box-filtered mip chains of the three texture arrays
 ``lrsm.gather``   N diffuse cones (+ a glossy cone) per pixel (passes/gather.py); with gather_scale n > 1
-                  on every n-th pixel's G-buffer sample (passes/subsample.py)
-``lrsm.upsample`` (gather_scale > 1 only) joint bilateral upsample to full resolution (passes/upsample.py)
+                  on every n-th pixel's G-buffer sample (renderers/gl/passes/subsample.py)
+``lrsm.upsample`` (gather_scale > 1 only) joint bilateral upsample to full resolution (renderers/gl/passes/upsample.py)
 ``lrsm.blur``     optional separable Gaussian / bilateral blur (passes/blur.py)
 ``compose``       total = direct (the core's) + indirect
 """
@@ -21,13 +21,13 @@ import numpy as np
 
 from renderers.gl.base import FrameInputs, GLRenderer
 from renderers.gl.lights import light_view
+from renderers.gl.passes import SubsamplePass, UpsamplePass
 from renderers.gl.passes.targets import read_rgb
 from scenes.model import SpotLight
 
 from .config import LRSMConfig
 from .layers import compute_split
-from .passes import (BlurPass, GatherPass, GatherSettings, HistogramPass, InterleavePass, LayeredRSMPass, SubsamplePass,
-                     UpsamplePass)
+from .passes import BlurPass, GatherPass, GatherSettings, HistogramPass, InterleavePass, LayeredRSMPass
 
 __all__ = ["LRSMRenderer", "MAX_RSM_HALF_ANGLE_DEG"]
 

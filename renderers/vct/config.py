@@ -99,3 +99,9 @@ class VCTConfig(GLConfig):
                                doc="what the voxel textures filter and interpolate: optical_depth -ln(1-a) or opacity a (Crassin 2011)")
     aniso_blend: str = knob("dir2", choices=ANISO_BLENDS,
                             doc="directional textures per ray: dir2 (dir_i^2 on opacities, Crassin 2011) or projected (|dir_i| on optical depths)")
+    trace_scale: int = knob(2, choices=(1, 2, 4),
+                            doc="trace the cones on every n-th pixel's G-buffer sample (1/n resolution) and upsample "
+                                "with the GL core's joint bilateral filter; 1 = full resolution (Crassin 2011). "
+                                "Default 2, the same rule and resolution as LRSM's gather_scale (a fair cost "
+                                "comparison gathers both at one resolution): total relMSE vs Mitsuba 0.997-1.007x "
+                                "of scale 1 on cornell, cornell-glossy, occluder, sponza at 160x90, trace ~4x cheaper")

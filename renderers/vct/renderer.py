@@ -9,6 +9,7 @@ import numpy as np
 from renderers.gl.base import FrameInputs, GLRenderer
 from renderers.gl.cones import cone_set
 from renderers.gl.lights import light_view
+from renderers.gl.passes import SubsamplePass, UpsamplePass
 from renderers.rsm.passes import RSMMapPass
 
 from .config import VCTConfig
@@ -47,6 +48,8 @@ class VCTRenderer(GLRenderer):
         self.inject_pass = InjectPass(gl_context, objects=self.objects)
         self.mipmap_pass = MipmapPass(gl_context, objects=self.objects)
         self.trace_pass = TracePass(gl_context, objects=self.objects)
+        self.subsample_pass = SubsamplePass(gl_context, self.objects)
+        self.upsample_pass = UpsamplePass(gl_context, self.objects)
         self.grid = None
         self._last_stats: dict = {}
         self._transmittance = False
@@ -70,8 +73,10 @@ class VCTRenderer(GLRenderer):
         with inputs.timer("vct.mipmap"):
             self.mipmap_pass.run(self.storage, mode=cfg.mipmap, optical_depth=optical_depth)
         lo, hi = scene.bounds()
+        scale = 1 if self._transmittance else int(cfg.trace_scale)  # the diagnostic is per full-res pixel
         with inputs.timer("vct.trace"):
-            out = self.trace_pass.run(inputs.gbuffer, inputs.camera, grid, self.storage,
+            g_low = self.subsample_pass.run(inputs.gbuffer, scale=scale)
+            out = self.trace_pass.run(g_low, inputs.camera, grid, self.storage,
                                       cone_set(cfg.cones, cfg.arrangement), step=cfg.step,
                                       half_angle=math.radians(cfg.aperture) if cfg.aperture > 0 else None,
                                       start_offset=cfg.start_offset, normal_offset=cfg.normal_offset,
@@ -81,6 +86,9 @@ class VCTRenderer(GLRenderer):
                                       grid_border=cfg.grid_border, aniso_blend=cfg.aniso_blend,
                                       optical_depth=optical_depth, counters=inputs.counters,
                                       transmittance=self._transmittance)
+        if scale > 1:
+            with inputs.timer("vct.upsample"):
+                out = self.upsample_pass.run(out, g_low, inputs.gbuffer, scale=scale, camera=inputs.camera)
         self._last_stats = {"voxel_bytes": self.storage.gpu_bytes(), "voxel_resolution": cfg.resolution,
                             "voxel_size": grid.voxel_size}
         return out

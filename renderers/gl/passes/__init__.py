@@ -3,5 +3,8 @@ from .direct import DirectPass
 from .downsample import DownsamplePass
 from .gbuffer import GBuffer, GBufferPass
 from .shadowmap import ShadowMap, ShadowMapPass
+from .subsample import SubsamplePass
+from .upsample import UpsamplePass
 
-__all__ = ["GBuffer", "GBufferPass", "ShadowMap", "ShadowMapPass", "DirectPass", "DownsamplePass"]
+__all__ = ["GBuffer", "GBufferPass", "ShadowMap", "ShadowMapPass", "DirectPass", "DownsamplePass",
+           "SubsamplePass", "UpsamplePass"]

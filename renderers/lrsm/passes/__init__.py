@@ -1,12 +1,9 @@
 """LRSM passes: depth histogram + layered RSM generation, mip-maps, cone gather (optionally at 1/gather_scale
-resolution: subsample + joint bilateral upsample), blur."""
+resolution: the GL core's subsample + joint bilateral upsample), blur."""
 from .blur import BlurPass
 from .gather import GatherPass, GatherSettings
 from .histogram import HistogramPass
 from .interleave import InterleavePass
 from .layered_rsm import LayeredRSM, LayeredRSMPass
-from .subsample import SubsamplePass
-from .upsample import UpsamplePass
 
-__all__ = ["HistogramPass", "LayeredRSM", "LayeredRSMPass", "GatherPass", "GatherSettings", "BlurPass",
-           "SubsamplePass", "UpsamplePass", "InterleavePass"]
+__all__ = ["HistogramPass", "LayeredRSM", "LayeredRSMPass", "GatherPass", "GatherSettings", "BlurPass", "InterleavePass"]

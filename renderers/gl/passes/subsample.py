@@ -1,19 +1,23 @@
-"""Nearest subsampling of the camera G-buffer for a gather at ``1 / gather_scale`` resolution.
+"""Nearest subsampling of the camera G-buffer for an indirect pass at ``1 / scale`` resolution.
 
 Every low-res pixel copies one full-res G-buffer texel (no averaging), so its position, normals and
-material are those of a real surface point; ``glsl/lrsm_subsample.frag``.
+material are those of a real surface point; ``subsample.frag``.  Shared by LRSM (``gather_scale``) and
+VCT (``trace_scale``): a technique's costly per-pixel pass runs on the low-res G-buffer, then
+:class:`~renderers.gl.passes.upsample.UpsamplePass` brings its result back to camera resolution.
 """
 from __future__ import annotations
 
 import dataclasses
 
-from renderers.gl.passes.fullscreen import fullscreen_program
-from renderers.gl.lights import set_uniforms
-from renderers.gl.objects import GLObjects
-from renderers.gl.passes.gbuffer import GBuffer
-from renderers.gl.passes.targets import TargetSet
+from pathlib import Path
 
-from .common import glsl
+from ..lights import set_uniforms
+from ..objects import GLObjects
+from .fullscreen import fullscreen_program
+from .gbuffer import GBuffer
+from .targets import TargetSet
+
+_HERE = Path(__file__).resolve().parent
 
 __all__ = ["SubsamplePass", "low_size", "sample_offset"]
 
@@ -34,7 +38,7 @@ class SubsamplePass:
 
     def __init__(self, gl, objects: GLObjects):
         self.gl = gl
-        self.program, self.vao = fullscreen_program(gl, objects, glsl("lrsm_subsample.frag"))
+        self.program, self.vao = fullscreen_program(gl, objects, _HERE / "subsample.frag")
         self.targets = TargetSet(objects, [(4, "f4")] * 4, depth=False)
 
     def run(self, gbuffer: GBuffer, *, scale: int) -> GBuffer:

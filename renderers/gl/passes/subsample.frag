@@ -1,8 +1,9 @@
 #version 450 core
-// Nearest subsampling of the core's G-buffer for a gather at 1/u_scale resolution (gather_scale knob):
+// Nearest subsampling of the core's G-buffer for an indirect pass at 1/u_scale resolution (LRSM
+// gather_scale, VCT trace_scale):
 // low-res pixel q takes full-res pixel q * u_scale + u_offset (clamped to the image), unaveraged, so
 // every low-res sample is a real surface point with its own normal and material (an average across a
-// silhouette would be a point on no surface).  renderers/lrsm/passes/subsample.py.
+// silhouette would be a point on no surface).  renderers/gl/passes/subsample.py.
 in vec2 v_uv;
 layout(location = 0) out vec4 o_position;
 layout(location = 1) out vec4 o_normal;

@@ -1,8 +1,8 @@
 #version 450 core
-// Joint bilateral upsample of the low-resolution gather (gather_scale knob) to camera resolution,
-// guided by the full-resolution G-buffer.  renderers/lrsm/passes/upsample.py.
+// Joint bilateral upsample of a low-resolution indirect image (LRSM gather_scale, VCT trace_scale) to camera resolution,
+// guided by the full-resolution G-buffer.  renderers/gl/passes/upsample.py.
 //
-// Low-res sample q sits at full-res pixel q * s + o (lrsm_subsample.frag).  A full-res pixel p reads
+// Low-res sample q sits at full-res pixel q * s + o (subsample.frag).  A full-res pixel p reads
 // the 2x2 low-res samples around it, each weighted by
 //   bilinear(p, q) * exp(-(|x_p - x_q| / (u_position_sigma * F))^2) * max(n_p . n_q, 0)^u_normal_power
 // with F = s * z_p * u_pixel_angle the world footprint of one low-res pixel at p's camera distance z_p
@@ -13,14 +13,14 @@
 in vec2 v_uv;
 layout(location = 0) out vec4 o_indirect;
 
-uniform sampler2D u_source;          // rgba32f low-res indirect (lrsm_gather.frag)
+uniform sampler2D u_source;          // rgba32f low-res indirect (the technique's gather/trace)
 uniform sampler2D u_lo_position;     // low-res G-buffer (subsampled), xyz world, w coverage
 uniform sampler2D u_lo_normal;
 uniform sampler2D u_g_position;      // full-res G-buffer
 uniform sampler2D u_g_normal;
 uniform vec3 u_camera_position;
 uniform int u_scale;                 // s: 2 or 4
-uniform int u_offset;                // o (lrsm_subsample.frag)
+uniform int u_offset;                // o (subsample.frag)
 uniform float u_pixel_angle;         // world size of one full-res pixel per unit camera distance
 uniform float u_position_sigma;      // position tolerance in low-res footprints
 uniform float u_normal_power;

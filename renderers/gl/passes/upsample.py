@@ -1,6 +1,6 @@
-"""Joint bilateral upsample of the low-res gather to camera resolution (``gather_scale`` > 1).
+"""Joint bilateral upsample of a low-res indirect image to camera resolution (LRSM ``gather_scale``, VCT ``trace_scale`` > 1).
 
-``glsl/lrsm_upsample.frag``: each full-res pixel blends its 2x2 low-res samples with bilinear x
+``upsample.frag``: each full-res pixel blends its 2x2 low-res samples with bilinear x
 position x normal weights against the full-res G-buffer, falling back to the best-matching single
 sample where none lies on its surface.
 """
@@ -8,13 +8,15 @@ from __future__ import annotations
 
 import math
 
-from renderers.gl.passes.fullscreen import fullscreen_program
-from renderers.gl.lights import set_uniforms
-from renderers.gl.objects import GLObjects
-from renderers.gl.passes.targets import TargetSet
+from pathlib import Path
 
-from .common import glsl
+from ..lights import set_uniforms
+from ..objects import GLObjects
+from .fullscreen import fullscreen_program
 from .subsample import sample_offset
+from .targets import TargetSet
+
+_HERE = Path(__file__).resolve().parent
 
 __all__ = ["UpsamplePass", "UPSAMPLE_POSITION_SIGMA", "UPSAMPLE_NORMAL_POWER", "UPSAMPLE_MIN_WEIGHT"]
 
@@ -37,7 +39,7 @@ class UpsamplePass:
 
     def __init__(self, gl, objects: GLObjects):
         self.gl = gl
-        self.program, self.vao = fullscreen_program(gl, objects, glsl("lrsm_upsample.frag"))
+        self.program, self.vao = fullscreen_program(gl, objects, _HERE / "upsample.frag")
         self.targets = TargetSet(objects, [(4, "f4")], depth=False)
 
     def run(self, source, low_gbuffer, gbuffer, *, scale: int, camera):
