@@ -37,7 +37,7 @@ import numpy as np
 
 from .errors import SceneError, suggest
 
-__all__ = ["LeakBox", "LeakSpec", "LeakSceneError", "parse_leak", "without_occluder", "region_masks",
+__all__ = ["LeakBox", "LeakSpec", "LeakSceneError", "parse_leak", "without_occluder", "first_hits", "region_masks",
            "check_reference", "DEFAULT_ZERO_TOLERANCE"]
 
 _LEAK = {"occluder", "zero", "lit", "zero_tolerance"}
@@ -163,6 +163,19 @@ def _mask(boxes, pts: np.ndarray, which: np.ndarray, names: list[str]) -> np.nda
     return m
 
 
+def first_hits(scene, camera=None) -> tuple[np.ndarray, np.ndarray]:
+    """World point (H, W, 3; NaN for a miss) and mesh index (H, W; -1 for a miss) of every pixel.
+
+    The pixel convention is the renderers' (``Camera.primary_rays``: pixel centres, row 0 at the
+    top, column 0 on the left); :func:`region_masks` selects regions from these points.
+    """
+    cam = camera if camera is not None else scene.camera
+    dirs, origin = cam.primary_rays()
+    t, which = _first_hit(scene, dirs, origin)
+    pts = origin[None, :] + dirs.reshape(-1, 3) * np.where(np.isfinite(t), t, np.nan)[:, None]
+    return pts.reshape(cam.height, cam.width, 3), which.reshape(cam.height, cam.width)
+
+
 def region_masks(scene, camera=None) -> tuple[np.ndarray, np.ndarray]:
     """Boolean (H, W) masks of the zero and lit regions as seen by ``camera`` (default the scene's).
 
@@ -174,11 +187,11 @@ def region_masks(scene, camera=None) -> tuple[np.ndarray, np.ndarray]:
     if scene.leak is None:
         raise ValueError(f"scene '{scene.name}' has no [leak] table")
     cam = camera if camera is not None else scene.camera
-    dirs, origin = cam.primary_rays()
-    t, which = _first_hit(scene, dirs, origin)
-    pts = origin[None, :] + dirs.reshape(-1, 3) * np.where(np.isfinite(t), t, 0.0)[:, None]
+    pts, which = first_hits(scene, cam)
+    pts, which = pts.reshape(-1, 3), which.reshape(-1)
     names = [m.name for m in scene.meshes]
-    hitm = np.isfinite(t)
+    hitm = which >= 0
+    pts = np.where(hitm[:, None], pts, 0.0)  # misses (NaN) never fall in a box: hitm drops them below
     masks = []
     for key, boxes in (("zero", scene.leak.zero), ("lit", scene.leak.lit)):
         m = _mask(boxes, pts, which, names) & hitm

@@ -101,3 +101,72 @@ def test_get_reference_rejects_a_wrong_leak_scene(reference_cache, mitsuba_rende
     zero, lit = region_masks(s)
     y = frame.images["indirect"].mean(axis=2)
     assert y[zero].max() == 0.0 and y[lit].mean() > 0
+
+
+def _spot_direct(scene, pts, normal, albedo):
+    """Analytic direct radiance of a one-sided diffuse surface lit by the scene's spot (no shadowing)."""
+    lt = scene.light
+    to = np.asarray(lt.position) - pts
+    d2 = np.sum(to * to, axis=-1)
+    w = to / np.sqrt(d2)[..., None]
+    theta = np.degrees(np.arccos(np.clip(-(w @ lt.direction), -1, 1)))
+    f = np.clip((lt.cutoff_angle - theta) / (lt.cutoff_angle - lt.beam_width), 0, 1)
+    cos = np.maximum(w @ np.asarray(normal), 0)
+    return (np.asarray(albedo) / np.pi)[None] * (np.asarray(lt.intensity)[None] * (f * cos / d2)[:, None])
+
+
+@pytest.mark.parametrize("name", LEAK_SCENES)
+def test_region_masks_select_the_pixels_the_renderers_draw(name):
+    """Known truth for the masks' pixel convention (issue 15, step 1): at every zero- and lit-region
+    pixel the GL direct image equals the spot's analytic direct radiance at the mask's own hit point
+    (all regions are unshadowed planar shapes).  A row flip or an x mirror of the masks would pick
+    other surfaces or the background: checked below to fail by a wide margin."""
+    from renderers.registry import create_renderer
+    from scenes.leak import first_hits
+
+    s = load_scene(name, size=(160, 90))
+    zero, lit = region_masks(s)
+    pts, which = first_hits(s)
+    with create_renderer("direct") as r:
+        direct = r.render(s).images["direct"]
+    names = [m.name for m in s.meshes]
+
+    def err(mask, img):
+        e, n = 0.0, 0
+        for shape in {b.shape for b in s.leak.zero + s.leak.lit}:
+            m = mask & (which == names.index(shape))
+            mesh = s.meshes[names.index(shape)]
+            mat = s.materials[int(mesh.material_ids[0])]
+            truth = _spot_direct(s, pts[m], mesh.normals[0], mat.albedo)
+            e += float(np.abs(img[m] - truth).sum())
+            n += int(m.sum())
+        return e / n
+
+    scale = float(direct[lit].mean())
+    assert scale > 1e-3
+    for mask in (zero, lit):
+        assert err(mask, direct) < 0.01 * scale  # measured <= 0.1 % (rasteriser vs ray-cast hit point)
+    # the same masks on a mirrored / flipped image land on other surfaces (measured 0.5-3.0x the lit mean)
+    assert err(zero, direct[:, ::-1]) > 0.2 * scale
+    assert err(lit, direct[::-1]) > 0.2 * scale and err(lit, direct[:, ::-1]) > 0.2 * scale
+
+
+@pytest.mark.parametrize("name", ["leak-thin", "leak-thick"])
+def test_lit_region_light_does_not_depend_on_the_occluder(name, reference_cache, mitsuba_renderer):
+    """Known truth for the instrument (issue 15, step 1): the lit region normalises the leak, so its
+    true one-bounce light must not change when the occluder is removed, or a technique without
+    visibility gets a brighter lit region (RSM 1.28x Mitsuba's in leak-thin before the fix, all of it
+    the directly lit zero receiver seen through the wall).  The zero receiver is tilted 30 degrees
+    away from the light (unlit directly), so the lit receiver sees only the red floor either way."""
+    from harness.references import get_reference
+
+    s = load_scene(name, size=(64, 36))
+    zero, lit = region_masks(s)
+    y = lambda f: f.images["indirect"] @ np.array([0.2126, 0.7152, 0.0722])  # noqa: E731
+    with_, _, _ = get_reference(s, spp=32, cache_dir=reference_cache, renderer=mitsuba_renderer)
+    bare, _, _ = get_reference(without_occluder(s), spp=32, cache_dir=reference_cache, renderer=mitsuba_renderer)
+    a, b = float(y(with_)[lit].mean()), float(y(bare)[lit].mean())
+    assert a > 0 and abs(a / b - 1) < 0.03  # measured 4.367e-3 vs 4.366e-3 at 160x90, 256 spp
+    assert float(y(bare)[zero].mean()) > 0.3 * a  # the occluder alone removes the zero region's light
+    # the zero receiver is unlit directly, with and without the occluder
+    assert float(with_.images["direct"][zero].max()) == 0.0 and float(bare.images["direct"][zero].max()) == 0.0
