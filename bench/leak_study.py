@@ -33,6 +33,11 @@ RELMSE_EPS = 1e-2
 #: Named LRSM configurations (knob dicts); anything else on the command line is parsed as k=v,k=v.
 PRESETS: dict[str, dict] = {
     "default": {},
+    # issue 15's best-quality sweep point (2x the gather's samples)
+    "issue15-best": {"cones": 16, "aperture": 15.0, "backface_occlusion": True},
+    # the best leak configuration that meets the quality bound (README: "Occlusion beyond the paper"):
+    # solid intervals clipped to 8 layer slabs, looked up 2 levels finer than the footprint
+    "solid-candidate": {"cones": 16, "aperture": 15.0, "solid": True, "solid_level_bias": -2.0, "layers": 8},
 }
 
 

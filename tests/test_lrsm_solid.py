@@ -81,16 +81,16 @@ def test_solid_cuts_the_leak_on_the_thick_wall(lrsm):
     the solid intervals block most of the receiver's false light."""
     from harness.metrics import leaked_light
 
-    s = load_scene("leak-thick", size=(96, 54))
-    zero, lit = region_masks(s)
+    s = load_scene("leak-thick", size=(160, 90))  # at the study's size and RSM (512): the 96x54 / 256 view
+    zero, lit = region_masks(s)                    # of the tilted receiver (issue 15 step 1) blocks less
     leak = {}
     for solid in (False, True):
-        f = lrsm.render(s, config={"solid": solid, "rsm_size": 256})
+        f = lrsm.render(s, config={"solid": solid})
         leak[solid] = leaked_light(f.images["indirect"], zero, lit).value
-    assert leak[False] > 0.2  # measured 0.32 at 160x90
-    assert leak[True] < 0.5 * leak[False]
+    assert leak[False] > 0.2  # measured 0.43
+    assert leak[True] < 0.5 * leak[False]  # measured 0.18
     # the pair without the wall gets no solid from the wall: same light as without the knob
     bare = without_occluder(s)
-    a = lrsm.render(bare, config={"solid": False, "rsm_size": 256}).images["indirect"]
-    b = lrsm.render(bare, config={"solid": True, "rsm_size": 256}).images["indirect"]
+    a = lrsm.render(bare, config={"solid": False}).images["indirect"]
+    b = lrsm.render(bare, config={"solid": True}).images["indirect"]
     assert np.abs(a - b).max() < 1e-3 * max(float(a.max()), 1e-6) + 1e-6

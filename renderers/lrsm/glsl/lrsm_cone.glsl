@@ -94,6 +94,7 @@ float solidShare(vec4 c, float z, float r, vec3 ldir) {
 //   u_solid_lookup 1 ('texel'): the one texel of level ceil(lod) containing uv.
 float solidInterval(ivec2 tq, int level, ivec2 size, vec2 ouv, float z, float r, vec3 ldir, int k, out vec4 c) {
     c = texelFetch(u_solid_map, ivec3(tq, k), level);
+    COUNT_FETCH(6, 1);
     if (u_solid_self == 1) {
         ivec2 to = clamp(ivec2(ouv * vec2(size)), ivec2(0), size - 1);
         if (tq == to) c = vec4(0.0);

@@ -23,8 +23,10 @@ __all__ = ["GatherPass", "GatherSettings", "GLOSSY_SPREAD", "GLOSSY_MIN_HALF_DEG
            "ALPHA_DONE", "GATHER_CLASSES"]
 
 #: Lookups the counted gather reports (glsl/lrsm_cone.glsl): the moments array (RGBA32F), the facing
-#: ("directional") array and the glossy array (RGBA16F), all trilinear over their mip chains.
-GATHER_CLASSES = (FetchClass("moments", 3, 16, 8), FetchClass("directional", 4, 8, 8), FetchClass("glossy", 5, 8, 8))
+#: ("directional") array and the glossy array (RGBA16F), all trilinear over their mip chains, and the
+#: solid pyramid (RGBA32F, one texel a texelFetch; knob ``solid``).
+GATHER_CLASSES = (FetchClass("moments", 3, 16, 8), FetchClass("directional", 4, 8, 8), FetchClass("glossy", 5, 8, 8),
+                  FetchClass("solid", 6, 16, 1))
 
 #: Glossy cone half-angle per unit GGX alpha (radians).  The GGX NDF falls to half its peak at
 #: tan(theta_h) = alpha * sqrt(sqrt(2) - 1) = 0.644 alpha; reflection doubles the angle, so the
