@@ -4,6 +4,7 @@ from __future__ import annotations
 import dataclasses
 
 import numpy as np
+import oracle
 import pytest
 
 from scenes import load_scene, load_scene_dict
@@ -103,23 +104,35 @@ def test_get_reference_rejects_a_wrong_leak_scene(reference_cache, mitsuba_rende
     assert y[zero].max() == 0.0 and y[lit].mean() > 0
 
 
-def _spot_direct(scene, pts, normal, albedo):
-    """Analytic direct radiance of a one-sided diffuse surface lit by the scene's spot (no shadowing)."""
-    lt = scene.light
-    to = np.asarray(lt.position) - pts
-    d2 = np.sum(to * to, axis=-1)
-    w = to / np.sqrt(d2)[..., None]
-    theta = np.degrees(np.arccos(np.clip(-(w @ lt.direction), -1, 1)))
-    f = np.clip((lt.cutoff_angle - theta) / (lt.cutoff_angle - lt.beam_width), 0, 1)
-    cos = np.maximum(w @ np.asarray(normal), 0)
-    return (np.asarray(albedo) / np.pi)[None] * (np.asarray(lt.intensity)[None] * (f * cos / d2)[:, None])
+def _floor_bounce(scene, pts, normal, albedo, floor="lit-floor", n=200):
+    """Known truth: one-bounce radiance at ``pts`` (receiver normal, albedo) from the lit floor rectangle
+    alone, unoccluded, by midpoint quadrature over n x n cells; the floor's radiance from the spot by the
+    direct-light oracle (tests/oracle.py, written from Mitsuba's sources)."""
+    m = next(x for x in scene.meshes if x.name == floor)
+    lo, hi = m.positions.min(0), m.positions.max(0)
+    alb_f = np.asarray(scene.materials[int(m.material_ids[0])].albedo)
+    xs = lo[0] + (np.arange(n) + 0.5) / n * (hi[0] - lo[0])
+    zs = lo[2] + (np.arange(n) + 0.5) / n * (hi[2] - lo[2])
+    gx, gz = np.meshgrid(xs, zs)
+    q = np.stack([gx.ravel(), np.full(gx.size, lo[1]), gz.ravel()], -1)
+    d_area = (hi[0] - lo[0]) * (hi[2] - lo[2]) / gx.size
+    li, to_light, _ = oracle.light_incident(scene.light, q)
+    lq = alb_f[None] / np.pi * li * np.maximum(to_light[:, 1], 0)[:, None]  # floor normal +y
+    out = np.zeros((len(pts), 3))
+    for i in range(0, len(pts), 64):
+        v = q[None] - pts[i:i + 64, None]
+        r2 = np.sum(v * v, axis=-1)
+        vn = v / np.sqrt(r2)[..., None]
+        g = np.maximum(vn @ np.asarray(normal, float), 0) * np.maximum(-vn[..., 1], 0) / r2 * d_area
+        out[i:i + 64] = np.asarray(albedo)[None] / np.pi * (g @ lq)
+    return out
 
 
 @pytest.mark.parametrize("name", LEAK_SCENES)
 def test_region_masks_select_the_pixels_the_renderers_draw(name):
     """Known truth for the masks' pixel convention (issue 15, step 1): at every zero- and lit-region
-    pixel the GL direct image equals the spot's analytic direct radiance at the mask's own hit point
-    (all regions are unshadowed planar shapes).  A row flip or an x mirror of the masks would pick
+    pixel the GL direct image equals the direct-light oracle (tests/oracle.py: Mitsuba's spot, diffuse
+    BSDF, exact shadow rays) at the mask's own hit point (all regions are planar shapes).  A row flip or an x mirror of the masks would pick
     other surfaces or the background: checked below to fail by a wide margin."""
     from renderers.registry import create_renderer
     from scenes.leak import first_hits
@@ -129,26 +142,23 @@ def test_region_masks_select_the_pixels_the_renderers_draw(name):
     pts, which = first_hits(s)
     with create_renderer("direct") as r:
         direct = r.render(s).images["direct"]
-    names = [m.name for m in s.meshes]
 
     def err(mask, img):
-        e, n = 0.0, 0
-        for shape in {b.shape for b in s.leak.zero + s.leak.lit}:
-            m = mask & (which == names.index(shape))
-            mesh = s.meshes[names.index(shape)]
-            mat = s.materials[int(mesh.material_ids[0])]
-            truth = _spot_direct(s, pts[m], mesh.normals[0], mat.albedo)
-            e += float(np.abs(img[m] - truth).sum())
-            n += int(m.sum())
-        return e / n
+        """Mean |image - oracle| over the mask's pixels; the oracle at the mask's own hit points."""
+        idx = np.nonzero(mask)
+        mesh_ids = which[idx]
+        normals = np.array([s.meshes[i].normals[0] for i in mesh_ids])  # planar shapes
+        mats = [int(s.meshes[i].material_ids[0]) for i in mesh_ids]
+        truth = oracle.direct_radiance(s, pts[idx], normals, mats, s.camera.position)
+        return float(np.abs(img[idx] - truth).mean())
 
     scale = float(direct[lit].mean())
     assert scale > 1e-3
     for mask in (zero, lit):
-        assert err(mask, direct) < 0.01 * scale  # measured <= 0.1 % (rasteriser vs ray-cast hit point)
-    # the same masks on a mirrored / flipped image land on other surfaces (measured 0.5-3.0x the lit mean)
-    assert err(zero, direct[:, ::-1]) > 0.2 * scale
-    assert err(lit, direct[::-1]) > 0.2 * scale and err(lit, direct[:, ::-1]) > 0.2 * scale
+        assert err(mask, direct) < 0.01 * scale  # measured <= 0.03 % (rasteriser vs ray-cast hit point)
+    # the same masks on a mirrored / flipped image land on other surfaces (measured 0.18-1.0x the lit mean)
+    assert err(zero, direct[:, ::-1]) > 0.1 * scale
+    assert err(lit, direct[::-1]) > 0.1 * scale and err(lit, direct[:, ::-1]) > 0.1 * scale
 
 
 @pytest.mark.parametrize("name", ["leak-thin", "leak-thick"])
@@ -170,3 +180,25 @@ def test_lit_region_light_does_not_depend_on_the_occluder(name, reference_cache,
     assert float(y(bare)[zero].mean()) > 0.3 * a  # the occluder alone removes the zero region's light
     # the zero receiver is unlit directly, with and without the occluder
     assert float(with_.images["direct"][zero].max()) == 0.0 and float(bare.images["direct"][zero].max()) == 0.0
+
+
+@pytest.mark.parametrize("name", ["leak-thin", "leak-thick"])
+def test_reference_lit_region_equals_the_quadrature(name, reference_cache, mitsuba_renderer):
+    """Known truth for the reference and its indirect split (issue 15, step 1, hypothesis a): the lit
+    receiver sees the red floor alone, unobstructed, so its one-bounce light is an integral over the
+    floor; Mitsuba's ``indirect`` (max_depth 3 minus max_depth 2) in the lit region matches a quadrature
+    of it (measured 0.994x at 160x90 / 256 spp, 1.008x at 1024 spp; per channel alike)."""
+    from harness.references import get_reference
+    from scenes.leak import first_hits
+
+    s = load_scene(name, size=(96, 54))
+    _, lit = region_masks(s)
+    pts, which = first_hits(s)
+    rec = next(m for m in s.meshes if m.name == "lit-receiver")
+    truth = _floor_bounce(s, pts[lit], rec.normals[0], s.materials[int(rec.material_ids[0])].albedo)
+    ref, _, _ = get_reference(s, spp=128, cache_dir=reference_cache, renderer=mitsuba_renderer)
+    got = ref.images["indirect"][lit].mean(axis=0)
+    np.testing.assert_allclose(got / truth.mean(axis=0), 1.0, atol=0.04)
+    # the quadrature has converged (100 x 100 cells give the same mean within 0.1 %)
+    coarse = _floor_bounce(s, pts[lit], rec.normals[0], s.materials[int(rec.material_ids[0])].albedo, n=100)
+    assert abs(coarse.mean() / truth.mean() - 1) < 1e-3
