@@ -15,7 +15,7 @@ import numpy as np
 
 from scenes.model import DirectionalLight, Scene, SpotLight
 
-__all__ = ["spot_falloff", "light_incident", "ggx_D", "smith_g1", "bsdf_eval", "occluded", "direct_radiance"]
+__all__ = ["spot_falloff", "light_incident", "ggx_D", "smith_g1", "bsdf_eval", "occluded", "direct_radiance", "floor_bounce"]
 
 
 def spot_falloff(cos_theta, cutoff_deg: float, beam_deg: float):
@@ -128,4 +128,28 @@ def direct_radiance(scene: Scene, position, normal, material_ids, camera_positio
     if shadows:
         vis = ~occluded(scene, p, wo, dist)
         out *= vis[:, None]
+    return out
+
+
+def floor_bounce(scene, pts, normal, albedo, floor="lit-floor", n=200):
+    """Known truth: one-bounce radiance at ``pts`` (receiver normal, albedo) from the lit floor rectangle
+    alone, unoccluded, by midpoint quadrature over n x n cells; the floor's radiance from the spot by the
+    direct-light oracle above (issue 15)."""
+    m = next(x for x in scene.meshes if x.name == floor)
+    lo, hi = m.positions.min(0), m.positions.max(0)
+    alb_f = np.asarray(scene.materials[int(m.material_ids[0])].albedo)
+    xs = lo[0] + (np.arange(n) + 0.5) / n * (hi[0] - lo[0])
+    zs = lo[2] + (np.arange(n) + 0.5) / n * (hi[2] - lo[2])
+    gx, gz = np.meshgrid(xs, zs)
+    q = np.stack([gx.ravel(), np.full(gx.size, lo[1]), gz.ravel()], -1)
+    d_area = (hi[0] - lo[0]) * (hi[2] - lo[2]) / gx.size
+    li, to_light, _ = light_incident(scene.light, q)
+    lq = alb_f[None] / np.pi * li * np.maximum(to_light[:, 1], 0)[:, None]  # floor normal +y
+    out = np.zeros((len(pts), 3))
+    for i in range(0, len(pts), 64):
+        v = q[None] - pts[i:i + 64, None]
+        r2 = np.sum(v * v, axis=-1)
+        vn = v / np.sqrt(r2)[..., None]
+        g = np.maximum(vn @ np.asarray(normal, float), 0) * np.maximum(-vn[..., 1], 0) / r2 * d_area
+        out[i:i + 64] = np.asarray(albedo)[None] / np.pi * (g @ lq)
     return out

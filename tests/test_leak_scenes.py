@@ -104,30 +104,6 @@ def test_get_reference_rejects_a_wrong_leak_scene(reference_cache, mitsuba_rende
     assert y[zero].max() == 0.0 and y[lit].mean() > 0
 
 
-def _floor_bounce(scene, pts, normal, albedo, floor="lit-floor", n=200):
-    """Known truth: one-bounce radiance at ``pts`` (receiver normal, albedo) from the lit floor rectangle
-    alone, unoccluded, by midpoint quadrature over n x n cells; the floor's radiance from the spot by the
-    direct-light oracle (tests/oracle.py, written from Mitsuba's sources)."""
-    m = next(x for x in scene.meshes if x.name == floor)
-    lo, hi = m.positions.min(0), m.positions.max(0)
-    alb_f = np.asarray(scene.materials[int(m.material_ids[0])].albedo)
-    xs = lo[0] + (np.arange(n) + 0.5) / n * (hi[0] - lo[0])
-    zs = lo[2] + (np.arange(n) + 0.5) / n * (hi[2] - lo[2])
-    gx, gz = np.meshgrid(xs, zs)
-    q = np.stack([gx.ravel(), np.full(gx.size, lo[1]), gz.ravel()], -1)
-    d_area = (hi[0] - lo[0]) * (hi[2] - lo[2]) / gx.size
-    li, to_light, _ = oracle.light_incident(scene.light, q)
-    lq = alb_f[None] / np.pi * li * np.maximum(to_light[:, 1], 0)[:, None]  # floor normal +y
-    out = np.zeros((len(pts), 3))
-    for i in range(0, len(pts), 64):
-        v = q[None] - pts[i:i + 64, None]
-        r2 = np.sum(v * v, axis=-1)
-        vn = v / np.sqrt(r2)[..., None]
-        g = np.maximum(vn @ np.asarray(normal, float), 0) * np.maximum(-vn[..., 1], 0) / r2 * d_area
-        out[i:i + 64] = np.asarray(albedo)[None] / np.pi * (g @ lq)
-    return out
-
-
 @pytest.mark.parametrize("name", LEAK_SCENES)
 def test_region_masks_select_the_pixels_the_renderers_draw(name):
     """Known truth for the masks' pixel convention (issue 15, step 1): at every zero- and lit-region
@@ -195,10 +171,10 @@ def test_reference_lit_region_equals_the_quadrature(name, reference_cache, mitsu
     _, lit = region_masks(s)
     pts, which = first_hits(s)
     rec = next(m for m in s.meshes if m.name == "lit-receiver")
-    truth = _floor_bounce(s, pts[lit], rec.normals[0], s.materials[int(rec.material_ids[0])].albedo)
+    truth = oracle.floor_bounce(s, pts[lit], rec.normals[0], s.materials[int(rec.material_ids[0])].albedo)
     ref, _, _ = get_reference(s, spp=128, cache_dir=reference_cache, renderer=mitsuba_renderer)
     got = ref.images["indirect"][lit].mean(axis=0)
     np.testing.assert_allclose(got / truth.mean(axis=0), 1.0, atol=0.04)
     # the quadrature has converged (100 x 100 cells give the same mean within 0.1 %)
-    coarse = _floor_bounce(s, pts[lit], rec.normals[0], s.materials[int(rec.material_ids[0])].albedo, n=100)
+    coarse = oracle.floor_bounce(s, pts[lit], rec.normals[0], s.materials[int(rec.material_ids[0])].albedo, n=100)
     assert abs(coarse.mean() / truth.mean() - 1) < 1e-3

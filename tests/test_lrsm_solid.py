@@ -94,3 +94,34 @@ def test_solid_cuts_the_leak_on_the_thick_wall(lrsm):
     a = lrsm.render(bare, config={"solid": False}).images["indirect"]
     b = lrsm.render(bare, config={"solid": True}).images["indirect"]
     assert np.abs(a - b).max() < 1e-3 * max(float(a.max()), 1e-6) + 1e-6
+
+
+def test_lit_side_stops_light_seen_from_below_a_one_sided_floor(lrsm):
+    """Known truth (issue 15, step 1): leak-thin's lit receiver sees only the red floor, across a 0.5 gap,
+    so its one-bounce light is the floor quadrature of tests/oracle.py.  The paper's gather overshoots at
+    the receiver's base, where cone samples aimed into the gap end up under the one-sided floor and still
+    find its up-facing texels in their depth window; ``lit_side`` lets a lit texel light only the part of
+    a sample in front of it along the light ray."""
+    import dataclasses
+
+    import oracle
+    from scenes.leak import first_hits
+
+    s = load_scene("leak-thin", size=(160, 90))
+    bare = dataclasses.replace(s, name="leak-thin-floor-and-lit-receiver", leak=None,
+                               meshes=tuple(m for m in s.meshes if m.name in ("lit-floor", "lit-receiver")))
+    _, lit = region_masks(s)
+    pts, _ = first_hits(s)
+    rec = next(m for m in s.meshes if m.name == "lit-receiver")
+    y = np.array([0.2126, 0.7152, 0.0722])
+    truth = np.zeros(lit.shape)
+    truth[lit] = oracle.floor_bounce(s, pts[lit], rec.normals[0], s.materials[int(rec.material_ids[0])].albedo) @ y
+    rows = np.nonzero(lit.any(axis=1))[0]
+    base = lit.copy()
+    base[:rows[-len(rows) // 4]] = False  # the bottom quarter of the receiver's rows
+    ratio = {}
+    for side in (False, True):
+        img = lrsm.render(bare, config={"lit_side": side, "rsm_size": 256}).images["indirect"] @ y
+        ratio[side] = (img[lit].mean() / truth[lit].mean(), img[base].mean() / truth[base].mean())
+    assert ratio[False][0] > 1.15 and ratio[False][1] > 2.0  # measured 1.27, 2.83
+    assert 0.8 < ratio[True][0] < 1.1 and ratio[True][1] < 1.8  # measured 0.91, 1.58

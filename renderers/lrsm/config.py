@@ -76,6 +76,10 @@ class LRSMConfig(GLConfig):
     lod_bias: float = knob(0.0, lo=-4.0, hi=2.0,
                            doc="added to the mip level of every RSM lookup: -1 = level from the footprint radius "
                                "instead of its diameter (bilinear+trilinear support nearer the sample's sphere)")
+    lit_side: bool = knob(False, doc="a lit RSM texel sends light only to the part of a cone sample on its lit side "
+                                     "(shallower along the light ray), weighted by how much its facing axis lies along "
+                                     "the ray: a sample that passed beside a one-sided floor and on under it no longer "
+                                     "sees the floor's top (issue 15)")
     solid: bool = knob(False, doc="block cone samples inside the light's first occluder: per RSM texel the depth "
                                   "interval between its light-facing (entry) and far (exit) surfaces, so walls "
                                   "whose sides are parallel to the light rays occlude (passes/solid.py)")

@@ -61,6 +61,7 @@ uniform float u_axis_cutoff;   // skip the facing lookups of axes with |dir_axis
 
 // --- issue 15: occlusion beyond the paper (knobs lod_bias, solid*, see renderers/lrsm/README.md) ---
 uniform float u_lod_bias;      // added to the mip level of every RSM lookup (< 0: a support nearer the sphere)
+uniform bool u_lit_side;       // lit texels light only the part of a sample on their lit side (knob lit_side)
 uniform bool u_solid;          // block samples inside the light's first occluder (passes/solid.py)
 uniform sampler2DArray u_solid_map; // per RSM layer: x entry depth (min), y exit (max), z/w occupancy seen
                                     // along u/v (passes/solid.py); empty texels: z = w = 0
@@ -209,6 +210,17 @@ vec3 traceCone(vec3 o, vec3 dir, float tan_half) {
                 COUNT_FETCH(3, 1);
                 float c = m.z;
                 if (c < COVERAGE_EPS) continue;
+                // lit_side: the facing surfaces here are lit from the light, so their front is on the light's
+                // side along the light ray through q: only the share of the sample's depth range [d1, d2] in
+                // front of their mean depth (shallower) can receive them; the share behind was reached by rays
+                // that crossed the surface's depth elsewhere (past its edge).  Applied per axis with weight
+                // ray_axis^2 (a floor under a top-down light fully, a wall grazed by it not at all).
+                vec3 side_w = vec3(1.0);
+                if (u_lit_side) {
+                    float front = clamp(2.0 * (m.x / c + u_layer_bounds[l] - d1) / max(d2 - d1, 1e-20), 0.0, 1.0);
+                    vec3 ray = (u_light_type == LIGHT_DIRECTIONAL) ? u_light_direction : normalize(q - u_light_position);
+                    side_w = vec3(1.0) - ray * ray * (1.0 - front);
+                }
                 // projected areas / radiance of the surfaces facing the receiver (f) and facing away (b)
                 vec3 frgb = vec3(0.0), brgb = vec3(0.0);
                 float fa = 0.0, ba = 0.0;
@@ -222,8 +234,8 @@ vec3 traceCone(vec3 o, vec3 dir, float tan_half) {
                     vec4 tf = textureLod(u_rsm_directional, vec3(uv, base_layer + float(fs)), lod);
                     COUNT_FETCH(4, 1);
                     fa_axis[ax] = tf.a;
-                    frgb += da * tf.rgb;
-                    fa += da * tf.a;
+                    frgb += da * side_w[ax] * tf.rgb;
+                    fa += da * side_w[ax] * tf.a;
                     if (u_backface_occlusion || u_coverage == 0) {
                         vec4 tb = textureLod(u_rsm_directional, vec3(uv, base_layer + float(1 - fs)), lod);
                         COUNT_FETCH(4, 1);

@@ -70,6 +70,7 @@ class GatherSettings:
     solid_self: str = "plane"
     solid_lookup: str = "footprint"
     solid_extra: bool = True
+    lit_side: bool = False
     axis_cutoff: float = 0.0
     interleave: int = 1
 
@@ -81,7 +82,7 @@ class GatherSettings:
                    cfg.max_steps, cfg.falloff, cfg.g_form, cfg.occlusion, cfg.backface_occlusion,
                    cfg.overlap_layers, cfg.min_sigma * diagonal, cfg.glossy, cfg.coverage,
                    cfg.glossy_senders, cfg.lod_bias, cfg.solid, cfg.solid_level_bias, cfg.solid_self,
-                   cfg.solid_lookup, cfg.solid_extra, float(cfg.axis_cutoff), int(cfg.interleave))
+                   cfg.solid_lookup, cfg.solid_extra, cfg.lit_side, float(cfg.axis_cutoff), int(cfg.interleave))
 
 
 class GatherPass:
@@ -125,7 +126,7 @@ class GatherPass:
             if use_solid:
                 solid.texture.use(location=self.RSM_UNIT + 3)
             p["u_solid_map"].value = self.RSM_UNIT + 3
-        set_uniforms(p, {"u_lod_bias": float(settings.lod_bias), "u_solid": use_solid,
+        set_uniforms(p, {"u_lod_bias": float(settings.lod_bias), "u_lit_side": bool(settings.lit_side), "u_solid": use_solid,
                          "u_solid_max_level": int(solid.levels - 1) if use_solid else 0,
                          "u_solid_level_bias": float(settings.solid_level_bias), "u_solid_self": ("off", "texel", "plane").index(settings.solid_self),
                          "u_solid_lookup": ("footprint", "texel").index(settings.solid_lookup),
