@@ -211,10 +211,12 @@ vec3 traceCone(vec3 o, vec3 dir, float tan_half) {
                 float c = m.z;
                 if (c < COVERAGE_EPS) continue;
                 // lit_side: the facing surfaces here are lit from the light, so their front is on the light's
-                // side along the light ray through q: only the share of the sample's depth range [d1, d2] in
-                // front of their mean depth (shallower) can receive them; the share behind was reached by rays
-                // that crossed the surface's depth elsewhere (past its edge).  Applied per axis with weight
-                // ray_axis^2 (a floor under a top-down light fully, a wall grazed by it not at all).
+                // side along the light ray through q.  While the sample's centre is in front of their mean
+                // depth mu they count fully; once it is behind, only the part of the sphere still in front,
+                // front = (mu - (z - r)) / r, can receive them: the rest was reached by rays that crossed the
+                // surface's depth elsewhere (past its edge, e.g. through a gap and on under a one-sided floor).
+                // Applied per axis with weight ray_axis^2 (a floor under a top-down light fully, a wall grazed
+                // by it not at all).
                 vec3 side_w = vec3(1.0);
                 if (u_lit_side) {
                     float front = clamp(2.0 * (m.x / c + u_layer_bounds[l] - d1) / max(d2 - d1, 1e-20), 0.0, 1.0);
