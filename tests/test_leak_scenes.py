@@ -4,6 +4,7 @@ from __future__ import annotations
 import dataclasses
 
 import numpy as np
+import oracle
 import pytest
 
 from scenes import load_scene, load_scene_dict
@@ -101,3 +102,79 @@ def test_get_reference_rejects_a_wrong_leak_scene(reference_cache, mitsuba_rende
     zero, lit = region_masks(s)
     y = frame.images["indirect"].mean(axis=2)
     assert y[zero].max() == 0.0 and y[lit].mean() > 0
+
+
+@pytest.mark.parametrize("name", LEAK_SCENES)
+def test_region_masks_select_the_pixels_the_renderers_draw(name):
+    """Known truth for the masks' pixel convention (issue 15, step 1): at every zero- and lit-region
+    pixel the GL direct image equals the direct-light oracle (tests/oracle.py: Mitsuba's spot, diffuse
+    BSDF, exact shadow rays) at the mask's own hit point (all regions are planar shapes).  A row flip or an x mirror of the masks would pick
+    other surfaces or the background: checked below to fail by a wide margin."""
+    from renderers.registry import create_renderer
+    from scenes.leak import first_hits
+
+    s = load_scene(name, size=(160, 90))
+    zero, lit = region_masks(s)
+    pts, which = first_hits(s)
+    with create_renderer("direct") as r:
+        direct = r.render(s).images["direct"]
+
+    def err(mask, img):
+        """Mean |image - oracle| over the mask's pixels; the oracle at the mask's own hit points."""
+        idx = np.nonzero(mask)
+        mesh_ids = which[idx]
+        normals = np.array([s.meshes[i].normals[0] for i in mesh_ids])  # planar shapes
+        mats = [int(s.meshes[i].material_ids[0]) for i in mesh_ids]
+        truth = oracle.direct_radiance(s, pts[idx], normals, mats, s.camera.position)
+        return float(np.abs(img[idx] - truth).mean())
+
+    scale = float(direct[lit].mean())
+    assert scale > 1e-3
+    for mask in (zero, lit):
+        assert err(mask, direct) < 0.01 * scale  # measured <= 0.03 % (rasteriser vs ray-cast hit point)
+    # the same masks on a mirrored / flipped image land on other surfaces (measured 0.18-1.0x the lit mean)
+    assert err(zero, direct[:, ::-1]) > 0.1 * scale
+    assert err(lit, direct[::-1]) > 0.1 * scale and err(lit, direct[:, ::-1]) > 0.1 * scale
+
+
+@pytest.mark.parametrize("name", ["leak-thin", "leak-thick"])
+def test_lit_region_light_does_not_depend_on_the_occluder(name, reference_cache, mitsuba_renderer):
+    """Known truth for the instrument (issue 15, step 1): the lit region normalises the leak, so its
+    true one-bounce light must not change when the occluder is removed, or a technique without
+    visibility gets a brighter lit region (RSM 1.28x Mitsuba's in leak-thin before the fix, all of it
+    the directly lit zero receiver seen through the wall).  The zero receiver is tilted 30 degrees
+    away from the light (unlit directly), so the lit receiver sees only the red floor either way."""
+    from harness.references import get_reference
+
+    s = load_scene(name, size=(64, 36))
+    zero, lit = region_masks(s)
+    y = lambda f: f.images["indirect"] @ np.array([0.2126, 0.7152, 0.0722])  # noqa: E731
+    with_, _, _ = get_reference(s, spp=32, cache_dir=reference_cache, renderer=mitsuba_renderer)
+    bare, _, _ = get_reference(without_occluder(s), spp=32, cache_dir=reference_cache, renderer=mitsuba_renderer)
+    a, b = float(y(with_)[lit].mean()), float(y(bare)[lit].mean())
+    assert a > 0 and abs(a / b - 1) < 0.03  # measured 4.367e-3 vs 4.366e-3 at 160x90, 256 spp
+    assert float(y(bare)[zero].mean()) > 0.3 * a  # the occluder alone removes the zero region's light
+    # the zero receiver is unlit directly, with and without the occluder
+    assert float(with_.images["direct"][zero].max()) == 0.0 and float(bare.images["direct"][zero].max()) == 0.0
+
+
+@pytest.mark.parametrize("name", ["leak-thin", "leak-thick"])
+def test_reference_lit_region_equals_the_quadrature(name, reference_cache, mitsuba_renderer):
+    """Known truth for the reference and its indirect split (issue 15, step 1, hypothesis a): the lit
+    receiver sees the red floor alone, unobstructed, so its one-bounce light is an integral over the
+    floor; Mitsuba's ``indirect`` (max_depth 3 minus max_depth 2) in the lit region matches a quadrature
+    of it (measured 0.994x at 160x90 / 256 spp, 1.008x at 1024 spp; per channel alike)."""
+    from harness.references import get_reference
+    from scenes.leak import first_hits
+
+    s = load_scene(name, size=(96, 54))
+    _, lit = region_masks(s)
+    pts, which = first_hits(s)
+    rec = next(m for m in s.meshes if m.name == "lit-receiver")
+    truth = oracle.floor_bounce(s, pts[lit], rec.normals[0], s.materials[int(rec.material_ids[0])].albedo)
+    ref, _, _ = get_reference(s, spp=128, cache_dir=reference_cache, renderer=mitsuba_renderer)
+    got = ref.images["indirect"][lit].mean(axis=0)
+    np.testing.assert_allclose(got / truth.mean(axis=0), 1.0, atol=0.04)
+    # the quadrature has converged (100 x 100 cells give the same mean within 0.1 %)
+    coarse = oracle.floor_bounce(s, pts[lit], rec.normals[0], s.materials[int(rec.material_ids[0])].albedo, n=100)
+    assert abs(coarse.mean() / truth.mean() - 1) < 1e-3
