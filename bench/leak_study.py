@@ -26,6 +26,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
 import numpy as np  # noqa: E402
 
+from renderers.presets import BUILTIN_PRESETS  # noqa: E402
+
 LEAK_SCENES = ("leak-thin", "leak-thick", "leak-window")
 QUALITY_SCENES = ("cornell", "cornell-glossy", "sponza")
 RELMSE_EPS = 1e-2
@@ -36,8 +38,9 @@ PRESETS: dict[str, dict] = {
     # issue 15's best-quality sweep point (2x the gather's samples)
     "issue15-best": {"cones": 16, "aperture": 15.0, "backface_occlusion": True},
     # the best leak configuration that meets the quality bound (README: "Occlusion beyond the paper"):
-    # solid intervals clipped to 8 layer slabs, looked up 2 levels finer than the footprint
-    "solid-candidate": {"cones": 16, "aperture": 15.0, "solid": True, "solid_level_bias": -2.0, "layers": 8},
+    # the built-in preset lrsm.occlusion (renderers/presets.py); "solid-candidate" is its old name here
+    "solid-candidate": dict(BUILTIN_PRESETS["lrsm"]["occlusion"]),
+    "occlusion": dict(BUILTIN_PRESETS["lrsm"]["occlusion"]),
 }
 
 

@@ -20,12 +20,15 @@ import statistics
 import time
 import warnings
 
+from renderers.presets import BUILTIN_PRESETS
+
 __all__ = ["main", "CONFIGS", "SCENES", "parse_config"]
 
 #: (label, technique, knobs) measured; the first entry (VCT) is the cost unit, the first LRSM entry the
 #: quality unit (LRSM as before issue #19: axis_cutoff 0 gives its image bit for bit).
 CONFIGS = (
     ("vct", "vct", {}),
+    ("vct trace_scale=1 (full-res trace)", "vct", {"trace_scale": 1}),
     ("lrsm before #19 (gather_scale=1)", "lrsm", {"gather_scale": 1, "axis_cutoff": 0.0, "interleave": 1, "blur": 2}),
     ("lrsm default", "lrsm", {}),
     ("lrsm axis_cutoff=0.15", "lrsm", {"axis_cutoff": 0.15}),
@@ -35,6 +38,7 @@ CONFIGS = (
     ("lrsm best gather_scale=2", "lrsm", {"cones": 16, "aperture": 15.0, "backface_occlusion": True}),
     ("lrsm best gather_scale=2 interleave=2 blur=3", "lrsm",
      {"cones": 16, "aperture": 15.0, "backface_occlusion": True, "interleave": 2, "blur": 3}),
+    ("lrsm occlusion preset (solid, 16 cones, 8 layers)", "lrsm", dict(BUILTIN_PRESETS["lrsm"]["occlusion"])),
     ("rsm", "rsm", {}),
     ("direct", "direct", {}),
 )

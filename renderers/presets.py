@@ -25,10 +25,14 @@ DEFAULT_PRESET = "default"
 #: our defaults differ (renderers/lrsm/README.md): the linear distance weight W = 1 - d / d_max,
 #: G as printed (eq. 4, a difference of densities), light-space coverage as the texel opacity,
 #: only the layer containing the sample's depth, and the gather at full resolution (our default since
-#: issue 19 gathers at half resolution and upsamples).
+#: issue 19 gathers at half resolution and upsamples).  ``lrsm.occlusion`` is issue 15's best leak
+#: configuration that keeps Cornell, cornell-glossy and Sponza no worse than the defaults (renderers/lrsm/
+#: README.md): entry/exit intervals of the first occluder (``solid``) looked up 2 levels finer than the
+#: footprint, 8 layer slabs, 16 cones at 15 degrees; ~3.8x the default's texel lookups per pixel.
 BUILTIN_PRESETS: dict[str, dict[str, dict]] = {
     "lrsm": {"paper": {"falloff": "linear", "g_form": "paper", "coverage": "light", "overlap_layers": False,
-                       "gather_scale": 1}},
+                       "gather_scale": 1},
+             "occlusion": {"cones": 16, "aperture": 15.0, "solid": True, "solid_level_bias": -2.0, "layers": 8}},
     "rsm": {"paper": {}},  # Dachsbacher & Stamminger 2005 are the defaults (disc pattern, xi1^2 weights)
 }
 

@@ -62,3 +62,11 @@ def test_unknown_preset_and_missing_file_are_clear_errors(tmp_path):
 def test_default_label_without_preset():
     cfg = _cfg({"rsm": {"sweep": {"samples": [100, 200]}}})
     assert cfg.renderers[0].labels == ("default", "", "")
+
+
+def test_occlusion_preset_is_valid_and_differs_from_the_defaults():
+    p = BUILTIN_PRESETS["lrsm"]["occlusion"]
+    cfg = LRSMConfig.from_mapping(p)
+    assert cfg.solid is True and cfg.layers == 8 and cfg.cones == 16
+    d = LRSMConfig()
+    assert all(getattr(d, k) != v for k, v in p.items())
