@@ -83,3 +83,17 @@ def test_tiny_tuning_run_end_to_end(tmp_path):
     # resumable: a second run renders nothing new and chooses the same
     again = run_tuning(cfg, out_dir=tmp_path, cache_dir=tmp_path / "cache")
     assert again.chosen == res.chosen
+
+
+def test_a_relative_output_root_works(tmp_path, monkeypatch):
+    """``lrsm tune CONFIG`` with the default ``--out reports`` (relative): the candidates presets file the
+    tuning run config names must not be resolved against the run folder a second time."""
+    from harness.tune import run_tuning
+
+    monkeypatch.chdir(tmp_path)
+    cfg = parse_tune_config({"name": "rel", "size": [24, 16], "budget": 2, "tune_scenes": ["cornell"],
+                             "eval_scenes": ["occluder"], "reference": {"spp": 4},
+                             "knobs": {"rsm": {"rsm_size": 32}},
+                             "techniques": {"rsm": {"sampling": ["disc", "flux"]}}}, source="rel.toml")
+    res = run_tuning(cfg, out_dir="reports", cache_dir=tmp_path / "cache")
+    assert res.presets_path == tmp_path / "reports" / "rel" / "tuned-presets.toml" and res.presets_path.is_file()

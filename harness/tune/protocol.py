@@ -105,7 +105,7 @@ def run_tuning(cfg: TuneConfig, *, out_dir: Path | str = "reports", executor=Non
 
     from .page import write_tuning_page
 
-    run_dir = Path(out_dir) / safe_name(cfg.name)
+    run_dir = (Path(out_dir) / safe_name(cfg.name)).resolve()  # absolute: the run configs below name files in it
     run_dir.mkdir(parents=True, exist_ok=True)
     if cache_dir is None:
         cache_dir = cfg.reference.get("cache_dir") or default_cache_dir()
