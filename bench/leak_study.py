@@ -38,8 +38,7 @@ PRESETS: dict[str, dict] = {
     # issue 15's best-quality sweep point (2x the gather's samples)
     "issue15-best": {"cones": 16, "aperture": 15.0, "backface_occlusion": True},
     # the best leak configuration that meets the quality bound (README: "Occlusion beyond the paper"):
-    # the built-in preset lrsm.occlusion (renderers/presets.py); "solid-candidate" is its old name here
-    "solid-candidate": dict(BUILTIN_PRESETS["lrsm"]["occlusion"]),
+    # the built-in preset lrsm.occlusion (renderers/presets.py)
     "occlusion": dict(BUILTIN_PRESETS["lrsm"]["occlusion"]),
 }
 
