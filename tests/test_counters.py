@@ -57,7 +57,7 @@ def test_lrsm_samples_by_hand_and_images_unchanged(gl, cornell):
     cone moves along) per moments lookup.  The counted image equals the uncounted one."""
     r = create_renderer("lrsm", gl_context=gl)
     try:
-        knobs = {"supersample": 1, "max_steps": 1, "layers": 1, "cones": 9, "gather_scale": 1}
+        knobs = {"supersample": 1, "max_steps": 1, "layers": 1, "cones": 9, "gather_scale": 1, "interleave": 1}
         f = r.render(cornell, config={**knobs, "counters": True}, capture_buffers=True)
         plain = r.render(cornell, config=knobs)
         full = r.render(cornell, config={"supersample": 1, "counters": True, "gather_scale": 1})
