@@ -387,10 +387,15 @@ def test_default_config_is_the_paper_evaluation():
     lrsm = cfg.renderers[names.index("lrsm")]
     assert lrsm.configs[0] == renderer_class("lrsm").Config().to_dict()  # the paper's configuration
     assert 1 < len(lrsm.configs) <= 10  # a small sweep, plus the paper and tuned presets (issue 16)
-    assert lrsm.labels[:3] == ("default", "paper", "tuned")
+    assert lrsm.labels[:2] == ("default", "paper") and "occlusion" in lrsm.labels
+    from renderers.presets import load_presets_file
+
+    tuned = load_presets_file(ROOT / "harness" / "configs" / "presets" / "tuned-small.toml")
     for r in cfg.renderers:
         if r.name != "direct":
-            assert "tuned" in r.labels, r.name  # every technique is also run tuned
+            # every technique is also run tuned; a tuned preset equal to the defaults (LRSM's own tuning
+            # kept them) is the same configuration, run once under the label "default"
+            assert "tuned" in r.labels or tuned[r.name]["tuned"] == {}, r.name
     assert 128 <= cfg.reference.spp <= 256
     for s in cfg.scenes:
         assert s.size[0] * s.size[1] <= 200 * 120

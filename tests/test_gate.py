@@ -495,9 +495,9 @@ def test_gate_fails_on_flipped_normals(clean_runs, tmp_path, capsys, monkeypatch
 def test_update_rewrites_only_the_run_jobs_and_prints_the_diff(tmp_path, capsys):
     suite = _copy_gate_folder(tmp_path)
     text = suite.read_text()
-    paper = "knobs = { layers = 5, cones = 9, occlusion = true }"
+    paper = "knobs = { layers = 5, cones = 9, occlusion = true, gather_scale = 1 }"
     assert paper in text
-    suite.write_text(text.replace(paper, "knobs = { layers = 5, cones = 5, occlusion = true }"))
+    suite.write_text(text.replace(paper, "knobs = { layers = 5, cones = 5, occlusion = true, gather_scale = 1 }"))
     path = suite.parent / "baselines.toml"
     before = path.read_text()
     rc = cli.main(["gate", str(suite), "--only", "cornell/lrsm", "--update",
