@@ -670,7 +670,9 @@ def test_interleaved_cost_columns_are_per_round_ratios_of_the_default_jobs(tmp_p
     want = statistics.median(a / b for a, b in zip(f["rsm"], f["direct"]))
     df = result.table.set_index("job_id")
     row = df.loc[cost["jobs"]["rsm"]]
-    assert row["cost.vs_direct"] == pytest.approx(want) and row["cost.vs_direct.lo"] <= want <= row["cost.vs_direct.hi"]
+    per_round = [a / b for a, b in zip(f["rsm"], f["direct"])]
+    assert row["cost.vs_direct"] == pytest.approx(want)
+    assert row["cost.vs_direct.lo"] == pytest.approx(min(per_round)) and row["cost.vs_direct.hi"] == pytest.approx(max(per_round))
     assert int(row["cost.rounds"]) == 3
     sweep = df[(df["renderer"] == "rsm") & (df.index != cost["jobs"]["rsm"])]
     assert len(sweep) == 1 and sweep["cost.vs_direct"].isna().all()  # only the default job is measured

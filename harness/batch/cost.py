@@ -8,7 +8,8 @@ configuration once per round, rotating the order every round, all in one process
 context (:func:`harness.perf.interleaved.interleaved_frames`), and forms each ratio within a round
 before taking the median (:func:`harness.perf.interleaved.cost_ratios`).  The result goes to
 ``references/<scene>/cost.json`` and becomes the columns ``cost.vs_<base>`` (median),
-``cost.vs_<base>.lo`` / ``.hi`` (first and third quartile over rounds) and ``cost.rounds`` of those
+``cost.vs_<base>.lo`` / ``.hi`` (smallest and largest per-round ratio: two default runs' medians differed by
+more than one run's quartiles, 1.80x vs 1.97x on Cornell, but each lay in the other's range) and ``cost.rounds`` of those
 jobs' rows; the report's claim "faster than VCT" is judged on them.
 
 Like the other scene tasks it takes plain data and communicates through the file system; a stored
@@ -105,8 +106,8 @@ def cost_columns(result: dict, renderer: str) -> dict:
         if s is None or base == renderer:
             continue
         out[f"cost.vs_{base}"] = s["median"]
-        out[f"cost.vs_{base}.lo"] = s["q1"]
-        out[f"cost.vs_{base}.hi"] = s["q3"]
+        out[f"cost.vs_{base}.lo"] = s["min"]
+        out[f"cost.vs_{base}.hi"] = s["max"]
     if out:
         out["cost.rounds"] = int(result.get("rounds", 0))
     return out

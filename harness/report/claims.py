@@ -440,8 +440,8 @@ def _work_text(a: dict, b: dict) -> str:
 def _claim_cost(rows, info) -> Claim:
     claim = "Faster than voxel cone tracing, because it skips voxelization"
     basis = ("each technique's default configuration; frame time of LRSM / VCT per round of frames interleaved "
-             "in one process (harness/batch/cost.py, timing.interleaved), median and quartiles over rounds: "
-             "faster if the third quartile is below 1, slower if the first is above 1, else not "
+             "in one process (harness/batch/cost.py, timing.interleaved), median and range over rounds: "
+             "faster if the largest per-round ratio is below 1, slower if the smallest is above 1, else not "
              "distinguishable; on every scene. Texel lookups are the work counters of the techniques' own passes "
              "(hardware-independent); frame times on a software rasterizer say nothing about a GPU")
     texts, oks = [], []
