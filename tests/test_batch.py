@@ -679,3 +679,43 @@ def test_interleaved_cost_columns_are_per_round_ratios_of_the_default_jobs(tmp_p
     # a resumed run reuses the stored measurement (same identity): the same columns
     again = run_batch(load_run_config(write_config(tmp_path, text=text)), out_dir=tmp_path / "out")
     assert again.table.set_index("job_id").loc[cost["jobs"]["rsm"], "cost.vs_direct"] == pytest.approx(want)
+
+
+def test_cost_task_on_techniques_of_known_cost(tmp_path, monkeypatch):
+    """Known truth: techniques whose frames report known pass times give exactly the per-round ratios,
+    their median and range, whatever the round order; a stored result with the same identity is reused."""
+    import json
+    from types import SimpleNamespace
+
+    from harness.batch.cost import CostItem, cost_columns, cost_task
+    from harness.batch.scene_tasks import SceneItem
+    from harness.batch.worker import STATE
+
+    class Known:
+        def __init__(self, frames_ms):
+            self.ms = iter(frames_ms)
+
+        def render(self, scene, config=None):
+            ms = next(self.ms)  # the frame time is the sum of its passes
+            return SimpleNamespace(timings_ms={"a": ms / 4, "b": 3 * ms / 4}, total_ms=ms)
+
+        def close(self):
+            pass
+
+    # base frames 10, 20, 10 ms; the technique 30, 40, 20 ms: per-round ratios 3, 2, 2
+    monkeypatch.setitem(STATE.renderers, "vct", Known([10.0, 20.0, 10.0]))
+    monkeypatch.setitem(STATE.renderers, "lrsm", Known([30.0, 40.0, 20.0]))
+    scene = SceneItem(scene="cornell", scene_key="cornell", scene_source="cornell", size=(16, 16), frame=None,
+                      scene_hash="h", reference={}, out_dir=str(tmp_path), run_name="r", cache_dir=None,
+                      max_spp=2, curve_seed=0)
+    item = CostItem(scene=scene, entries=(("vct", "j-vct", {}), ("lrsm", "j-lrsm", {"debug_dir": "x"})),
+                    warmup=0, rounds=3)
+    res = cost_task(item)
+    assert res["frames_ms"] == {"vct": [10.0, 20.0, 10.0], "lrsm": [30.0, 40.0, 20.0]}
+    cols = cost_columns(res, "lrsm")
+    assert cols == {"cost.vs_vct": 2.0, "cost.vs_vct.lo": 2.0, "cost.vs_vct.hi": 3.0, "cost.rounds": 3}
+    assert cost_columns(res, "vct") == {}  # no ratio of a base to itself
+    stored = tmp_path / "r" / "references" / "cornell" / "cost.json"
+    assert json.loads(stored.read_text())["identity"] == res["identity"]
+    # the same identity is read back, not measured (the known renderers have no frames left)
+    assert cost_task(item)["frames_ms"] == res["frames_ms"]
