@@ -20,6 +20,7 @@ import statistics
 import time
 import warnings
 
+from renderers.gl.counters import technique_work
 from renderers.presets import BUILTIN_PRESETS
 
 __all__ = ["main", "CONFIGS", "SCENES", "parse_config"]
@@ -46,8 +47,6 @@ CONFIGS = (
 SCENES = ("cornell", "cornell-glossy", "occluder", "sponza")
 REFERENCE_SPP = 256
 REFERENCE_SEED = 0
-#: Passes of the GL core shared by every technique (not the technique's own work).
-SHARED_PASSES = ("direct",)
 
 
 def parse_config(text: str) -> tuple[str, str, dict]:
@@ -61,19 +60,6 @@ def parse_config(text: str) -> tuple[str, str, dict]:
         knobs[k.strip()] = tomllib.loads(f"v = {v.strip()}")["v"] if v.strip() not in ("",) else True
     label = tech + (" " + " ".join(f"{k}={v}" for k, v in knobs.items()) if knobs else "")
     return label, tech, knobs
-
-
-def _technique_counts(stats: dict) -> tuple[float, float]:
-    """(lookups per pixel, cone samples per pixel) of the technique's own counted passes (not ``direct``)."""
-    f = s = 0.0
-    for k, v in stats.items():
-        parts = k.split(".")
-        if len(parts) >= 3 and parts[0] == "work" and ".".join(parts[1:-1]) not in SHARED_PASSES:
-            if parts[-1] == "fetches_per_px":
-                f += float(v)
-            elif parts[-1] == "samples_per_px":
-                s += float(v)
-    return f, s
 
 
 def measure_scene(gl, name: str, size: tuple[int, int], configs, rounds: int, say=lambda m: None, *,
@@ -116,7 +102,7 @@ def measure_scene(gl, name: str, size: tuple[int, int], configs, rounds: int, sa
     for label, tech, knobs in configs:
         f = frames[label]
         ratios = [t / u for t, u in zip(times[label], times[unit])]
-        tf, ts = _technique_counts(counted[label])
+        tf, ts = technique_work(counted[label]) or (0.0, 0.0)
         rel_t = relmse(ref.images["total"], f.images["total"]).value
         rel_i = relmse(ref.images["indirect"], f.images["indirect"]).value
         if tech == "lrsm" and base_rel is None:

@@ -564,7 +564,8 @@ def test_cost_claim_judges_the_interleaved_ratio_with_its_quartiles():
         return [dict(scene=scene, renderer="lrsm", preset="default", gl_renderer="NVIDIA GeForce", **{
                     "cost.vs_vct": med, "cost.vs_vct.lo": lo, "cost.vs_vct.hi": hi, "cost.rounds": 5,
                     "stats.work.fetches_per_px": 999.0, "stats.work.direct.fetches_per_px": 50.0,
-                    "stats.work.lrsm.gather.fetches_per_px": 140.0, "stats.work.lrsm.blur.fetches_per_px": 3.0}),
+                    "stats.work.lrsm.gather.fetches_per_px": 140.0, "stats.work.lrsm.blur.fetches_per_px": 3.0,
+                    "stats.work.vct.trace.fetches_per_px": float("nan")}),  # a table column of another technique
                 dict(scene=scene, renderer="vct", preset="default", **{
                     "stats.work.vct.trace.fetches_per_px": 206.0, "stats.work.direct.fetches_per_px": 50.0})]
 

@@ -181,24 +181,10 @@ def _cost_entries(plan: RunPlan, ps) -> tuple:
     for j in plan.jobs:
         if j.scene_key != ps.key or j.preset != "default" or j.renderer in seen:
             continue
-        try:
-            gl = is_gl(j.renderer)
-        except Exception:  # an unregistered technique: its jobs report the error
-            gl = False
-        if gl:
+        if is_gl(j.renderer):  # every renderer name was resolved when the run config was read
             seen.add(j.renderer)
             out.append((j.renderer, j.job_id, dict(j.knobs)))
     return tuple(out)
-
-
-def _cost_of(row: dict, costs: dict) -> dict:
-    """``cost.*`` columns of ``row`` if it is the job a scene's interleaved cost measured (else none)."""
-    for result in costs.values():
-        jobs = result.get("jobs") or {}
-        for renderer, job_id in jobs.items():
-            if job_id == row.get("job_id"):
-                return cost_columns(result, renderer)
-    return {}
 
 
 def _eq_columns(row: dict, curve) -> dict:
@@ -448,7 +434,10 @@ def _run_locked(config: RunConfig, plan: RunPlan, store: RunStore, prov: dict, *
     labels = {j.job_id: j.preset for j in plan.jobs}
     rows = [{**row, "preset": labels.get(row.get("job_id"), row.get("preset", ""))}
             for row in store.rows([j.job_id for j in plan.jobs])]
-    rows = [{**row, **_cost_of(row, costs)} for row in rows]
+    # cost.* columns of the jobs a scene's interleaved cost measured (its default job per technique)
+    cost_cols = {job: cost_columns(res, renderer) for res in costs.values()
+                 for renderer, job in (res.get("jobs") or {}).items()}
+    rows = [{**row, **cost_cols.get(row.get("job_id"), {})} for row in rows]
     df = build_table(rows, curves)
     write_table(df, store)
     _emit(progress, "table", path=store.results_parquet)

@@ -35,7 +35,7 @@ from pathlib import Path
 from harness.atomic import write_json
 from scenes.errors import LrsmError
 
-__all__ = ["safe_name", "RunStore", "StoreError", "JOB_FILE", "MAX_NAME_LENGTH"]
+__all__ = ["safe_name", "RunStore", "StoreError", "JOB_FILE", "MAX_NAME_LENGTH", "read_record"]
 
 #: The completion marker and record of a finished job.
 JOB_FILE = "job.json"
@@ -43,6 +43,19 @@ JOB_FILE = "job.json"
 MAX_NAME_LENGTH = 80
 _SUFFIX_LENGTH = 9  # "-" + 8 hex digits of sha256
 _UNSAFE = re.compile(r"[^A-Za-z0-9._-]+")
+
+
+def read_record(path: Path) -> dict | None:
+    """A job record (``job.json``) if it exists and is readable: a JSON object with a ``row`` table, else None.
+
+    A record that cannot be read (missing, truncated by hand or by a broken disk, not JSON, no ``row``)
+    counts as not finished: the job is recomputed and its record rewritten.
+    """
+    try:
+        rec = json.loads(Path(path).read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return None
+    return rec if isinstance(rec, dict) and isinstance(rec.get("row"), dict) else None
 
 
 class StoreError(LrsmError):
@@ -126,19 +139,8 @@ class RunStore:
 
     # -- records -------------------------------------------------------------------------------
     def is_done(self, job_id: str) -> bool:
-        """True when the job's record exists and is readable (it is written atomically, last).
-
-        A record that cannot be read (truncated by hand or by a broken disk, not JSON, no ``row``)
-        counts as not finished: the job is recomputed and its record rewritten.
-        """
-        path = self.job_file(job_id)
-        if not path.is_file():
-            return False
-        try:
-            rec = json.loads(path.read_text(encoding="utf-8"))
-        except (OSError, ValueError):
-            return False
-        return isinstance(rec, dict) and isinstance(rec.get("row"), dict)
+        """True when the job's record exists and is readable (it is written atomically, last; :func:`read_record`)."""
+        return read_record(self.job_file(job_id)) is not None
 
     def write_job(self, job_id: str, record: dict) -> Path:
         """Atomically write the job's record; this marks the job finished.
@@ -164,8 +166,8 @@ class RunStore:
         """The table rows of the finished jobs among ``job_ids``, in that order."""
         out = []
         for j in job_ids:
-            if self.is_done(j):
-                rec = self.read_job(j)
+            rec = read_record(self.job_file(j))  # read once: is_done + read_job parsed the file twice
+            if rec is not None:
                 row = rec["row"]
                 order = [c for c in rec.get("columns", []) if c in row]  # JSON files are key-sorted
                 out.append({**{c: row[c] for c in order}, **row})

@@ -42,7 +42,7 @@ from pathlib import Path
 import numpy as np
 
 from harness.atomic import write_json
-from harness.perf.interleaved import cost_ratios
+from harness.perf.interleaved import cost_ratios, round_order
 from renderers.frame import Frame
 from scenes.errors import ConfigError
 
@@ -323,9 +323,7 @@ def run_gate(suite: GateSuite, *, out_dir: Path | str = DEFAULT_OUT, update: boo
             timed = [j for j in jobs if j.scene_key == key and j.job_id in records]
             rounds = suite.timing_repeats * (UPDATE_ROUNDS_FACTOR if update else 1)
             for rnd in range(rounds):
-                # rotate the order each round (as harness.perf.interleaved does): no job is always first
-                order = timed[rnd % len(timed):] + timed[:rnd % len(timed)] if timed else []
-                for j in order:
+                for j in round_order(timed, rnd):  # rotated each round: no job is always first
                     name = name_of[j.job_id]
                     if name in errors:
                         continue

@@ -29,6 +29,12 @@ REGION_TILE_PX = 8
 REGION_BOOTSTRAP_SAMPLES = 1000
 
 
+def _tile_index(h: int, w: int, tile: int) -> tuple[np.ndarray, int]:
+    """(H, W) row-major tile number of every pixel and the number of tiles (edge tiles are smaller)."""
+    tx = -(-w // tile)
+    return (np.arange(h)[:, None] // tile) * tx + (np.arange(w)[None, :] // tile), -(-h // tile) * tx
+
+
 def _tile_draws(n_tiles: int, samples: int, seed: int) -> np.ndarray:
     """(samples, n_tiles) multiplicities: how often each tile is drawn in each bootstrap resample."""
     rng = np.random.default_rng(seed)
@@ -92,10 +98,8 @@ def tile_bootstrap(maps: dict[str, np.ndarray], statistics: dict, *, tile: int =
     valid = valid or {}
     first = next(iter(maps.values()))
     h, w = first.shape[:2]
-    ty, tx = -(-h // tile), -(-w // tile)
-    n = ty * tx
+    tile_id, n = _tile_index(h, w, tile)
     counts = _tile_draws(n, samples, seed)  # (samples, n)
-    tile_id = (np.arange(h)[:, None] // tile) * tx + (np.arange(w)[None, :] // tile)
     out: dict[str, tuple[float, float]] = {}
     for metric, (name, how) in statistics.items():
         m = np.asarray(maps[name], dtype=np.float64)
@@ -151,10 +155,7 @@ class RatioEstimate:
 
 def tile_sums(values: np.ndarray, mask: np.ndarray, tile: int) -> tuple[np.ndarray, np.ndarray]:
     """Per-tile sum of ``values`` over ``mask`` and per-tile masked pixel count (row-major tile order)."""
-    h, w = mask.shape
-    tx = -(-w // tile)
-    tile_id = (np.arange(h)[:, None] // tile) * tx + (np.arange(w)[None, :] // tile)
-    n = -(-h // tile) * tx
+    tile_id, n = _tile_index(*mask.shape, tile)
     m = np.asarray(mask, bool)
     s = np.bincount(tile_id[m], weights=np.asarray(values, np.float64)[m], minlength=n)
     c = np.bincount(tile_id[m], minlength=n).astype(np.float64)

@@ -13,11 +13,17 @@ from collections.abc import Callable, Mapping
 
 from .measure import Stats, summarize
 
-__all__ = ["interleaved_frames", "sequential_frames", "cost_ratios"]
+__all__ = ["interleaved_frames", "sequential_frames", "cost_ratios", "round_order"]
 
 
 def _frame_ms(frame) -> float:
     return float(sum(frame.timings_ms.values()))
+
+
+def round_order(items: list, i: int) -> list:
+    """``items`` rotated to start at ``i mod len(items)``: round ``i``'s order, so none is always first."""
+    k = i % len(items) if items else 0
+    return items[k:] + items[:k]
 
 
 def interleaved_frames(renders: Mapping[str, Callable[[], object]], *, warmup: int = 1, rounds: int = 5
@@ -46,8 +52,7 @@ def interleaved_frames(renders: Mapping[str, Callable[[], object]], *, warmup: i
             renders[name]()
     out: dict[str, list[float]] = {n: [] for n in names}
     for i in range(rounds):
-        order = names[i % len(names):] + names[:i % len(names)]
-        for name in order:
+        for name in round_order(names, i):
             out[name].append(_frame_ms(renders[name]()))
     return out
 

@@ -428,13 +428,10 @@ def _claim_fps(rows, run_info) -> Claim:
 
 def _work_text(a: dict, b: dict) -> str:
     """``"; texel lookups/px A vs B"`` from the technique passes' work counters, or ``""`` without them."""
-    def lookups(r):
-        # per-pass keys stats.work.<pass>.fetches_per_px (not the frame total, not the shared direct pass)
-        vals = [float(v) for k, v in r.items() if k.startswith("stats.work.") and k.endswith(".fetches_per_px")
-                and len(k.split(".")) > 3 and k.split(".")[2] != "direct" and is_number(v)]
-        return sum(vals) if vals else None
-    fa, fb = lookups(a), lookups(b)
-    return f"; texel lookups/px {fa:.0f} vs {fb:.0f}" if fa is not None and fb is not None else ""
+    from renderers.gl.counters import technique_work
+
+    wa, wb = technique_work(a, prefix="stats.work."), technique_work(b, prefix="stats.work.")
+    return f"; texel lookups/px {wa[0]:.0f} vs {wb[0]:.0f}" if wa and wb else ""
 
 
 def _claim_cost(rows, info) -> Claim:

@@ -34,6 +34,7 @@ import math
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from harness.batch.store import JOB_FILE, read_record
 from scenes.errors import LrsmError
 
 __all__ = [
@@ -218,15 +219,8 @@ def _check_table(run_dir: Path, rows: list[dict], info: dict, notes: list) -> li
     def record(job_id):
         if not isinstance(job_id, str) or not job_id:
             return None
-        f = jobs_dir / job_folder_name(job_id) / "job.json"
-        if not f.is_file():
-            return None
-        try:
-            rec = json.loads(f.read_text(encoding="utf-8"))
-        except (OSError, ValueError):
-            return None
-        return {k: _clean(v) for k, v in rec["row"].items()} if isinstance(rec, dict) and \
-            isinstance(rec.get("row"), dict) else None
+        rec = read_record(jobs_dir / job_folder_name(job_id) / JOB_FILE)
+        return {k: _clean(v) for k, v in rec["row"].items()} if rec is not None else None
 
     listed = info.get("jobs") if isinstance(info.get("jobs"), list) else []
     out, fixed, seen = [], 0, set()

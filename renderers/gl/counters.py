@@ -14,6 +14,7 @@ caches are not modelled, so the figure is the traffic an uncached sampler would 
 from __future__ import annotations
 
 import contextlib
+import math
 import warnings
 from dataclasses import dataclass
 
@@ -21,7 +22,7 @@ import numpy as np
 
 __all__ = ["FetchClass", "WorkCounters", "CountersUnavailableWarning", "counter_support", "counted", "SLOTS",
            "SLOT_FRAGMENTS", "SLOT_SAMPLES", "SLOT_GBUFFER", "GBUFFER_CLASS", "COUNTER_BINDING",
-           "summarize_frame"]
+           "summarize_frame", "technique_work", "CORE_PASSES"]
 
 #: SSBO binding point of the counters (``glsl/counters.glsl``).
 COUNTER_BINDING = 7
@@ -193,6 +194,34 @@ def summarize_frame(passes: dict, pixels: int, *, triangles: int, primitives: in
     nested.update(fetches_per_px=tf / px, samples_per_px=ts / px, bytes_per_px=tb / px)
     flat.update({"work.fetches_per_px": tf / px, "work.samples_per_px": ts / px, "work.bytes_per_px": tb / px})
     return nested, flat
+
+
+#: Counted passes of the GL core that every technique runs (not a technique's own work).
+CORE_PASSES = ("direct",)
+
+
+def technique_work(stats: dict, *, prefix: str = "work.") -> tuple[float, float] | None:
+    """(texel lookups, samples) per pixel of the technique's own counted passes, from :func:`summarize_frame`'s
+    flat figures: the sum over ``<prefix><pass>.fetches_per_px`` / ``.samples_per_px`` of every pass but
+    :data:`CORE_PASSES` (the frame totals ``<prefix>fetches_per_px`` are not a pass).  None without any.
+
+    ``prefix`` is ``"work."`` for ``Frame.stats`` and ``"stats.work."`` for a result row.
+    """
+    f = s = 0.0
+    found = False
+    for k, v in stats.items():
+        if not k.startswith(prefix):
+            continue
+        name, _, figure = k[len(prefix):].rpartition(".")
+        # a result row holds NaN where another technique's pass ran: not this technique's work
+        if not name or name in CORE_PASSES or not isinstance(v, (int, float)) or isinstance(v, bool) \
+                or not math.isfinite(v):
+            continue
+        if figure == "fetches_per_px":
+            f, found = f + float(v), True
+        elif figure == "samples_per_px":
+            s += float(v)
+    return (f, s) if found else None
 
 
 def warn_unavailable(renderer: str, missing: str) -> str:
