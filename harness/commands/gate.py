@@ -75,6 +75,9 @@ def _progress(event: str, info: dict) -> None:
     elif event == "sample":
         print(f"lrsm gate: reference sample of {info['scene']} agrees ({info['seconds']:.1f} s): {info['summary']}",
               file=sys.stderr)
+    elif event == "retime":
+        print(f"lrsm gate: {', '.join(info['jobs'])}: cost outside its tolerance; re-timing {info['scene']} "
+              f"with {info['rounds']} fresh rounds (those are judged)", file=sys.stderr)
     elif event == "job" and info.get("error"):
         print(f"lrsm gate: job {info['job']} failed: {info['error']}", file=sys.stderr)
 
@@ -99,6 +102,10 @@ def run(args) -> int:
     print(format_table(result.checks))
     for name, err in sorted(result.job_errors.items()):
         print(f"job {name} failed: {err}")
+    for name, r in sorted(result.retimed.items()):
+        judged = next((c.measured for c in result.checks if c.job == name and c.metric == suite.cost_metric), None)
+        print(f"re-timed {name}: {suite.cost_metric} {_fmt(r['first'])} over {r['rounds_first']} rounds, "
+              f"judged {_fmt(judged)} over {r['rounds_judged']} fresh rounds")
     n_fail = len(result.failed)
     if not args.no_report:
         from harness.gate.html import write_gate_page

@@ -20,7 +20,10 @@ Steps of :func:`run_gate` (nothing is rendered before every check passed):
    job's frame cost to the cost-base renderer's (absolute milliseconds are not comparable between
    machines or loads; a ratio within one round sees the same load); the clock is the suite's
    ``cost_clock`` (see :func:`frame_cost_ms`); ``update`` times :data:`UPDATE_ROUNDS_FACTOR` times more
-   rounds, so the recorded baseline is more precise than one judging run.  The first timed frame also gives the ``direct.*``
+   rounds, so the recorded baseline is more precise than one judging run.  A scene with a cost ratio
+   outside its tolerance is re-timed once with ``confirm_repeats`` fresh rounds, and those rounds are
+   judged (the first ratio is kept as ``cost.vs_<base>.first`` and in ``gate.json``'s ``retimed``):
+   a load spike does not fail the gate, a regression does (``tests/test_gate_retime.py``).  The first timed frame also gives the ``direct.*``
    metrics against Mitsuba's *direct* image (the batch row compares ``total`` and ``indirect``);
 5. judge every gated metric against the reviewed baseline file (:mod:`harness.gate.verdict`), or,
    with ``update``, rewrite the baseline file from this run and return its diff; tolerances of the
@@ -50,7 +53,7 @@ from . import baselines as bl
 from .references import check_sample, load_committed, reference_dir, render_reference, write_committed
 from .suite import GateSuite, job_name
 from .noise import metric_noise, noise_tolerance
-from .verdict import Check, Tolerance, judge_all, sort_checks
+from .verdict import Check, Tolerance, judge, judge_all, sort_checks
 
 __all__ = ["GateResult", "run_gate", "frame_cost_ms", "regenerate_hint", "GATE_FILE", "DEFAULT_OUT"]
 
@@ -85,6 +88,9 @@ class GateResult:
         Scenes whose committed reference was re-rendered.
     seconds : float
         Wall-clock time of the whole gate.
+    retimed : dict
+        Job name -> ``{"first", "rounds_first", "rounds_judged"}`` for the jobs of a re-timed scene
+        (``gate.confirm_repeats``): the cost ratio first measured; the check judges the re-timed rounds.
     """
 
     checks: list[Check]
@@ -97,6 +103,7 @@ class GateResult:
     seconds: float = 0.0
     job_ids: dict = field(default_factory=dict)
     scene_keys: dict = field(default_factory=dict)
+    retimed: dict = field(default_factory=dict)
 
     @property
     def failed(self) -> list[Check]:
@@ -225,6 +232,7 @@ def run_gate(suite: GateSuite, *, out_dir: Path | str = DEFAULT_OUT, update: boo
         _emit(progress, "warning", message=w)
     by_scene = {ps.key: ps for ps in plan.scenes}
     name_of = {j.job_id: job_name(by_scene[j.scene_key].name, j.renderer) for j in plan.jobs}
+    scene_of = {j.job_id: j.scene_key for j in plan.jobs}
     selected = [j for j in plan.jobs if suite.selected(name_of[j.job_id])]
     if not selected:
         raise ConfigError("--only", ",".join(suite.only), "no job of the suite matches",
@@ -296,6 +304,9 @@ def run_gate(suite: GateSuite, *, out_dir: Path | str = DEFAULT_OUT, update: boo
     rounds_ms: dict[str, list[float]] = {}
     extra = _extra_components(suite)
     noise: dict[str, dict[str, float]] = {}
+    first_ms: dict[str, list[float]] = {}  # a re-timed job's first rounds (see confirm_repeats)
+    old_text = suite.baselines.read_text(encoding="utf-8") if suite.baselines.is_file() else ""
+    baselines, meta = bl.read_baselines(suite.baselines)
     try:
         for key in scene_keys:
             ps = by_scene[key]
@@ -321,27 +332,45 @@ def run_gate(suite: GateSuite, *, out_dir: Path | str = DEFAULT_OUT, update: boo
             # timing: the job's render above was the warm-up (shader compilation, uploads); each round
             # renders every job of the scene once, so a change of machine load hits a round's frames alike
             timed = [j for j in jobs if j.scene_key == key and j.job_id in records]
-            rounds = suite.timing_repeats * (UPDATE_ROUNDS_FACTOR if update else 1)
-            for rnd in range(rounds):
-                for j in round_order(timed, rnd):  # rotated each round: no job is always first
-                    name = name_of[j.job_id]
-                    if name in errors:
-                        continue
-                    try:
-                        ms, tframe = frame_cost_ms(STATE.renderer(j.renderer), ps.scene,
-                                                  confined_knobs(j, store.job_dir(j.job_id)), suite.cost_clock)
-                        if rnd == 0 and extra:
-                            _add_component_metrics(records[j.job_id]["row"], frame, tframe, extra, ps.scene.exposure)
-                        if rnd == 0 and update and j in selected:
-                            want = [m for m in suite.gated_metrics(j.renderer)
-                                    if m in suite.noise_metrics and not m.startswith("cost.")]
-                            if want:
-                                noise[name] = metric_noise(frame, tframe, want, exposure=ps.scene.exposure,
-                                                           draws=suite.noise_draws, seed=ref.seed)
-                    except Exception as exc:  # a renderer that rendered once but not again is a failure
-                        errors[name] = f"timing: {type(exc).__name__}: {exc}"
-                        continue
-                    rounds_ms.setdefault(j.job_id, []).append(ms)
+
+            def time_rounds(n_rounds: int, *, first: bool) -> dict[str, list[float]]:
+                got: dict[str, list[float]] = {}
+                for rnd in range(n_rounds):
+                    for j in round_order(timed, rnd):  # rotated each round: no job is always first
+                        name = name_of[j.job_id]
+                        if name in errors:
+                            continue
+                        try:
+                            ms, tframe = frame_cost_ms(STATE.renderer(j.renderer), ps.scene,
+                                                      confined_knobs(j, store.job_dir(j.job_id)), suite.cost_clock)
+                            if first and rnd == 0 and extra:
+                                _add_component_metrics(records[j.job_id]["row"], frame, tframe, extra,
+                                                       ps.scene.exposure)
+                            if first and rnd == 0 and update and j in selected:
+                                want = [m for m in suite.gated_metrics(j.renderer)
+                                        if m in suite.noise_metrics and not m.startswith("cost.")]
+                                if want:
+                                    noise[name] = metric_noise(frame, tframe, want, exposure=ps.scene.exposure,
+                                                               draws=suite.noise_draws, seed=ref.seed)
+                        except Exception as exc:  # a renderer that rendered once but not again is a failure
+                            errors[name] = f"timing: {type(exc).__name__}: {exc}"
+                            continue
+                        got.setdefault(j.job_id, []).append(ms)
+                return got
+
+            rounds_ms.update(time_rounds(suite.timing_repeats * (UPDATE_ROUNDS_FACTOR if update else 1), first=True))
+            # a cost ratio outside its tolerance is re-timed once with more rounds before it may fail: a load
+            # spike on a shared machine moves a ratio for minutes (CI once saw +16 % on cornell/rsm, an
+            # unchanged tree); a real regression stays.  The first measurement is kept in the row.
+            if not update and suite.confirm_repeats:
+                outside = _costs_outside(suite, timed, rounds_ms, name_of, baselines, selected, errors)
+                if outside:
+                    _emit(progress, "retime", scene=ps.name, jobs=outside, rounds=suite.confirm_repeats)
+                    again = time_rounds(suite.confirm_repeats, first=False)
+                    for j in timed:
+                        if j.job_id in again and len(again[j.job_id]) == suite.confirm_repeats:
+                            first_ms[j.job_id] = rounds_ms.get(j.job_id, [])
+                            rounds_ms[j.job_id] = again[j.job_id]
             for j in timed:
                 _emit(progress, "timing", job=name_of[j.job_id], ms=_median(rounds_ms.get(j.job_id, [])))
     finally:
@@ -350,6 +379,7 @@ def run_gate(suite: GateSuite, *, out_dir: Path | str = DEFAULT_OUT, update: boo
 
     # cost ratios, measured in this run: per round, job / cost base of the same scene; the median counts
     base_ms = {j.scene_key: rounds_ms.get(j.job_id) for j in jobs if j.renderer == suite.cost_base}
+    first_base = {j.scene_key: first_ms.get(j.job_id) for j in jobs if j.renderer == suite.cost_base}
     measured: dict[str, dict[str, float]] = {}
     for j in jobs:
         if j.job_id not in records:
@@ -358,13 +388,15 @@ def run_gate(suite: GateSuite, *, out_dir: Path | str = DEFAULT_OUT, update: boo
         b = base_ms.get(j.scene_key) or []
         mine = rounds_ms.get(j.job_id) or []
         # the per-round ratio's median (harness.perf.interleaved.cost_ratios); none if a round is missing
-        ratio = (cost_ratios({"job": mine, "base": b}, "base")["job"]
-                 if mine and len(mine) == len(b) and min(b) > 0 else None)
+        ratio = _ratio_estimate(mine, b)
         row["time.gate_median_ms"] = _median(mine)
         row["time.gate_rounds"] = len(mine)
         row[suite.cost_metric] = ratio.median if ratio else _median([])
         row[suite.cost_metric + ".spread"] = (ratio.relative_spread if ratio and len(mine) > 1 and ratio.median > 0
                                               else None)
+        row["cost.retimed"] = j.job_id in first_ms
+        if j.job_id in first_ms:
+            row[suite.cost_metric + ".first"] = _cost_ratio(first_ms[j.job_id], first_base.get(j.scene_key) or [])
         if j not in selected:
             continue
         vals = {}
@@ -383,8 +415,6 @@ def run_gate(suite: GateSuite, *, out_dir: Path | str = DEFAULT_OUT, update: boo
             renderer = name.split("/", 1)[1]
             measured[name] = {m: math.nan for m in suite.gated_metrics(renderer)}
 
-    old_text = suite.baselines.read_text(encoding="utf-8") if suite.baselines.is_file() else ""
-    baselines, meta = bl.read_baselines(suite.baselines)
     result = GateResult(checks=[], run_dir=store.root, warnings=warnings, job_errors=errors, rebuilt=rebuilt,
                         job_ids={name_of[j.job_id]: j.job_id for j in jobs},
                         scene_keys={name_of[j.job_id]: j.scene_key for j in jobs})
@@ -434,11 +464,45 @@ def run_gate(suite: GateSuite, *, out_dir: Path | str = DEFAULT_OUT, update: boo
                "checks": [c.to_row() for c in result.checks], "job_errors": errors, "warnings": warnings,
                "baselines": str(suite.baselines), "references": str(suite.references),
                "updated": result.updated, "rebuilt_references": rebuilt, "reference_samples": samples,
-               "metric_noise": noise}
+               "metric_noise": noise,
+               "retimed": {name_of[jid]: {"first": _cost_ratio(ms, first_base.get(scene_of[jid]) or []),
+                                          "rounds_first": len(ms), "rounds_judged": len(rounds_ms.get(jid, []))}
+                           for jid, ms in first_ms.items()}}
+    result.retimed = summary["retimed"]
     write_json(store.root / GATE_FILE, summary)
     run_json["status"] = {"state": "finished", "computed": len(records), "failed": sorted(errors)}
     write_json(store.run_json, run_json)
     return result
+
+
+def _ratio_estimate(mine: list[float], base: list[float]):
+    """The per-round cost ratio (:func:`harness.perf.interleaved.cost_ratios`), or None without paired rounds."""
+    if mine and len(mine) == len(base) and min(base) > 0:
+        return cost_ratios({"job": mine, "base": base}, "base")["job"]
+    return None
+
+
+def _cost_ratio(mine: list[float], base: list[float]) -> float:
+    """Median per-round ratio of ``mine`` to ``base`` (NaN without paired rounds)."""
+    r = _ratio_estimate(mine, base)
+    return r.median if r else math.nan
+
+
+def _costs_outside(suite: GateSuite, timed, rounds_ms, name_of, baselines, selected, errors) -> list[str]:
+    """Jobs of one scene whose cost ratio this far lies outside its baseline's tolerance (worth re-timing)."""
+    base = next((rounds_ms.get(j.job_id) or [] for j in timed if j.renderer == suite.cost_base), [])
+    out = []
+    for j in timed:
+        name = name_of[j.job_id]
+        if j not in selected or name in errors or suite.cost_metric not in suite.gated_metrics(j.renderer):
+            continue
+        value, tol = baselines.get(name, {}).get(suite.cost_metric, (None, None))
+        if value is None or tol is None or not math.isfinite(value):
+            continue
+        check = judge(name, suite.cost_metric, value, _cost_ratio(rounds_ms.get(j.job_id) or [], base), tol)
+        if check.failed:
+            out.append(name)
+    return out
 
 
 def _add_component_metrics(row: dict, reference, frame, components, exposure: float) -> None:

@@ -12,6 +12,8 @@ jobs through the same machinery as a batch.  The ``[gate]`` table adds::
     cost_clock = "cpu"             # "cpu": process CPU time of a frame (llvmpipe CI); "frame": pass timings (GPU)
     timing_repeats = 5             # timed rounds (round-robin over a scene's jobs) after one warm-up; the
                                    # median of the per-round ratios is the cost
+    confirm_repeats = 10           # rounds of a re-timing, once, of a scene whose cost is outside its tolerance
+                                   # (0 = never re-time); those rounds are judged
     sample_spp = 64                # fresh low-spp Mitsuba sample z-tested against each committed reference (0 = off)
     sample_seed = 1007             # its seed (must differ from [reference] seed)
     noise_z = 4.0                  # tolerance = noise_z * sqrt(2) * sigma for metrics marked from_noise
@@ -50,7 +52,8 @@ __all__ = ["GateSuite", "load_suite", "parse_suite", "job_name", "COST_PREFIX", 
 COST_PREFIX = "cost."
 #: Key of ``[gate.metrics]`` used for renderers without their own list.
 DEFAULT_METRICS_KEY = "default"
-_GATE_KEYS = {"baselines", "references", "cost_base", "cost_clock", "timing_repeats", "metrics", "tolerances",
+_GATE_KEYS = {"baselines", "references", "cost_base", "cost_clock", "timing_repeats", "confirm_repeats", "metrics",
+              "tolerances",
               "sample_spp", "sample_seed", "noise_z", "noise_draws", "metrics_probe"}
 #: Clocks a cost ratio can be measured with (see harness.gate.run._cost_ms).
 COST_CLOCKS = ("cpu", "frame")
@@ -80,7 +83,10 @@ class GateSuite:
     cost_clock : {"cpu", "frame"}
         What a frame's cost is measured with (process CPU time, or the renderer's pass timings).
     timing_repeats : int
-        Timed renders per job (after one untimed warm-up); the minimum is used.
+        Timed rounds per scene (after one untimed warm-up); the median of the per-round ratios is the cost.
+    confirm_repeats : int
+        Rounds of the one re-timing of a scene whose cost ratio lies outside its tolerance (0 = never);
+        the re-timed rounds are judged.
     metrics : dict
         Renderer name -> tuple of gated metric names.
     tolerances : dict
@@ -117,6 +123,7 @@ class GateSuite:
     noise_draws: int = 16
     noise_metrics: frozenset = frozenset()
     metrics_probe: bool = True
+    confirm_repeats: int = 0
 
     @property
     def cost_metric(self) -> str:
@@ -270,6 +277,10 @@ def parse_suite(data: dict, *, source: str, base_dir: Path, sets: dict[str, str]
         raise ConfigError(source, "gate.sample_seed", f"equals the reference seed {sample_seed}: the sample "
                           "would repeat the committed noise", "choose another seed")
     noise_draws = int_key("noise_draws", 16, 2, 256)
+    confirm = int_key("confirm_repeats", 0, 0, MAX_TIMING_REPEATS)
+    if confirm == 1:
+        raise ConfigError(source, "gate.confirm_repeats", "one round has no median to trust",
+                          "use 0 (never re-time) or >= 2, e.g. twice timing_repeats")
     probe = gate.get("metrics_probe", True)
     if not isinstance(probe, bool):
         raise ConfigError(source, "gate.metrics_probe", f"expected true or false, got {probe!r}")
@@ -291,4 +302,5 @@ def parse_suite(data: dict, *, source: str, base_dir: Path, sets: dict[str, str]
                      timing_repeats=reps,
                      metrics=metrics, tolerances=tolerances, only=only_t, sample_spp=sample_spp,
                      sample_seed=sample_seed, noise_z=float(noise_z), noise_draws=noise_draws,
-                     noise_metrics=frozenset(noise_metrics), metrics_probe=probe)
+                     noise_metrics=frozenset(noise_metrics), metrics_probe=probe,
+                     confirm_repeats=confirm)
