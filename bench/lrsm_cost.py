@@ -6,7 +6,8 @@ each configuration renders one frame (round-robin, order rotated every round, so
 all of them alike); the cost is the median over rounds of frame_ms(config) / frame_ms(VCT) of the
 SAME round (frame ms = sum of ``Frame.timings_ms``).  One more frame per configuration runs the counted
 shaders (``counters=true``, renderers/gl/counters.py): texture lookups, cone samples and bytes per
-pixel of the whole frame and of the technique's own passes.  Quality: relMSE of the total and the
+pixel of the whole frame and of the technique's own passes; texel fetches = lookups x the texels a
+filtered lookup reads (16 for VCT's quadrilinear 3-D lookups, 8 for LRSM's trilinear 2-D ones, 1 for texelFetch).  Quality: relMSE of the total and the
 indirect image against the Mitsuba reference (``harness.references.get_reference``, 256 spp, seed 0,
 cached), and its ratio to the first LRSM configuration's.  One table per scene, printed as it finishes.  Prints a Markdown table.
 
@@ -102,14 +103,15 @@ def measure_scene(gl, name: str, size: tuple[int, int], configs, rounds: int, sa
     for label, tech, knobs in configs:
         f = frames[label]
         ratios = [t / u for t, u in zip(times[label], times[unit])]
-        tf, ts = technique_work(counted[label]) or (0.0, 0.0)
+        work = technique_work(counted[label])
+        tf, ts, tt = work if work else (0.0, 0.0, 0.0)
         rel_t = relmse(ref.images["total"], f.images["total"]).value
         rel_i = relmse(ref.images["indirect"], f.images["indirect"]).value
         if tech == "lrsm" and base_rel is None:
             base_rel = (rel_t, rel_i)
         rows.append({"scene": f"{name} {size[0]}x{size[1]}", "config": label, "frame_ms": statistics.median(times[label]),
                      "ratio": statistics.median(ratios), "fetches": counted[label].get("work.fetches_per_px", float("nan")),
-                     "tech_fetches": tf, "samples": ts,
+                     "tech_fetches": tf, "tech_texels": tt, "samples": ts,
                      "kb": counted[label].get("work.bytes_per_px", float("nan")) / 1e3,
                      "tris": counted[label].get("work.triangles", float("nan")),
                      "rel_total": rel_t, "rel_indirect": rel_i})
@@ -160,12 +162,13 @@ def _header(gl, configs, rounds, spp) -> None:
 
 def _table(rows) -> None:
     print()
-    print("| scene | config | frame ms | cost / VCT | lookups/px | tech lookups/px | cone samples/px | KB/px "
-          "| tris/frame | total relMSE | indirect relMSE | total relMSE / before | indirect relMSE / before |")
-    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|")
+    print("| scene | config | frame ms | cost / VCT | lookups/px | tech lookups/px | tech texel fetches/px "
+          "| cone samples/px | KB/px | tris/frame | total relMSE | indirect relMSE | total relMSE / before "
+          "| indirect relMSE / before |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
     for r in rows:
         print(f"| {r['scene']} | {r['config']} | {r['frame_ms']:.0f} | {r['ratio']:.2f}x | {r['fetches']:.0f} "
-              f"| {r['tech_fetches']:.0f} | {r['samples']:.1f} | {r['kb']:.1f} | {r['tris']:.0f} | {r['rel_total']:.4f} "
+              f"| {r['tech_fetches']:.0f} | {r['tech_texels']:.0f} | {r['samples']:.1f} | {r['kb']:.1f} | {r['tris']:.0f} | {r['rel_total']:.4f} "
               f"| {r['rel_indirect']:.4f} | {r['rel_vs_default']:.3f} | {r['reli_vs_default']:.3f} |", flush=True)
 
 

@@ -49,6 +49,8 @@ def test_direct_counts_by_hand(gl, cornell):
     assert hard.stats["work.primitives"] == 2 * cornell.triangle_count + 1
     # bytes estimate: 16 B per G-buffer texel, 4 B per R32F shadow tap
     assert hard.stats["work.bytes_per_px"] == pytest.approx((4 * W * H * 16 + taps * 4) / (W * H))
+    # texel fetches: texelFetch / NEAREST reads one texel per lookup
+    assert hard.stats["work.texels_per_px"] == pytest.approx((4 * W * H + taps) / (W * H))
 
 
 def test_lrsm_samples_by_hand_and_images_unchanged(gl, cornell):
@@ -88,6 +90,8 @@ def test_vct_lookups_per_sample(gl, cornell):
     assert a["samples"] > 0 and i["samples"] > 0
     assert a["lookups"]["voxels"] == 3 * a["samples"]
     assert i["lookups"]["voxels"] == i["samples"]
+    # texel fetches: a quadrilinear lookup of the 3-D mip chain reads 16 texels (plus the 1-texel G-buffer reads)
+    assert a["texels"] == 16 * a["lookups"]["voxels"] + a["lookups"]["gbuffer"]
 
 
 def test_rsm_samples_are_the_pattern(gl, cornell):
@@ -114,9 +118,10 @@ def test_sixty_four_bit_sums(gl):
 
 
 def test_summary_per_pixel():
-    passes = {"a": {"fragments": 4, "samples": 8, "bytes": 64, "lookups": {"gbuffer": 4, "x": 12}}}
+    passes = {"a": {"fragments": 4, "samples": 8, "bytes": 64, "texels": 100, "lookups": {"gbuffer": 4, "x": 12}}}
     nested, flat = summarize_frame(passes, 4, triangles=10, primitives=11)
     assert flat["work.fetches_per_px"] == 4.0 and flat["work.samples_per_px"] == 2.0
+    assert flat["work.texels_per_px"] == 25.0 and flat["work.a.texels_per_px"] == 25.0
     assert flat["work.bytes_per_px"] == 16.0 and flat["work.triangles"] == 10 and flat["work.primitives"] == 11
     assert nested["passes"]["a"]["lookups"]["x"] == 12
 

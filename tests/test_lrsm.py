@@ -130,8 +130,9 @@ def lrsm():
 
 
 @pytest.fixture(scope="module")
-def ref_cache(request):
-    return request.config.cache.mkdir("lrsm-references")
+def ref_cache(request, tmp_path_factory):
+    cache = getattr(request.config, "cache", None)  # None under -p no:cacheprovider: a fresh folder instead
+    return cache.mkdir("lrsm-references") if cache is not None else tmp_path_factory.mktemp("lrsm-references")
 
 
 @pytest.fixture(scope="module")

@@ -565,14 +565,17 @@ def test_cost_claim_judges_the_interleaved_ratio_with_its_quartiles():
                     "cost.vs_vct": med, "cost.vs_vct.lo": lo, "cost.vs_vct.hi": hi, "cost.rounds": 5,
                     "stats.work.fetches_per_px": 999.0, "stats.work.direct.fetches_per_px": 50.0,
                     "stats.work.lrsm.gather.fetches_per_px": 140.0, "stats.work.lrsm.blur.fetches_per_px": 3.0,
+                    "stats.work.lrsm.gather.texels_per_px": 1120.0, "stats.work.lrsm.blur.texels_per_px": 3.0,
                     "stats.work.vct.trace.fetches_per_px": float("nan")}),  # a table column of another technique
                 dict(scene=scene, renderer="vct", preset="default", **{
-                    "stats.work.vct.trace.fetches_per_px": 206.0, "stats.work.direct.fetches_per_px": 50.0})]
+                    "stats.work.vct.trace.fetches_per_px": 206.0, "stats.work.vct.trace.texels_per_px": 3296.0,
+                    "stats.work.direct.fetches_per_px": 50.0})]
 
     cost = evaluate_claims(rows(0.6, 0.7, 0.8))[3]
     assert cost.verdict == SUPPORTED
     # the frame total (999) and the shared direct pass are not the technique's work: 140 + 3 vs 206
     assert "0.70x [0.60, 0.80]" in cost.measured and "texel lookups/px 143 vs 206" in cost.measured
+    assert "texel fetches/px 1123 vs 3296" in cost.measured
     assert evaluate_claims(rows(1.1, 1.2, 1.3))[3].verdict == NOT_SUPPORTED
     assert evaluate_claims(rows(0.9, 0.99, 1.05))[3].verdict == NOT_DISTINGUISHABLE
     both = rows(0.6, 0.7, 0.8) + rows(1.1, 1.2, 1.3, scene="sponza")

@@ -72,14 +72,15 @@ class RunOptions:
 
 
 #: Row columns filled from a counted frame's ``Frame.stats`` (``renderers/gl/counters.py``).
-WORK_COLUMNS = {"fetches_per_px": "work.fetches_per_px", "samples_per_px": "work.samples_per_px",
+WORK_COLUMNS = {"fetches_per_px": "work.fetches_per_px", "texels_per_px": "work.texels_per_px",
+                "samples_per_px": "work.samples_per_px",
                 "bytes_per_px": "work.bytes_per_px", "triangles_per_frame": "work.triangles",
                 "primitives_per_frame": "work.primitives"}
 
 
 def work_columns(stats: dict) -> dict:
     """The work columns of a row from a counted frame's stats (NaN where the frame has no counters):
-    ``fetches_per_px, samples_per_px, bytes_per_px, triangles_per_frame, primitives_per_frame`` and
+    ``fetches_per_px, texels_per_px, samples_per_px, bytes_per_px, triangles_per_frame, primitives_per_frame`` and
     ``work.<pass>.fetches_per_px`` / ``work.<pass>.samples_per_px`` per counted pass."""
     out = {col: float(stats[k]) if k in stats else math.nan for col, k in WORK_COLUMNS.items()}
     out.update({k: float(v) for k, v in stats.items()

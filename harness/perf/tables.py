@@ -31,7 +31,8 @@ MAIN_COLUMNS = (
     ("total_ms", "frame ms", "{:.1f}"), ("total_iqr_ms", "IQR", "{:.1f}"), ("total_min_ms", "min", "{:.1f}"),
     ("wall_ms", "wall ms", "{:.1f}"),
     ("top_pass", "slowest pass", "{}"), ("gpu_mb", "GPU MB", "{:.1f}"), ("technique_mb", "tech MB", "{:.1f}"),
-    ("fetches_per_px", "fetch/px", "{:.1f}"), ("samples_per_px", "samples/px", "{:.1f}"),
+    ("fetches_per_px", "fetch/px", "{:.1f}"), ("texels_per_px", "texels/px", "{:.0f}"),
+    ("samples_per_px", "samples/px", "{:.1f}"),
     ("bytes_per_px", "B/px", "{:.0f}"), ("triangles_per_frame", "tris/frame", "{:.0f}"),
 )
 

@@ -427,11 +427,19 @@ def _claim_fps(rows, run_info) -> Claim:
 
 
 def _work_text(a: dict, b: dict) -> str:
-    """``"; texel lookups/px A vs B"`` from the technique passes' work counters, or ``""`` without them."""
+    """``"; texel lookups/px A vs B, texel fetches/px A vs B"`` from the technique passes' work counters
+    (the fetches where both rows have them), or ``""`` without counters."""
+    import math
+
     from renderers.gl.counters import technique_work
 
     wa, wb = technique_work(a, prefix="stats.work."), technique_work(b, prefix="stats.work.")
-    return f"; texel lookups/px {wa[0]:.0f} vs {wb[0]:.0f}" if wa and wb else ""
+    if not (wa and wb):
+        return ""
+    text = f"; texel lookups/px {wa.lookups:.0f} vs {wb.lookups:.0f}"
+    if math.isfinite(wa.texels) and math.isfinite(wb.texels):
+        text += f", texel fetches/px {wa.texels:.0f} vs {wb.texels:.0f}"
+    return text
 
 
 def _claim_cost(rows, info) -> Claim:

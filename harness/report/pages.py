@@ -68,7 +68,7 @@ PREFERRED_COLUMNS = (
     "indirect.psnr", "indirect.ssim", "indirect.relmse", "indirect.mare", "indirect.flip",
     "indirect.de2000_mean", "indirect.de2000_p95",
     "leak.leaked_light", "leak.blocked_fraction",  # leak scenes (issue 15), in place of indirect.leak_fraction
-    "time.total_ms", "stats.work.fetches_per_px", "stats.work.samples_per_px", "stats.work.bytes_per_px",
+    "time.total_ms", "stats.work.fetches_per_px", "stats.work.texels_per_px", "stats.work.samples_per_px", "stats.work.bytes_per_px",
     "stats.work.triangles", "eq.spp", "eq.seconds", "eq.speedup",
 )
 #: Cell colour scale (CSS hsl): hue 120 (green) for the best value of a column down to 0 (red) for the
@@ -369,7 +369,9 @@ def _timing_bars(job: JobView) -> list[dict]:
 
 
 #: Work counters shown under the job page's timings (row column -> label); renderers/gl/counters.py.
-WORK_ITEMS = (("stats.work.fetches_per_px", "texel lookups per pixel"), ("stats.work.samples_per_px", "cone samples per pixel"),
+WORK_ITEMS = (("stats.work.fetches_per_px", "texel lookups per pixel"),
+              ("stats.work.texels_per_px", "texel fetches per pixel (lookups x texels a filtered lookup reads)"),
+              ("stats.work.samples_per_px", "cone samples per pixel"),
               ("stats.work.bytes_per_px", "texture bytes per pixel (uncached estimate)"),
               ("stats.work.triangles", "triangles rasterized per frame"))
 

@@ -17,12 +17,13 @@ import contextlib
 import math
 import warnings
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
 __all__ = ["FetchClass", "WorkCounters", "CountersUnavailableWarning", "counter_support", "counted", "SLOTS",
            "SLOT_FRAGMENTS", "SLOT_SAMPLES", "SLOT_GBUFFER", "GBUFFER_CLASS", "COUNTER_BINDING",
-           "summarize_frame", "technique_work", "CORE_PASSES"]
+           "summarize_frame", "technique_work", "Work", "CORE_PASSES"]
 
 #: SSBO binding point of the counters (``glsl/counters.glsl``).
 COUNTER_BINDING = 7
@@ -146,6 +147,7 @@ class WorkCounters:
         for c in (GBUFFER_CLASS, *classes):
             rec["lookups"][c.name] = int(raw[c.slot])
         rec["bytes"] = int(sum(int(raw[c.slot]) * c.bytes_per_lookup for c in (GBUFFER_CLASS, *classes)))
+        rec["texels"] = int(sum(int(raw[c.slot]) * c.texels_per_lookup for c in (GBUFFER_CLASS, *classes)))
         if event:
             rec[event] = int(raw[7])
         self.passes[name] = rec
@@ -171,8 +173,10 @@ def summarize_frame(passes: dict, pixels: int, *, triangles: int, primitives: in
     nested : dict
         For ``Frame.aux['counters']``: per pass fetches/samples/bytes per pixel and lookups by class.
     flat : dict
-        For ``Frame.stats``: ``work.fetches_per_px``, ``work.samples_per_px``, ``work.bytes_per_px``,
-        ``work.triangles`` (+ ``work.primitives``) and ``work.<pass>.fetches_per_px`` ...
+        For ``Frame.stats``: ``work.fetches_per_px`` (texture lookups), ``work.texels_per_px`` (texel
+        fetches: lookups x the texels each filtered lookup reads), ``work.samples_per_px``,
+        ``work.bytes_per_px``, ``work.triangles`` (+ ``work.primitives``) and ``work.<pass>.fetches_per_px``,
+        ``work.<pass>.texels_per_px`` ...
     """
     px = max(int(pixels), 1)
     nested = {"pixels": int(pixels), "triangles": int(triangles), "passes": {}}
@@ -180,19 +184,23 @@ def summarize_frame(passes: dict, pixels: int, *, triangles: int, primitives: in
     if primitives is not None:
         nested["primitives"] = int(primitives)
         flat["work.primitives"] = int(primitives)
-    tf = ts = tb = 0
+    tf = ts = tb = tt = 0
     for name, rec in passes.items():
         f = sum(rec["lookups"].values())
-        tf, ts, tb = tf + f, ts + rec["samples"], tb + rec["bytes"]
-        nested["passes"][name] = {"fetches_per_px": f / px, "samples_per_px": rec["samples"] / px,
+        t = rec["texels"]
+        tf, ts, tb, tt = tf + f, ts + rec["samples"], tb + rec["bytes"], tt + t
+        nested["passes"][name] = {"fetches_per_px": f / px, "texels_per_px": t / px, "samples_per_px": rec["samples"] / px,
                                   "bytes_per_px": rec["bytes"] / px, "fragments": rec["fragments"],
-                                  "samples": rec["samples"], "bytes": rec["bytes"],
+                                  "samples": rec["samples"], "bytes": rec["bytes"], "texels": t,
                                   "lookups": dict(rec["lookups"]),
-                                  **{k: v for k, v in rec.items() if k not in ("lookups", "fragments", "samples", "bytes")}}
+                                  **{k: v for k, v in rec.items()
+                                     if k not in ("lookups", "fragments", "samples", "bytes", "texels")}}
         flat[f"work.{name}.fetches_per_px"] = f / px
+        flat[f"work.{name}.texels_per_px"] = t / px
         flat[f"work.{name}.samples_per_px"] = rec["samples"] / px
-    nested.update(fetches_per_px=tf / px, samples_per_px=ts / px, bytes_per_px=tb / px)
-    flat.update({"work.fetches_per_px": tf / px, "work.samples_per_px": ts / px, "work.bytes_per_px": tb / px})
+    nested.update(fetches_per_px=tf / px, texels_per_px=tt / px, samples_per_px=ts / px, bytes_per_px=tb / px)
+    flat.update({"work.fetches_per_px": tf / px, "work.texels_per_px": tt / px, "work.samples_per_px": ts / px,
+                 "work.bytes_per_px": tb / px})
     return nested, flat
 
 
@@ -200,15 +208,25 @@ def summarize_frame(passes: dict, pixels: int, *, triangles: int, primitives: in
 CORE_PASSES = ("direct",)
 
 
-def technique_work(stats: dict, *, prefix: str = "work.") -> tuple[float, float] | None:
-    """(texel lookups, samples) per pixel of the technique's own counted passes, from :func:`summarize_frame`'s
-    flat figures: the sum over ``<prefix><pass>.fetches_per_px`` / ``.samples_per_px`` of every pass but
-    :data:`CORE_PASSES` (the frame totals ``<prefix>fetches_per_px`` are not a pass).  None without any.
+class Work(NamedTuple):
+    """Per-pixel work of a technique's own counted passes (:func:`technique_work`)."""
+
+    lookups: float   #: texture lookups (``fetches_per_px``)
+    samples: float   #: cone / VPL samples
+    texels: float    #: texel fetches: lookups x texels each filtered lookup reads (NaN where a pass lacks it)
+
+
+def technique_work(stats: dict, *, prefix: str = "work.") -> Work | None:
+    """:class:`Work` per pixel of the technique's own counted passes, from :func:`summarize_frame`'s flat
+    figures: the sum over ``<prefix><pass>.fetches_per_px`` / ``.samples_per_px`` / ``.texels_per_px`` of
+    every pass but :data:`CORE_PASSES` (the frame totals ``<prefix>fetches_per_px`` are not a pass).
+    None without any.
 
     ``prefix`` is ``"work."`` for ``Frame.stats`` and ``"stats.work."`` for a result row.
     """
     f = s = 0.0
-    found = False
+    texels: dict[str, float] = {}
+    passes: set[str] = set()
     for k, v in stats.items():
         if not k.startswith(prefix):
             continue
@@ -218,10 +236,17 @@ def technique_work(stats: dict, *, prefix: str = "work.") -> tuple[float, float]
                 or not math.isfinite(v):
             continue
         if figure == "fetches_per_px":
-            f, found = f + float(v), True
+            f += float(v)
+            passes.add(name)
         elif figure == "samples_per_px":
             s += float(v)
-    return (f, s) if found else None
+        elif figure == "texels_per_px":
+            texels[name] = float(v)
+    if not passes:
+        return None
+    # a record written before texel counts existed has none: NaN, not a silent undercount
+    t = sum(texels.values()) if passes <= set(texels) else math.nan
+    return Work(f, s, t)
 
 
 def warn_unavailable(renderer: str, missing: str) -> str:

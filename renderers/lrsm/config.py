@@ -108,8 +108,8 @@ class LRSMConfig(GLConfig):
                              doc="run the cone gather on every n-th pixel's G-buffer sample (1/n resolution, ~n^2 "
                                  "fewer gather pixels) and upsample with a depth- and normal-aware (joint bilateral) "
                                  "filter; 1 = full resolution (the paper's); default 2: at 320x180 total relMSE vs "
-                                 "Mitsuba 0.97x-1.02x of scale 1 on cornell, cornell-glossy, occluder, sponza; frame "
-                                 "0.91x (Cornell) / 1.23x (Sponza) of VCT's (bench/lrsm_cost.py, llvmpipe)")
+                                 "Mitsuba 0.97x-1.02x of scale 1 on cornell, cornell-glossy, occluder, sponza; the gather "
+                                 "costs ~1/4 (bench/lrsm_cost.py, llvmpipe; VCT's trace_scale follows the same rule)")
     axis_cutoff: float = knob(0.0, lo=0.0, hi=0.5,
                               doc="cost: skip the facing-texture lookup of an axis whose cone-direction component "
                                   "|dir_axis| <= this (its weight in the projected area); 0 = only exact zeros (lossless)")
