@@ -113,6 +113,11 @@ class LRSMConfig(GLConfig):
     axis_cutoff: float = knob(0.0, lo=0.0, hi=0.5,
                               doc="cost: skip the facing-texture lookup of an axis whose cone-direction component "
                                   "|dir_axis| <= this (its weight in the projected area); 0 = only exact zeros (lossless)")
+    g_skip: float = knob(1e-3, lo=-1.0, hi=0.1,
+                         doc="cost: a layer whose depth share G at a cone sample is below this reads no facing or "
+                             "glossy texels (it would add at most G of its light and opacity); 0 = only G == 0 "
+                             "(the same image bit for bit), < 0 = never skip; default 1e-3: Cornell -3 %, Sponza -12 % texel fetches at 96x54, "
+                             "indirect changed by ~1e-5 relative (g_form 'cdf' only)")
     interleave: int = knob(1, choices=(1, 2, 3),
                            doc="cost: interleaved cone sampling; each pixel of a k x k tile traces the normal cone "
                                "and a rotated 1/k^2 of the others (weights x k^2), the blur averages the tile "

@@ -58,6 +58,7 @@ uniform bool u_overlap_layers;
 uniform float u_min_sigma;     // world units
 uniform int u_coverage;        // 0: light-space coverage, 1: projected along the cone
 uniform float u_axis_cutoff;   // skip the facing lookups of axes with |dir_axis| <= this (0: exact zeros only)
+uniform float u_g_skip;        // skip the facing/glossy lookups of a layer whose depth share G < this (0: G == 0 only, < 0: never)
 
 // --- issue 15: occlusion beyond the paper (knobs lod_bias, solid*, see renderers/lrsm/README.md) ---
 uniform float u_lod_bias;      // added to the mip level of every RSM lookup (< 0: a support nearer the sphere)
@@ -210,6 +211,16 @@ vec3 traceCone(vec3 o, vec3 dir, float tan_half) {
                 COUNT_FETCH(3, 1);
                 float c = m.z;
                 if (c < COVERAGE_EPS) continue;
+                // depth share first: a layer whose surfaces lie (nearly) wholly outside the sample's depth
+                // window adds (almost) nothing below (alpha_f, alpha <= G), so its facing and glossy texels are
+                // not read: G == 0 exactly (both ends of the window beyond ~4 sigma on one side, where erf
+                // rounds to +-1) changes nothing bit for bit; knob g_skip also skips G < g_skip for the
+                // 'cdf' form (the 'paper' form's G is a density, not a share: exact zeros only)
+                float b = u_layer_bounds[l];
+                float mu = m.x / c;
+                float sigma = sqrt(max(m.y / c - mu * mu, u_min_sigma * u_min_sigma));
+                float g = depthShare(d1 - b, d2 - b, mu, sigma);
+                if (u_g_skip >= 0.0 && (g <= 0.0 || (u_g_form == 0 && g < u_g_skip))) continue;
                 // lit_side: the facing surfaces here are lit from the light, so their front is on the light's
                 // side along the light ray through q.  While the sample's centre is in front of their mean
                 // depth mu they count fully; once it is behind, only the part of the sphere still in front,
@@ -245,10 +256,6 @@ vec3 traceCone(vec3 o, vec3 dir, float tan_half) {
                         ba += da * tb.a;
                     }
                 }
-                float b = u_layer_bounds[l];
-                float mu = m.x / c;
-                float sigma = sqrt(max(m.y / c - mu * mu, u_min_sigma * u_min_sigma));
-                float g = depthShare(d1 - b, d2 - b, mu, sigma);
                 float alpha_f, alpha;
                 vec3 le;
                 if (u_coverage == 1) {

@@ -73,6 +73,7 @@ class GatherSettings:
     lit_side: bool = False
     axis_cutoff: float = 0.0
     interleave: int = 1
+    g_skip: float = 0.0
 
     @classmethod
     def from_config(cls, cfg, diagonal: float) -> "GatherSettings":
@@ -82,7 +83,8 @@ class GatherSettings:
                    cfg.max_steps, cfg.falloff, cfg.g_form, cfg.occlusion, cfg.backface_occlusion,
                    cfg.overlap_layers, cfg.min_sigma * diagonal, cfg.glossy, cfg.coverage,
                    cfg.glossy_senders, cfg.lod_bias, cfg.solid, cfg.solid_level_bias, cfg.solid_self,
-                   cfg.solid_lookup, cfg.solid_extra, cfg.lit_side, float(cfg.axis_cutoff), int(cfg.interleave))
+                   cfg.solid_lookup, cfg.solid_extra, cfg.lit_side, float(cfg.axis_cutoff), int(cfg.interleave),
+                   float(cfg.g_skip))
 
 
 class GatherPass:
@@ -149,7 +151,7 @@ class GatherPass:
             "u_overlap_layers": settings.overlap_layers, "u_min_sigma": settings.min_sigma,
             "u_coverage": _COVERAGE.index(settings.coverage), "u_glossy_senders": settings.glossy_senders,
             "u_only_cone": int(only_cone), "u_glossy": settings.glossy,
-            "u_axis_cutoff": float(settings.axis_cutoff), "u_interleave": int(settings.interleave),
+            "u_axis_cutoff": float(settings.axis_cutoff), "u_g_skip": float(settings.g_skip), "u_interleave": int(settings.interleave),
             "u_interleave_block": (max(1, gbuffer.width // max(1, settings.interleave)),
                                    max(1, gbuffer.height // max(1, settings.interleave))),
             "u_glossy_spread": GLOSSY_SPREAD, "u_glossy_min_half": math.radians(GLOSSY_MIN_HALF_DEG),
