@@ -27,12 +27,14 @@ from renderers.presets import BUILTIN_PRESETS
 __all__ = ["main", "CONFIGS", "SCENES", "parse_config"]
 
 #: (label, technique, knobs) measured; the first entry (VCT) is the cost unit, the first LRSM entry the
-#: quality unit (LRSM as before issue #19: axis_cutoff 0 gives its image bit for bit).
+#: quality unit (LRSM as before issue #19: axis_cutoff 0 and g_skip -1 give its image bit for bit).
 CONFIGS = (
     ("vct", "vct", {}),
     ("vct trace_scale=1 (full-res trace)", "vct", {"trace_scale": 1}),
-    ("lrsm before #19 (gather_scale=1)", "lrsm", {"gather_scale": 1, "axis_cutoff": 0.0, "interleave": 1, "blur": 2}),
+    ("lrsm before #19 (gather_scale=1)", "lrsm",
+     {"gather_scale": 1, "axis_cutoff": 0.0, "interleave": 1, "blur": 2, "g_skip": -1.0}),
     ("lrsm default", "lrsm", {}),
+    ("lrsm g_skip=-1 (reads every overlapped layer)", "lrsm", {"g_skip": -1.0}),
     ("lrsm axis_cutoff=0.15", "lrsm", {"axis_cutoff": 0.15}),
     ("lrsm gather_scale=1 interleave=2 blur=3", "lrsm", {"gather_scale": 1, "interleave": 2, "blur": 3}),
     ("lrsm best (16 cones, 15 deg, backface, gather_scale=1)", "lrsm",
