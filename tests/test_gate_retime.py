@@ -61,9 +61,9 @@ def _scripted_clock(monkeypatch, ratios: list[float]):
     return seen
 
 
-def _run(suite, tmp_path, capsys):
+def _run(suite, tmp_path, capsys, *, report: bool = False):
     rc = cli.main(["gate", str(suite), "--only", JOB, "--timing-repeats", str(FIRST),
-                   "--out", str(tmp_path / "out"), "--no-report"])
+                   "--out", str(tmp_path / "out"), *([] if report else ["--no-report"])])
     captured = capsys.readouterr()
     summary = json.loads((tmp_path / "out" / "gate" / "gate.json").read_text())
     check = next(c for c in summary["checks"] if c["job"] == JOB and c["metric"] == METRIC)
@@ -74,7 +74,7 @@ def test_a_spike_in_the_first_rounds_is_retimed_and_passes(tmp_path, capsys, mon
     suite = _suite(tmp_path, CONFIRM)
     b = _baseline(suite)
     seen = _scripted_clock(monkeypatch, [1.5 * b] * FIRST + [1.02 * b] * CONFIRM)
-    rc, out, summary, check = _run(suite, tmp_path, capsys)
+    rc, out, summary, check = _run(suite, tmp_path, capsys, report=True)
     assert seen == {"lrsm": FIRST + CONFIRM, "direct": FIRST + CONFIRM}
     assert rc == 0, out
     assert check["verdict"] == "pass"
@@ -82,6 +82,8 @@ def test_a_spike_in_the_first_rounds_is_retimed_and_passes(tmp_path, capsys, mon
     r = summary["retimed"][JOB]
     assert r == {"first": pytest.approx(1.5 * b, rel=1e-9), "rounds_first": FIRST, "rounds_judged": CONFIRM}
     assert f"re-timed {JOB}" in out and "fresh rounds" in out
+    page = (tmp_path / "out" / "gate" / "gate.html").read_text()  # the gate's page says it too
+    assert f"cost of {JOB} re-timed" in page and f"over {CONFIRM} fresh rounds" in page
 
 
 def test_a_regression_in_every_round_fails_after_retiming(tmp_path, capsys, monkeypatch):
