@@ -58,3 +58,14 @@ def test_paper_density_and_no_occlusion_are_not_thresholded(lrsm):
     off_full, g0, _ = _frame(lrsm, scene, g_skip=-1.0, occlusion=False)
     off_skip, g1, _ = _frame(lrsm, scene, g_skip=0.1, occlusion=False)
     assert np.array_equal(off_full, off_skip) and g0 == g1
+
+
+def test_glossy_texels_are_read_only_where_a_glossy_sender_is(lrsm):
+    """Moments.w (GGX alpha x coverage of glossy senders) is > 0 exactly where a glossy sender is; elsewhere
+    the gather reads no glossy texel: none on Cornell (no glossy material), some on cornell-glossy."""
+    def glossy_lookups(name):
+        f = lrsm.render(load_scene(name, size=SIZE), config={"counters": True, "rsm_size": 256})
+        return f.aux["counters"]["passes"]["lrsm.gather"]["lookups"]["glossy"]
+
+    assert glossy_lookups("cornell") == 0
+    assert glossy_lookups("cornell-glossy") > 0

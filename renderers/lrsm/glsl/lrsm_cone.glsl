@@ -263,7 +263,9 @@ vec3 traceCone(vec3 o, vec3 dir, float tan_half) {
                     alpha_f = clamp(g * fa, 0.0, 1.0);
                     le = fa > 0.0 ? frgb / fa : vec3(0.0);
                     alpha = u_backface_occlusion ? clamp(alpha_f + g * ba, 0.0, 1.0) : alpha_f;
-                    if (u_glossy_senders && fa > 0.0) {
+                    // m.w = GGX alpha x coverage of glossy senders (> 0 wherever one is, lrsm_rsm.frag): a texel
+                    // without any reads no glossy texel (its glossy coverage is 0 too; the same image bit for bit)
+                    if (u_glossy_senders && fa > 0.0 && m.w > 0.0) {
                         vec4 gt = textureLod(u_rsm_glossy, vec3(uv, float(l)), lod);
                         COUNT_FETCH(5, 1);
                         if (gt.a > COVERAGE_EPS) {

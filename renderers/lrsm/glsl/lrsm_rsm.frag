@@ -82,7 +82,8 @@ void main() {
         imageStore(u_img_directional, ivec3(t, 6 * layer + 2 * i + 1), vec4(l_exit * am, am));
     }
     bool glossy = u_glossy_weight > 0.0;
-    imageStore(u_img_moments, ivec3(t, layer), vec4(zr, zr * zr, 1.0, glossy ? u_glossy_alpha : 0.0));
+    // w > 0 exactly where a glossy sender is (the gather skips the glossy texel where w = 0): alpha >= 1e-6
+    imageStore(u_img_moments, ivec3(t, layer), vec4(zr, zr * zr, 1.0, glossy ? max(u_glossy_alpha, 1e-6) : 0.0));
     vec3 e_glossy = (glossy && cos_l > 0.0) ? u_glossy_weight * e * lit : vec3(0.0);
     imageStore(u_img_glossy, ivec3(t, layer), vec4(e_glossy, glossy ? 1.0 : 0.0));
 }
