@@ -447,8 +447,9 @@ def _claim_cost(rows, info) -> Claim:
     basis = ("each technique's default configuration; frame time of LRSM / VCT per round of frames interleaved "
              "in one process (harness/batch/cost.py, timing.interleaved), median and range over rounds: "
              "faster if the largest per-round ratio is below 1, slower if the smallest is above 1, else not "
-             "distinguishable; on every scene. Texel lookups are the work counters of the techniques' own passes "
-             "(hardware-independent); frame times on a software rasterizer say nothing about a GPU")
+             "distinguishable; on every scene. Texel lookups and texel fetches (lookups x the texels each filtered "
+             "lookup reads) are the work counters of the techniques' own passes (hardware-independent); frame "
+             "times on a software rasterizer say nothing about a GPU")
     texts, oks = [], []
     for s in sorted({_scene_of(r) for r in rows if r.get("renderer") == "lrsm"}):
         a, b = _preset_row(rows, s, "lrsm", "default"), _preset_row(rows, s, "vct", "default")
