@@ -242,3 +242,42 @@ def test_results_and_bench_rows_get_work_columns(gl, cornell):
     assert cols["fetches_per_px"] == frame.stats["work.fetches_per_px"]
     assert cols["triangles_per_frame"] == 2 * cornell.triangle_count
     assert np.isnan(work_columns({})["fetches_per_px"])
+
+
+def _axis_taps(cov: np.ndarray, radius: int, axis: int) -> int:
+    """Hand count of one blur axis pass: every pixel reads its source and guide texel; a covered one then reads
+    the guide of each in-bound tap and the source of each covered tap."""
+    h, w = cov.shape
+    total = 2 * h * w
+    for i in range(-radius, radius + 1):
+        shifted = np.zeros_like(cov)
+        if axis == 1:  # horizontal: q = (x + i, y)
+            lo, hi = max(0, -i), min(w, w - i)
+            shifted[:, lo:hi] = True
+            tap_cov = np.zeros_like(cov)
+            tap_cov[:, lo:hi] = cov[:, lo + i:hi + i]
+        else:
+            lo, hi = max(0, -i), min(h, h - i)
+            shifted[lo:hi, :] = True
+            tap_cov = np.zeros_like(cov)
+            tap_cov[lo:hi, :] = cov[lo + i:hi + i, :]
+        total += int((cov & shifted).sum()) + int((cov & tap_cov).sum())
+    return total
+
+
+@pytest.mark.parametrize("radius", [1, 3])
+def test_blur_lookups_by_hand(gl, radius):
+    """The blur reads the G-buffer once per pixel (guide pass: position, and the normal where covered) and then
+    one guide texel (normal + camera distance) per tap for its weights, plus the source of covered taps."""
+    scene = load_scene("occluder", size=(W, H))  # has uncovered (background) pixels
+    r = create_renderer("lrsm", gl_context=gl)
+    try:
+        f = r.render(scene, config={"counters": True, "blur": radius, "gather_scale": 1, "supersample": 1,
+                                    "rsm_size": 64}, capture_buffers=True)
+    finally:
+        r.close()
+    cov = f.aux["buffers"]["position"][..., 3] > 0
+    assert 0 < cov.sum() < cov.size
+    b = f.aux["counters"]["passes"]["lrsm.blur"]["lookups"]
+    assert b["gbuffer"] == cov.size + int(cov.sum())
+    assert b["guide"] + b["indirect"] == _axis_taps(cov, radius, 1) + _axis_taps(cov, radius, 0)

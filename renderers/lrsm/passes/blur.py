@@ -1,4 +1,5 @@
-"""Separable (Gaussian or bilateral) blur of the indirect image, two full-screen passes."""
+"""Separable (Gaussian or bilateral) blur of the indirect image: a guide pass (normal + camera distance per
+pixel, ``glsl/lrsm_blur_guide.frag``) and two full-screen axis passes that read it, one texel per tap."""
 from __future__ import annotations
 
 from renderers.gl.counters import FetchClass, counted
@@ -11,8 +12,9 @@ from .common import glsl
 
 __all__ = ["BlurPass", "BLUR_MODES", "BILATERAL_DEPTH_SIGMA", "BILATERAL_NORMAL_POWER", "BLUR_CLASSES"]
 
-#: Lookups the counted blur reports besides the G-buffer: the indirect image (RGBA32F, texelFetch).
-BLUR_CLASSES = (FetchClass("indirect", 3, 16, 1),)
+#: Lookups the counted blur reports besides the G-buffer (the guide pass reads position and normal): the
+#: indirect image and the guide (both RGBA32F, texelFetch).
+BLUR_CLASSES = (FetchClass("indirect", 3, 16, 1), FetchClass("guide", 4, 16, 1))
 
 #: ``blur_mode`` knob values in the order of ``u_mode`` in lrsm_blur.frag.
 BLUR_MODES = ("gaussian", "bilateral")
@@ -24,13 +26,15 @@ BILATERAL_NORMAL_POWER = 8.0
 
 
 class BlurPass:
-    """Horizontal then vertical pass into two ping-pong RGBA32F targets."""
+    """The guide, then a horizontal and a vertical pass into two ping-pong RGBA32F targets."""
 
     def __init__(self, gl, objects: GLObjects):
         self.gl = gl
         self.program, self.vao = fullscreen_program(gl, objects, glsl("lrsm_blur.frag"))
-        self._plain = (self.program, self.vao)
+        self.guide_program, self.guide_vao = fullscreen_program(gl, objects, glsl("lrsm_blur_guide.frag"))
+        self._plain = (self.program, self.vao, self.guide_program, self.guide_vao)
         self.targets = [TargetSet(objects, [(4, "f4")], depth=False) for _ in range(2)]
+        self.guide = TargetSet(objects, [(4, "f4")], depth=False)
 
     def run(self, source, gbuffer, *, radius: int, mode: str, camera_position, counters=None):
         """Blur ``source`` (W, H) texture; returns the blurred texture (``source`` itself when radius = 0).
@@ -40,17 +44,29 @@ class BlurPass:
 
         if radius <= 0:
             return source
-        self.program, self.vao = self._plain if counters is None else counters.program(
-            "lrsm.blur", lambda objs: fullscreen_program(self.gl, objs, glsl("lrsm_blur.frag"),
-                                                         defines={"COUNTERS": 1}))
+        if counters is None:
+            self.program, self.vao, self.guide_program, self.guide_vao = self._plain
+        else:
+            self.program, self.vao = counters.program(
+                "lrsm.blur", lambda objs: fullscreen_program(self.gl, objs, glsl("lrsm_blur.frag"),
+                                                             defines={"COUNTERS": 1}))
+            self.guide_program, self.guide_vao = counters.program(
+                "lrsm.blur_guide", lambda objs: fullscreen_program(self.gl, objs, glsl("lrsm_blur_guide.frag"),
+                                                                   defines={"COUNTERS": 1}))
         ctx = self.gl.ctx
-        p = self.program
-        gbuffer.use(p, first_unit=1)
-        set_uniforms(p, {"u_radius": int(radius), "u_mode": BLUR_MODES.index(mode),
-                         "u_depth_sigma": BILATERAL_DEPTH_SIGMA, "u_normal_power": BILATERAL_NORMAL_POWER,
-                         "u_camera_position": tuple(float(c) for c in camera_position)})
-        src = source
         with counted(counters, "lrsm.blur", BLUR_CLASSES):
+            gp = self.guide_program
+            gbuffer.use(gp, first_unit=1)
+            set_uniforms(gp, {"u_camera_position": tuple(float(c) for c in camera_position)})
+            self.guide.ensure(gbuffer.width, gbuffer.height).use()
+            ctx.enable_only(0)
+            self.guide_vao.render(moderngl.TRIANGLES, vertices=3)
+            p = self.program
+            set_uniforms(p, {"u_radius": int(radius), "u_mode": BLUR_MODES.index(mode),
+                             "u_depth_sigma": BILATERAL_DEPTH_SIGMA, "u_normal_power": BILATERAL_NORMAL_POWER})
+            self.guide.textures[0].use(location=1)
+            p["u_guide"].value = 1
+            src = source
             for i, direction in enumerate(((1, 0), (0, 1))):
                 fbo = self.targets[i].ensure(gbuffer.width, gbuffer.height)
                 src.use(location=0)
