@@ -79,6 +79,7 @@ def test_a_spike_in_the_first_rounds_is_retimed_and_passes(tmp_path, capsys, mon
     assert rc == 0, out
     assert check["verdict"] == "pass"
     assert check["measured"] == pytest.approx(1.02 * b, rel=1e-9)  # the re-timed rounds are judged
+    assert set(summary["retimed"]) == {JOB}  # the cost unit (cornell/direct) was re-timed too, but has no ratio
     r = summary["retimed"][JOB]
     assert r == {"first": pytest.approx(1.5 * b, rel=1e-9), "rounds_first": FIRST, "rounds_judged": CONFIRM}
     assert f"re-timed {JOB}" in out and "fresh rounds" in out

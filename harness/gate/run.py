@@ -467,7 +467,8 @@ def run_gate(suite: GateSuite, *, out_dir: Path | str = DEFAULT_OUT, update: boo
                "metric_noise": noise,
                "retimed": {name_of[jid]: {"first": _cost_ratio(ms, first_base.get(scene_of[jid]) or []),
                                           "rounds_first": len(ms), "rounds_judged": len(rounds_ms.get(jid, []))}
-                           for jid, ms in first_ms.items()}}
+                           for jid, ms in first_ms.items()
+                           if name_of[jid].split("/", 1)[1] != suite.cost_base}}  # the unit's ratio is 1
     result.retimed = summary["retimed"]
     write_json(store.root / GATE_FILE, summary)
     run_json["status"] = {"state": "finished", "computed": len(records), "failed": sorted(errors)}
