@@ -81,7 +81,8 @@ def test_a_spike_in_the_first_rounds_is_retimed_and_passes(tmp_path, capsys, mon
     assert check["measured"] == pytest.approx(1.02 * b, rel=1e-9)  # the re-timed rounds are judged
     assert set(summary["retimed"]) == {JOB}  # the cost unit (cornell/direct) was re-timed too, but has no ratio
     r = summary["retimed"][JOB]
-    assert r == {"first": pytest.approx(1.5 * b, rel=1e-9), "rounds_first": FIRST, "rounds_judged": CONFIRM}
+    assert r == {"first": pytest.approx(1.5 * b, rel=1e-9), "rounds_first": FIRST,
+                 "judged": pytest.approx(1.02 * b, rel=1e-9), "rounds_judged": CONFIRM}
     assert f"re-timed {JOB}" in out and "fresh rounds" in out
     page = (tmp_path / "out" / "gate" / "gate.html").read_text()  # the gate's page says it too
     assert f"cost of {JOB} re-timed" in page and f"over {CONFIRM} fresh rounds" in page

@@ -103,9 +103,8 @@ def run(args) -> int:
     for name, err in sorted(result.job_errors.items()):
         print(f"job {name} failed: {err}")
     for name, r in sorted(result.retimed.items()):
-        judged = next((c.measured for c in result.checks if c.job == name and c.metric == suite.cost_metric), None)
         print(f"re-timed {name}: {suite.cost_metric} {_fmt(r['first'])} over {r['rounds_first']} rounds, "
-              f"judged {_fmt(judged)} over {r['rounds_judged']} fresh rounds")
+              f"judged {_fmt(r['judged'])} over {r['rounds_judged']} fresh rounds")
     n_fail = len(result.failed)
     if not args.no_report:
         from harness.gate.html import write_gate_page

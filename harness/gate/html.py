@@ -65,8 +65,7 @@ def write_gate_page(result, *, suite_file: Path, baselines: Path, report_index: 
                 if report_index is not None else None),
         rows=rows, failing=failing,
         retimed=[{"job": name, "first": _fmt(r["first"]), "rounds_first": r["rounds_first"],
-                  "judged": _fmt(next((c.measured for c in result.checks
-                                       if c.job == name and c.metric.startswith("cost.")), None)),
+                  "judged": _fmt(r["judged"]),
                   "rounds_judged": r["rounds_judged"]} for name, r in sorted(result.retimed.items())])
     out = run_dir / GATE_PAGE
     write_text(out, html)

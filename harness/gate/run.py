@@ -89,8 +89,8 @@ class GateResult:
     seconds : float
         Wall-clock time of the whole gate.
     retimed : dict
-        Job name -> ``{"first", "rounds_first", "rounds_judged"}`` for the jobs of a re-timed scene
-        (``gate.confirm_repeats``): the cost ratio first measured; the check judges the re-timed rounds.
+        Job name -> ``{"first", "rounds_first", "judged", "rounds_judged"}`` for the jobs of a re-timed scene
+        (``gate.confirm_repeats``): the cost ratio first measured, and the one the check judges (re-timed rounds).
     """
 
     checks: list[Check]
@@ -232,7 +232,6 @@ def run_gate(suite: GateSuite, *, out_dir: Path | str = DEFAULT_OUT, update: boo
         _emit(progress, "warning", message=w)
     by_scene = {ps.key: ps for ps in plan.scenes}
     name_of = {j.job_id: job_name(by_scene[j.scene_key].name, j.renderer) for j in plan.jobs}
-    scene_of = {j.job_id: j.scene_key for j in plan.jobs}
     selected = [j for j in plan.jobs if suite.selected(name_of[j.job_id])]
     if not selected:
         raise ConfigError("--only", ",".join(suite.only), "no job of the suite matches",
@@ -381,6 +380,7 @@ def run_gate(suite: GateSuite, *, out_dir: Path | str = DEFAULT_OUT, update: boo
     base_ms = {j.scene_key: rounds_ms.get(j.job_id) for j in jobs if j.renderer == suite.cost_base}
     first_base = {j.scene_key: first_ms.get(j.job_id) for j in jobs if j.renderer == suite.cost_base}
     measured: dict[str, dict[str, float]] = {}
+    retimed: dict[str, dict] = {}  # job name -> its first ratio and round counts (gate.json, GateResult.retimed)
     for j in jobs:
         if j.job_id not in records:
             continue
@@ -396,7 +396,11 @@ def run_gate(suite: GateSuite, *, out_dir: Path | str = DEFAULT_OUT, update: boo
                                               else None)
         row["cost.retimed"] = j.job_id in first_ms
         if j.job_id in first_ms:
-            row[suite.cost_metric + ".first"] = _cost_ratio(first_ms[j.job_id], first_base.get(j.scene_key) or [])
+            first = _cost_ratio(first_ms[j.job_id], first_base.get(j.scene_key) or [])
+            row[suite.cost_metric + ".first"] = first
+            if j.renderer != suite.cost_base:  # the unit's ratio is 1
+                retimed[name_of[j.job_id]] = {"first": first, "rounds_first": len(first_ms[j.job_id]),
+                                              "judged": row[suite.cost_metric], "rounds_judged": len(mine)}
         if j not in selected:
             continue
         vals = {}
@@ -465,11 +469,8 @@ def run_gate(suite: GateSuite, *, out_dir: Path | str = DEFAULT_OUT, update: boo
                "baselines": str(suite.baselines), "references": str(suite.references),
                "updated": result.updated, "rebuilt_references": rebuilt, "reference_samples": samples,
                "metric_noise": noise,
-               "retimed": {name_of[jid]: {"first": _cost_ratio(ms, first_base.get(scene_of[jid]) or []),
-                                          "rounds_first": len(ms), "rounds_judged": len(rounds_ms.get(jid, []))}
-                           for jid, ms in first_ms.items()
-                           if name_of[jid].split("/", 1)[1] != suite.cost_base}}  # the unit's ratio is 1
-    result.retimed = summary["retimed"]
+               "retimed": retimed}
+    result.retimed = retimed
     write_json(store.root / GATE_FILE, summary)
     run_json["status"] = {"state": "finished", "computed": len(records), "failed": sorted(errors)}
     write_json(store.run_json, run_json)
