@@ -12,6 +12,7 @@ from dataclasses import dataclass
 from renderers.config import knob
 from renderers.gl.base import GLConfig
 from renderers.gl.cones import ARRANGEMENTS, CONE_COUNTS
+from renderers.gl.passes.subsample import SCALES
 
 from .layers import SPLIT_MODES
 
@@ -104,7 +105,7 @@ class LRSMConfig(GLConfig):
     glossy: bool = knob(True, doc="trace one reflection cone for glossy materials")
     glossy_senders: bool = knob(True, doc="glossy surfaces in the RSM also send their GGX lobe towards each receiver "
                                           "(false: only their diffuse lobe, as a plain RSM)")
-    gather_scale: int = knob(2, choices=(1, 2, 4),
+    gather_scale: int = knob(2, choices=SCALES,
                              doc="run the cone gather on every n-th pixel's G-buffer sample (1/n resolution, ~n^2 "
                                  "fewer gather pixels) and upsample with a depth- and normal-aware (joint bilateral) "
                                  "filter; 1 = full resolution (the paper's); default 2: at 320x180 total relMSE vs "

@@ -6,6 +6,7 @@ from dataclasses import dataclass
 from renderers.config import knob
 from renderers.gl.base import GLConfig
 from renderers.gl.cones import ARRANGEMENTS, CONE_COUNTS
+from renderers.gl.passes.subsample import SCALES
 
 from .passes.inject import OPACITY_INTERPS, OPACITY_MODELS
 from .passes.mipmap import MIPMAP_MODES
@@ -99,7 +100,7 @@ class VCTConfig(GLConfig):
                                doc="what the voxel textures filter and interpolate: optical_depth -ln(1-a) or opacity a (Crassin 2011)")
     aniso_blend: str = knob("dir2", choices=ANISO_BLENDS,
                             doc="directional textures per ray: dir2 (dir_i^2 on opacities, Crassin 2011) or projected (|dir_i| on optical depths)")
-    trace_scale: int = knob(2, choices=(1, 2, 4),
+    trace_scale: int = knob(2, choices=SCALES,
                             doc="trace the cones on every n-th pixel's G-buffer sample (1/n resolution) and upsample "
                                 "with the GL core's joint bilateral filter; 1 = full resolution (Crassin 2011). "
                                 "Default 2, the same rule and resolution as LRSM's gather_scale (a fair cost "

@@ -19,7 +19,11 @@ from .targets import TargetSet
 
 _HERE = Path(__file__).resolve().parent
 
-__all__ = ["SubsamplePass", "low_size", "sample_offset"]
+__all__ = ["SubsamplePass", "low_size", "sample_offset", "SCALES"]
+
+#: Resolution divisors an indirect pass may run at (LRSM ``gather_scale``, VCT ``trace_scale``): one set, so
+#: the two techniques can always be compared at one gather resolution.
+SCALES = (1, 2, 4)
 
 
 def low_size(width: int, height: int, scale: int) -> tuple[int, int]:
