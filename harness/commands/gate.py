@@ -105,6 +105,9 @@ def run(args) -> int:
     for name, r in sorted(result.retimed.items()):
         print(f"re-timed {name}: {suite.cost_metric} {_fmt(r['first'])} over {r['rounds_first']} rounds, "
               f"judged {_fmt(r['judged'])} over {r['rounds_judged']} fresh rounds")
+    if result.machine:
+        print(f"machine factor {_fmt(result.machine['factor'])}: the median of measured / baseline over "
+              f"{result.machine['jobs']} cost ratios; each ratio above was judged after dividing by it")
     n_fail = len(result.failed)
     if not args.no_report:
         from harness.gate.html import write_gate_page

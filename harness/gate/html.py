@@ -10,6 +10,7 @@ import functools
 from pathlib import Path
 
 from harness.atomic import write_text
+from harness.gate.suite import MACHINE_JOB, MACHINE_METRIC
 from harness.gate.verdict import format_value
 
 __all__ = ["write_gate_page", "GATE_PAGE", "TEMPLATE"]
@@ -66,7 +67,9 @@ def write_gate_page(result, *, suite_file: Path, baselines: Path, report_index: 
         rows=rows, failing=failing,
         retimed=[{"job": name, "first": _fmt(r["first"]), "rounds_first": r["rounds_first"],
                   "judged": _fmt(r["judged"]),
-                  "rounds_judged": r["rounds_judged"]} for name, r in sorted(result.retimed.items())])
+                  "rounds_judged": r["rounds_judged"]} for name, r in sorted(result.retimed.items())],
+        machine=({"factor": _fmt(result.machine["factor"]), "jobs": result.machine["jobs"], "job": MACHINE_JOB,
+                  "metric": MACHINE_METRIC} if result.machine else None))
     out = run_dir / GATE_PAGE
     write_text(out, html)
     return out

@@ -51,7 +51,7 @@ from scenes.errors import ConfigError
 
 from . import baselines as bl
 from .references import check_sample, load_committed, reference_dir, render_reference, write_committed
-from .suite import GateSuite, job_name
+from .suite import MACHINE_FACTOR_MIN_JOBS, MACHINE_JOB, MACHINE_METRIC, GateSuite, job_name
 from .noise import metric_noise, noise_tolerance
 from .verdict import Check, Tolerance, judge, judge_all, sort_checks
 
@@ -104,6 +104,7 @@ class GateResult:
     job_ids: dict = field(default_factory=dict)
     scene_keys: dict = field(default_factory=dict)
     retimed: dict = field(default_factory=dict)
+    machine: dict | None = None
 
     @property
     def failed(self) -> list[Check]:
@@ -419,6 +420,27 @@ def run_gate(suite: GateSuite, *, out_dir: Path | str = DEFAULT_OUT, update: boo
             renderer = name.split("/", 1)[1]
             measured[name] = {m: math.nan for m in suite.gated_metrics(renderer)}
 
+    # another machine weighs the passes differently from the one that recorded the baselines (CI once measured
+    # every cost ratio 0-15 % above them, an unchanged tree): the common shift is divided out of each ratio and
+    # gated on its own (suite/machine), so one technique's regression is judged against the others'
+    machine = None
+    if suite.machine_factor and not update:
+        machine = _machine_factor(suite, measured, baselines)
+        if machine is not None:
+            row_of = {name_of[j.job_id]: records[j.job_id]["row"] for j in jobs if j.job_id in records}
+            for name, vals in measured.items():
+                v = vals.get(suite.cost_metric)
+                if v is None or not math.isfinite(v):
+                    continue
+                vals[suite.cost_metric] = v / machine["factor"]
+                if name in row_of:
+                    row_of[name][suite.cost_metric + ".judged"] = v / machine["factor"]
+                    row_of[name][MACHINE_METRIC] = machine["factor"]
+            measured[MACHINE_JOB] = {MACHINE_METRIC: machine["factor"]}
+            baselines = {**baselines, MACHINE_JOB: {MACHINE_METRIC: (
+                1.0, Tolerance("either", rel=suite.machine_tolerance))}}
+            gated_jobs.append(MACHINE_JOB)
+
     result = GateResult(checks=[], run_dir=store.root, warnings=warnings, job_errors=errors, rebuilt=rebuilt,
                         job_ids={name_of[j.job_id]: j.job_id for j in jobs},
                         scene_keys={name_of[j.job_id]: j.scene_key for j in jobs})
@@ -469,12 +491,32 @@ def run_gate(suite: GateSuite, *, out_dir: Path | str = DEFAULT_OUT, update: boo
                "baselines": str(suite.baselines), "references": str(suite.references),
                "updated": result.updated, "rebuilt_references": rebuilt, "reference_samples": samples,
                "metric_noise": noise,
-               "retimed": retimed}
+               "retimed": retimed, "machine": machine}
     result.retimed = retimed
+    result.machine = machine
     write_json(store.root / GATE_FILE, summary)
     run_json["status"] = {"state": "finished", "computed": len(records), "failed": sorted(errors)}
     write_json(store.run_json, run_json)
     return result
+
+
+def _machine_factor(suite: GateSuite, measured: dict, baselines: dict) -> dict | None:
+    """The machine factor: median over gated cost ratios of measured / baseline (None with too few).
+
+    Returns ``{"factor": M, "jobs": n, "shifts": {job: measured / baseline}}``.  The median ignores a
+    minority of regressed jobs (its breakdown point is 50 %), so it estimates what the machine, not a
+    change, did to every ratio.
+    """
+    shifts = {}
+    for name, vals in measured.items():
+        v = vals.get(suite.cost_metric)
+        b = baselines.get(name, {}).get(suite.cost_metric)
+        if v is None or b is None or not math.isfinite(v) or not (math.isfinite(b[0]) and b[0] > 0):
+            continue
+        shifts[name] = v / b[0]
+    if len(shifts) < MACHINE_FACTOR_MIN_JOBS:
+        return None
+    return {"factor": _median(list(shifts.values())), "jobs": len(shifts), "shifts": shifts}
 
 
 def _ratio_estimate(mine: list[float], base: list[float]):

@@ -14,6 +14,9 @@ jobs through the same machinery as a batch.  The ``[gate]`` table adds::
                                    # median of the per-round ratios is the cost
     confirm_repeats = 10           # rounds of a re-timing, once, of a scene whose cost is outside its tolerance
                                    # (0 = never re-time); those rounds are judged
+    machine_factor = true          # judge each cost ratio after dividing out the suite-wide median shift from
+                                   # its baseline (another machine weighs passes differently); the shift itself
+    machine_tolerance = 0.15       # is gated as job "suite/machine", metric cost.machine_factor, 1 +- this
     sample_spp = 64                # fresh low-spp Mitsuba sample z-tested against each committed reference (0 = off)
     sample_seed = 1007             # its seed (must differ from [reference] seed)
     noise_z = 4.0                  # tolerance = noise_z * sqrt(2) * sigma for metrics marked from_noise
@@ -46,17 +49,24 @@ from scenes.errors import ConfigError, suggest
 
 from .verdict import Tolerance
 
-__all__ = ["GateSuite", "load_suite", "parse_suite", "job_name", "COST_PREFIX", "DEFAULT_METRICS_KEY"]
+__all__ = ["GateSuite", "load_suite", "parse_suite", "job_name", "COST_PREFIX", "DEFAULT_METRICS_KEY",
+           "MACHINE_JOB", "MACHINE_METRIC", "MACHINE_FACTOR_MIN_JOBS"]
 
 #: Gated metrics with this prefix are computed by the gate (frame-time ratios), not by compare_frames.
 COST_PREFIX = "cost."
 #: Key of ``[gate.metrics]`` used for renderers without their own list.
 DEFAULT_METRICS_KEY = "default"
 _GATE_KEYS = {"baselines", "references", "cost_base", "cost_clock", "timing_repeats", "confirm_repeats", "metrics",
-              "tolerances",
+              "tolerances", "machine_factor", "machine_tolerance",
               "sample_spp", "sample_seed", "noise_z", "noise_draws", "metrics_probe"}
 #: Clocks a cost ratio can be measured with (see harness.gate.run._cost_ms).
 COST_CLOCKS = ("cpu", "frame")
+#: Fewest gated cost ratios from which a machine factor is estimated (their median); with fewer (e.g. an
+#: ``--only`` run of one scene) a single regressed job could move the median, and the raw ratios are judged.
+MACHINE_FACTOR_MIN_JOBS = 5
+#: Job name and metric of the machine-factor check in the gate table.
+MACHINE_JOB = "suite/machine"
+MACHINE_METRIC = "cost.machine_factor"
 #: Upper bound of ``timing_repeats`` (more would only slow CI down).
 MAX_TIMING_REPEATS = 20
 
@@ -87,6 +97,13 @@ class GateSuite:
     confirm_repeats : int
         Rounds of the one re-timing of a scene whose cost ratio lies outside its tolerance (0 = never);
         the re-timed rounds are judged.
+    machine_factor : bool
+        Divide every cost ratio by the machine factor M, the median over the run's gated cost ratios
+        (at least :data:`MACHINE_FACTOR_MIN_JOBS`) of measured / baseline, before judging it; M itself is
+        checked against 1 with ``machine_tolerance`` (job :data:`MACHINE_JOB`).  A machine on which the
+        cost base is relatively cheaper moves every ratio alike; a regression of one technique moves its own.
+    machine_tolerance : float
+        Relative tolerance of M around 1 (0.15: a common shift of more than 15 % fails).
     metrics : dict
         Renderer name -> tuple of gated metric names.
     tolerances : dict
@@ -124,6 +141,8 @@ class GateSuite:
     noise_metrics: frozenset = frozenset()
     metrics_probe: bool = True
     confirm_repeats: int = 0
+    machine_factor: bool = False
+    machine_tolerance: float = 0.15
 
     @property
     def cost_metric(self) -> str:
@@ -281,6 +300,13 @@ def parse_suite(data: dict, *, source: str, base_dir: Path, sets: dict[str, str]
     if confirm == 1:
         raise ConfigError(source, "gate.confirm_repeats", "one round has no median to trust",
                           "use 0 (never re-time) or >= 2, e.g. twice timing_repeats")
+    machine = gate.get("machine_factor", False)
+    if not isinstance(machine, bool):
+        raise ConfigError(source, "gate.machine_factor", f"expected true or false, got {machine!r}")
+    mtol = gate.get("machine_tolerance", 0.15)
+    if isinstance(mtol, bool) or not isinstance(mtol, (int, float)) or not 0 < mtol < 1:
+        raise ConfigError(source, "gate.machine_tolerance", f"expected a fraction between 0 and 1, got {mtol!r}",
+                          "e.g. 0.15: a suite-wide cost shift of more than 15 % fails")
     probe = gate.get("metrics_probe", True)
     if not isinstance(probe, bool):
         raise ConfigError(source, "gate.metrics_probe", f"expected true or false, got {probe!r}")
@@ -303,4 +329,4 @@ def parse_suite(data: dict, *, source: str, base_dir: Path, sets: dict[str, str]
                      metrics=metrics, tolerances=tolerances, only=only_t, sample_spp=sample_spp,
                      sample_seed=sample_seed, noise_z=float(noise_z), noise_draws=noise_draws,
                      noise_metrics=frozenset(noise_metrics), metrics_probe=probe,
-                     confirm_repeats=confirm)
+                     confirm_repeats=confirm, machine_factor=machine, machine_tolerance=float(mtol))
