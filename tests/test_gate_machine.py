@@ -48,17 +48,23 @@ def _suite(tmp_path, *, factor: bool = True, tol: str = "0.15") -> Path:
     return suite
 
 
-def _scripted_clock(monkeypatch, suite: Path, mult: dict[str, float], *, unit_ms: float = 10.0):
-    """Direct-only costs ``unit_ms``; job ``scene/tech`` costs baseline ratio x ``mult[job]`` (default 1) x 10 ms."""
+def _scripted_clock(monkeypatch, suite: Path, mult: dict, *, unit_ms: float = 10.0):
+    """Direct-only costs ``unit_ms``; job ``scene/tech`` costs baseline ratio x ``mult[job]`` (default 1) x 10 ms.
+
+    ``mult[job]`` may be a list: its k-th entry is the multiplier of the job's k-th timed frame.
+    """
     base, _ = bl.read_baselines(suite.parent / "baselines.toml")
     real = gate_run.frame_cost_ms
+    seen: dict[str, int] = {}
 
     def clock(renderer, scene, knobs, clock_name):
         _, frame = real(renderer, scene, knobs, clock_name)
         job = f"{scene.name}/{renderer.name}"
+        k = seen[job] = seen.get(job, -1) + 1
         if job not in base or METRIC not in base[job]:
             return unit_ms, frame  # the cost unit
-        return 10.0 * base[job][METRIC][0] * mult.get(job, 1.0), frame
+        m = mult.get(job, 1.0)
+        return 10.0 * base[job][METRIC][0] * (m[k] if isinstance(m, list) else m), frame
 
     monkeypatch.setattr(gate_run, "frame_cost_ms", clock)
     return base
@@ -133,6 +139,28 @@ def test_a_dearer_cost_unit_fails_on_the_machine_factor(tmp_path, capsys, monkey
     assert rc == 1
     failed = {k for k, c in checks.items() if c["verdict"] == "FAIL"}
     assert failed == {(MACHINE_JOB, MACHINE_METRIC)}  # each job's judged ratio equals its baseline
+
+
+def test_a_drop_that_only_the_factor_puts_outside_is_retimed(tmp_path, capsys, monkeypatch):
+    """Re-timing is decided after every scene is timed, on the ratio the verdict judges (divided by M).
+
+    On a machine 12 % dearer, a momentary 0.92x of cornell/rsm's baseline is inside 15 % raw but 0.82x after
+    the factor: it must be re-timed (and then passes), not failed on its first rounds.
+    """
+    suite = _suite(tmp_path)
+    text = suite.read_text().replace("confirm_repeats = 0", "confirm_repeats = 3")
+    suite.write_text(text)
+    mult = {j: 1.12 for j in _jobs()}
+    mult["cornell/rsm"] = [0.92] * ROUNDS + [1.12] * 3
+    base = _scripted_clock(monkeypatch, suite, mult)
+    rc, out, summary, checks = _run(suite, tmp_path, capsys)
+    assert rc == 0, out
+    assert summary["machine"]["factor"] == pytest.approx(1.12, rel=1e-9)
+    assert set(summary["retimed"]) == {"cornell/lrsm", "cornell/rsm", "cornell/vct"}  # its scene, interleaved
+    r = summary["retimed"]["cornell/rsm"]
+    assert r["first"] == pytest.approx(base["cornell/rsm"][METRIC][0] * 0.92, rel=1e-9) and r["rounds_judged"] == 3
+    assert checks[("cornell/rsm", METRIC)]["measured"] == pytest.approx(base["cornell/rsm"][METRIC][0], rel=1e-9)
+    assert "re-timed cornell/rsm" in out
 
 
 def test_too_few_cost_ratios_use_no_factor(tmp_path, capsys, monkeypatch):

@@ -305,6 +305,7 @@ def run_gate(suite: GateSuite, *, out_dir: Path | str = DEFAULT_OUT, update: boo
     extra = _extra_components(suite)
     noise: dict[str, dict[str, float]] = {}
     first_ms: dict[str, list[float]] = {}  # a re-timed job's first rounds (see confirm_repeats)
+    timed_of: dict[str, list] = {}  # scene key -> its jobs that rendered (the timed ones)
     old_text = suite.baselines.read_text(encoding="utf-8") if suite.baselines.is_file() else ""
     baselines, meta = bl.read_baselines(suite.baselines)
     try:
@@ -333,7 +334,7 @@ def run_gate(suite: GateSuite, *, out_dir: Path | str = DEFAULT_OUT, update: boo
             # renders every job of the scene once, so a change of machine load hits a round's frames alike
             timed = [j for j in jobs if j.scene_key == key and j.job_id in records]
 
-            def time_rounds(n_rounds: int, *, first: bool) -> dict[str, list[float]]:
+            def time_rounds(n_rounds: int) -> dict[str, list[float]]:
                 got: dict[str, list[float]] = {}
                 for rnd in range(n_rounds):
                     for j in round_order(timed, rnd):  # rotated each round: no job is always first
@@ -343,10 +344,10 @@ def run_gate(suite: GateSuite, *, out_dir: Path | str = DEFAULT_OUT, update: boo
                         try:
                             ms, tframe = frame_cost_ms(STATE.renderer(j.renderer), ps.scene,
                                                       confined_knobs(j, store.job_dir(j.job_id)), suite.cost_clock)
-                            if first and rnd == 0 and extra:
+                            if rnd == 0 and extra:
                                 _add_component_metrics(records[j.job_id]["row"], frame, tframe, extra,
                                                        ps.scene.exposure)
-                            if first and rnd == 0 and update and j in selected:
+                            if rnd == 0 and update and j in selected:
                                 want = [m for m in suite.gated_metrics(j.renderer)
                                         if m in suite.noise_metrics and not m.startswith("cost.")]
                                 if want:
@@ -358,20 +359,33 @@ def run_gate(suite: GateSuite, *, out_dir: Path | str = DEFAULT_OUT, update: boo
                         got.setdefault(j.job_id, []).append(ms)
                 return got
 
-            rounds_ms.update(time_rounds(suite.timing_repeats * (UPDATE_ROUNDS_FACTOR if update else 1), first=True))
-            # a cost ratio outside its tolerance is re-timed once with more rounds before it may fail: a load
-            # spike on a shared machine moves a ratio for minutes (CI once saw +16 % on cornell/rsm, an
-            # unchanged tree); a real regression stays.  The first measurement is kept in the row.
-            if not update and suite.confirm_repeats:
-                outside = _costs_outside(suite, timed, rounds_ms, name_of, baselines, selected, errors)
-                if outside:
-                    _emit(progress, "retime", scene=ps.name, jobs=outside, rounds=suite.confirm_repeats)
-                    again = time_rounds(suite.confirm_repeats, first=False)
-                    for j in timed:
-                        if j.job_id in again and len(again[j.job_id]) == suite.confirm_repeats:
-                            first_ms[j.job_id] = rounds_ms.get(j.job_id, [])
-                            rounds_ms[j.job_id] = again[j.job_id]
-            for j in timed:
+            rounds_ms.update(time_rounds(suite.timing_repeats * (UPDATE_ROUNDS_FACTOR if update else 1)))
+            timed_of[key] = timed
+        # a cost ratio outside its tolerance is re-timed once with more rounds before it may fail: a load
+        # spike on a shared machine moves a ratio for minutes (CI once saw +16 % on cornell/rsm, an
+        # unchanged tree); a real regression stays.  The first measurement is kept in the row.  This runs
+        # after every scene is timed, so that "outside" means what the verdict will mean: after dividing by
+        # the machine factor of the first timings (see machine_factor below)
+        if not update and suite.confirm_repeats:
+            factor = None
+            if suite.machine_factor:
+                first_ratios = _scene_ratios(suite, jobs, rounds_ms, name_of, selected, errors)
+                factor = (_machine_factor(suite, first_ratios, baselines) or {}).get("factor")
+            for key in scene_keys:
+                timed = timed_of.get(key, [])
+                outside = _costs_outside(suite, timed, rounds_ms, name_of, baselines, selected, errors,
+                                         factor=factor)
+                if not outside:
+                    continue
+                _emit(progress, "retime", scene=by_scene[key].name, jobs=outside, rounds=suite.confirm_repeats)
+                again = _retime_scene(timed, by_scene[key].scene, suite.confirm_repeats, suite=suite, store=store,
+                                      name_of=name_of, errors=errors)
+                for j in timed:
+                    if j.job_id in again and len(again[j.job_id]) == suite.confirm_repeats:
+                        first_ms[j.job_id] = rounds_ms.get(j.job_id, [])
+                        rounds_ms[j.job_id] = again[j.job_id]
+        for j in jobs:
+            if j.job_id in records:
                 _emit(progress, "timing", job=name_of[j.job_id], ms=_median(rounds_ms.get(j.job_id, [])))
     finally:
         STATE.close()
@@ -532,8 +546,54 @@ def _cost_ratio(mine: list[float], base: list[float]) -> float:
     return r.median if r else math.nan
 
 
-def _costs_outside(suite: GateSuite, timed, rounds_ms, name_of, baselines, selected, errors) -> list[str]:
-    """Jobs of one scene whose cost ratio this far lies outside its baseline's tolerance (worth re-timing)."""
+def _scene_ratios(suite: GateSuite, jobs, rounds_ms, name_of, selected, errors) -> dict[str, dict[str, float]]:
+    """Job name -> {cost metric: ratio} of the rounds timed so far, for the selected jobs that gate a cost."""
+    base = {j.scene_key: rounds_ms.get(j.job_id) or [] for j in jobs if j.renderer == suite.cost_base}
+    out = {}
+    for j in jobs:
+        name = name_of[j.job_id]
+        if j not in selected or name in errors or suite.cost_metric not in suite.gated_metrics(j.renderer):
+            continue
+        r = _cost_ratio(rounds_ms.get(j.job_id) or [], base.get(j.scene_key) or [])
+        if r is not None and math.isfinite(r):
+            out[name] = {suite.cost_metric: r}
+    return out
+
+
+def _retime_scene(timed, scene, n_rounds: int, *, suite: GateSuite, store, name_of, errors) -> dict[str, list[float]]:
+    """``n_rounds`` fresh interleaved rounds of a scene's jobs, after one untimed warm-up frame each.
+
+    The warm-up matters: the renderers last drew another scene (mesh uploads, pass textures of another size).
+    A job that fails here is recorded in ``errors`` (it rendered before, so this is a failure).
+    """
+    from harness.batch.worker import STATE, confined_knobs
+
+    got: dict[str, list[float]] = {}
+    for rnd in range(-1, n_rounds):
+        for j in (timed if rnd < 0 else round_order(timed, rnd)):
+            name = name_of[j.job_id]
+            if name in errors:
+                continue
+            renderer = STATE.renderer(j.renderer)
+            knobs = confined_knobs(j, store.job_dir(j.job_id))
+            try:
+                if rnd < 0:
+                    renderer.render(scene, config=dict(knobs))
+                    continue
+                ms, _ = frame_cost_ms(renderer, scene, knobs, suite.cost_clock)
+            except Exception as exc:  # a renderer that rendered once but not again is a failure
+                errors[name] = f"timing: {type(exc).__name__}: {exc}"
+                continue
+            got.setdefault(j.job_id, []).append(ms)
+    return got
+
+
+def _costs_outside(suite: GateSuite, timed, rounds_ms, name_of, baselines, selected, errors, *,
+                   factor: float | None = None) -> list[str]:
+    """Jobs of one scene whose cost ratio this far lies outside its baseline's tolerance (worth re-timing).
+
+    ``factor``: the machine factor the verdict will divide by (None: the raw ratio is judged).
+    """
     base = next((rounds_ms.get(j.job_id) or [] for j in timed if j.renderer == suite.cost_base), [])
     out = []
     for j in timed:
@@ -543,7 +603,10 @@ def _costs_outside(suite: GateSuite, timed, rounds_ms, name_of, baselines, selec
         value, tol = baselines.get(name, {}).get(suite.cost_metric, (None, None))
         if value is None or tol is None or not math.isfinite(value):
             continue
-        check = judge(name, suite.cost_metric, value, _cost_ratio(rounds_ms.get(j.job_id) or [], base), tol)
+        ratio = _cost_ratio(rounds_ms.get(j.job_id) or [], base)
+        if factor and ratio is not None:
+            ratio = ratio / factor
+        check = judge(name, suite.cost_metric, value, ratio, tol)
         if check.failed:
             out.append(name)
     return out
