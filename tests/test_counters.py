@@ -209,7 +209,7 @@ def test_axis_cutoff_zero_is_lossless_and_fewer_lookups(gl):
     r = create_renderer("lrsm", gl_context=gl)
     orig = gather_mod.GatherSettings.from_config
     try:
-        zero = r.render(scene, config={"supersample": 1, "counters": True})
+        zero = r.render(scene, config={"supersample": 1, "counters": True, "axis_cutoff": 0.0})
         cut = r.render(scene, config={"supersample": 1, "counters": True, "axis_cutoff": 0.3})
         gather_mod.GatherSettings.from_config = classmethod(
             lambda cls, cfg, diag: dataclasses.replace(orig(cfg, diag), axis_cutoff=-1.0))

@@ -111,9 +111,12 @@ class LRSMConfig(GLConfig):
                                  "filter; 1 = full resolution (the paper's); default 2: at 320x180 total relMSE vs "
                                  "Mitsuba 0.97x-1.02x of scale 1 on cornell, cornell-glossy, occluder, sponza; the gather "
                                  "costs ~1/4 (bench/lrsm_cost.py, llvmpipe; VCT's trace_scale follows the same rule)")
-    axis_cutoff: float = knob(0.0, lo=0.0, hi=0.5,
+    axis_cutoff: float = knob(0.15, lo=0.0, hi=0.5,
                               doc="cost: skip the facing-texture lookup of an axis whose cone-direction component "
-                                  "|dir_axis| <= this (its weight in the projected area); 0 = only exact zeros (lossless)")
+                                  "|dir_axis| <= this (its weight in the projected area); 0 = only exact zeros (lossless); "
+                                  "default 0.15: at 320x180 texel fetches/px Cornell 713 -> 649, Sponza 796 -> 702 (VCT "
+                                  "735, 727), total relMSE vs Mitsuba 1.000x on both, 1.010x on cornell-glossy "
+                                  "(bench/lrsm_cost.py); frame time unchanged within noise on llvmpipe")
     g_skip: float = knob(1e-3, lo=-1.0, hi=0.1,
                          doc="cost: a layer whose depth share G at a cone sample is below this reads no facing or "
                              "glossy texels (it would add at most G of its light and opacity); 0 = only G == 0 "

@@ -58,6 +58,7 @@ uniform bool u_overlap_layers;
 uniform float u_min_sigma;     // world units
 uniform int u_coverage;        // 0: light-space coverage, 1: projected along the cone
 uniform float u_axis_cutoff;   // skip the facing lookups of axes with |dir_axis| <= this (0: exact zeros only)
+float cone_axis_cutoff = 0.0;   // the cutoff traceCone applies, set by the caller: u_axis_cutoff for the diffuse cones, 0 for the glossy one
 uniform float u_g_skip;        // skip the facing/glossy lookups of a layer whose depth share G < this (0: G == 0 only, < 0: never)
 
 // --- issue 15: occlusion beyond the paper (knobs lod_bias, solid*, see renderers/lrsm/README.md) ---
@@ -240,8 +241,8 @@ vec3 traceCone(vec3 o, vec3 dir, float tan_half) {
                 vec3 fa_axis = vec3(-1.0);            // per-axis facing area read (-1: not read), reused below
                 for (int ax = 0; ax < 3; ++ax) {
                     float da = abs(dir[ax]);
-                    // cost knob: an axis the cone (nearly) does not move along weighs da <= u_axis_cutoff
-                    if (da <= u_axis_cutoff) continue;
+                    // cost knob: an axis the cone (nearly) does not move along weighs da <= cone_axis_cutoff
+                    if (da <= cone_axis_cutoff) continue;
                     int fs = dir[ax] > 0.0 ? 1 : 0;   // a cone going +axis sees surfaces with n_axis < 0
                     float base_layer = float(6 * l + 2 * ax);
                     vec4 tf = textureLod(u_rsm_directional, vec3(uv, base_layer + float(fs)), lod);

@@ -43,6 +43,7 @@ void main() {
     u_solid_normal = n;  // issue 15: receiver plane for the solid self-test (lrsm_cone.glsl)
     mat3 frame = tangentFrame(n);
     vec3 diffuse = vec3(0.0);
+    cone_axis_cutoff = u_axis_cutoff;  // cost knob, diffuse cones only
     for (int k = 0; k < u_cone_count; ++k) {
         if (u_only_cone >= 0 && u_only_cone != k) continue;
         float iw = interleaveWeight(k, px);
@@ -54,6 +55,7 @@ void main() {
         vec3 v = normalize(u_camera_position - p);
         vec3 r = reflect(-v, n);
         float half_angle = clamp(u_glossy_spread * ggx_alpha, u_glossy_min_half, u_glossy_max_half);
+        cone_axis_cutoff = 0.0;  // a narrow glossy lobe weighs every axis it moves along (not skipped)
         result += gw * traceCone(o, r, tan(half_angle));
     }
     o_indirect = vec4(result, 1.0);
