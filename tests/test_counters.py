@@ -281,3 +281,27 @@ def test_blur_lookups_by_hand(gl, radius):
     b = f.aux["counters"]["passes"]["lrsm.blur"]["lookups"]
     assert b["gbuffer"] == cov.size + int(cov.sum())
     assert b["guide"] + b["indirect"] == _axis_taps(cov, radius, 1) + _axis_taps(cov, radius, 0)
+
+
+@pytest.mark.parametrize("cone, same", [("glossy", True), (0, False)])
+def test_axis_cutoff_skips_axes_of_the_diffuse_cones_only(gl, monkeypatch, cone, same):
+    """The glossy cone never skips an axis (a narrow lobe weighs a small axis more: with the cutoff on it,
+    cornell-glossy lost 1.0-2.4 % relMSE): its image alone is the same bit for bit at cutoff 0.45 and 0,
+    while a diffuse cone's image alone changes (the knob acts there)."""
+    from renderers.lrsm.passes import gather as gather_mod
+
+    orig = gather_mod.GatherPass.run
+
+    def one_cone(self, gbuffer, rsm, settings, **kw):
+        kw["only_cone"] = settings.cones if cone == "glossy" else cone
+        return orig(self, gbuffer, rsm, settings, **kw)
+
+    monkeypatch.setattr(gather_mod.GatherPass, "run", one_cone)
+    scene = load_scene("cornell-glossy", size=(W, H))
+    r = create_renderer("lrsm", gl_context=gl)
+    try:
+        imgs = [r.render(scene, config={"supersample": 1, "axis_cutoff": c}).images["indirect"] for c in (0.0, 0.45)]
+    finally:
+        r.close()
+    assert imgs[0].max() > 0  # the cone gathers light
+    assert np.array_equal(imgs[0], imgs[1]) is same
