@@ -101,6 +101,7 @@ def test_a_machine_shift_is_divided_out_and_reported(tmp_path, capsys, monkeypat
     assert "machine factor 1.1" in out
     page = (tmp_path / "out" / "gate" / "gate.html").read_text()
     assert "machine factor 1.1" in page and MACHINE_JOB in page
+    assert f"its row as {METRIC}, the judged one as {METRIC}.judged" in page
     table = pd.read_csv(tmp_path / "out" / "gate" / "results.csv").set_index("gate.job")
     row = table.loc["cornell/vct"]  # the results table keeps the raw ratio beside the judged one and M
     assert row[METRIC] == pytest.approx(base["cornell/vct"][METRIC][0] * 1.22, rel=1e-6)

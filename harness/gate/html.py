@@ -69,7 +69,7 @@ def write_gate_page(result, *, suite_file: Path, baselines: Path, report_index: 
                   "judged": _fmt(r["judged"]),
                   "rounds_judged": r["rounds_judged"]} for name, r in sorted(result.retimed.items())],
         machine=({"factor": _fmt(result.machine["factor"]), "jobs": result.machine["jobs"], "job": MACHINE_JOB,
-                  "metric": MACHINE_METRIC} if result.machine else None))
+                  "metric": MACHINE_METRIC, "cost_metric": result.machine["cost_metric"]} if result.machine else None))
     out = run_dir / GATE_PAGE
     write_text(out, html)
     return out

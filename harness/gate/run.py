@@ -517,7 +517,7 @@ def run_gate(suite: GateSuite, *, out_dir: Path | str = DEFAULT_OUT, update: boo
 def _machine_factor(suite: GateSuite, measured: dict, baselines: dict) -> dict | None:
     """The machine factor: median over gated cost ratios of measured / baseline (None with too few).
 
-    Returns ``{"factor": M, "jobs": n, "shifts": {job: measured / baseline}}``.  The median ignores a
+    Returns ``{"factor": M, "jobs": n, "shifts": {job: measured / baseline}, "cost_metric": name}``.  The median ignores a
     minority of regressed jobs (its breakdown point is 50 %), so it estimates what the machine, not a
     change, did to every ratio.
     """
@@ -530,7 +530,8 @@ def _machine_factor(suite: GateSuite, measured: dict, baselines: dict) -> dict |
         shifts[name] = v / b[0]
     if len(shifts) < MACHINE_FACTOR_MIN_JOBS:
         return None
-    return {"factor": _median(list(shifts.values())), "jobs": len(shifts), "shifts": shifts}
+    return {"factor": _median(list(shifts.values())), "jobs": len(shifts), "shifts": shifts,
+            "cost_metric": suite.cost_metric}
 
 
 def _ratio_estimate(mine: list[float], base: list[float]):
