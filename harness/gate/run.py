@@ -23,7 +23,11 @@ Steps of :func:`run_gate` (nothing is rendered before every check passed):
    rounds, so the recorded baseline is more precise than one judging run.  A scene with a cost ratio
    outside its tolerance is re-timed once with ``confirm_repeats`` fresh rounds, and those rounds are
    judged (the first ratio is kept as ``cost.vs_<base>.first`` and in ``gate.json``'s ``retimed``):
-   a load spike does not fail the gate, a regression does (``tests/test_gate_retime.py``).  The first timed frame also gives the ``direct.*``
+   a load spike does not fail the gate, a regression does (``tests/test_gate_retime.py``).  With
+   ``machine_factor`` every ratio is judged after dividing by M, the median of measured / baseline over
+   the gated ratios, and M is gated around 1 as ``suite/machine`` (another machine moves every ratio
+   alike; ``tests/test_gate_machine.py``); the re-timing is decided after all scenes are timed, on the
+   ratios divided by M of the first timings.  The first timed frame also gives the ``direct.*``
    metrics against Mitsuba's *direct* image (the batch row compares ``total`` and ``indirect``);
 5. judge every gated metric against the reviewed baseline file (:mod:`harness.gate.verdict`), or,
    with ``update``, rewrite the baseline file from this run and return its diff; tolerances of the
