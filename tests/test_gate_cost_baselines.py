@@ -1,0 +1,59 @@
+"""bench/gate_cost_baselines.py: cost baselines as the median over separate processes.
+
+The processes are replaced by scripted ones (known ratios), so the test checks what the script writes:
+the per-job median into the cost metric of the baseline file, every other value and every tolerance kept,
+and its refusal of fewer than three processes.
+"""
+from __future__ import annotations
+
+import importlib.util
+import shutil
+from pathlib import Path
+
+import pytest
+
+from harness.gate import baselines as bl
+
+ROOT = Path(__file__).resolve().parent.parent
+METRIC = "cost.vs_direct"
+
+
+def _module():
+    spec = importlib.util.spec_from_file_location("gate_cost_baselines", ROOT / "bench" / "gate_cost_baselines.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def test_the_median_of_the_processes_is_written_and_nothing_else(tmp_path, monkeypatch, capsys):
+    gate = tmp_path / "gate"
+    shutil.copytree(ROOT / "gate", gate)
+    before, _ = bl.read_baselines(gate / "baselines.toml")
+    costs = {job: m[METRIC][0] for job, m in before.items() if METRIC in m}
+    assert len(costs) >= 9
+    factors = iter([0.9, 1.3, 1.0, 1.1, 0.95])  # process k records every ratio x factors[k]; median 1.0
+    mod = _module()
+
+    def scripted(suite_file, work):
+        f = next(factors)
+        return {j: v * f for j, v in costs.items()}
+
+    monkeypatch.setattr(mod, "one_process", scripted)
+    assert mod.main(["--suite", str(gate / "suite.toml"), "--processes", "5", "--write"]) == 0
+    out = capsys.readouterr().out
+    after, _ = bl.read_baselines(gate / "baselines.toml")
+    assert set(after) == set(before)
+    for job, metrics in before.items():
+        for m, (value, tol) in metrics.items():
+            got, got_tol = after[job][m]
+            assert got_tol == tol
+            if m == METRIC:
+                assert got == pytest.approx(value, rel=1e-5)  # the median process (x 1.0), 6 digits
+            else:
+                assert got == value or (got != got and value != value)  # NaN stays NaN
+    assert "| median | spread | max dev |" in out and "30.0%" in out  # the x1.3 process: 30 % from the median
+
+
+def test_fewer_than_three_processes_are_refused(tmp_path):
+    with pytest.raises(SystemExit):
+        _module().main(["--suite", str(ROOT / "gate" / "suite.toml"), "--processes", "2"])
