@@ -226,7 +226,7 @@ def run_gate(suite: GateSuite, *, out_dir: Path | str = DEFAULT_OUT, update: boo
     from harness.batch.executors import InProcessExecutor
     from harness.batch.runner import build_table, plan_run, write_table
     from harness.batch.store import RunStore
-    from harness.batch.worker import STATE, WorkItem, confined_knobs, execute_job
+    from harness.batch.worker import STATE, WorkItem, execute_job
     from harness.references import write_reference_dir
 
     t_start = time.perf_counter()
@@ -334,36 +334,22 @@ def run_gate(suite: GateSuite, *, out_dir: Path | str = DEFAULT_OUT, update: boo
                     continue
                 records[j.job_id] = outcome
                 _emit(progress, "job", job=name, error=None)
-            # timing: the job's render above was the warm-up (shader compilation, uploads); each round
-            # renders every job of the scene once, so a change of machine load hits a round's frames alike
+            # timing: the job's render above was the warm-up (shader compilation, uploads)
             timed = [j for j in jobs if j.scene_key == key and j.job_id in records]
 
-            def time_rounds(n_rounds: int) -> dict[str, list[float]]:
-                got: dict[str, list[float]] = {}
-                for rnd in range(n_rounds):
-                    for j in round_order(timed, rnd):  # rotated each round: no job is always first
-                        name = name_of[j.job_id]
-                        if name in errors:
-                            continue
-                        try:
-                            ms, tframe = frame_cost_ms(STATE.renderer(j.renderer), ps.scene,
-                                                      confined_knobs(j, store.job_dir(j.job_id)), suite.cost_clock)
-                            if rnd == 0 and extra:
-                                _add_component_metrics(records[j.job_id]["row"], frame, tframe, extra,
-                                                       ps.scene.exposure)
-                            if rnd == 0 and update and j in selected:
-                                want = [m for m in suite.gated_metrics(j.renderer)
-                                        if m in suite.noise_metrics and not m.startswith("cost.")]
-                                if want:
-                                    noise[name] = metric_noise(frame, tframe, want, exposure=ps.scene.exposure,
-                                                               draws=suite.noise_draws, seed=ref.seed)
-                        except Exception as exc:  # a renderer that rendered once but not again is a failure
-                            errors[name] = f"timing: {type(exc).__name__}: {exc}"
-                            continue
-                        got.setdefault(j.job_id, []).append(ms)
-                return got
+            def first_frame(j, tframe):  # each job's first timed frame: the extra components, the noise
+                if extra:
+                    _add_component_metrics(records[j.job_id]["row"], frame, tframe, extra, ps.scene.exposure)
+                if update and j in selected:
+                    want = [m for m in suite.gated_metrics(j.renderer)
+                            if m in suite.noise_metrics and not m.startswith("cost.")]
+                    if want:
+                        noise[name_of[j.job_id]] = metric_noise(frame, tframe, want, exposure=ps.scene.exposure,
+                                                                draws=suite.noise_draws, seed=ref.seed)
 
-            rounds_ms.update(time_rounds(suite.timing_repeats * (UPDATE_ROUNDS_FACTOR if update else 1)))
+            n_rounds = suite.timing_repeats * (UPDATE_ROUNDS_FACTOR if update else 1)
+            rounds_ms.update(_time_rounds(timed, ps.scene, n_rounds, suite=suite, store=store, name_of=name_of,
+                                          errors=errors, on_first=first_frame))
             timed_of[key] = timed
         # a cost ratio outside its tolerance is re-timed once with more rounds before it may fail: a load
         # spike on a shared machine moves a ratio for minutes (CI once saw +16 % on cornell/rsm, an
@@ -371,19 +357,19 @@ def run_gate(suite: GateSuite, *, out_dir: Path | str = DEFAULT_OUT, update: boo
         # after every scene is timed, so that "outside" means what the verdict will mean: after dividing by
         # the machine factor of the first timings (see machine_factor below)
         if not update and suite.confirm_repeats:
-            factor = None
-            if suite.machine_factor:
-                first_ratios = _scene_ratios(suite, jobs, rounds_ms, name_of, selected, errors)
-                factor = (_machine_factor(suite, first_ratios, baselines) or {}).get("factor")
+            first_ratios = _cost_ratios_so_far(suite, jobs, rounds_ms, name_of, selected, errors)
+            factor = ((_machine_factor(suite, first_ratios, baselines) or {}).get("factor")
+                      if suite.machine_factor else None)
             for key in scene_keys:
                 timed = timed_of.get(key, [])
-                outside = _costs_outside(suite, timed, rounds_ms, name_of, baselines, selected, errors,
+                outside = _costs_outside(suite, [name_of[j.job_id] for j in timed], first_ratios, baselines,
                                          factor=factor)
                 if not outside:
                     continue
                 _emit(progress, "retime", scene=by_scene[key].name, jobs=outside, rounds=suite.confirm_repeats)
-                again = _retime_scene(timed, by_scene[key].scene, suite.confirm_repeats, suite=suite, store=store,
-                                      name_of=name_of, errors=errors)
+                # the renderers last drew another scene (mesh uploads, pass textures of another size): warm up
+                again = _time_rounds(timed, by_scene[key].scene, suite.confirm_repeats, suite=suite, store=store,
+                                     name_of=name_of, errors=errors, warm_up=True)
                 for j in timed:
                     if j.job_id in again and len(again[j.job_id]) == suite.confirm_repeats:
                         first_ms[j.job_id] = rounds_ms.get(j.job_id, [])
@@ -521,8 +507,8 @@ def run_gate(suite: GateSuite, *, out_dir: Path | str = DEFAULT_OUT, update: boo
 def _machine_factor(suite: GateSuite, measured: dict, baselines: dict) -> dict | None:
     """The machine factor: median over gated cost ratios of measured / baseline (None with too few).
 
-    Returns ``{"factor": M, "jobs": n, "shifts": {job: measured / baseline}, "cost_metric": name}``.  The median ignores a
-    minority of regressed jobs (its breakdown point is 50 %), so it estimates what the machine, not a
+    Returns ``{"factor": M, "jobs": n, "shifts": {job: measured / baseline}, "cost_metric": name}``.  The
+    median ignores a minority of regressed jobs (its breakdown point is 50 %), so it estimates what the machine, not a
     change, did to every ratio.
     """
     shifts = {}
@@ -551,41 +537,43 @@ def _cost_ratio(mine: list[float], base: list[float]) -> float:
     return r.median if r else math.nan
 
 
-def _scene_ratios(suite: GateSuite, jobs, rounds_ms, name_of, selected, errors) -> dict[str, dict[str, float]]:
-    """Job name -> {cost metric: ratio} of the rounds timed so far, for the selected jobs that gate a cost."""
+def _cost_ratios_so_far(suite: GateSuite, jobs, rounds_ms, name_of, selected, errors) -> dict[str, dict[str, float]]:
+    """Job name -> {cost metric: ratio} of the rounds timed so far, for the selected jobs that gate a cost
+    (NaN where a job or its cost base lacks paired rounds)."""
     base = {j.scene_key: rounds_ms.get(j.job_id) or [] for j in jobs if j.renderer == suite.cost_base}
-    out = {}
-    for j in jobs:
-        name = name_of[j.job_id]
-        if j not in selected or name in errors or suite.cost_metric not in suite.gated_metrics(j.renderer):
-            continue
-        r = _cost_ratio(rounds_ms.get(j.job_id) or [], base.get(j.scene_key) or [])
-        if r is not None and math.isfinite(r):
-            out[name] = {suite.cost_metric: r}
-    return out
+    gates = [j for j in jobs if j in selected and name_of[j.job_id] not in errors
+             and suite.cost_metric in suite.gated_metrics(j.renderer)]
+    return {name_of[j.job_id]: {suite.cost_metric: _cost_ratio(rounds_ms.get(j.job_id) or [],
+                                                            base.get(j.scene_key) or [])}
+            for j in gates}
 
 
-def _retime_scene(timed, scene, n_rounds: int, *, suite: GateSuite, store, name_of, errors) -> dict[str, list[float]]:
-    """``n_rounds`` fresh interleaved rounds of a scene's jobs, after one untimed warm-up frame each.
+def _time_rounds(timed, scene, n_rounds: int, *, suite: GateSuite, store, name_of, errors, warm_up: bool = False,
+                 on_first=None) -> dict[str, list[float]]:
+    """Job id -> the frame costs (ms) of ``n_rounds`` interleaved rounds of a scene's jobs.
 
-    The warm-up matters: the renderers last drew another scene (mesh uploads, pass textures of another size).
-    A job that fails here is recorded in ``errors`` (it rendered before, so this is a failure).
+    Each round renders every job once, order rotated (no job is always first), so a change of machine load
+    hits a round's frames alike.  ``warm_up``: one untimed frame per job first; ``on_first(job, frame)`` is
+    called with each job's first timed frame.  A job that raises is recorded in ``errors`` (it rendered
+    before, so this is a failure) and not timed further.
     """
     from harness.batch.worker import STATE, confined_knobs
 
     got: dict[str, list[float]] = {}
-    for rnd in range(-1, n_rounds):
+    for rnd in range(-1 if warm_up else 0, n_rounds):
         for j in (timed if rnd < 0 else round_order(timed, rnd)):
             name = name_of[j.job_id]
             if name in errors:
                 continue
-            renderer = STATE.renderer(j.renderer)
-            knobs = confined_knobs(j, store.job_dir(j.job_id))
             try:
+                renderer = STATE.renderer(j.renderer)
+                knobs = confined_knobs(j, store.job_dir(j.job_id))
                 if rnd < 0:
                     renderer.render(scene, config=dict(knobs))
                     continue
-                ms, _ = frame_cost_ms(renderer, scene, knobs, suite.cost_clock)
+                ms, frame = frame_cost_ms(renderer, scene, knobs, suite.cost_clock)
+                if rnd == 0 and on_first is not None:
+                    on_first(j, frame)
             except Exception as exc:  # a renderer that rendered once but not again is a failure
                 errors[name] = f"timing: {type(exc).__name__}: {exc}"
                 continue
@@ -593,26 +581,24 @@ def _retime_scene(timed, scene, n_rounds: int, *, suite: GateSuite, store, name_
     return got
 
 
-def _costs_outside(suite: GateSuite, timed, rounds_ms, name_of, baselines, selected, errors, *,
+def _costs_outside(suite: GateSuite, names: list[str], ratios: dict, baselines, *,
                    factor: float | None = None) -> list[str]:
-    """Jobs of one scene whose cost ratio this far lies outside its baseline's tolerance (worth re-timing).
+    """Those of ``names`` (one scene's jobs) whose cost ratio in ``ratios`` (:func:`_cost_ratios_so_far`) lies
+    outside its baseline's tolerance (worth re-timing).
 
     ``factor``: the machine factor the verdict will divide by (None: the raw ratio is judged).
     """
-    base = next((rounds_ms.get(j.job_id) or [] for j in timed if j.renderer == suite.cost_base), [])
     out = []
-    for j in timed:
-        name = name_of[j.job_id]
-        if j not in selected or name in errors or suite.cost_metric not in suite.gated_metrics(j.renderer):
+    for name in names:
+        if name not in ratios:
             continue
         value, tol = baselines.get(name, {}).get(suite.cost_metric, (None, None))
         if value is None or tol is None or not math.isfinite(value):
             continue
-        ratio = _cost_ratio(rounds_ms.get(j.job_id) or [], base)
-        if factor and ratio is not None:
+        ratio = ratios[name][suite.cost_metric]
+        if factor:
             ratio = ratio / factor
-        check = judge(name, suite.cost_metric, value, ratio, tol)
-        if check.failed:
+        if judge(name, suite.cost_metric, value, ratio, tol).failed:
             out.append(name)
     return out
 
