@@ -17,9 +17,28 @@ def test_vct_claim_lists_paper_default_and_tuned():
     vct = evaluate_claims(rows)[1]
     assert "three ways" in vct.measured
     # VCT has no paper preset: its default stands in
-    assert "paper: indirect.relmse 0.0537 vs 0.0122 (scale-fitted 0.02 vs 0.0077)" in vct.measured
+    assert "paper: indirect.relmse 0.0537 vs 0.0122 (scale-fitted 0.02 vs 0.0077) (VCT: its default, no paper job)" \
+        in vct.measured
     assert "default: indirect.relmse 0.009 vs 0.0122" in vct.measured
-    assert "tuned: indirect.relmse 0.006 vs 0.0079 (scale-fitted 0.005 vs 0.0075)" in vct.measured
+    assert "tuned: indirect.relmse 0.006 vs 0.0079 (scale-fitted 0.005 vs 0.0075);" not in vct.measured
+    assert vct.measured.rstrip().endswith("tuned: indirect.relmse 0.006 vs 0.0079 (scale-fitted 0.005 vs 0.0075)]")
+
+
+def test_default_numbers_are_never_shown_under_another_presets_name():
+    # a run of the defaults only (every row labelled "default"): no paper or tuned job, so no three ways
+    rows = [_row("cornell", "lrsm", "default", 0.009, 0.008), _row("cornell", "vct", "default", 0.0122, 0.0077)]
+    vct = evaluate_claims(rows)[1]
+    assert "three ways" not in vct.measured and "paper:" not in vct.measured and "tuned:" not in vct.measured
+    # LRSM ran paper but neither ran tuned: paper shown (VCT's default stands in, said), tuned left out
+    rows.append(_row("cornell", "lrsm", "paper", 0.0537, 0.02))
+    vct = evaluate_claims(rows)[1]
+    assert "paper: indirect.relmse 0.0537 vs 0.0122 (scale-fitted 0.02 vs 0.0077) (VCT: its default, no paper job)" \
+        in vct.measured
+    assert "tuned:" not in vct.measured
+    # only VCT ran a tuned job: LRSM's default stands in, said
+    rows.append(_row("cornell", "vct", "tuned", 0.0079, 0.0075))
+    assert "tuned: indirect.relmse 0.009 vs 0.0079 (scale-fitted 0.008 vs 0.0075) (LRSM: its default, no tuned job)" \
+        in evaluate_claims(rows)[1].measured
 
 
 def test_unlabelled_rows_keep_the_old_text():

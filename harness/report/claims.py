@@ -191,28 +191,39 @@ PRESET_WAYS = ("paper", "default", "tuned")
 
 
 def _preset_row(rows, scene, renderer, preset) -> dict | None:
-    """The job of ``renderer`` on ``scene`` run under ``preset`` (the ``paper`` preset of a technique
-    without one, and a ``tuned`` preset equal to the defaults, fall back to its default job)."""
+    """The job of ``renderer`` on ``scene`` run under ``preset``, else ``None``."""
     cand = [r for r in _rows(rows, scene, renderer) if r.get("preset") == preset]
-    if not cand and preset != "default":
-        cand = [r for r in _rows(rows, scene, renderer) if r.get("preset") == "default"]
     return cand[0] if cand else None
 
 
 def _three_ways(rows, scene, a_name, b_name, metric="indirect.relmse") -> str:
     """``"paper / default / tuned: A x vs B y ..."`` with each side's scale-fitted error, or ``""``
-    when the run has no preset-labelled jobs for ``a_name`` on ``scene``."""
-    if not any(r.get("preset") in PRESET_WAYS for r in _rows(rows, scene, a_name)):
-        return ""
+    when neither technique ran a ``paper`` or ``tuned`` job on ``scene``.
+
+    A way is shown only when at least one side ran that preset; the other side's default job
+    stands in for it and the text says so (VCT has no ``paper`` preset; a ``tuned`` preset equal
+    to the defaults runs once, as the default job).  A way neither side ran is left out: the
+    default's numbers are never printed under another preset's name.
+    """
+    fit = metric.replace("relmse", "relmse_scaled")
     parts = []
     for way in PRESET_WAYS:
         a, b = _preset_row(rows, scene, a_name, way), _preset_row(rows, scene, b_name, way)
+        if a is None and b is None:
+            continue
+        stand_in = []
+        if a is None:
+            a, _ = _preset_row(rows, scene, a_name, "default"), stand_in.append(a_name.upper())
+        if b is None:
+            b, _ = _preset_row(rows, scene, b_name, "default"), stand_in.append(b_name.upper())
         if a is None or b is None:
             continue
-        fit = metric.replace("relmse", "relmse_scaled")
+        note = f" ({' and '.join(stand_in)}: its default, no {way} job)" if stand_in else ""
         parts.append(f"{way}: {metric} {_f(a.get(metric))} vs {_f(b.get(metric))} (scale-fitted "
-                     f"{_f(a.get(fit))} vs {_f(b.get(fit))})")
-    return f" [{scene}, {a_name.upper()} vs {b_name.upper()} three ways — " + "; ".join(parts) + "]" if parts else ""
+                     f"{_f(a.get(fit))} vs {_f(b.get(fit))}){note}")
+    if not any(not p.startswith("default:") for p in parts):
+        return ""
+    return f" [{scene}, {a_name.upper()} vs {b_name.upper()} three ways — " + "; ".join(parts) + "]"
 
 
 def _claim_vct(rows) -> Claim:
