@@ -97,3 +97,33 @@ def test_a_relative_output_root_works(tmp_path, monkeypatch):
                              "techniques": {"rsm": {"sampling": ["disc", "flux"]}}}, source="rel.toml")
     res = run_tuning(cfg, out_dir="reports", cache_dir=tmp_path / "cache")
     assert res.presets_path == tmp_path / "reports" / "rel" / "tuned-presets.toml" and res.presets_path.is_file()
+
+
+def test_scene_files_of_the_user_tune_and_evaluate(tmp_path):
+    """``tune_scenes`` / ``eval_scenes`` take a path to the user's own scene file (relative to the tuning
+    config), as run configs do; the results' scene column (its ``name``) scores the candidates."""
+    from harness.tune import load_tune_config, run_tuning
+    from scenes.loader import shipped_scenes
+
+    own = tmp_path / "scenes" / "my-box.toml"
+    own.parent.mkdir()
+    own.write_text(shipped_scenes()["cornell"].read_text().replace('name = "cornell"', 'name = "my-box"'))
+    cfgfile = tmp_path / "tune.toml"
+    cfgfile.write_text('name = "own"\nsize = [24, 16]\nbudget = 2\ntune_scenes = ["scenes/my-box.toml"]\n'
+                       'eval_scenes = ["occluder"]\n[reference]\nspp = 4\n[knobs.rsm]\nrsm_size = 32\n'
+                       '[techniques.rsm]\nsampling = ["disc", "flux"]\n')
+    cfg = load_tune_config(cfgfile)
+    assert cfg.tune_scenes == ("my-box",) and cfg.sources("tune") == (str(own.resolve()),)
+    assert cfg.sources("eval") == ("occluder",) and cfg.warnings == ()
+    res = run_tuning(cfg, out_dir=tmp_path / "out", cache_dir=tmp_path / "cache")
+    scores = [c["score"] for c in res.candidates]
+    assert len(scores) == 2 and all(np.isfinite(scores))  # NaN if the rows' scene did not match "my-box"
+    # the same file on both lists (once by a relative path, once absolute) is not held out
+    both = parse_tune_config(_data(tune_scenes=["scenes/my-box.toml"], eval_scenes=[str(own)]), source=str(cfgfile),
+                             base_dir=tmp_path)
+    assert len(both.warnings) == 1 and "my-box" in both.warnings[0] and "not held out" in both.warnings[0]
+    with pytest.raises(ConfigError, match="unknown scene 'scenes/none.toml'.*relative to the tuning config"):
+        parse_tune_config(_data(tune_scenes=["scenes/none.toml"]), source=str(cfgfile), base_dir=tmp_path)
+    (tmp_path / "bad.toml").write_text("name = [")
+    with pytest.raises(ConfigError, match="not a readable scene TOML"):
+        parse_tune_config(_data(tune_scenes=["bad.toml"]), source=str(cfgfile), base_dir=tmp_path)

@@ -4,7 +4,8 @@ Keys: ``name``, ``size = [w, h]``, ``budget`` (evaluations in all, split equally
 techniques: each gets ``budget // techniques``, the first of which is its default configuration),
 ``method`` (``sobol`` | ``random``), ``seed``, ``objective`` (a result column, mean over the tuning
 scenes, lower is better; default ``indirect.relmse``), ``tune_scenes`` and ``eval_scenes`` (shipped
-names), ``[reference]`` (``spp``, ``seed``, ``cache_dir``), ``[knobs.<renderer>]`` (fixed knobs
+names or paths to scene ``.toml`` files, relative to the tuning config; a scene counts as the same
+on both lists when it resolves to the same file), ``[reference]`` (``spp``, ``seed``, ``cache_dir``), ``[knobs.<renderer>]`` (fixed knobs
 applied to every evaluation, e.g. a small ``rsm_size``) and ``[techniques.<renderer>]`` (the knob
 space, see :func:`harness.tune.space.build_space`).
 """
@@ -36,13 +37,20 @@ class TuneConfig:
     method: str
     seed: int
     objective: str
-    tune_scenes: tuple[str, ...]
+    tune_scenes: tuple[str, ...]  # scene names, as in the results' ``scene`` column
     eval_scenes: tuple[str, ...]
     spaces: tuple[KnobSpace, ...]
     fixed: dict = field(default_factory=dict)
     reference: dict = field(default_factory=dict)
     description: str = ""
     warnings: tuple[str, ...] = ()
+    tune_sources: tuple[str, ...] = ()  # what the batch runs load: a shipped name or an absolute .toml path
+    eval_sources: tuple[str, ...] = ()
+
+    def sources(self, which: str) -> tuple[str, ...]:
+        """The scenes to load for ``"tune"`` or ``"eval"`` (the names where no source was recorded)."""
+        src = self.tune_sources if which == "tune" else self.eval_sources
+        return src or (self.tune_scenes if which == "tune" else self.eval_scenes)
 
     @property
     def per_technique(self) -> int:
@@ -60,25 +68,48 @@ def load_tune_config(path: Path | str) -> TuneConfig:
         data = tomllib.loads(p.read_text(encoding="utf-8"))
     except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
         raise ConfigError(str(p), None, f"not a valid TOML file: {exc}") from exc
-    return parse_tune_config(data, source=str(p))
+    return parse_tune_config(data, source=str(p), base_dir=p.resolve().parent)
 
 
-def _scenes(data, key, source) -> tuple[str, ...]:
+def _scenes(data, key, source, base_dir) -> tuple[tuple[str, ...], tuple[str, ...]]:
+    """(names, sources) of a scene list: a shipped name stands for itself; a path (relative to the
+    tuning config) must be a scene .toml, whose ``name`` (else its file stem) is the results' scene."""
     from scenes.loader import shipped_scenes
 
     v = data.get(key)
     if not isinstance(v, list) or not v or not all(isinstance(s, str) for s in v):
         raise ConfigError(source, key, f"expected a non-empty list of scene names, got {v!r}",
                           f'e.g. {key} = ["cornell"]')
+    names, sources = [], []
     for s in v:
-        if s not in shipped_scenes():
+        if s in shipped_scenes():
+            names.append(s)
+            sources.append(s)
+            continue
+        cand = Path(s)
+        if not cand.is_absolute() and base_dir is not None:
+            cand = Path(base_dir) / cand
+        if not cand.is_file():
             raise ConfigError(source, key, f"unknown scene '{s}'{suggest(s, shipped_scenes())}",
-                              f"use one of {', '.join(shipped_scenes())}")
-    return tuple(v)
+                              f"use one of {', '.join(shipped_scenes())} or a path to a scene .toml "
+                              "(relative to the tuning config)")
+        try:
+            scene_name = tomllib.loads(cand.read_text(encoding="utf-8")).get("name", cand.stem)
+        except (tomllib.TOMLDecodeError, UnicodeDecodeError, OSError) as exc:
+            raise ConfigError(source, key, f"scene '{s}' ({cand}) is not a readable scene TOML file: {exc}",
+                              "fix the scene file (lrsm inspect FILE shows what is wrong)") from exc
+        names.append(str(scene_name) if isinstance(scene_name, str) and scene_name.strip() else cand.stem)
+        sources.append(str(cand.resolve()))
+    dup = sorted({n for n in names if names.count(n) > 1})
+    if dup:
+        raise ConfigError(source, key, f"scene name(s) {', '.join(dup)} listed twice (the results tell scenes "
+                          "apart by name)", "list each scene once; give your own scene files distinct names")
+    return tuple(names), tuple(sources)
 
 
-def parse_tune_config(data: dict, *, source: str = "<tune config>") -> TuneConfig:
-    """Validate a parsed tuning config mapping (see :func:`load_tune_config`)."""
+def parse_tune_config(data: dict, *, source: str = "<tune config>", base_dir: Path | str | None = None) -> TuneConfig:
+    """Validate a parsed tuning config mapping (see :func:`load_tune_config`); scene paths are
+    relative to ``base_dir`` (the config file's folder)."""
     for k in data:
         if k not in _TOP:
             raise ConfigError(source, k, f"unknown key '{k}'{suggest(k, _TOP)}", f"allowed keys: {', '.join(sorted(_TOP))}")
@@ -109,9 +140,11 @@ def parse_tune_config(data: dict, *, source: str = "<tune config>") -> TuneConfi
     objective = data.get("objective", "indirect.relmse")
     if not isinstance(objective, str) or "." not in objective:
         raise ConfigError(source, "objective", f"expected a result column such as 'indirect.relmse', got {objective!r}")
-    tune_scenes, eval_scenes = _scenes(data, "tune_scenes", source), _scenes(data, "eval_scenes", source)
+    (tune_scenes, tune_sources), (eval_scenes, eval_sources) = (_scenes(data, "tune_scenes", source, base_dir),
+                                                                _scenes(data, "eval_scenes", source, base_dir))
     warnings = []
-    shared = sorted(set(tune_scenes) & set(eval_scenes))
+    shared = sorted({n for n, src in zip(eval_scenes, eval_sources) if src in tune_sources}
+                    | (set(tune_scenes) & set(eval_scenes)))
     if shared:
         warnings.append(f"{source}: scenes {', '.join(shared)} are used for both tuning and evaluation: "
                         "their evaluation is not held out and flatters the tuned presets")
@@ -136,4 +169,5 @@ def parse_tune_config(data: dict, *, source: str = "<tune config>") -> TuneConfi
     return TuneConfig(file=source, name=name, size=tuple(size), budget=budget, method=method, seed=seed,
                       objective=objective, tune_scenes=tune_scenes, eval_scenes=eval_scenes, spaces=spaces,
                       fixed={r: dict(v) for r, v in fixed.items()}, reference=dict(ref),
-                      description=str(data.get("description", "")), warnings=tuple(warnings))
+                      description=str(data.get("description", "")), warnings=tuple(warnings),
+                      tune_sources=tune_sources, eval_sources=eval_sources)

@@ -115,7 +115,7 @@ def run_tuning(cfg: TuneConfig, *, out_dir: Path | str = "reports", executor=Non
                                      "t000 = the defaults")
     renderers = {r: {"knobs": cfg.fixed.get(r, {}), "include_base": False, "sweep": {"preset": list(named)}}
                  for r, named in cands.items()}
-    res = _run(_run_data(cfg, "tune", cfg.tune_scenes, renderers, cand_path), cfg=cfg, run_dir=run_dir,
+    res = _run(_run_data(cfg, "tune", cfg.sources("tune"), renderers, cand_path), cfg=cfg, run_dir=run_dir,
                executor=executor, progress=progress, force=force, cache_dir=cache_dir)
     rows = _read_rows(res.run_dir)
     result = TuneResult(run_dir=run_dir, presets_path=run_dir / "tuned-presets.toml",
@@ -149,7 +149,7 @@ def run_tuning(cfg: TuneConfig, *, out_dir: Path | str = "reports", executor=Non
     for r in cands:
         names = ["default", "tuned"] + (["paper"] if builtin_presets(r).get("paper") else [])
         eval_renderers[r] = {"knobs": cfg.fixed.get(r, {}), "include_base": False, "sweep": {"preset": names}}
-    res_eval = _run(_run_data(cfg, "eval", cfg.eval_scenes, eval_renderers, result.presets_path), cfg=cfg,
+    res_eval = _run(_run_data(cfg, "eval", cfg.sources("eval"), eval_renderers, result.presets_path), cfg=cfg,
                     run_dir=run_dir, executor=executor, progress=progress, force=force, cache_dir=cache_dir)
     result.evaluation = _read_rows(res_eval.run_dir)
     write_tuning_page(result, cfg)
