@@ -15,7 +15,7 @@ import numpy as np
 
 from . import geometry
 from .assets import resolve_asset
-from .errors import SceneError, suggest
+from .errors import ConfigError, SceneError, suggest
 from .model import Camera, DirectionalLight, Material, Mesh, Scene, SpotLight, Texture
 from .obj import load_obj
 from .textures import load_rgba
@@ -130,17 +130,44 @@ class _Reader:
         return value
 
 
-def _camera(r: _Reader, t: dict, size: tuple[int, int] | None) -> Camera:
-    r.check_keys(t, _CAMERA, "camera")
-    pos = r.vec3(r.require(t, "position", "camera"), "camera.position")
-    tgt = r.vec3(r.require(t, "target", "camera"), "camera.target")
-    up = r.vec3(t.get("up", [0, 1, 0]), "camera.up", nonzero=True)
+class _ConfigReader(_Reader):
+    """A reader whose errors are :class:`ConfigError` (the table is in a run config, not a scene file)."""
+
+    def err(self, key, msg, fix=None):
+        return ConfigError(str(self.file), key, msg, fix)
+
+
+def _view(r: _Reader, t: dict, prefix: str):
+    """(position, target, up, fov) of a camera table, every rule of a scene file's ``[camera]``; error keys
+    start with ``prefix``."""
+    pos = r.vec3(r.require(t, "position", prefix), f"{prefix}.position")
+    tgt = r.vec3(r.require(t, "target", prefix), f"{prefix}.target")
+    up = r.vec3(t.get("up", [0, 1, 0]), f"{prefix}.up", nonzero=True)
     if np.allclose(pos, tgt):
-        raise r.err("camera.target", "camera target equals its position", "move the target away from the camera")
+        raise r.err(f"{prefix}.target", "camera target equals its position", "move the target away from the camera")
     fwd = np.subtract(tgt, pos)
     if np.linalg.norm(np.cross(fwd, up)) < 1e-9 * np.linalg.norm(fwd) * np.linalg.norm(up):
-        raise r.err("camera.up", "up vector is parallel to the viewing direction", "choose another up vector")
-    fov = r.number(r.require(t, "fov", "camera"), "camera.fov", lo=0, hi=180, lo_open=True, hi_open=True)
+        raise r.err(f"{prefix}.up", "up vector is parallel to the viewing direction", "choose another up vector")
+    fov = r.number(r.require(t, "fov", prefix), f"{prefix}.fov", lo=0, hi=180, lo_open=True, hi_open=True)
+    return pos, tgt, up, fov
+
+
+def check_view(table: dict, *, source: str | Path, key: str) -> dict:
+    """Validate a camera that replaces a scene's (a run config's ``[scenes.camera]``, ``--camera``) by the
+    rules of a scene file's ``[camera]``: 3-vectors ``position`` / ``target`` / optional ``up`` (not
+    parallel to the view), ``fov`` in (0, 180) degrees.  Returns ``{"position", "target", "fov"[, "up"]}``
+    as floats; raises :class:`ConfigError` naming ``source`` (the config, not the scene) and ``key``."""
+    r = _ConfigReader(source)
+    pos, tgt, up, fov = _view(r, table, key)
+    out = {"position": [float(c) for c in pos], "target": [float(c) for c in tgt], "fov": float(fov)}
+    if "up" in table:
+        out["up"] = [float(c) for c in up]
+    return out
+
+
+def _camera(r: _Reader, t: dict, size: tuple[int, int] | None) -> Camera:
+    r.check_keys(t, _CAMERA, "camera")
+    pos, tgt, up, fov = _view(r, t, "camera")
     res = t.get("resolution", [256, 256])
     if not (isinstance(res, list) and len(res) == 2 and all(isinstance(x, int) and not isinstance(x, bool) for x in res)):
         raise r.err("camera.resolution", f"expected [width, height] integers, got {res!r}")

@@ -613,10 +613,14 @@ def test_a_scene_per_camera_renders_from_that_camera(tmp_path, shared_cache):
 
 
 @pytest.mark.parametrize("camera, key, fragment", [
-    ("position = [0, 1]\ntarget = [0, 0, 0]\nfov = 60", "scenes[1].camera.position", "three finite numbers"),
+    ("position = [0, 1]\ntarget = [0, 0, 0]\nfov = 60", "scenes[1].camera.position", "a list of 3 numbers"),
+    ("position = [0, 1, nan]\ntarget = [0, 0, 0]\nfov = 60", "scenes[1].camera.position", "finite"),
     ("position = [0, 1, 2]\nfov = 60", "scenes[1].camera.target", "missing"),
-    ("position = [0, 1, 2]\ntarget = [0, 0, 0]\nfov = 190", "scenes[1].camera.fov", "(0, 180)"),
-    ("position = [0, 1, 2]\ntarget = [0, 1, 2]\nfov = 60", "scenes[1].camera.target", "equals the camera position"),
+    ("position = [0, 1, 2]\ntarget = [0, 0, 0]\nfov = 190", "scenes[1].camera.fov", "must be < 180"),
+    ("position = [0, 1, 2]\ntarget = [0, 1, 2]\nfov = 60", "scenes[1].camera.target", "equals its position"),
+    # the scene file's rules, with the run config's key (it used to fail later, naming the scene file)
+    ("position = [0, 3, 0]\ntarget = [0, 0, 0]\nfov = 60", "scenes[1].camera.up", "parallel to the viewing"),
+    ("position = [0, 1, 2]\ntarget = [0, 0, 0]\nfov = 60\nup = [0, 0, 0]", "scenes[1].camera.up", "zero-length"),
     ("position = [0, 1, 2]\ntarget = [0, 0, 0]\nfov = 60\nlens = 2", "scenes[1].camera", "unknown key 'lens'"),
 ])
 def test_bad_scene_camera_is_a_config_error(tmp_path, camera, key, fragment):
@@ -628,6 +632,7 @@ def test_bad_scene_camera_is_a_config_error(tmp_path, camera, key, fragment):
     with pytest.raises(ConfigError) as ei:
         load_run_config(cfg)
     assert ei.value.key.startswith(key) and fragment in str(ei.value), str(ei.value)
+    assert Path(ei.value.source).name == Path(cfg).name  # the run config, never the scene file
 
 
 def test_the_same_scene_and_camera_twice_is_rejected(tmp_path):

@@ -243,7 +243,15 @@ def test_camera_flag_gives_a_camera_less_file_a_view(tmp_path, capsys):
     assert main(["inspect", str(p), "--camera", "0,1.5,6:0,1,0:60", "--size", "64x36"]) == 0
     out = capsys.readouterr().out
     assert "camera     at (0, 1.5, 6) looking at (0, 1, 0), up (0, 1, 0), horizontal fov 60 deg, 64x36" in out
-    assert main(["inspect", str(p), "--camera", "0,1.5,6:0,1.5,6:60"]) == 2  # checked like a [camera] table
-    assert "--camera: key 'camera.target'" in capsys.readouterr().err
+    with pytest.raises(SystemExit) as ei:  # checked like a [camera] table, by the flag's parser (exit 2)
+        main(["inspect", str(p), "--camera", "0,1.5,6:0,1.5,6:60"])
+    assert ei.value.code == 2
+    assert "--camera: '0,1.5,6:0,1.5,6:60': key 'camera.target'" in capsys.readouterr().err
+    # every rule of a [camera] table, reported for the flag before any scene loads
+    with pytest.raises(SystemExit) as ei:
+        main(["inspect", "cornell", "--camera", "0,3,0:0,0,0:60"])
+    assert ei.value.code == 2
+    err = capsys.readouterr().err
+    assert "key 'camera.up': up vector is parallel" in err and "cornell.toml" not in err
     s = load_scene("cornell", camera={"fov": 20.0})
     assert s.camera.fov == 20.0 and s.camera.position == (0.0, 0.0, 3.9)

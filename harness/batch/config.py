@@ -544,29 +544,13 @@ def _validate_knobs(r: _Reader, cls, values: dict, key: str) -> dict:
 
 
 def _scene_camera(r: _Reader, value, key: str) -> dict:
-    """A ``[scenes.camera]`` table: 3-vectors ``position``/``target``/``up`` and ``fov`` in (0, 180) degrees."""
+    """A ``[scenes.camera]`` table, checked by the rules of a scene file's ``[camera]``
+    (:func:`scenes.loader.check_view`), errors naming this run config and ``key``."""
+    from scenes.loader import check_view
+
     t = r.table(value, key)
     r.keys(t, _SCENE_CAMERA, key)
-    out: dict = {}
-    for k in ("position", "target", "up"):
-        if k not in t:
-            if k == "up":
-                continue
-            raise r.err(f"{key}.{k}", "missing", f'e.g. {k} = [0.0, 1.0, 5.0]')
-        v = t[k]
-        if (not isinstance(v, list) or len(v) != 3
-                or not all(isinstance(x, (int, float)) and not isinstance(x, bool) and math.isfinite(x) for x in v)):
-            raise r.err(f"{key}.{k}", f"expected three finite numbers, got {v!r}", f"e.g. {k} = [0.0, 1.0, 5.0]")
-        out[k] = [float(x) for x in v]
-    if "fov" not in t:
-        raise r.err(f"{key}.fov", "missing", "e.g. fov = 60 (horizontal field of view, degrees)")
-    fov = t["fov"]
-    if not isinstance(fov, (int, float)) or isinstance(fov, bool) or not 0 < fov < 180:
-        raise r.err(f"{key}.fov", f"expected degrees in (0, 180), got {fov!r}", "e.g. fov = 60")
-    out["fov"] = float(fov)
-    if out["position"] == out["target"]:
-        raise r.err(f"{key}.target", "equals the camera position", "move the target away from the camera")
-    return out
+    return check_view(t, source=r.source, key=key)
 
 
 def _presets_files(r: _Reader, value, base_dir) -> dict:

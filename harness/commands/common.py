@@ -34,8 +34,12 @@ def parse_camera(text: str) -> dict:
     """``"0,1.5,6:0,1,0:60"`` -> ``{"position": [0, 1.5, 6], "target": [0, 1, 0], "fov": 60}``.
 
     POSITION:TARGET:FOV (horizontal degrees), optionally :UP as a fourth part.  Values are checked by
-    the scene loader like a ``[camera]`` table.
+    the scene loader's rules for a ``[camera]`` table (:func:`scenes.loader.check_view`) here, so the
+    error names ``--camera``, not the scene file.
     """
+    from scenes.errors import ConfigError
+    from scenes.loader import check_view
+
     parts = (text or "").split(":")
     if len(parts) not in (3, 4):
         raise argparse.ArgumentTypeError(f"camera must look like X,Y,Z:X,Y,Z:FOV[:UPX,UPY,UPZ], got {text!r}")
@@ -50,7 +54,11 @@ def parse_camera(text: str) -> dict:
     out = {"position": vec[0], "target": vec[1], "fov": fov}
     if up:
         out["up"] = up
-    return out
+    try:
+        return check_view(out, source="--camera", key="camera")
+    except ConfigError as exc:
+        raise argparse.ArgumentTypeError(f"{text!r}: key '{exc.key}': {exc.message}"
+                                         + (f" (fix: {exc.fix})" if exc.fix else "")) from None
 
 
 def add_camera_arg(p: argparse.ArgumentParser) -> None:
