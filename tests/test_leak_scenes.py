@@ -74,6 +74,21 @@ def test_region_outside_the_view_is_an_error():
         region_masks(s)
 
 
+def test_inspect_shows_the_leak_regions_pixels_and_warns_when_one_is_empty():
+    from harness.commands.inspect import describe
+
+    s = load_scene_dict(_base())
+    zero, lit = region_masks(s)
+    line = next(t for t in describe(s, []) if t.startswith("leak "))
+    assert f"zero region {int(zero.sum())} px, lit region {int(lit.sum())} px at 32x32" in line
+    assert int(zero.sum()) > 0 and int(lit.sum()) > 0
+    bad = load_scene_dict(_base(zero=[{"min": [5, 5, 5], "max": [6, 6, 6]}]), file="x.toml")
+    out = describe(bad, [])
+    assert "regions not usable at 32x32" in next(t for t in out if t.startswith("leak "))
+    assert out[out.index("warnings   1") + 1] == "  - x.toml: key 'leak.zero': the zero region covers no pixel at 32x32 " \
+        "(fix: move its boxes onto surfaces the camera sees)"
+
+
 def test_check_reference_flags_a_lit_zero_region():
     s = load_scene_dict(_base(zero_tolerance=0.05), file="bad-leak.toml")
     zero, lit = region_masks(s)

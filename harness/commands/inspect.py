@@ -64,9 +64,28 @@ def describe(scene, warnings_seen: list[str]) -> list[str]:
     out.append(f"camera     at {_v(c.position)} looking at {_v(c.target)}, up {_v(c.up)}, "
                f"horizontal fov {c.fov:.4g} deg, {c.width}x{c.height}")
     out.append(f"exposure   {scene.exposure:g}")
+    warnings_seen = list(warnings_seen)
+    if scene.leak is not None:
+        out.append(_leak_line(scene, warnings_seen))
     out.append(f"warnings   {len(warnings_seen)}" + ("" if warnings_seen else " (none)"))
     out += [f"  - {w}" for w in warnings_seen]
     return out
+
+
+def _leak_line(scene, warnings_seen: list[str]) -> str:
+    """The ``[leak]`` table: occluder shapes and the pixels each region covers at the camera's size (a
+    region that covers none is added to ``warnings_seen``: ``lrsm run`` would refuse the scene)."""
+    from scenes.leak import LeakSceneError, region_masks
+
+    lk, c = scene.leak, scene.camera
+    text = (f"leak       occluder {', '.join(lk.occluder)}; {len(lk.zero)} zero / {len(lk.lit)} lit box(es), "
+            f"zero tolerance {lk.zero_tolerance:.3g} of the lit light")
+    try:
+        zero, lit = region_masks(scene)
+    except LeakSceneError as exc:
+        warnings_seen.append(str(exc))
+        return text + f"; regions not usable at {c.width}x{c.height} (see warnings)"
+    return text + f"; zero region {int(zero.sum()):,} px, lit region {int(lit.sum()):,} px at {c.width}x{c.height}"
 
 
 def run(args) -> int:
