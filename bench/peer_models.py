@@ -28,7 +28,7 @@ if str(ROOT) not in sys.path:
 
 import numpy as np  # noqa: E402
 
-__all__ = ["MODELS", "floor_bleeding", "main"]
+__all__ = ["MODELS", "floor_bleeding", "bleeding_contrast", "main"]
 
 #: Named configurations per technique (the first is the default).
 MODELS = {
@@ -68,6 +68,35 @@ def floor_bleeding(image: np.ndarray, red_side: np.ndarray, green_side: np.ndarr
     return float(r[0] / r[1]), float(g[0] / g[1])
 
 
+def bleeding_contrast(reference, test: np.ndarray, red_side: np.ndarray, green_side: np.ndarray, *,
+                      z: float = 1.96) -> dict:
+    """Floor colour-bleeding contrast of ``test`` relative to the reference, with its reference-noise interval.
+
+    contrast = [(R/G of ``test`` over ``red_side``) / (R/G over ``green_side``)] / the same of the
+    reference's indirect image (1 = Mitsuba's contrast).  ``test`` is deterministic; the spread is the
+    reference's Monte Carlo noise, from its two independent halves (``reference.aux['halves']``): per
+    pixel d = (a - b) / 2 has the variance of the full-spp pixel (equal halves), and the delta method on
+    log contrast gives var = sum over the red side of (d_R / (n M_R) - d_G / (n M_G))^2 plus the same over
+    the green side (M: the region's mean of that channel, n: its pixel count).  Returns ``contrast``,
+    ``lo``/``hi`` (``contrast * exp(-/+ z sd)``), ``sd_log`` and ``ref_bleeding`` / ``bleeding`` (the
+    (red-side R/G, green-side R/G) pairs).  Validated against independent reference seeds in
+    ``tests/test_bleeding_interval.py`` (the spread over 16 seeds is 0.78-0.90x this estimate).
+    """
+    R = reference.images["indirect"]
+    a, b = (np.asarray(h, np.float64) for h in reference.aux["halves"]["indirect"])
+    d = 0.5 * (a - b)
+    var = 0.0
+    for mask in (red_side, green_side):
+        m = R[mask].astype(np.float64).mean(axis=0)
+        n = int(mask.sum())
+        var += float(np.sum((d[mask][:, 0] / (n * m[0]) - d[mask][:, 1] / (n * m[1])) ** 2))
+    ref_b, test_b = floor_bleeding(R, red_side, green_side), floor_bleeding(test, red_side, green_side)
+    c = (test_b[0] / test_b[1]) / (ref_b[0] / ref_b[1])
+    sd = float(np.sqrt(var))
+    return {"contrast": float(c), "lo": float(c * np.exp(-z * sd)), "hi": float(c * np.exp(z * sd)),
+            "sd_log": sd, "ref_bleeding": ref_b, "bleeding": test_b}
+
+
 def _floor_masks(frame):
     b = frame.aux["buffers"]
     s = b["supersample"]
@@ -104,6 +133,8 @@ def measure(technique: str, *, size, spp: int, rounds: int, scene_name: str = "c
                        k=fit.stats["scale"])
             red, green = _floor_masks(f)
             row["bleed_ref"], row["bleed"] = floor_bleeding(R, red, green), floor_bleeding(T, red, green)
+            bc = bleeding_contrast(ref, T, red, green)
+            row["bleed_lo"], row["bleed_hi"] = bc["lo"], bc["hi"]
         for _ in range(rounds):
             for row in rows:
                 t0 = time.perf_counter()
@@ -119,13 +150,14 @@ def _format(rows, *, size, spp, rounds) -> str:
     out = [f"cornell {size[0]}x{size[1]}, Mitsuba {spp} spp; cost: median of {rounds} round-robin frames "
            "(llvmpipe, shared machine)", "",
            "| model | ind/ref | relMSE | scale-fitted relMSE (k) | floor R/G red -> green (Mitsuba) | "
-           "bleeding contrast vs Mitsuba | frame ms | cost vs first |", "|---|---|---|---|---|---|---|---|"]
+           "bleeding contrast vs Mitsuba [95 % reference noise] | frame ms | cost vs first |", "|---|---|---|---|---|---|---|---|"]
     base = float(np.median(rows[0]["ms"]))
     for r in rows:
         (br, bg), (tr, tg) = r["bleed_ref"], r["bleed"]
         ms = float(np.median(r["ms"]))
         out.append(f"| {r['model']} | {r['ratio']:.3f} | {r['relmse']:.4f} | {r['fit']:.4f} ({r['k']:.2f}) | "
-                   f"{tr:.2f} -> {tg:.2f} ({br:.2f} -> {bg:.2f}) | {(tr / tg) / (br / bg):.2f}x | {ms:.0f} | "
+                   f"{tr:.2f} -> {tg:.2f} ({br:.2f} -> {bg:.2f}) | {(tr / tg) / (br / bg):.3f}x "
+                   f"[{r['bleed_lo']:.3f}, {r['bleed_hi']:.3f}] | {ms:.0f} | "
                    f"{ms / base:.2f}x |")
     return "\n".join(out)
 
