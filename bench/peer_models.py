@@ -3,7 +3,7 @@ Mitsuba on Cornell (issue 16).
 
 Usage::
 
-    .venv/bin/python bench/peer_models.py --technique vct --size 160x120 --spp 256
+    .venv/bin/python bench/peer_models.py --technique vct --size 160x120 --spp 16384
     .venv/bin/python bench/peer_models.py --technique rsm --rounds 3
 
 Columns: indirect mean ratio (technique / Mitsuba), indirect relMSE, scale-fitted relMSE with its
@@ -166,7 +166,9 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--technique", choices=sorted(MODELS), required=True)
     ap.add_argument("--size", default="160x120", help="WxH (default 160x120)")
-    ap.add_argument("--spp", type=int, default=256, help="Mitsuba reference spp (default 256)")
+    ap.add_argument("--spp", type=int, default=4096,
+                    help="Mitsuba reference spp (default 4096: the floor's R/G is a ratio of noisy means, which a "
+                         "256-spp reference over-states by ~1.5 %%; 16384 for the README tables, ~80 s at 160x120)")
     ap.add_argument("--rounds", type=int, default=3, help="round-robin timing rounds (default 3)")
     ap.add_argument("--json", default=None, help="also write the rows to this JSON file")
     args = ap.parse_args(argv)
