@@ -12,6 +12,14 @@ every ratio is known exactly:
 * one technique 30 % dearer on that machine still fails (1.3 / 1.1 = 1.18 > 1.15);
 * a cost unit that got twice as dear (every ratio halved) fails on ``suite/machine``, not on the jobs;
 * with fewer than ``MACHINE_FACTOR_MIN_JOBS`` gated ratios (an ``--only`` run of one job) no factor is used.
+
+And the scene factor (``gate.scene_factor``): a fresh-clone CI run put every occluder ratio 19-23 % above its
+baseline and Sponza's 5-7 % below with M = 1.065 (an unchanged tree; occluder/vct failed): a scene's cost unit
+moves on its own.  Each scene's median shift beyond M is divided out as well and gated as ``<scene>/scene``:
+
+* a scene whose three ratios all moved by +40 % (and another's not at all) passes with it, fails without it;
+* one technique 30 % dearer inside such a scene still fails, alone;
+* a scene shift beyond ``scene_tolerance`` fails on ``<scene>/scene``, not on the jobs.
 """
 from __future__ import annotations
 
@@ -25,7 +33,7 @@ import pytest
 import harness.gate.run as gate_run
 from harness import cli
 from harness.gate import baselines as bl
-from harness.gate.suite import MACHINE_JOB, MACHINE_METRIC, load_suite
+from harness.gate.suite import MACHINE_JOB, MACHINE_METRIC, SCENE_METRIC, load_suite, scene_job
 from scenes.errors import ConfigError
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -34,13 +42,15 @@ SCENES = ("cornell", "cornell-glossy")  # 6 gated cost ratios (lrsm, rsm, vct ea
 ROUNDS = 2
 
 
-def _suite(tmp_path, *, factor: bool = True, tol: str = "0.15") -> Path:
+def _suite(tmp_path, *, factor: bool = True, tol: str = "0.15", scene: bool | None = None) -> Path:
     dst = tmp_path / "gate"
     shutil.copytree(ROOT / "gate", dst)
     suite = dst / "suite.toml"
     text = suite.read_text()
+    scene = factor if scene is None else scene
     for old, new in (("machine_factor = true", f"machine_factor = {'true' if factor else 'false'}"),
                      ("machine_tolerance = 0.15", f"machine_tolerance = {tol}"),
+                     ("scene_factor = true", f"scene_factor = {'true' if scene else 'false'}"),
                      ("confirm_repeats = 10", "confirm_repeats = 0")):  # re-timing is tested elsewhere
         assert old in text
         text = text.replace(old, new)
@@ -186,3 +196,72 @@ def test_machine_keys_are_validated(tmp_path, key, value, fragment):
     with pytest.raises(ConfigError) as e:
         load_suite(suite)
     assert f"gate.{key}" in str(e.value) and fragment in str(e.value)
+
+
+SCENES3 = SCENES + ("occluder",)  # three scenes: M is the unmoved majority's shift
+
+
+def _jobs3():
+    return [f"{s}/{t}" for s in SCENES3 for t in ("lrsm", "rsm", "vct")]
+
+
+def test_a_scene_whose_cost_unit_moved_is_divided_out(tmp_path, capsys, monkeypatch):
+    mult = {j: (1.22 if j.startswith("cornell/") else 1.0) for j in _jobs3()}
+    suite = _suite(tmp_path)
+    base = _scripted_clock(monkeypatch, suite, mult)
+    rc, out, summary, checks = _run(suite, tmp_path, capsys, only=SCENES3, report=True)
+    m = summary["machine"]
+    assert m["factor"] == pytest.approx(1.0, rel=1e-9)  # the median of (1 x 6, 1.22 x 3)
+    assert m["scenes"]["cornell"] == {"factor": pytest.approx(1.22, rel=1e-9), "jobs": 3}
+    assert m["scenes"]["occluder"]["factor"] == pytest.approx(1.0, rel=1e-9)
+    assert rc == 0, out
+    for j in _jobs3():  # each judged ratio equals its baseline: the scene's shift was its cost unit's
+        assert checks[(j, METRIC)]["measured"] == pytest.approx(base[j][METRIC][0], rel=1e-9)
+    sc = checks[(scene_job("cornell"), SCENE_METRIC)]
+    assert sc["verdict"] == "pass" and sc["baseline"] == 1.0 and sc["measured"] == pytest.approx(1.22)
+    assert "scene factor cornell 1.22" in out
+    assert "each also divided by its scene" in (tmp_path / "out" / "gate" / "gate.html").read_text()
+    row = pd.read_csv(tmp_path / "out" / "gate" / "results.csv").set_index("gate.job").loc["cornell/vct"]
+    assert row[SCENE_METRIC] == pytest.approx(1.22, rel=1e-6)
+    # with the machine factor alone the same run fails on cornell's three jobs (1.22 > 1.15)
+    suite2 = _suite(tmp_path / "off", scene=False)
+    _scripted_clock(monkeypatch, suite2, mult)
+    rc2, _, summary2, checks2 = _run(suite2, tmp_path / "off", capsys, only=SCENES3)
+    assert rc2 == 1 and summary2["machine"]["scenes"] == {}
+    assert {k for k, c in checks2.items() if c["verdict"] == "FAIL"} == {(f"cornell/{t}", METRIC)
+                                                                         for t in ("lrsm", "rsm", "vct")}
+
+
+def test_a_regression_inside_a_shifted_scene_still_fails(tmp_path, capsys, monkeypatch):
+    mult = {j: (1.20 if j.startswith("cornell/") else 1.0) for j in _jobs()}
+    mult["cornell/lrsm"] = 1.20 * 1.30  # a real +30 % regression in the scene whose unit moved
+    suite = _suite(tmp_path)
+    _scripted_clock(monkeypatch, suite, mult)
+    rc, out, summary, checks = _run(suite, tmp_path, capsys)
+    assert summary["machine"]["scenes"]["cornell"]["factor"] == pytest.approx(1.20 / 1.10, rel=1e-9)
+    assert rc == 1
+    assert {k for k, c in checks.items() if c["verdict"] == "FAIL"} == {("cornell/lrsm", METRIC)}
+    assert checks[("cornell/lrsm", METRIC)]["measured"] / checks[("cornell/lrsm", METRIC)]["baseline"] \
+        == pytest.approx(1.30, rel=1e-9)
+
+
+def test_a_scene_shift_beyond_its_tolerance_fails_on_the_scene(tmp_path, capsys, monkeypatch):
+    mult = {j: (1.30 if j.startswith("cornell/") else 1.0) for j in _jobs3()}
+    suite = _suite(tmp_path)
+    _scripted_clock(monkeypatch, suite, mult)
+    rc, out, summary, checks = _run(suite, tmp_path, capsys, only=SCENES3)
+    assert rc == 1  # M = 1: cornell's cost unit moved by 30 %, beyond 25 %
+    assert {k for k, c in checks.items() if c["verdict"] == "FAIL"} == {(scene_job("cornell"), SCENE_METRIC)}
+
+
+@pytest.mark.parametrize("edit, key, fragment", [
+    (("scene_factor = true", "scene_factor = 2"), "gate.scene_factor", "true or false"),
+    (("scene_tolerance = 0.25", "scene_tolerance = 0"), "gate.scene_tolerance", "between 0 and 1"),
+    (("machine_factor = true", "machine_factor = false"), "gate.scene_factor", "relative to the machine factor"),
+])
+def test_scene_keys_are_validated(tmp_path, edit, key, fragment):
+    suite = _suite(tmp_path)
+    suite.write_text(suite.read_text().replace(*edit))
+    with pytest.raises(ConfigError) as e:
+        load_suite(suite)
+    assert key in str(e.value) and fragment in str(e.value)

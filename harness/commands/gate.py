@@ -107,7 +107,11 @@ def run(args) -> int:
               f"judged {_fmt(r['judged'])} over {r['rounds_judged']} fresh rounds")
     if result.machine:
         print(f"machine factor {_fmt(result.machine['factor'])}: the median of measured / baseline over "
-              f"{result.machine['jobs']} cost ratios; each ratio above was judged after dividing by it")
+              f"{result.machine['jobs']} cost ratios; each ratio above was judged after dividing by it"
+              + (" and by its scene's factor" if result.machine.get("scenes") else ""))
+        for scene, sf in result.machine.get("scenes", {}).items():
+            print(f"scene factor {scene} {_fmt(sf['factor'])}: the median of its {sf['jobs']} shifts / the machine "
+                  "factor (its cost unit's frame moved by this much)")
     n_fail = len(result.failed)
     if not args.no_report:
         from harness.gate.html import write_gate_page

@@ -69,7 +69,9 @@ def write_gate_page(result, *, suite_file: Path, baselines: Path, report_index: 
                   "judged": _fmt(r["judged"]),
                   "rounds_judged": r["rounds_judged"]} for name, r in sorted(result.retimed.items())],
         machine=({"factor": _fmt(result.machine["factor"]), "jobs": result.machine["jobs"], "job": MACHINE_JOB,
-                  "metric": MACHINE_METRIC, "cost_metric": result.machine["cost_metric"]} if result.machine else None))
+                  "metric": MACHINE_METRIC, "cost_metric": result.machine["cost_metric"],
+                  "scenes": [{"scene": sc, "factor": _fmt(sf["factor"]), "jobs": sf["jobs"]}
+                             for sc, sf in result.machine.get("scenes", {}).items()]} if result.machine else None))
     out = run_dir / GATE_PAGE
     write_text(out, html)
     return out

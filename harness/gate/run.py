@@ -55,7 +55,8 @@ from scenes.errors import ConfigError
 
 from . import baselines as bl
 from .references import check_sample, load_committed, reference_dir, render_reference, write_committed
-from .suite import MACHINE_FACTOR_MIN_JOBS, MACHINE_JOB, MACHINE_METRIC, GateSuite, job_name
+from .suite import (MACHINE_FACTOR_MIN_JOBS, MACHINE_JOB, MACHINE_METRIC, SCENE_FACTOR_MIN_JOBS, SCENE_METRIC,
+                    GateSuite, job_name, scene_job)
 from .noise import metric_noise, noise_tolerance
 from .verdict import Check, Tolerance, judge, judge_all, sort_checks
 
@@ -358,12 +359,12 @@ def run_gate(suite: GateSuite, *, out_dir: Path | str = DEFAULT_OUT, update: boo
         # the machine factor of the first timings (see machine_factor below)
         if not update and suite.confirm_repeats:
             first_ratios = _cost_ratios_so_far(suite, jobs, rounds_ms, name_of, selected, errors)
-            factor = ((_machine_factor(suite, first_ratios, baselines) or {}).get("factor")
-                      if suite.machine_factor else None)
+            factors = (_judge_factors(_machine_factor(suite, first_ratios, baselines))
+                       if suite.machine_factor else {})
             for key in scene_keys:
                 timed = timed_of.get(key, [])
                 outside = _costs_outside(suite, [name_of[j.job_id] for j in timed], first_ratios, baselines,
-                                         factor=factor)
+                                         factors=factors)
                 if not outside:
                     continue
                 _emit(progress, "retime", scene=by_scene[key].name, jobs=outside, rounds=suite.confirm_repeats)
@@ -427,23 +428,34 @@ def run_gate(suite: GateSuite, *, out_dir: Path | str = DEFAULT_OUT, update: boo
     # another machine weighs the passes differently from the one that recorded the baselines (CI once measured
     # every cost ratio 0-15 % above them, an unchanged tree): the common shift is divided out of each ratio and
     # gated on its own (suite/machine), so one technique's regression is judged against the others'
+    # A scene's cost unit (its direct-only frame) also moves on its own between processes and machines (CI
+    # put every occluder ratio 19-23 % above its baseline, Sponza's 5-7 % below, with M = 1.065, an unchanged
+    # tree): with scene_factor, that scene's median shift beyond M is divided out too and gated per scene
     machine = None
     if suite.machine_factor and not update:
         machine = _machine_factor(suite, measured, baselines)
         if machine is not None:
+            factors = _judge_factors(machine)
             row_of = {name_of[j.job_id]: records[j.job_id]["row"] for j in jobs if j.job_id in records}
             for name, vals in measured.items():
                 v = vals.get(suite.cost_metric)
-                if v is None or not math.isfinite(v):
+                if v is None or not math.isfinite(v) or name not in factors:
                     continue
-                vals[suite.cost_metric] = v / machine["factor"]
+                vals[suite.cost_metric] = v / factors[name]
                 if name in row_of:
-                    row_of[name][suite.cost_metric + ".judged"] = v / machine["factor"]
+                    row_of[name][suite.cost_metric + ".judged"] = v / factors[name]
                     row_of[name][MACHINE_METRIC] = machine["factor"]
+                    scene = _scene_of(name)
+                    if scene in machine["scenes"]:
+                        row_of[name][SCENE_METRIC] = machine["scenes"][scene]["factor"]
             measured[MACHINE_JOB] = {MACHINE_METRIC: machine["factor"]}
             baselines = {**baselines, MACHINE_JOB: {MACHINE_METRIC: (
                 1.0, Tolerance("either", rel=suite.machine_tolerance))}}
             gated_jobs.append(MACHINE_JOB)
+            for scene, sf in machine["scenes"].items():
+                measured[scene_job(scene)] = {SCENE_METRIC: sf["factor"]}
+                baselines[scene_job(scene)] = {SCENE_METRIC: (1.0, Tolerance("either", rel=suite.scene_tolerance))}
+                gated_jobs.append(scene_job(scene))
 
     result = GateResult(checks=[], run_dir=store.root, warnings=warnings, job_errors=errors, rebuilt=rebuilt,
                         job_ids={name_of[j.job_id]: j.job_id for j in jobs},
@@ -507,9 +519,12 @@ def run_gate(suite: GateSuite, *, out_dir: Path | str = DEFAULT_OUT, update: boo
 def _machine_factor(suite: GateSuite, measured: dict, baselines: dict) -> dict | None:
     """The machine factor: median over gated cost ratios of measured / baseline (None with too few).
 
-    Returns ``{"factor": M, "jobs": n, "shifts": {job: measured / baseline}, "cost_metric": name}``.  The
-    median ignores a minority of regressed jobs (its breakdown point is 50 %), so it estimates what the machine, not a
-    change, did to every ratio.
+    Returns ``{"factor": M, "jobs": n, "shifts": {job: measured / baseline}, "cost_metric": name,
+    "scenes": {scene: {"factor": S, "jobs": k}}}``.  The median ignores a minority of regressed jobs (its
+    breakdown point is 50 %), so it estimates what the machine, not a change, did to every ratio.  With
+    ``suite.scene_factor``, S is the median of a scene's shifts divided by M, for each scene with at
+    least :data:`SCENE_FACTOR_MIN_JOBS` of them (otherwise ``scenes`` is empty): one regressed technique
+    of three cannot move it.
     """
     shifts = {}
     for name, vals in measured.items():
@@ -520,8 +535,29 @@ def _machine_factor(suite: GateSuite, measured: dict, baselines: dict) -> dict |
         shifts[name] = v / b[0]
     if len(shifts) < MACHINE_FACTOR_MIN_JOBS:
         return None
-    return {"factor": _median(list(shifts.values())), "jobs": len(shifts), "shifts": shifts,
-            "cost_metric": suite.cost_metric}
+    m = _median(list(shifts.values()))
+    scenes = {}
+    if suite.scene_factor:
+        by_scene: dict[str, list[float]] = {}
+        for name, v in shifts.items():
+            by_scene.setdefault(_scene_of(name), []).append(v)
+        scenes = {sc: {"factor": _median(vs) / m, "jobs": len(vs)} for sc, vs in sorted(by_scene.items())
+                  if len(vs) >= SCENE_FACTOR_MIN_JOBS}
+    return {"factor": m, "jobs": len(shifts), "shifts": shifts, "cost_metric": suite.cost_metric, "scenes": scenes}
+
+
+def _scene_of(name: str) -> str:
+    """The scene part of a job name ``<scene>/<renderer>``."""
+    return name.rsplit("/", 1)[0]
+
+
+def _judge_factors(machine: dict | None) -> dict[str, float]:
+    """Job name -> what its cost ratio is divided by before it is judged: M, times its scene's S where the
+    scene has one (empty without a machine factor)."""
+    if not machine:
+        return {}
+    return {name: machine["factor"] * machine["scenes"].get(_scene_of(name), {}).get("factor", 1.0)
+            for name in machine["shifts"]}
 
 
 def _ratio_estimate(mine: list[float], base: list[float]):
@@ -582,11 +618,12 @@ def _time_rounds(timed, scene, n_rounds: int, *, suite: GateSuite, store, name_o
 
 
 def _costs_outside(suite: GateSuite, names: list[str], ratios: dict, baselines, *,
-                   factor: float | None = None) -> list[str]:
+                   factors: dict[str, float] | None = None) -> list[str]:
     """Those of ``names`` (one scene's jobs) whose cost ratio in ``ratios`` (:func:`_cost_ratios_so_far`) lies
     outside its baseline's tolerance (worth re-timing).
 
-    ``factor``: the machine factor the verdict will divide by (None: the raw ratio is judged).
+    ``factors``: job name -> what the verdict will divide its ratio by (:func:`_judge_factors`; a job not in
+    it is judged raw).
     """
     out = []
     for name in names:
@@ -596,8 +633,8 @@ def _costs_outside(suite: GateSuite, names: list[str], ratios: dict, baselines, 
         if value is None or tol is None or not math.isfinite(value):
             continue
         ratio = ratios[name][suite.cost_metric]
-        if factor:
-            ratio = ratio / factor
+        if factors and factors.get(name):
+            ratio = ratio / factors[name]
         if judge(name, suite.cost_metric, value, ratio, tol).failed:
             out.append(name)
     return out

@@ -17,6 +17,9 @@ jobs through the same machinery as a batch.  The ``[gate]`` table adds::
     machine_factor = true          # judge each cost ratio after dividing out the suite-wide median shift from
                                    # its baseline (another machine weighs passes differently); the shift itself
     machine_tolerance = 0.15       # is gated as job "suite/machine", metric cost.machine_factor, 1 +- this
+    scene_factor = true            # also divide out each scene's own common shift beyond M (the median over
+    scene_tolerance = 0.25         # the scene's gated ratios / M: its cost unit's frame moved), gated as job
+                                   # "<scene>/scene", metric cost.scene_factor, 1 +- this (needs machine_factor)
     sample_spp = 64                # fresh low-spp Mitsuba sample z-tested against each committed reference (0 = off)
     sample_seed = 1007             # its seed (must differ from [reference] seed)
     noise_z = 4.0                  # tolerance = noise_z * sqrt(2) * sigma for metrics marked from_noise
@@ -50,14 +53,15 @@ from scenes.errors import ConfigError, suggest
 from .verdict import Tolerance
 
 __all__ = ["GateSuite", "load_suite", "parse_suite", "job_name", "COST_PREFIX", "DEFAULT_METRICS_KEY",
-           "MACHINE_JOB", "MACHINE_METRIC", "MACHINE_FACTOR_MIN_JOBS"]
+           "MACHINE_JOB", "MACHINE_METRIC", "MACHINE_FACTOR_MIN_JOBS", "SCENE_JOB", "SCENE_METRIC",
+           "SCENE_FACTOR_MIN_JOBS", "scene_job"]
 
 #: Gated metrics with this prefix are computed by the gate (frame-time ratios), not by compare_frames.
 COST_PREFIX = "cost."
 #: Key of ``[gate.metrics]`` used for renderers without their own list.
 DEFAULT_METRICS_KEY = "default"
 _GATE_KEYS = {"baselines", "references", "cost_base", "cost_clock", "timing_repeats", "confirm_repeats", "metrics",
-              "tolerances", "machine_factor", "machine_tolerance",
+              "tolerances", "machine_factor", "machine_tolerance", "scene_factor", "scene_tolerance",
               "sample_spp", "sample_seed", "noise_z", "noise_draws", "metrics_probe"}
 #: Clocks a cost ratio can be measured with (see harness.gate.run._cost_ms).
 COST_CLOCKS = ("cpu", "frame")
@@ -67,6 +71,17 @@ MACHINE_FACTOR_MIN_JOBS = 5
 #: Job name and metric of the machine-factor check in the gate table.
 MACHINE_JOB = "suite/machine"
 MACHINE_METRIC = "cost.machine_factor"
+#: Fewest gated cost ratios of one scene from which its scene factor is estimated (their median: with 3, one
+#: regressed technique cannot move it); a scene with fewer is judged with the machine factor alone.
+SCENE_FACTOR_MIN_JOBS = 3
+#: Renderer part of a scene-factor check's job name (``<scene>/scene``) and its metric.
+SCENE_JOB = "scene"
+SCENE_METRIC = "cost.scene_factor"
+
+
+def scene_job(scene: str) -> str:
+    """``"<scene>/scene"``: the job of a scene's cost-factor check in the gate table."""
+    return f"{scene}/{SCENE_JOB}"
 #: Upper bound of ``timing_repeats`` (more would only slow CI down).
 MAX_TIMING_REPEATS = 20
 
@@ -104,6 +119,14 @@ class GateSuite:
         cost base is relatively cheaper moves every ratio alike; a regression of one technique moves its own.
     machine_tolerance : float
         Relative tolerance of M around 1 (0.15: a common shift of more than 15 % fails).
+    scene_factor : bool
+        Also divide each cost ratio by its scene's factor S, the median over the scene's gated cost ratios
+        (at least :data:`SCENE_FACTOR_MIN_JOBS`) of measured / baseline, divided by M: what moved the
+        scene's cost unit (its direct-only frame) on this machine or in this process.  S is checked
+        against 1 with ``scene_tolerance`` (job ``<scene>/scene``, :func:`scene_job`).  Needs
+        ``machine_factor``.
+    scene_tolerance : float
+        Relative tolerance of each S around 1.
     metrics : dict
         Renderer name -> tuple of gated metric names.
     tolerances : dict
@@ -143,6 +166,8 @@ class GateSuite:
     confirm_repeats: int = 0
     machine_factor: bool = False
     machine_tolerance: float = 0.15
+    scene_factor: bool = False
+    scene_tolerance: float = 0.25
 
     @property
     def cost_metric(self) -> str:
@@ -307,6 +332,16 @@ def parse_suite(data: dict, *, source: str, base_dir: Path, sets: dict[str, str]
     if isinstance(mtol, bool) or not isinstance(mtol, (int, float)) or not 0 < mtol < 1:
         raise ConfigError(source, "gate.machine_tolerance", f"expected a fraction between 0 and 1, got {mtol!r}",
                           "e.g. 0.15: a suite-wide cost shift of more than 15 % fails")
+    scene_f = gate.get("scene_factor", False)
+    if not isinstance(scene_f, bool):
+        raise ConfigError(source, "gate.scene_factor", f"expected true or false, got {scene_f!r}")
+    if scene_f and not machine:
+        raise ConfigError(source, "gate.scene_factor", "a scene factor is estimated relative to the machine factor",
+                          "set machine_factor = true as well, or scene_factor = false")
+    stol = gate.get("scene_tolerance", 0.25)
+    if isinstance(stol, bool) or not isinstance(stol, (int, float)) or not 0 < stol < 1:
+        raise ConfigError(source, "gate.scene_tolerance", f"expected a fraction between 0 and 1, got {stol!r}",
+                          "e.g. 0.25: a scene whose cost unit moved by more than 25 % beyond the machine fails")
     probe = gate.get("metrics_probe", True)
     if not isinstance(probe, bool):
         raise ConfigError(source, "gate.metrics_probe", f"expected true or false, got {probe!r}")
@@ -329,4 +364,5 @@ def parse_suite(data: dict, *, source: str, base_dir: Path, sets: dict[str, str]
                      metrics=metrics, tolerances=tolerances, only=only_t, sample_spp=sample_spp,
                      sample_seed=sample_seed, noise_z=float(noise_z), noise_draws=noise_draws,
                      noise_metrics=frozenset(noise_metrics), metrics_probe=probe,
-                     confirm_repeats=confirm, machine_factor=machine, machine_tolerance=float(mtol))
+                     confirm_repeats=confirm, machine_factor=machine, machine_tolerance=float(mtol),
+                     scene_factor=scene_f, scene_tolerance=float(stol))
