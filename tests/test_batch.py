@@ -396,6 +396,8 @@ def test_default_config_is_the_paper_evaluation():
             # every technique is also run tuned; a tuned preset equal to the defaults (LRSM's own tuning
             # kept them) is the same configuration, run once under the label "default"
             assert "tuned" in r.labels or tuned[r.name]["tuned"] == {}, r.name
+            if "tuned" not in r.labels:  # and the default job says it stands for the tuned preset too
+                assert "tuned" in r.aliases[r.labels.index("default")], r.name
     assert 128 <= cfg.reference.spp <= 256
     for s in cfg.scenes:
         assert s.size[0] * s.size[1] <= 200 * 120

@@ -17,7 +17,7 @@ def test_vct_claim_lists_paper_default_and_tuned():
     vct = evaluate_claims(rows)[1]
     assert "three ways" in vct.measured
     # VCT has no paper preset: its default stands in
-    assert "paper: indirect.relmse 0.0537 vs 0.0122 (scale-fitted 0.02 vs 0.0077) (VCT: its default, no paper job)" \
+    assert "paper: indirect.relmse 0.0537 vs 0.0122 (scale-fitted 0.02 vs 0.0077) (VCT: its default, no paper preset run)" \
         in vct.measured
     assert "default: indirect.relmse 0.009 vs 0.0122" in vct.measured
     assert "tuned: indirect.relmse 0.006 vs 0.0079 (scale-fitted 0.005 vs 0.0075);" not in vct.measured
@@ -32,15 +32,56 @@ def test_default_numbers_are_never_shown_under_another_presets_name():
     # LRSM ran paper but neither ran tuned: paper shown (VCT's default stands in, said), tuned left out
     rows.append(_row("cornell", "lrsm", "paper", 0.0537, 0.02))
     vct = evaluate_claims(rows)[1]
-    assert "paper: indirect.relmse 0.0537 vs 0.0122 (scale-fitted 0.02 vs 0.0077) (VCT: its default, no paper job)" \
+    assert "paper: indirect.relmse 0.0537 vs 0.0122 (scale-fitted 0.02 vs 0.0077) (VCT: its default, no paper preset run)" \
         in vct.measured
     assert "tuned:" not in vct.measured
     # only VCT ran a tuned job: LRSM's default stands in, said
     rows.append(_row("cornell", "vct", "tuned", 0.0079, 0.0075))
-    assert "tuned: indirect.relmse 0.009 vs 0.0079 (scale-fitted 0.008 vs 0.0075) (LRSM: its default, no tuned job)" \
+    assert "tuned: indirect.relmse 0.009 vs 0.0079 (scale-fitted 0.008 vs 0.0075) (LRSM: its default, no tuned preset run)" \
         in evaluate_claims(rows)[1].measured
 
 
 def test_unlabelled_rows_keep_the_old_text():
     rows = [_row("cornell", "lrsm", "", 0.009, 0.008), _row("cornell", "vct", "", 0.0122, 0.0077)]
     assert "three ways" not in evaluate_claims(rows)[1].measured
+
+
+def test_a_preset_equal_to_the_defaults_is_the_default_job_and_says_so():
+    """The run renders a preset whose knobs equal the defaults once (harness/batch/config.py merges them);
+    the default job carries it in ``preset.aliases`` and stands for it, labelled as such."""
+    rows = [_row("cornell", "lrsm", "default", 0.009, 0.008), _row("cornell", "vct", "default", 0.0122, 0.0077),
+            _row("cornell", "vct", "tuned", 0.0079, 0.0075)]
+    rows[0]["preset.aliases"] = "tuned"
+    vct = evaluate_claims(rows)[1]
+    assert "tuned: indirect.relmse 0.009 vs 0.0079 (scale-fitted 0.008 vs 0.0075) (LRSM: tuned = its default)" \
+        in vct.measured
+    assert "no tuned preset run" not in vct.measured
+
+
+def test_the_batch_records_which_presets_a_job_stands_for(tmp_path):
+    from harness.batch import parse_run_config
+
+    presets = tmp_path / "p.toml"
+    presets.write_text("[rsm.tuned]\n\n[rsm.small]\nsamples = 100\n")
+    cfg = parse_run_config({"name": "a", "size": [16, 16], "presets": str(presets), "scenes": [{"name": "cornell"}],
+                            "renderers": {"rsm": {"sweep": [{"preset": ["tuned", "small"]}]}}}, source="x.toml")
+    rs = cfg.renderers[0]
+    assert rs.labels == ("default", "small") and rs.aliases == (("tuned",), ())
+
+
+def test_the_results_table_carries_the_aliases(tmp_path):
+    import pandas as pd
+
+    from harness.batch import parse_run_config, run_batch
+
+    presets = tmp_path / "p.toml"
+    presets.write_text("[rsm.tuned]\n")
+    cfg = parse_run_config({"name": "a", "size": [16, 16], "presets": str(presets), "scenes": [{"name": "cornell"}],
+                            "reference": {"spp": 4, "cache_dir": str(tmp_path / "cache")},
+                            "equal_quality": {"enabled": False}, "comparison": {"flip": False, "maps": False},
+                            "timing": {"repeats": 1, "interleaved": False, "counters": False},
+                            "renderers": {"rsm": {"knobs": {"rsm_size": 32}, "sweep": [{"preset": ["tuned"]}]}}},
+                           source=str(tmp_path / "x.toml"), base_dir=tmp_path)
+    res = run_batch(cfg, out_dir=tmp_path / "out")
+    df = pd.read_csv(res.run_dir / "results.csv", keep_default_na=False)
+    assert list(df["preset"]) == ["default"] and list(df["preset.aliases"]) == ["tuned"]

@@ -118,12 +118,16 @@ class RendererSpec:
         The preset each configuration came from (``configs[i]`` <- ``labels[i]``): the renderer's
         ``preset`` (``default`` when none) for the base, the ``preset`` sweep axis' value for sweep
         points that have one, else ``""``.
+    aliases : tuple of tuple of str
+        Per configuration, the other presets that resolved to exactly its knobs and so run as this one job
+        (e.g. ``("tuned",)`` on the default's when the tuned preset equals the defaults).
     """
 
     name: str
     base: dict
     configs: tuple[dict, ...]
     labels: tuple[str, ...] = ()
+    aliases: tuple[tuple[str, ...], ...] = ()
 
 
 @dataclass(frozen=True)
@@ -610,7 +614,8 @@ def _renderers(r: _Reader, t, presets: dict | None = None) -> tuple[RendererSpec
             raise r.err(f"{key}.sweep", f"expected a table or an array of tables, got {sweeps!r}")
         configs: list[dict] = []
         labels: list[str] = []
-        seen: set[str] = set()
+        aliases: list[list[str]] = []
+        seen: dict[str, int] = {}
 
         def add(values: dict, where: str, label: str = ""):
             values = dict(values)
@@ -622,9 +627,14 @@ def _renderers(r: _Reader, t, presets: dict | None = None) -> tuple[RendererSpec
             full = _validate_knobs(r, cls, values, where)
             ident = json.dumps(full, sort_keys=True)
             if ident not in seen:
-                seen.add(ident)
+                seen[ident] = len(configs)
                 configs.append(full)
                 labels.append(label)
+                aliases.append([])
+            elif label:  # another preset with the same knobs: one job, which stands for both
+                k = seen[ident]
+                if label != labels[k] and label not in aliases[k]:
+                    aliases[k].append(label)
 
         if include_base:
             add({**base_knobs, **base}, f"{key}.knobs", base_preset)
@@ -660,5 +670,6 @@ def _renderers(r: _Reader, t, presets: dict | None = None) -> tuple[RendererSpec
         if not configs:
             raise r.err(key, "no configuration to run: include_base = false and no sweep",
                         "add a [[renderers.%s.sweep]] or set include_base = true" % name)
-        out.append(RendererSpec(name=name, base=dict(base), configs=tuple(configs), labels=tuple(labels)))
+        out.append(RendererSpec(name=name, base=dict(base), configs=tuple(configs), labels=tuple(labels),
+                                aliases=tuple(tuple(a) for a in aliases)))
     return tuple(out)

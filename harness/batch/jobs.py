@@ -26,7 +26,10 @@ from dataclasses import asdict, dataclass
 from .config import RunConfig, SceneSpec
 from .store import safe_name
 
-__all__ = ["JobSpec", "PlannedScene", "job_hash", "expand_jobs", "JOB_SCHEMA", "HASH_LENGTH"]
+__all__ = ["PRESET_ALIASES_COLUMN", "JobSpec", "PlannedScene", "job_hash", "expand_jobs", "JOB_SCHEMA", "HASH_LENGTH"]
+
+#: Results column listing, comma-separated, the presets a job also stands for (:attr:`JobSpec.preset_aliases`).
+PRESET_ALIASES_COLUMN = "preset.aliases"
 
 #: Bump when the meaning of a job's record changes, so old results are recomputed.
 JOB_SCHEMA = 1
@@ -84,6 +87,9 @@ class JobSpec:
     preset : str
         The named preset the knobs came from (``default``, ``paper``, ``tuned``...), ``""`` for a
         plain sweep point.  A label only: not part of the job's id.
+    preset_aliases : tuple of str
+        The other presets whose knobs are exactly this job's (it stands for them too; results column
+        :data:`PRESET_ALIASES_COLUMN`, comma-separated).  Not part of the id.
     camera : dict, optional
         The run config's ``[scenes.camera]`` replacing the scene's camera (the worker reloads the
         scene with it); part of the id through ``scene_hash``, which covers the camera.
@@ -102,6 +108,7 @@ class JobSpec:
     frame: int | None = None
     sequence: str | None = None
     preset: str = ""
+    preset_aliases: tuple = ()  # other presets with exactly these knobs (RendererSpec.aliases); not in the id
     camera: dict | None = None
 
     def to_dict(self) -> dict:
@@ -141,12 +148,13 @@ def expand_jobs(config: RunConfig, scenes: list[PlannedScene]) -> list[JobSpec]:
         for rs in config.renderers:
             for i, knobs in enumerate(rs.configs):
                 label = rs.labels[i] if i < len(rs.labels) else ""
+                also = tuple(rs.aliases[i]) if i < len(rs.aliases) else ()
                 h = job_hash(scene_hash=ps.content_hash, renderer=rs.name, knobs=knobs,
                              size=ps.spec.size, reference=ref, comparison=comp, frame=ps.frame)
                 jobs.append(JobSpec(
                     job_id=f"{ps.key}-{safe_name(rs.name)}-{h}", scene=ps.name, scene_key=ps.key,
                     scene_source=ps.spec.source, size=tuple(ps.spec.size), scene_hash=ps.content_hash,
                     renderer=rs.name, knobs=dict(knobs), reference=ref, comparison=comp,
-                    frame=ps.frame, sequence=ps.sequence, preset=label,
+                    frame=ps.frame, sequence=ps.sequence, preset=label, preset_aliases=also,
                     camera=ps.spec.camera))
     return jobs

@@ -39,7 +39,7 @@ from scenes.errors import AssetNotFoundError, ConfigError, LrsmError
 
 from .config import RunConfig, resolve_frames
 from .executors import Executor, InProcessExecutor, Task
-from .jobs import JobSpec, PlannedScene, expand_jobs
+from .jobs import PRESET_ALIASES_COLUMN, JobSpec, PlannedScene, expand_jobs
 from .store import RunStore, safe_name
 from .cost import CostItem, cost_columns, cost_task
 from .scene_tasks import SceneItem, curve_task, reference_task
@@ -432,7 +432,9 @@ def _run_locked(config: RunConfig, plan: RunPlan, store: RunStore, prov: dict, *
 
     # the preset label is not part of a job's id: take it from this run's plan, not the stored record
     labels = {j.job_id: j.preset for j in plan.jobs}
-    rows = [{**row, "preset": labels.get(row.get("job_id"), row.get("preset", ""))}
+    also = {j.job_id: ",".join(j.preset_aliases) for j in plan.jobs}
+    rows = [{**row, "preset": labels.get(row.get("job_id"), row.get("preset", "")),
+             PRESET_ALIASES_COLUMN: also.get(row.get("job_id"), "")}
             for row in store.rows([j.job_id for j in plan.jobs])]
     # cost.* columns of the jobs a scene's interleaved cost measured (its default job per technique)
     cost_cols = {job: cost_columns(res, renderer) for res in costs.values()

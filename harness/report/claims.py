@@ -15,6 +15,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from harness.batch.jobs import PRESET_ALIASES_COLUMN
+
 from .model import is_number
 
 __all__ = [
@@ -196,29 +198,56 @@ def _preset_row(rows, scene, renderer, preset) -> dict | None:
     return cand[0] if cand else None
 
 
+def _alias_row(rows, scene, renderer, preset) -> dict | None:
+    """The job of ``renderer`` on ``scene`` that also stands for ``preset`` (the preset's knobs equal that
+    job's, so the run rendered them once: :data:`~harness.batch.jobs.PRESET_ALIASES_COLUMN`)."""
+    for r in _rows(rows, scene, renderer):
+        also = r.get(PRESET_ALIASES_COLUMN)
+        if isinstance(also, str) and preset in also.split(","):
+            return r
+    return None
+
+
 def _three_ways(rows, scene, a_name, b_name, metric="indirect.relmse") -> str:
     """``"paper / default / tuned: A x vs B y ..."`` with each side's scale-fitted error, or ``""``
-    when neither technique ran a ``paper`` or ``tuned`` job on ``scene``.
+    when neither technique ran a ``paper`` or ``tuned`` preset on ``scene``.
 
-    A way is shown only when at least one side ran that preset; the other side's default job
-    stands in for it and the text says so (VCT has no ``paper`` preset; a ``tuned`` preset equal
-    to the defaults runs once, as the default job).  A way neither side ran is left out: the
-    default's numbers are never printed under another preset's name.
+    A way is shown only when at least one side ran that preset.  A side whose preset equals another
+    job's knobs (the run rendered it once) is that job, said (e.g. "LRSM: tuned = its default"); a side
+    without the preset (VCT has no ``paper`` one) has its default job stand in, said.  A way neither side
+    ran is left out: the default's numbers are never printed under another preset's name.
     """
     fit = metric.replace("relmse", "relmse_scaled")
     parts = []
     for way in PRESET_WAYS:
         a, b = _preset_row(rows, scene, a_name, way), _preset_row(rows, scene, b_name, way)
-        if a is None and b is None:
-            continue
-        stand_in = []
-        if a is None:
-            a, _ = _preset_row(rows, scene, a_name, "default"), stand_in.append(a_name.upper())
-        if b is None:
-            b, _ = _preset_row(rows, scene, b_name, "default"), stand_in.append(b_name.upper())
+        if way != "default":
+            notes = []
+            for side, name in (("a", a_name), ("b", b_name)):
+                if (a if side == "a" else b) is not None:
+                    continue
+                row = _alias_row(rows, scene, name, way)
+                if row is not None:
+                    notes.append(f"{name.upper()}: {way} = its {row.get('preset') or 'sweep point'}")
+                if side == "a":
+                    a = row
+                else:
+                    b = row
+            if a is None and b is None:
+                continue
+            for side, name in (("a", a_name), ("b", b_name)):
+                if (a if side == "a" else b) is None:
+                    row = _preset_row(rows, scene, name, "default")
+                    notes.append(f"{name.upper()}: its default, no {way} preset run")
+                    if side == "a":
+                        a = row
+                    else:
+                        b = row
+        else:
+            notes = []
         if a is None or b is None:
             continue
-        note = f" ({' and '.join(stand_in)}: its default, no {way} job)" if stand_in else ""
+        note = f" ({'; '.join(notes)})" if notes else ""
         parts.append(f"{way}: {metric} {_f(a.get(metric))} vs {_f(b.get(metric))} (scale-fitted "
                      f"{_f(a.get(fit))} vs {_f(b.get(fit))}){note}")
     if not any(not p.startswith("default:") for p in parts):
