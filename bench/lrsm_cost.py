@@ -37,6 +37,7 @@ CONFIGS = (
     ("lrsm g_skip=-1 (reads every overlapped layer)", "lrsm", {"g_skip": -1.0}),
     ("lrsm axis_cutoff=0 (every axis the cone moves along is read)", "lrsm", {"axis_cutoff": 0.0}),
     ("lrsm gather_scale=1 interleave=2 blur=3", "lrsm", {"gather_scale": 1, "interleave": 2, "blur": 3}),
+    ("lrsm interleave=2 (half-res gather, tile filter)", "lrsm", {"interleave": 2}),
     ("lrsm best (16 cones, 15 deg, backface, gather_scale=1)", "lrsm",
      {"cones": 16, "aperture": 15.0, "backface_occlusion": True, "gather_scale": 1}),
     ("lrsm best gather_scale=2", "lrsm", {"cones": 16, "aperture": 15.0, "backface_occlusion": True}),

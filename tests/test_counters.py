@@ -197,6 +197,37 @@ def test_interleave_is_unbiased_and_cheaper(gl, cornell):
     assert s_int / s_full == pytest.approx(3 / 9, rel=0.15)
 
 
+def _phase_spread(img):
+    """RMS of each pixel's luminance about its 2x2 tile's mean, relative to the image mean (an interleave-2
+    phase pattern raises it)."""
+    y = img.mean(axis=2)
+    h, w = (y.shape[0] // 2) * 2, (y.shape[1] // 2) * 2
+    t = y[:h, :w].reshape(h // 2, 2, w // 2, 2)
+    return float(np.sqrt(((t - t.mean(axis=(1, 3), keepdims=True)) ** 2).mean()) / y.mean())
+
+
+def test_interleave_tile_filter_weighs_every_phase_alike(gl):
+    """interleave_filter (default): a bilateral 2x2-phase tile filter at the gather resolution. Without any
+    blur, the interleave-2 image's 2x2 phase pattern (measured 0.71 of the mean without the filter, 0.17 in
+    the full gather) falls to near the full gather's (0.20), and so does its error against the full
+    gather (relMSE 0.109 -> 0.005 at 96x96); the mean is kept."""
+    from harness.metrics import relmse
+
+    cornell = load_scene("cornell", size=(96, 96))  # the figures above are at this size
+    r = create_renderer("lrsm", gl_context=gl)
+    try:
+        base = {"supersample": 1, "gather_scale": 1, "blur": 0}
+        full = r.render(cornell, config=base).images["indirect"]
+        on = r.render(cornell, config={**base, "interleave": 2}).images["indirect"]
+        off = r.render(cornell, config={**base, "interleave": 2, "interleave_filter": False}).images["indirect"]
+    finally:
+        r.close()
+    s_full, s_on, s_off = _phase_spread(full), _phase_spread(on), _phase_spread(off)
+    assert s_off > 2.5 * s_full and s_on < 1.5 * s_full, (s_full, s_on, s_off)
+    assert relmse(full, on).value < 0.2 * relmse(full, off).value
+    assert abs(on.mean() / full.mean() - 1) < 0.02
+
+
 def test_axis_cutoff_zero_is_lossless_and_fewer_lookups(gl):
     """axis_cutoff = 0 skips only axes the cone does not move along (weight exactly 0): the image equals
     a cutoff of -1 (never skip; below the knob's range, so set through the gather settings); a positive

@@ -126,6 +126,9 @@ class LRSMConfig(GLConfig):
                            doc="cost: interleaved cone sampling; each pixel of a k x k tile traces the normal cone "
                                "and a rotated 1/k^2 of the others (weights x k^2), the blur averages the tile "
                                "(needs blur >= k); 1 = every cone at every pixel")
+    interleave_filter: bool = knob(True, doc="with interleave = k > 1: a bilateral k x k tile filter at the gather "
+                                   "resolution, before the upsample and the blur, that weighs every interleave phase "
+                                   "alike (interleaved sampling's geometry-aware tile average); false = the blur alone")
     blur: int = knob(2, lo=0, hi=32, doc="blur radius in pixels of the indirect image (0 disables); use 3 with "
                                          "interleave = 2 (measured: the wider blur averages the phases' noise)")
     blur_mode: str = knob("bilateral", choices=("gaussian", "bilateral"),

@@ -70,6 +70,7 @@ class LRSMRenderer(GLRenderer):
         self.gather_pass = GatherPass(gl_context, self.objects)
         self.solid_pass = None  # built on first use of the `solid` knob (issue 15)
         self.blur_pass = BlurPass(gl_context, self.objects)
+        self.tile_pass = BlurPass(gl_context, self.objects)  # interleave's tile filter, at the gather resolution
         self.subsample_pass = SubsamplePass(gl_context, self.objects)
         self.upsample_pass = UpsamplePass(gl_context, self.objects)
         self.interleave_pass = InterleavePass(gl_context, self.objects)
@@ -112,6 +113,9 @@ class LRSMRenderer(GLRenderer):
             out = self.gather_pass.run(g_in, rsm, settings, light=scene.light, camera_position=cam_pos,
                                        solid=solid, counters=inputs.counters)
             out = self.interleave_pass.reinterleave(out, k, g_low.width, g_low.height, counters=inputs.counters)
+            if k > 1 and cfg.interleave_filter:
+                out = self.tile_pass.run(out, g_low, radius=0, mode=cfg.blur_mode, camera_position=cam_pos,
+                                         counters=inputs.counters, tile=k, pass_name="lrsm.tile")
         if scale > 1:
             with timer("lrsm.upsample"):
                 out = self.upsample_pass.run(out, g_low, inputs.gbuffer, scale=scale, camera=inputs.camera)

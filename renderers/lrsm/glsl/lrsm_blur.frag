@@ -1,7 +1,10 @@
 #version 450 core
 // Separable blur of the indirect image (the paper's remedy for striped artifacts); one axis per pass.
 //   u_mode 0 ('gaussian'):  plain Gaussian, sigma = radius / 2, taps -radius..radius
-//   u_mode 1 ('bilateral'): Gaussian x depth weight x normal weight, so light does not bleed across
+//   u_tile k > 1 (interleaved sampling's tile filter, run at the gather resolution): instead of the Gaussian,
+//       taps -k/2..k/2 weigh 1 except the two end taps of an even k, 0.5, so that along each axis each of the
+//       k interleave phases gets the same weight (k = 2: 1/4, 1/2, 1/4); u_radius is k/2
+//   u_mode 1 ('bilateral'): Gaussian (or tile weight) x depth weight x normal weight, so light does not bleed across
 //       silhouettes and creases: w_z = exp(-(dz / (u_depth_sigma * z))^2) with dz the camera-distance
 //       difference (relative to the centre's distance), w_n = max(dot(n, n_i), 0)^u_normal_power.
 // Pixels with no surface are neither blurred nor used.  Normal and camera distance come from the guide
@@ -17,6 +20,7 @@ uniform int u_radius;                // pixels
 uniform int u_mode;
 uniform float u_depth_sigma;         // relative camera-distance tolerance
 uniform float u_normal_power;
+uniform int u_tile;                  // > 1: the tile weights above (interleave k)
 
 void main() {
     COUNTERS_BEGIN();
@@ -38,7 +42,7 @@ void main() {
         vec4 gq = texelFetch(u_guide, q, 0);
         COUNT_FETCH(4, 1);
         if (gq.w < 0.0) continue;
-        float w = exp(-0.5 * float(i * i) / (sigma * sigma));
+        float w = (u_tile > 1) ? ((2 * abs(i) == u_tile) ? 0.5 : 1.0) : exp(-0.5 * float(i * i) / (sigma * sigma));
         if (u_mode == 1) {
             float dz = (gq.w - z0) / max(u_depth_sigma * z0, 1e-20);
             w *= exp(-dz * dz) * pow(max(dot(n0, gq.xyz), 0.0), u_normal_power);

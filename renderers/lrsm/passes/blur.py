@@ -36,25 +36,30 @@ class BlurPass:
         self.targets = [TargetSet(objects, [(4, "f4")], depth=False) for _ in range(2)]
         self.guide = TargetSet(objects, [(4, "f4")], depth=False)
 
-    def run(self, source, gbuffer, *, radius: int, mode: str, camera_position, counters=None):
+    def run(self, source, gbuffer, *, radius: int, mode: str, camera_position, counters=None, tile: int = 0,
+            pass_name: str = "lrsm.blur"):
         """Blur ``source`` (W, H) texture; returns the blurred texture (``source`` itself when radius = 0).
 
-        ``counters`` (WorkCounters): run the counted variant, both axes collected as pass ``lrsm.blur``."""
+        ``tile`` k > 1: interleaved sampling's tile filter instead of the Gaussian (radius k // 2, every phase
+        of a k x k tile weighted alike; ``radius`` is ignored).  ``counters`` (WorkCounters): run the counted
+        variant, both axes collected as pass ``pass_name``."""
         import moderngl
 
+        if tile > 1:
+            radius = tile // 2
         if radius <= 0:
             return source
         if counters is None:
             self.program, self.vao, self.guide_program, self.guide_vao = self._plain
         else:
             self.program, self.vao = counters.program(
-                "lrsm.blur", lambda objs: fullscreen_program(self.gl, objs, glsl("lrsm_blur.frag"),
-                                                             defines={"COUNTERS": 1}))
+                pass_name, lambda objs: fullscreen_program(self.gl, objs, glsl("lrsm_blur.frag"),
+                                                           defines={"COUNTERS": 1}))
             self.guide_program, self.guide_vao = counters.program(
-                "lrsm.blur_guide", lambda objs: fullscreen_program(self.gl, objs, glsl("lrsm_blur_guide.frag"),
-                                                                   defines={"COUNTERS": 1}))
+                pass_name + "_guide", lambda objs: fullscreen_program(self.gl, objs, glsl("lrsm_blur_guide.frag"),
+                                                                      defines={"COUNTERS": 1}))
         ctx = self.gl.ctx
-        with counted(counters, "lrsm.blur", BLUR_CLASSES):
+        with counted(counters, pass_name, BLUR_CLASSES):
             gp = self.guide_program
             gbuffer.use(gp, first_unit=1)
             set_uniforms(gp, {"u_camera_position": tuple(float(c) for c in camera_position)})
@@ -62,7 +67,7 @@ class BlurPass:
             ctx.enable_only(0)
             self.guide_vao.render(moderngl.TRIANGLES, vertices=3)
             p = self.program
-            set_uniforms(p, {"u_radius": int(radius), "u_mode": BLUR_MODES.index(mode),
+            set_uniforms(p, {"u_radius": int(radius), "u_mode": BLUR_MODES.index(mode), "u_tile": int(tile),
                              "u_depth_sigma": BILATERAL_DEPTH_SIGMA, "u_normal_power": BILATERAL_NORMAL_POWER})
             self.guide.textures[0].use(location=1)
             p["u_guide"].value = 1
