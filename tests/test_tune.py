@@ -124,6 +124,9 @@ def test_scene_files_of_the_user_tune_and_evaluate(tmp_path):
     assert len(both.warnings) == 1 and "my-box" in both.warnings[0] and "not held out" in both.warnings[0]
     with pytest.raises(ConfigError, match="unknown scene 'scenes/none.toml'.*relative to the tuning config"):
         parse_tune_config(_data(tune_scenes=["scenes/none.toml"]), source=str(cfgfile), base_dir=tmp_path)
+    (tmp_path / "room.glb").write_bytes(b"glTF\x02\x00\x00\x00\xff\xfe")  # binary: named after the file, not parsed
+    assert parse_tune_config(_data(tune_scenes=["room.glb"]), source=str(cfgfile), base_dir=tmp_path).tune_scenes \
+        == ("room",)
     (tmp_path / "bad.toml").write_text("name = [")
     with pytest.raises(ConfigError, match="not a readable scene TOML"):
         parse_tune_config(_data(tune_scenes=["bad.toml"]), source=str(cfgfile), base_dir=tmp_path)

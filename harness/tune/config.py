@@ -4,7 +4,7 @@ Keys: ``name``, ``size = [w, h]``, ``budget`` (evaluations in all, split equally
 techniques: each gets ``budget // techniques``, the first of which is its default configuration),
 ``method`` (``sobol`` | ``random``), ``seed``, ``objective`` (a result column, mean over the tuning
 scenes, lower is better; default ``indirect.relmse``), ``tune_scenes`` and ``eval_scenes`` (shipped
-names or paths to scene ``.toml`` files, relative to the tuning config; a scene counts as the same
+names or paths to scene ``.toml`` / ``.gltf`` / ``.glb`` files, relative to the tuning config; a scene counts as the same
 on both lists when it resolves to the same file), ``[reference]`` (``spp``, ``seed``, ``cache_dir``), ``[knobs.<renderer>]`` (fixed knobs
 applied to every evaluation, e.g. a small ``rsm_size``) and ``[techniques.<renderer>]`` (the knob
 space, see :func:`harness.tune.space.build_space`).
@@ -91,10 +91,15 @@ def _scenes(data, key, source, base_dir) -> tuple[tuple[str, ...], tuple[str, ..
             cand = Path(base_dir) / cand
         if not cand.is_file():
             raise ConfigError(source, key, f"unknown scene '{s}'{suggest(s, shipped_scenes())}",
-                              f"use one of {', '.join(shipped_scenes())} or a path to a scene .toml "
-                              "(relative to the tuning config)")
+                              f"use one of {', '.join(shipped_scenes())} or a path to a scene .toml or "
+                              ".gltf/.glb file (relative to the tuning config)")
         try:
-            scene_name = tomllib.loads(cand.read_text(encoding="utf-8")).get("name", cand.stem)
+            from scenes.loader import GLTF_SUFFIXES
+
+            if cand.suffix.lower() in GLTF_SUFFIXES:  # a glTF file is a whole scene named after its file
+                scene_name = cand.stem
+            else:
+                scene_name = tomllib.loads(cand.read_text(encoding="utf-8")).get("name", cand.stem)
         except (tomllib.TOMLDecodeError, UnicodeDecodeError, OSError) as exc:
             raise ConfigError(source, key, f"scene '{s}' ({cand}) is not a readable scene TOML file: {exc}",
                               "fix the scene file (lrsm inspect FILE shows what is wrong)") from exc
