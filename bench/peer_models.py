@@ -132,9 +132,8 @@ def measure(technique: str, *, size, spp: int, rounds: int, scene_name: str = "c
             row.update(ratio=float(T.mean() / R.mean()), relmse=relmse(R, T).value, fit=fit.value,
                        k=fit.stats["scale"])
             red, green = _floor_masks(f)
-            row["bleed_ref"], row["bleed"] = floor_bleeding(R, red, green), floor_bleeding(T, red, green)
             bc = bleeding_contrast(ref, T, red, green)
-            row["bleed_lo"], row["bleed_hi"] = bc["lo"], bc["hi"]
+            row.update(bleed_ref=bc["ref_bleeding"], bleed=bc["bleeding"], bleed_lo=bc["lo"], bleed_hi=bc["hi"])
         for _ in range(rounds):
             for row in rows:
                 t0 = time.perf_counter()

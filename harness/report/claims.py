@@ -208,6 +208,18 @@ def _alias_row(rows, scene, renderer, preset) -> dict | None:
     return None
 
 
+def _way_row(rows, scene, renderer, way) -> tuple[dict | None, str | None]:
+    """(job, note) of ``renderer`` under preset ``way``: the job that ran it (no note), else the job that
+    stands for it because its knobs are the same (noted), else ``(None, None)``."""
+    row = _preset_row(rows, scene, renderer, way)
+    if row is not None:
+        return row, None
+    row = _alias_row(rows, scene, renderer, way)
+    if row is not None:
+        return row, f"{renderer.upper()}: {way} = its {row.get('preset') or 'sweep point'}"
+    return None, None
+
+
 def _three_ways(rows, scene, a_name, b_name, metric="indirect.relmse") -> str:
     """``"paper / default / tuned: A x vs B y ..."`` with each side's scale-fitted error, or ``""``
     when neither technique ran a ``paper`` or ``tuned`` preset on ``scene``.
@@ -220,31 +232,19 @@ def _three_ways(rows, scene, a_name, b_name, metric="indirect.relmse") -> str:
     fit = metric.replace("relmse", "relmse_scaled")
     parts = []
     for way in PRESET_WAYS:
-        a, b = _preset_row(rows, scene, a_name, way), _preset_row(rows, scene, b_name, way)
-        if way != "default":
-            notes = []
-            for side, name in (("a", a_name), ("b", b_name)):
-                if (a if side == "a" else b) is not None:
-                    continue
-                row = _alias_row(rows, scene, name, way)
-                if row is not None:
-                    notes.append(f"{name.upper()}: {way} = its {row.get('preset') or 'sweep point'}")
-                if side == "a":
-                    a = row
-                else:
-                    b = row
+        if way == "default":
+            a, b, notes = _preset_row(rows, scene, a_name, way), _preset_row(rows, scene, b_name, way), []
+        else:
+            (a, note_a), (b, note_b) = _way_row(rows, scene, a_name, way), _way_row(rows, scene, b_name, way)
             if a is None and b is None:
                 continue
-            for side, name in (("a", a_name), ("b", b_name)):
-                if (a if side == "a" else b) is None:
-                    row = _preset_row(rows, scene, name, "default")
-                    notes.append(f"{name.upper()}: its default, no {way} preset run")
-                    if side == "a":
-                        a = row
-                    else:
-                        b = row
-        else:
-            notes = []
+            notes = [n for n in (note_a, note_b) if n]
+            if a is None:
+                a = _preset_row(rows, scene, a_name, "default")
+                notes.append(f"{a_name.upper()}: its default, no {way} preset run")
+            if b is None:
+                b = _preset_row(rows, scene, b_name, "default")
+                notes.append(f"{b_name.upper()}: its default, no {way} preset run")
         if a is None or b is None:
             continue
         note = f" ({'; '.join(notes)})" if notes else ""

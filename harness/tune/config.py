@@ -44,13 +44,12 @@ class TuneConfig:
     reference: dict = field(default_factory=dict)
     description: str = ""
     warnings: tuple[str, ...] = ()
-    tune_sources: tuple[str, ...] = ()  # what the batch runs load: a shipped name or an absolute .toml path
+    tune_sources: tuple[str, ...] = ()  # what the batch runs load: a shipped name or an absolute file path
     eval_sources: tuple[str, ...] = ()
 
     def sources(self, which: str) -> tuple[str, ...]:
-        """The scenes to load for ``"tune"`` or ``"eval"`` (the names where no source was recorded)."""
-        src = self.tune_sources if which == "tune" else self.eval_sources
-        return src or (self.tune_scenes if which == "tune" else self.eval_scenes)
+        """The scenes to load for ``"tune"`` or ``"eval"`` (parallel to ``tune_scenes`` / ``eval_scenes``)."""
+        return self.tune_sources if which == "tune" else self.eval_sources
 
     @property
     def per_technique(self) -> int:
@@ -74,15 +73,16 @@ def load_tune_config(path: Path | str) -> TuneConfig:
 def _scenes(data, key, source, base_dir) -> tuple[tuple[str, ...], tuple[str, ...]]:
     """(names, sources) of a scene list: a shipped name stands for itself; a path (relative to the
     tuning config) must be a scene .toml, whose ``name`` (else its file stem) is the results' scene."""
-    from scenes.loader import shipped_scenes
+    from scenes.loader import GLTF_SUFFIXES, shipped_scenes
 
+    shipped = shipped_scenes()
     v = data.get(key)
     if not isinstance(v, list) or not v or not all(isinstance(s, str) for s in v):
         raise ConfigError(source, key, f"expected a non-empty list of scene names, got {v!r}",
                           f'e.g. {key} = ["cornell"]')
     names, sources = [], []
     for s in v:
-        if s in shipped_scenes():
+        if s in shipped:
             names.append(s)
             sources.append(s)
             continue
@@ -90,12 +90,10 @@ def _scenes(data, key, source, base_dir) -> tuple[tuple[str, ...], tuple[str, ..
         if not cand.is_absolute() and base_dir is not None:
             cand = Path(base_dir) / cand
         if not cand.is_file():
-            raise ConfigError(source, key, f"unknown scene '{s}'{suggest(s, shipped_scenes())}",
-                              f"use one of {', '.join(shipped_scenes())} or a path to a scene .toml or "
+            raise ConfigError(source, key, f"unknown scene '{s}'{suggest(s, shipped)}",
+                              f"use one of {', '.join(shipped)} or a path to a scene .toml or "
                               ".gltf/.glb file (relative to the tuning config)")
         try:
-            from scenes.loader import GLTF_SUFFIXES
-
             if cand.suffix.lower() in GLTF_SUFFIXES:  # a glTF file is a whole scene named after its file
                 scene_name = cand.stem
             else:

@@ -70,7 +70,7 @@ class LRSMRenderer(GLRenderer):
         self.gather_pass = GatherPass(gl_context, self.objects)
         self.solid_pass = None  # built on first use of the `solid` knob (issue 15)
         self.blur_pass = BlurPass(gl_context, self.objects)
-        self.tile_pass = BlurPass(gl_context, self.objects)  # interleave's tile filter, at the gather resolution
+        self.tile_pass = None  # interleave's tile filter at the gather resolution, built on first use
         self.subsample_pass = SubsamplePass(gl_context, self.objects)
         self.upsample_pass = UpsamplePass(gl_context, self.objects)
         self.interleave_pass = InterleavePass(gl_context, self.objects)
@@ -114,6 +114,8 @@ class LRSMRenderer(GLRenderer):
                                        solid=solid, counters=inputs.counters)
             out = self.interleave_pass.reinterleave(out, k, g_low.width, g_low.height, counters=inputs.counters)
             if k > 1 and cfg.interleave_filter:
+                if self.tile_pass is None:  # its own targets: the blur's are at the full resolution
+                    self.tile_pass = BlurPass(self.gl, self.objects)
                 out = self.tile_pass.run(out, g_low, radius=0, mode=cfg.blur_mode, camera_position=cam_pos,
                                          counters=inputs.counters, tile=k, pass_name="lrsm.tile")
         if scale > 1:
