@@ -70,3 +70,21 @@ def test_occlusion_preset_is_valid_and_differs_from_the_defaults():
     assert cfg.solid is True and cfg.layers == 8 and cfg.cones == 16
     d = LRSMConfig()
     assert all(getattr(d, k) != v for k, v in p.items())
+
+
+def test_presets_of_a_module_class_technique_round_trip(tmp_path):
+    """A technique named ``package.module:Class`` (docs/TECHNIQUES.md) is one TOML key: ``lrsm tune``
+    wrote it unquoted, and its own candidates file then failed to parse."""
+    from harness.tune.presets_io import format_presets
+
+    presets = {"mypkg.tech:MyTech": {"tuned": {"strength": 0.25, "mode": "a b"}},
+               "vct": {"t.001": {"cones": 16}}}
+    f = tmp_path / "p.toml"
+    f.write_text(format_presets(presets))
+    assert '["mypkg.tech:MyTech".tuned]' in f.read_text()
+    assert load_presets_file(f) == presets
+
+
+def test_a_list_of_presets_outside_a_sweep_says_to_sweep_them():
+    with pytest.raises(ConfigError, match=r"renderers\.rsm\.preset.*list.*\[\[renderers\.rsm\.sweep\]\] preset"):
+        _cfg({"rsm": {"preset": ["default", "tuned"]}})

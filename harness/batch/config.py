@@ -596,6 +596,9 @@ def _renderers(r: _Reader, t, presets: dict | None = None) -> tuple[RendererSpec
         spec = r.table(spec, key)
         r.keys(spec, _RENDERER, key)
         base = r.table(spec.get("knobs", {}), f"{key}.knobs")
+        if isinstance(spec.get("preset"), list):
+            raise r.err(f"{key}.preset", f"expected one preset name, got the list {spec['preset']!r}",
+                        f"to run several presets, sweep them: [[{key}.sweep]] preset = {json.dumps(spec['preset'])}")
         base_preset = r.string(spec.get("preset", DEFAULT_PRESET), f"{key}.preset")
 
         def preset_knobs(pname: str, where: str) -> dict:

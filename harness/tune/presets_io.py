@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import math
+import re
 from pathlib import Path
 
 from harness.atomic import write_text
@@ -25,13 +26,22 @@ def _value(v) -> str:
     raise TypeError(f"knob value {v!r} of type {type(v).__name__} cannot be written to a presets file")
 
 
+_BARE_KEY = re.compile(r"[A-Za-z0-9_-]+")
+
+
+def _key(k: str) -> str:
+    """``k`` as a TOML key: bare where TOML allows it, else quoted (a renderer named
+    ``package.module:Class`` is one key, not a dotted path)."""
+    return k if _BARE_KEY.fullmatch(k) else json.dumps(k)
+
+
 def format_presets(presets: dict[str, dict[str, dict]], *, header: str = "") -> str:
     """``{renderer: {preset: knobs}}`` as TOML text (``header`` lines become comments)."""
     lines = [f"# {h}" if h else "#" for h in header.splitlines()]
     for renderer, named in presets.items():
         for name, knobs in named.items():
-            lines += ["", f"[{renderer}.{name}]"]
-            lines += [f"{k} = {_value(v)}" for k, v in knobs.items()]
+            lines += ["", f"[{_key(renderer)}.{_key(name)}]"]
+            lines += [f"{_key(k)} = {_value(v)}" for k, v in knobs.items()]
     return "\n".join(lines).lstrip("\n") + "\n"
 
 
