@@ -111,7 +111,9 @@ class _Reader:
         if not path.is_file():
             raise SceneError(path, None, "glTF file does not exist", "check the path")
         try:
-            self.g = GLTF2().load(str(path))
+            with open(path, "rb") as f:
+                binary = f.read(4) == b"glTF"  # the GLB magic: judged by content, not by the file's suffix
+            self.g = GLTF2().load_binary(str(path)) if binary else GLTF2().load_json(str(path))
         except Exception as exc:  # pygltflib raises whatever json/struct raise
             raise SceneError(path, None, f"not a readable glTF 2.0 file ({type(exc).__name__}: {exc})",
                              "re-export it as glTF 2.0 (.gltf + .bin or .glb)") from exc

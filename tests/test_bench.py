@@ -208,8 +208,11 @@ def test_suite_without_large_scene_notes_it():
 
 
 def test_suite_rejects_unknown_technique_and_sweep_knob(monkeypatch):
-    with pytest.raises(ConfigError, match="not a benchmarked technique"):
+    with pytest.raises(ConfigError, match="--techniques.*unknown renderer 'voxels'") as exc:
         build_suite(techniques=["lrsm", "voxels"])
+    assert exc.value.key == "voxels" and exc.value.fix
+    with pytest.raises(ConfigError, match="Mitsuba reference.*--mitsuba"):
+        build_suite(techniques=["lrsm", "mitsuba"])
     import harness.perf.suite as suite_mod
 
     monkeypatch.setattr(suite_mod, "SWEEPS", {"lrsm": {"cone_count": (5, 9)}})

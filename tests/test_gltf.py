@@ -255,3 +255,21 @@ def test_camera_flag_gives_a_camera_less_file_a_view(tmp_path, capsys):
     assert "key 'camera.up': up vector is parallel" in err and "cornell.toml" not in err
     s = load_scene("cornell", camera={"fov": 20.0})
     assert s.camera.fov == 20.0 and s.camera.position == (0.0, 0.0, 3.9)
+
+
+def test_file_kind_is_read_from_its_content_not_its_suffix(tmp_path, room):
+    """A binary glTF saved as ``.gltf`` (and a JSON one as ``.glb``) loads: the GLB magic decides, not
+    the suffix (a .glb named .gltf failed with a UnicodeDecodeError)."""
+    import shutil
+
+    ref, _ = _load(room)
+    as_gltf = tmp_path / "binary.gltf"
+    shutil.copy(room, as_gltf)
+    s, _ = _load(as_gltf)
+    assert s.triangle_count == ref.triangle_count > 0
+    (tmp_path / "j").mkdir()
+    json_room = write_room(tmp_path / "j" / "room.gltf", external_buffer=True)
+    as_glb = json_room.with_name("json.glb")
+    shutil.copy(json_room, as_glb)
+    s2, _ = _load(as_glb)
+    assert s2.triangle_count == ref.triangle_count

@@ -91,3 +91,19 @@ def test_render_cli_accepts_a_module_class_name(template_on_path, tmp_path):
 
     ind = read_exr(tmp_path / "indirect.exr")
     assert np.all(ind >= 0) and ind.mean() > 0
+
+
+def test_bench_times_a_users_technique_after_the_built_in_ones(template_on_path, tmp_path):
+    """``lrsm bench --techniques direct,package.module:Class`` (it refused every name but the four)."""
+    from harness.perf.plots import write_plots
+    from harness.perf.runner import RunOptions, run_suite
+    from harness.perf.suite import build_suite
+
+    suite = build_suite(techniques=[SPEC, "direct"], scenes=["cornell"], sizes=[(32, 18)], sweeps=False,
+                        triangles=False, mitsuba=False, equal_quality=False)
+    assert [c.technique for c in suite.cases] == ["direct", SPEC]
+    res = run_suite(suite, options=RunOptions(warmup=0, repeats=2, min_repeats=2, case_budget_s=None))
+    row = res.rows[1]
+    assert row["technique"] == SPEC and row["repeats"] == 2
+    assert row["pass.ambient_ms"] > 0 and row["total_ms"] > row["pass.ambient_ms"]
+    assert "passes.png" in write_plots(res, tmp_path)

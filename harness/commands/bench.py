@@ -73,7 +73,7 @@ def add_parser(sub):
     p.add_argument("--scenes", type=str, default=None, metavar="A,B",
                    help="scenes (default cornell,sponza; --quick: cornell)")
     p.add_argument("--techniques", type=str, default=",".join(TECHNIQUES), metavar="A,B",
-                   help=f"techniques (default {','.join(TECHNIQUES)})")
+                   help=f"techniques (default {','.join(TECHNIQUES)}; also your own package.module:Class or entry point)")
     p.add_argument("--no-sweeps", action="store_true", help="skip the knob sweeps")
     p.add_argument("--no-triangles", action="store_true", help="skip the subdivided-Cornell triangle series")
     p.add_argument("--no-mitsuba", action="store_true", help="skip the Mitsuba seconds-per-spp cases")

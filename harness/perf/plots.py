@@ -94,7 +94,8 @@ def _plot_passes(cases, rows, path: Path):
                 names.append(n)
     color = {n: cmap(i % 20) for i, n in enumerate(names)}
     for ax, sc in zip(axes[:, 0], scenes):
-        techs = [t for t in TECHNIQUE_COLORS if (sc, t) in largest]
+        techs = ([t for t in TECHNIQUE_COLORS if (sc, t) in largest]
+                 + sorted(t for s_, t in largest if s_ == sc and t not in TECHNIQUE_COLORS))  # a user's own technique
         for yi, t in enumerate(techs):
             r = largest[(sc, t)]
             left = 0.0

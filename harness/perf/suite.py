@@ -27,7 +27,7 @@ from dataclasses import dataclass, field
 from scenes.errors import ConfigError
 
 __all__ = [
-    "BenchCase", "MitsubaCase", "EqualQualityCase", "Suite", "build_suite",
+    "BenchCase", "MitsubaCase", "check_technique", "EqualQualityCase", "Suite", "build_suite",
     "TECHNIQUES", "DEFAULT_SIZES", "QUICK_SIZES", "SWEEPS", "QUICK_SWEEPS", "SUBDIVISION_LEVELS",
     "QUICK_SUBDIVISION_LEVELS", "TRIANGLE_TECHNIQUES", "SPONZA_SIZE_COUNT", "MITSUBA_CASES",
     "QUICK_MITSUBA_CASES", "SPONZA_MITSUBA_CASE", "EQ_MAX_SPP", "EQ_REFERENCE_SPP", "QUICK_EQ_MAX_SPP", "QUICK_EQ_REFERENCE_SPP",
@@ -80,7 +80,7 @@ class BenchCase:
     Attributes
     ----------
     technique : str
-        Registry name (``direct``, ``rsm``, ``vct``, ``lrsm``).
+        Registry name (``direct``, ``rsm``, ``vct``, ``lrsm`` or a user's ``package.module:Class``).
     scene : str
         Shipped scene name or path.
     size : (int, int)
@@ -168,6 +168,30 @@ def _check_knobs(technique: str, knobs: Iterable[str]) -> None:
                               f"use one of {', '.join(sorted(known))}")
 
 
+def check_technique(technique: str) -> None:
+    """Refuse a technique ``lrsm bench`` cannot time: one the registry does not know (a built-in name, a
+    ``package.module:Class`` name or an ``lrsm.renderers`` entry point, docs/TECHNIQUES.md), or the
+    Mitsuba reference (its seconds per spp are the Mitsuba cases).
+
+    Raises
+    ------
+    ConfigError
+        Naming ``--techniques``, the technique and the fix.
+    """
+    if technique in TECHNIQUES:
+        return
+    if technique == "mitsuba":
+        raise ConfigError("--techniques", technique, "the Mitsuba reference is timed in seconds per spp, not as "
+                          "a real-time technique", "drop it from --techniques; time it with --mitsuba SCENE:WxH:SPP")
+    from renderers.registry import renderer_class
+
+    try:
+        renderer_class(technique)
+    except ConfigError as exc:
+        raise ConfigError("--techniques", technique, exc.message,
+                          exc.fix or f"use some of {', '.join(TECHNIQUES)} or your own package.module:Class") from None
+
+
 def _add(cases: dict, case: BenchCase) -> None:
     old = cases.get(case.key)
     if old is None:
@@ -193,7 +217,8 @@ def build_suite(*, sizes: Sequence[tuple] | None = None, quick: bool = False,
     quick : bool, keyword-only
         Small sizes, two-value sweeps, one subdivision level, a tiny reference.
     techniques : sequence of str, keyword-only
-        Subset of :data:`TECHNIQUES`.
+        Some of :data:`TECHNIQUES` and any other technique the registry knows (your own,
+        ``package.module:Class`` or an entry point; :func:`check_technique`), timed after the built-in ones.
     scenes : sequence of str, keyword-only
         Scenes of the resolution series; the first is the base scene of the sweeps, triangle series
         and equal-quality curve (and must be :data:`BASE_SCENE` for those); :data:`LARGE_SCENE` is
@@ -225,9 +250,7 @@ def build_suite(*, sizes: Sequence[tuple] | None = None, quick: bool = False,
         An unknown technique, an empty size list, or a sweep knob the renderer does not have.
     """
     for t in techniques:
-        if t not in TECHNIQUES:
-            raise ConfigError("--techniques", t, f"'{t}' is not a benchmarked technique",
-                              f"use some of {', '.join(TECHNIQUES)}")
+        check_technique(t)
     sizes = tuple(tuple(int(v) for v in s) for s in (sizes or (QUICK_SIZES if quick else DEFAULT_SIZES)))
     if not sizes:
         raise ConfigError("--sizes", None, "no sizes given", "e.g. --sizes 160x90,320x180")
@@ -266,7 +289,7 @@ def build_suite(*, sizes: Sequence[tuple] | None = None, quick: bool = False,
             for lv in (0,) + tuple(levels):
                 _add(cases, BenchCase(t, BASE_SCENE, smallest, subdivide=lv, groups=("triangles",)))
     scene_order = {name: i for i, name in enumerate(scenes)}
-    tech_order = {t: i for i, t in enumerate(TECHNIQUES)}
+    tech_order = {t: i for i, t in enumerate(TECHNIQUES + tuple(t for t in techniques if t not in TECHNIQUES))}
     ordered = sorted(cases.values(), key=lambda c: (scene_order.get(c.scene, len(scene_order)), c.subdivide,
                                                     tech_order[c.technique], c.pixels, c.knobs))
     m_cases: tuple = ()
