@@ -25,8 +25,18 @@ def test_bad_tuning_configs_are_clear_errors():
         parse_tune_config(_data(budget=1), source="x.toml")
     with pytest.raises(ConfigError, match="unknown knob 'cone'"):
         parse_tune_config(_data(techniques={"vct": {"cone": True}}), source="x.toml")
-    with pytest.raises(ConfigError, match="cones"):
+    with pytest.raises(ConfigError, match="cones") as exc:
         parse_tune_config(_data(techniques={"vct": {"cones": [7]}}), source="x.toml")
+    assert exc.value.source == "x.toml" and exc.value.key == "techniques.vct.cones" and "{5, 9, 16}" in exc.value.fix
+    with pytest.raises(ConfigError, match="above the maximum") as exc:
+        parse_tune_config(_data(techniques={"vct": {"step": {"lo": 0.5, "hi": 99.0}}}), source="x.toml")
+    assert exc.value.key == "techniques.vct.step" and "[0.05, 2.0]" in exc.value.fix
+    with pytest.raises(ConfigError, match="unknown renderer 'voxels'") as exc:
+        parse_tune_config(_data(techniques={"voxels": {"cones": True}}), source="x.toml")
+    assert exc.value.source == "x.toml" and exc.value.key == "techniques.voxels"
+    with pytest.raises(ConfigError, match="Mitsuba reference.*not a technique to tune") as exc:
+        parse_tune_config(_data(techniques={"mitsuba": {"spp": True}}), source="x.toml")
+    assert exc.value.key == "techniques.mitsuba"
     with pytest.raises(ConfigError, match="unknown scene"):
         parse_tune_config(_data(eval_scenes=["cornel"]), source="x.toml")
 

@@ -63,6 +63,21 @@ class KnobSpace:
         return [{dim.knob: dim.value(ui[k]) for k, dim in enumerate(self.dims)} for ui in u]
 
 
+def _check_value(cfg_cls, name: str, value, md, source: str, where: str) -> None:
+    """``value`` must be one the technique's ``Config`` accepts; the error names the tuning config's key."""
+    try:
+        cfg_cls.from_mapping({name: value}, source=source)
+    except ConfigError as exc:
+        if md.get("choices") is not None:
+            declared = "from {" + ", ".join(map(str, md["choices"])) + "}"
+        elif md.get("lo") is not None and md.get("hi") is not None:
+            declared = f"in [{md['lo']}, {md['hi']}]"
+        else:
+            declared = None
+        raise ConfigError(source, where, exc.message,
+                          f"give values {declared}, the knob's declared space" if declared else exc.fix) from None
+
+
 def build_space(renderer: str, spec: dict, *, source: str, key: str) -> KnobSpace:
     """Validate a technique's ``[techniques.<renderer>]`` table into a :class:`KnobSpace`.
 
@@ -78,7 +93,13 @@ def build_space(renderer: str, spec: dict, *, source: str, key: str) -> KnobSpac
     from renderers.registry import renderer_class
     from scenes.errors import suggest
 
-    cfg_cls = renderer_class(renderer).Config
+    if renderer == "mitsuba":
+        raise ConfigError(source, key, "the Mitsuba reference is what every candidate is scored against, "
+                          "not a technique to tune", f"remove [{key}] (its samples are [reference] spp)")
+    try:
+        cfg_cls = renderer_class(renderer).Config
+    except ConfigError as exc:
+        raise ConfigError(source, key, exc.message, exc.fix) from None
     fields = cfg_cls.knobs()
     hints = typing.get_type_hints(cfg_cls)
     if not isinstance(spec, dict) or not spec:
@@ -106,14 +127,14 @@ def build_space(renderer: str, spec: dict, *, source: str, key: str) -> KnobSpac
             if not v:
                 raise ConfigError(source, where, "empty list of values", "give at least two values or remove it")
             for x in v:
-                cfg_cls.from_mapping({name: x}, source=f"{source}: {where}")
+                _check_value(cfg_cls, name, x, md, source, where)
             dims.append(Dimension(name, values=tuple(v)))
         elif isinstance(v, dict) and set(v) == {"lo", "hi"}:
             lo, hi = v["lo"], v["hi"]
             if not (isinstance(lo, (int, float)) and isinstance(hi, (int, float))) or not lo < hi:
                 raise ConfigError(source, where, f"expected numbers lo < hi, got {v!r}")
             for x in (lo, hi):
-                cfg_cls.from_mapping({name: int(x) if integer else float(x)}, source=f"{source}: {where}")
+                _check_value(cfg_cls, name, int(x) if integer else float(x), md, source, where)
             dims.append(Dimension(name, lo=float(lo), hi=float(hi), integer=integer))
         else:
             raise ConfigError(source, where, f"expected true, a list of values or {{lo, hi}}, got {v!r}")
