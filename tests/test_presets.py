@@ -88,3 +88,11 @@ def test_presets_of_a_module_class_technique_round_trip(tmp_path):
 def test_a_list_of_presets_outside_a_sweep_says_to_sweep_them():
     with pytest.raises(ConfigError, match=r"renderers\.rsm\.preset.*list.*\[\[renderers\.rsm\.sweep\]\] preset"):
         _cfg({"rsm": {"preset": ["default", "tuned"]}})
+
+
+def test_interleaved_preset_is_valid_and_differs_from_the_defaults():
+    p = BUILTIN_PRESETS["lrsm"]["interleaved"]
+    cfg = LRSMConfig.from_mapping(p)
+    assert cfg.cones == 16 and cfg.interleave == 2 and cfg.interleave_filter and cfg.blur >= cfg.interleave
+    d = LRSMConfig()
+    assert all(getattr(d, k) != v for k, v in p.items())
