@@ -29,18 +29,18 @@ DEFAULT_PRESET = "default"
 #: configuration that keeps Cornell, cornell-glossy and Sponza no worse than the defaults (renderers/lrsm/
 #: README.md): entry/exit intervals of the first occluder (``solid``) looked up 2 levels finer than the
 #: footprint, 8 layer slabs, 16 cones at 15 degrees; ~3.8x the default's texel lookups per pixel.
-#: ``lrsm.interleaved`` (issue 19): issue 15's best-quality sweep point (16 cones at 15 degrees, facing-away
+#: ``lrsm.cones16`` (issue 19): issue 15's best-quality sweep point (16 cones at 15 degrees, facing-away
 #: texels occlude) made affordable by interleaved cone sampling (2 x 2 tiles, tile filter, blur 3).  At
 #: 320x180 and 160x120 its total relMSE is 0.42-0.98x the default's on every shipped scene at 0.8-1.0x
 #: the default's frame time, but at 96x96 Cornell's total SSIM is 0.885 (default 0.910): interleaving needs
 #: more pixels than the smallest sizes have, so it is a preset, not the default (renderers/lrsm/README.md).
-INTERLEAVED = {"cones": 16, "aperture": 15.0, "backface_occlusion": True, "interleave": 2, "blur": 3}
+CONES16 = {"cones": 16, "aperture": 15.0, "backface_occlusion": True, "interleave": 2, "blur": 3}
 
 BUILTIN_PRESETS: dict[str, dict[str, dict]] = {
     "lrsm": {"paper": {"falloff": "linear", "g_form": "paper", "coverage": "light", "overlap_layers": False,
                        "gather_scale": 1},
              "occlusion": {"cones": 16, "aperture": 15.0, "solid": True, "solid_level_bias": -2.0, "layers": 8},
-             "interleaved": dict(INTERLEAVED)},
+             "cones16": dict(CONES16)},
     "rsm": {"paper": {}},  # Dachsbacher & Stamminger 2005 are the defaults (disc pattern, xi1^2 weights)
 }
 

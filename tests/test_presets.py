@@ -90,8 +90,8 @@ def test_a_list_of_presets_outside_a_sweep_says_to_sweep_them():
         _cfg({"rsm": {"preset": ["default", "tuned"]}})
 
 
-def test_interleaved_preset_is_valid_and_differs_from_the_defaults():
-    p = BUILTIN_PRESETS["lrsm"]["interleaved"]
+def test_cones16_preset_is_valid_and_differs_from_the_defaults():
+    p = BUILTIN_PRESETS["lrsm"]["cones16"]
     cfg = LRSMConfig.from_mapping(p)
     assert cfg.cones == 16 and cfg.interleave == 2 and cfg.interleave_filter and cfg.blur >= cfg.interleave
     d = LRSMConfig()
