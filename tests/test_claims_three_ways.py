@@ -1,13 +1,14 @@
 """Claims shown three ways (harness/report/claims.py, issue 16): paper-literal, default and tuned
-presets with each side's scale-fitted error, from preset-labelled rows."""
+presets on the metrics each claim judges (total relMSE with its scale-fitted value; the leak claim's
+leaked light and blocked fraction), with intervals, from preset-labelled rows."""
 from __future__ import annotations
 
 from harness.report.claims import evaluate_claims
 
 
 def _row(scene, renderer, preset, rel, fit, ssim=0.9):
-    return {"scene": scene, "renderer": renderer, "preset": preset, "indirect.relmse": rel,
-            "indirect.relmse_scaled": fit, "total.relmse": rel, "total.ssim": ssim}
+    return {"scene": scene, "renderer": renderer, "preset": preset, "indirect.relmse": 10 * rel,
+            "indirect.relmse_scaled": 10 * fit, "total.relmse": rel, "total.relmse_scaled": fit, "total.ssim": ssim}
 
 
 def test_vct_claim_lists_paper_default_and_tuned():
@@ -17,11 +18,11 @@ def test_vct_claim_lists_paper_default_and_tuned():
     vct = evaluate_claims(rows)[1]
     assert "three ways" in vct.measured
     # VCT has no paper preset: its default stands in
-    assert "paper: indirect.relmse 0.0537 vs 0.0122 (scale-fitted 0.02 vs 0.0077) (VCT: its default, no paper preset run)" \
+    assert "paper: total.relmse 0.0537 vs 0.0122 (scale-fitted 0.02 vs 0.0077) (VCT: its default, no paper preset run)" \
         in vct.measured
-    assert "default: indirect.relmse 0.009 vs 0.0122" in vct.measured
-    assert "tuned: indirect.relmse 0.006 vs 0.0079 (scale-fitted 0.005 vs 0.0075);" not in vct.measured
-    assert vct.measured.rstrip().endswith("tuned: indirect.relmse 0.006 vs 0.0079 (scale-fitted 0.005 vs 0.0075)]")
+    assert "default: total.relmse 0.009 vs 0.0122" in vct.measured
+    assert "tuned: total.relmse 0.006 vs 0.0079 (scale-fitted 0.005 vs 0.0075);" not in vct.measured
+    assert vct.measured.rstrip().endswith("tuned: total.relmse 0.006 vs 0.0079 (scale-fitted 0.005 vs 0.0075)]")
 
 
 def test_default_numbers_are_never_shown_under_another_presets_name():
@@ -32,12 +33,12 @@ def test_default_numbers_are_never_shown_under_another_presets_name():
     # LRSM ran paper but neither ran tuned: paper shown (VCT's default stands in, said), tuned left out
     rows.append(_row("cornell", "lrsm", "paper", 0.0537, 0.02))
     vct = evaluate_claims(rows)[1]
-    assert "paper: indirect.relmse 0.0537 vs 0.0122 (scale-fitted 0.02 vs 0.0077) (VCT: its default, no paper preset run)" \
+    assert "paper: total.relmse 0.0537 vs 0.0122 (scale-fitted 0.02 vs 0.0077) (VCT: its default, no paper preset run)" \
         in vct.measured
     assert "tuned:" not in vct.measured
     # only VCT ran a tuned job: LRSM's default stands in, said
     rows.append(_row("cornell", "vct", "tuned", 0.0079, 0.0075))
-    assert "tuned: indirect.relmse 0.009 vs 0.0079 (scale-fitted 0.008 vs 0.0075) (LRSM: its default, no tuned preset run)" \
+    assert "tuned: total.relmse 0.009 vs 0.0079 (scale-fitted 0.008 vs 0.0075) (LRSM: its default, no tuned preset run)" \
         in evaluate_claims(rows)[1].measured
 
 
@@ -53,7 +54,7 @@ def test_a_preset_equal_to_the_defaults_is_the_default_job_and_says_so():
             _row("cornell", "vct", "tuned", 0.0079, 0.0075)]
     rows[0]["preset.aliases"] = "tuned"
     vct = evaluate_claims(rows)[1]
-    assert "tuned: indirect.relmse 0.009 vs 0.0079 (scale-fitted 0.008 vs 0.0075) (LRSM: tuned = its default)" \
+    assert "tuned: total.relmse 0.009 vs 0.0079 (scale-fitted 0.008 vs 0.0075) (LRSM: tuned = its default)" \
         in vct.measured
     assert "no tuned preset run" not in vct.measured
 
@@ -85,3 +86,28 @@ def test_the_results_table_carries_the_aliases(tmp_path):
     res = run_batch(cfg, out_dir=tmp_path / "out")
     df = pd.read_csv(res.run_dir / "results.csv", keep_default_na=False)
     assert list(df["preset"]) == ["default"] and list(df["preset.aliases"]) == ["tuned"]
+
+
+def test_three_ways_show_the_judged_metric_with_its_interval_not_indirect_relmse():
+    """The quality claims judge total relMSE and SSIM; their three ways showed indirect relMSE, which
+    scores a black image below one that overshoots (README caveat): a leak scene read 5.2 vs 1.1."""
+    rows = [_row("cornell", "lrsm", "default", 0.009, 0.008), _row("cornell", "vct", "default", 0.0122, 0.0077),
+            _row("cornell", "lrsm", "tuned", 0.006, 0.005), _row("cornell", "vct", "tuned", 0.0079, 0.0075)]
+    rows[2].update({"total.relmse.lo": 0.004, "total.relmse.hi": 0.0081})
+    text = evaluate_claims(rows)[1].measured
+    assert "tuned: total.relmse 0.006 [0.004, 0.0081] vs 0.0079 (scale-fitted 0.005 vs 0.0075)" in text
+    assert "indirect.relmse" not in text
+
+
+def test_leak_claim_three_ways_show_leaked_light_and_blocked_fraction():
+    def leak(renderer, preset, leaked, blocked):
+        return {"scene": "leak-thin", "renderer": renderer, "preset": preset, "total.relmse": 0.01,
+                "leak.leaked_light": leaked, "leak.leaked_light.lo": leaked * 0.9, "leak.leaked_light.hi": leaked * 1.1,
+                "leak.blocked_fraction": blocked, "leak.ref_leaked_light": 0.0, "leak.ref_blocked_fraction": 1.0,
+                "leak.lit_ratio": 1.0}
+    rows = [leak("lrsm", "default", 0.88, -0.05), leak("rsm", "default", 1.56, 0.0),
+            leak("lrsm", "tuned", 0.5, 0.4), leak("rsm", "tuned", 2.0, 0.0)]
+    claim = evaluate_claims(rows)[2]
+    assert "leak-thin, LRSM vs RSM three ways" in claim.measured
+    assert "tuned: leak.leaked_light 0.5 [0.45, 0.55] vs 2 [1.8, 2.2], leak.blocked_fraction 0.4 vs 0" in claim.measured
+    assert "relmse" not in claim.measured.split("three ways")[1]

@@ -220,16 +220,23 @@ def _way_row(rows, scene, renderer, way) -> tuple[dict | None, str | None]:
     return None, None
 
 
-def _three_ways(rows, scene, a_name, b_name, metric="indirect.relmse") -> str:
-    """``"paper / default / tuned: A x vs B y ..."`` with each side's scale-fitted error, or ``""``
-    when neither technique ran a ``paper`` or ``tuned`` preset on ``scene``.
+#: What the three ways show, per claim: the metrics the claim itself judges, each with its 95 % interval.
+QUALITY_WAY_METRICS = ("total.relmse",)
+LEAK_WAY_METRICS = ("leak.leaked_light", "leak.blocked_fraction")
 
-    A way is shown only when at least one side ran that preset.  A side whose preset equals another
-    job's knobs (the run rendered it once) is that job, said (e.g. "LRSM: tuned = its default"); a side
-    without the preset (VCT has no ``paper`` one) has its default job stand in, said.  A way neither side
-    ran is left out: the default's numbers are never printed under another preset's name.
+
+def _three_ways(rows, scene, a_name, b_name, metrics=QUALITY_WAY_METRICS) -> str:
+    """``"paper / default / tuned: <metric> A [lo, hi] vs B [lo, hi] ..."``, or ``""`` when neither technique
+    ran a ``paper`` or ``tuned`` preset on ``scene``.
+
+    ``metrics`` are the ones the claim judges (the quality claims: total relMSE, each with its scale-fitted
+    value, the error after the best single global factor; the leak claim: leaked light and blocked
+    fraction), each with its interval when the row has one.  A way is shown only when at least one side
+    ran that preset.  A side whose preset equals another job's knobs (the run rendered it once) is that
+    job, said (e.g. "LRSM: tuned = its default"); a side without the preset (VCT has no ``paper`` one)
+    has its default job stand in, said.  A way neither side ran is left out: the default's numbers are
+    never printed under another preset's name.
     """
-    fit = metric.replace("relmse", "relmse_scaled")
     parts = []
     for way in PRESET_WAYS:
         if way == "default":
@@ -248,8 +255,14 @@ def _three_ways(rows, scene, a_name, b_name, metric="indirect.relmse") -> str:
         if a is None or b is None:
             continue
         note = f" ({'; '.join(notes)})" if notes else ""
-        parts.append(f"{way}: {metric} {_f(a.get(metric))} vs {_f(b.get(metric))} (scale-fitted "
-                     f"{_f(a.get(fit))} vs {_f(b.get(fit))}){note}")
+        shown = []
+        for m in metrics:
+            text = f"{m} {_iv(a, m)} vs {_iv(b, m)}"
+            if m.endswith("relmse"):
+                fit = m.replace("relmse", "relmse_scaled")
+                text += f" (scale-fitted {_f(a.get(fit))} vs {_f(b.get(fit))})"
+            shown.append(text)
+        parts.append(f"{way}: {', '.join(shown)}{note}")
     if not any(not p.startswith("default:") for p in parts):
         return ""
     return f" [{scene}, {a_name.upper()} vs {b_name.upper()} three ways — " + "; ".join(parts) + "]"
@@ -337,7 +350,7 @@ def _claim_rsm(rows) -> Claim:
         return Claim(claim, "; ".join(parts), NOT_MEASURED, basis)
     if len(checks) < len(scenes):  # a leak scene without both techniques is not a pass
         checks.append(False)
-    three = "".join(_three_ways(rows, s, "lrsm", "rsm") for s in scenes)
+    three = "".join(_three_ways(rows, s, "lrsm", "rsm", LEAK_WAY_METRICS) for s in scenes)
     return Claim(claim, "; ".join(parts) + three, _overall(checks), basis)
 
 
