@@ -111,3 +111,16 @@ def test_leak_claim_three_ways_show_leaked_light_and_blocked_fraction():
     assert "leak-thin, LRSM vs RSM three ways" in claim.measured
     assert "tuned: leak.leaked_light 0.5 [0.45, 0.55] vs 2 [1.8, 2.2], leak.blocked_fraction 0.4 vs 0" in claim.measured
     assert "relmse" not in claim.measured.split("three ways")[1]
+
+
+def test_a_dark_presets_leak_figures_are_not_shown_as_a_leak():
+    """The paper preset lights leak-thin's lit region at 1e-8 of Mitsuba's: its 'leaked light' (9493) and
+    'blocked fraction' are ratios of noise; the three ways say so instead of printing them."""
+    def leak(renderer, preset, leaked, lit):
+        return {"scene": "leak-thin", "renderer": renderer, "preset": preset, "total.relmse": 0.01,
+                "leak.leaked_light": leaked, "leak.blocked_fraction": 0.1, "leak.ref_leaked_light": 0.0,
+                "leak.ref_blocked_fraction": 1.0, "leak.lit_ratio": lit}
+    rows = [leak("lrsm", "default", 0.88, 1.3), leak("rsm", "default", 1.56, 0.6), leak("lrsm", "paper", 9493.0, 1.2e-8)]
+    text = evaluate_claims(rows)[2].measured
+    assert "paper: leak.leaked_light n/a (lit-region light 1.2e-08x Mitsuba's: no leak to measure) vs 1.56" in text
+    assert "9493" not in text

@@ -220,6 +220,15 @@ def _way_row(rows, scene, renderer, way) -> tuple[dict | None, str | None]:
     return None, None
 
 
+def _way_value(r: dict, metric: str) -> str:
+    """``value [lo, hi]`` of a three-ways cell; a leak metric of a job whose lit region is dark (below
+    LEAK_MIN_LIT_RATIO of Mitsuba's) is not a leak figure and says so (the claim itself skips such jobs)."""
+    lit = r.get("leak.lit_ratio")
+    if metric.startswith("leak.") and is_number(lit) and lit < LEAK_MIN_LIT_RATIO:
+        return f"n/a (lit-region light {lit:.2g}x Mitsuba's: no leak to measure)"
+    return _iv(r, metric)
+
+
 #: What the three ways show, per claim: the metrics the claim itself judges, each with its 95 % interval.
 QUALITY_WAY_METRICS = ("total.relmse",)
 LEAK_WAY_METRICS = ("leak.leaked_light", "leak.blocked_fraction")
@@ -257,7 +266,7 @@ def _three_ways(rows, scene, a_name, b_name, metrics=QUALITY_WAY_METRICS) -> str
         note = f" ({'; '.join(notes)})" if notes else ""
         shown = []
         for m in metrics:
-            text = f"{m} {_iv(a, m)} vs {_iv(b, m)}"
+            text = f"{m} {_way_value(a, m)} vs {_way_value(b, m)}"
             if m.endswith("relmse"):
                 fit = m.replace("relmse", "relmse_scaled")
                 text += f" (scale-fitted {_f(a.get(fit))} vs {_f(b.get(fit))})"
