@@ -30,10 +30,11 @@ DEFAULT_PRESET = "default"
 #: README.md): entry/exit intervals of the first occluder (``solid``) looked up 2 levels finer than the
 #: footprint, 8 layer slabs, 16 cones at 15 degrees; ~3.8x the default's texel lookups per pixel.
 #: ``lrsm.cones16`` (issue 19): issue 15's best-quality sweep point (16 cones at 15 degrees, facing-away
-#: texels occlude) made affordable by interleaved cone sampling (2 x 2 tiles, tile filter, blur 3).  At
-#: 320x180 and 160x120 its total relMSE is 0.42-0.98x the default's on every shipped scene at 0.8-1.0x
-#: the default's frame time, but at 96x96 Cornell's total SSIM is 0.885 (default 0.910): interleaving needs
-#: more pixels than the smallest sizes have, so it is a preset, not the default (renderers/lrsm/README.md).
+#: texels occlude) made affordable by interleaved cone sampling (2 x 2 tiles, tile filter, blur 3).  Its
+#: total relMSE is 0.23-0.98x the default's on every shipped scene at 160x120 and 320x180, at 0.8-1.0x
+#: the default's frame time at 320x180, but at 96x96 Cornell's total SSIM is 0.885 (default 0.910):
+#: interleaving needs more pixels than the smallest sizes have, so it is a preset, not the default
+#: (renderers/lrsm/README.md).
 CONES16 = {"cones": 16, "aperture": 15.0, "backface_occlusion": True, "interleave": 2, "blur": 3}
 
 BUILTIN_PRESETS: dict[str, dict[str, dict]] = {
