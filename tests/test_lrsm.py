@@ -354,3 +354,25 @@ def test_step_is_a_cost_knob_not_a_bias(lrsm, cornell):
     coarse = lrsm.render(cornell, config={**base, "step": 1.0}).images["indirect"].mean()
     fine = lrsm.render(cornell, config={**base, "step": 0.5}).images["indirect"].mean()
     assert fine / coarse == pytest.approx(1.0, abs=0.1)
+
+
+def test_render_command_applies_a_named_preset_before_set(tmp_path):
+    """``lrsm render --preset NAME [--presets FILE]``: a built-in or tuned preset, --set over it, recorded
+    in frame.json (before, a preset could only be named in run configs)."""
+    import json
+
+    from harness.cli import main
+
+    out = tmp_path / "p"
+    assert main(["render", "--scene", "cornell", "--renderer", "lrsm", "--size", "32x24", "--out", str(out),
+                 "--preset", "cones16", "--set", "blur=2"]) == 0
+    rec = json.loads((out / "frame.json").read_text())
+    assert rec["preset"] == "cones16"
+    assert (rec["config"]["cones"], rec["config"]["interleave"], rec["config"]["blur"]) == (16, 2, 2)
+    presets = tmp_path / "tuned.toml"
+    presets.write_text("[lrsm.tuned]\nlayers = 3\n")
+    assert main(["render", "--scene", "cornell", "--renderer", "lrsm", "--size", "32x24", "--out", str(out),
+                 "--preset", "tuned", "--presets", str(presets)]) == 0
+    assert json.loads((out / "frame.json").read_text())["config"]["layers"] == 3
+    assert main(["render", "--scene", "cornell", "--renderer", "lrsm", "--out", str(out), "--preset", "cone16"]) == 2
+    assert main(["render", "--scene", "cornell", "--renderer", "lrsm", "--out", str(out), "--presets", str(presets)]) == 2

@@ -30,10 +30,34 @@ def add_parser(sub):
     p.add_argument("--out", required=True, type=Path, metavar="DIR", help="output folder (created)")
     p.add_argument("--set", action="append", default=[], metavar="KNOB=VALUE",
                    help="renderer knob, repeatable (e.g. --set supersample=1); unknown knobs are rejected")
+    p.add_argument("--preset", default=None, metavar="NAME",
+                   help="named knob preset, applied before --set: a built-in one (lrsm: paper, occlusion, cones16) "
+                   "or one from --presets FILE (e.g. 'tuned')")
+    p.add_argument("--presets", type=Path, default=None, metavar="FILE",
+                   help="presets TOML ([renderer.preset] tables, e.g. the tuned-presets.toml of 'lrsm tune')")
     p.add_argument("--debug", type=Path, metavar="DIR", default=None,
                    help="folder for the renderer's debug views (renderers with a 'debug_dir' knob or attribute); "
                    "relative to --out and inside it, like --set debug_dir=...")
     return p
+
+
+def _preset_knobs(args) -> dict:
+    """The knobs of ``--preset`` (from ``--presets FILE`` first, then the built-in ones); {} without it."""
+    from renderers.presets import load_presets_file, resolve_preset
+    from scenes.errors import ConfigError
+
+    if args.preset is None:
+        if args.presets is not None:
+            raise ConfigError("--presets", str(args.presets), "a presets file but no preset named",
+                              "add --preset NAME (e.g. --preset tuned)")
+        return {}
+    files = load_presets_file(args.presets) if args.presets is not None else None
+    try:
+        return dict(resolve_preset(args.renderer, args.preset, files, source="--preset", key=args.preset))
+    except ConfigError as exc:
+        known = exc.fix.split(" (")[0] if exc.fix else ""
+        raise ConfigError("--preset", args.preset, exc.message,
+                          f"{known} (a tuned preset comes from a file: --presets FILE)") from None
 
 
 def run(args) -> int:
@@ -47,7 +71,7 @@ def run(args) -> int:
 
     cls = renderer_class(args.renderer)  # unknown renderer -> ConfigError with a suggestion
     check_output_root(args.out)
-    knobs = parse_sets(args.set)
+    knobs = {**_preset_knobs(args), **parse_sets(args.set)}  # --set wins over the preset
     out_abs = args.out.resolve()
     for k in WRITE_PATH_KNOBS:  # folders a renderer writes: inside --out (relative paths are taken from it)
         if knobs.get(k):
@@ -76,7 +100,7 @@ def run(args) -> int:
         write_preview(out / f"{comp}.png", img, scene.exposure)
     write_json(out / "frame.json", {
         "scene": scene.name, "size": [scene.camera.width, scene.camera.height],
-        "renderer": frame.renderer, "device": frame.device, "config": frame.config,
+        "renderer": frame.renderer, "device": frame.device, "preset": args.preset, "config": frame.config,
         "timings_ms": frame.timings_ms, "total_ms": frame.total_ms, "stats": frame.stats,
         "components": list(frame.images),
     })
