@@ -7,7 +7,8 @@ Usage::
     .venv/bin/python bench/leak_study.py [--size 160x90] [--spp 256] [--configs default lod_bias=-1 ...]
         [--peers rsm vct] [--quality cornell cornell-glossy sponza] [--timing-rounds 3]
 
-``--configs`` entries are ``name`` = a preset of :data:`PRESETS` or ``k=v[,k=v]`` LRSM knobs.
+``--configs`` entries are ``name`` = a preset of :data:`PRESETS` (the LRSM's built-in presets included) or
+``k=v[,k=v]`` LRSM knobs.
 Leaked light = technique's mean indirect luminance in the zero region / its own in the lit region;
 blocked = 1 - (with occluder) / (without occluder) on the zero region; lit/ref = lit-region light
 relative to Mitsuba's.  Brackets: 95 % bootstrap intervals over 8-px tiles (seed 0).
@@ -37,9 +38,9 @@ PRESETS: dict[str, dict] = {
     "default": {},
     # issue 15's best-quality sweep point (2x the gather's samples)
     "issue15-best": {"cones": 16, "aperture": 15.0, "backface_occlusion": True},
-    # the best leak configuration that meets the quality bound (README: "Occlusion beyond the paper"):
-    # the built-in preset lrsm.occlusion (renderers/presets.py)
-    "occlusion": dict(BUILTIN_PRESETS["lrsm"]["occlusion"]),
+    # the built-in presets of renderers/presets.py: occlusion (the best leak configuration that meets the
+    # quality bound, README "Occlusion beyond the paper"), cones16, paper
+    **{name: dict(knobs) for name, knobs in BUILTIN_PRESETS["lrsm"].items()},
 }
 
 
