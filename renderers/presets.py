@@ -78,20 +78,24 @@ def load_presets_file(path: Path | str) -> dict[str, dict[str, dict]]:
     return out
 
 
+#: Where tuned presets come from, as the error of an unknown preset says it for a run config.
+RUN_CONFIG_FILES_HINT = "tuned presets come from a file named by the run config's top-level 'presets' key"
+
+
 def resolve_preset(renderer: str, name: str, files: dict[str, dict[str, dict]] | None = None, *,
-                   source: str = "config", key: str = "preset") -> dict:
+                   source: str = "config", key: str = "preset", files_hint: str = RUN_CONFIG_FILES_HINT) -> dict:
     """The knobs of preset ``name`` of ``renderer``: from the presets files first, then built-in.
 
     Raises
     ------
     ConfigError
-        Naming ``source`` and ``key`` when no such preset exists, listing those that do.
+        Naming ``source`` and ``key`` when no such preset exists, listing those that do and, in
+        ``files_hint``, how the caller names a presets file.
     """
     known = {**builtin_presets(renderer), **((files or {}).get(renderer, {}))}
     if name not in known:
         from scenes.errors import suggest
 
         raise ConfigError(source, key, f"renderer '{renderer}' has no preset '{name}'{suggest(name, known)}",
-                          f"known presets: {', '.join(sorted(known))} (tuned presets come from a file named by "
-                          "the run config's top-level 'presets' key)")
+                          f"known presets: {', '.join(sorted(known))} ({files_hint})")
     return dict(known[name])

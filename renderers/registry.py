@@ -67,8 +67,17 @@ def resolve(name: str) -> str:
                       "package.module:Class")
 
 
-def renderer_class(name: str):
-    """The renderer class of ``name``; ConfigError when it cannot be imported or is no Renderer."""
+def renderer_class(name: str, *, source: str | None = None, key: str | None = None):
+    """The renderer class of ``name``; ConfigError when it is unknown, cannot be imported or is no Renderer.
+
+    ``source`` / ``key``: where the name was given (e.g. a config file and its key, or a command-line flag),
+    named by the error instead of the registry's own ``renderer``.
+    """
+    if source is not None:
+        try:
+            return renderer_class(name)
+        except ConfigError as exc:
+            raise ConfigError(source, key, exc.message, exc.fix) from None
     spec = resolve(name)
     mod, cls = spec.split(":")
     if name in RENDERERS:

@@ -511,17 +511,10 @@ def resolve_frames(config: RunConfig, spec: SceneSpec, frame_count: int, *, anim
 
 
 def _renderer_class(r: _Reader, name: str, key: str):
-    from renderers.registry import RENDERERS, renderer_class, resolve
+    from renderers.registry import RENDERERS, renderer_class
 
-    try:
-        resolve(name)  # built-in, installed entry point, or package.module:Class
-    except ConfigError as exc:
-        raise r.err(key, exc.message, exc.fix) from None
-    if name not in RENDERERS:
-        try:
-            return renderer_class(name)
-        except ConfigError as exc:
-            raise r.err(key, exc.message, exc.fix) from None
+    if name not in RENDERERS:  # an installed entry point or package.module:Class
+        return renderer_class(name, source=r.source, key=key)
     try:
         return renderer_class(name)
     except (ImportError, AttributeError) as exc:

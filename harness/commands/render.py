@@ -52,12 +52,8 @@ def _preset_knobs(args) -> dict:
                               "add --preset NAME (e.g. --preset tuned)")
         return {}
     files = load_presets_file(args.presets) if args.presets is not None else None
-    try:
-        return dict(resolve_preset(args.renderer, args.preset, files, source="--preset", key=args.preset))
-    except ConfigError as exc:
-        known = exc.fix.split(" (")[0] if exc.fix else ""
-        raise ConfigError("--preset", args.preset, exc.message,
-                          f"{known} (a tuned preset comes from a file: --presets FILE)") from None
+    return dict(resolve_preset(args.renderer, args.preset, files, source="--preset", key=args.preset,
+                               files_hint="a tuned preset comes from a file: --presets FILE"))
 
 
 def run(args) -> int:

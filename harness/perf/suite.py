@@ -185,11 +185,7 @@ def check_technique(technique: str) -> None:
                           "a real-time technique", "drop it from --techniques; time it with --mitsuba SCENE:WxH:SPP")
     from renderers.registry import renderer_class
 
-    try:
-        renderer_class(technique)
-    except ConfigError as exc:
-        raise ConfigError("--techniques", technique, exc.message,
-                          exc.fix or f"use some of {', '.join(TECHNIQUES)} or your own package.module:Class") from None
+    renderer_class(technique, source="--techniques", key=technique)
 
 
 def _add(cases: dict, case: BenchCase) -> None:

@@ -96,10 +96,7 @@ def build_space(renderer: str, spec: dict, *, source: str, key: str) -> KnobSpac
     if renderer == "mitsuba":
         raise ConfigError(source, key, "the Mitsuba reference is what every candidate is scored against, "
                           "not a technique to tune", f"remove [{key}] (its samples are [reference] spp)")
-    try:
-        cfg_cls = renderer_class(renderer).Config
-    except ConfigError as exc:
-        raise ConfigError(source, key, exc.message, exc.fix) from None
+    cfg_cls = renderer_class(renderer, source=source, key=key).Config
     fields = cfg_cls.knobs()
     hints = typing.get_type_hints(cfg_cls)
     if not isinstance(spec, dict) or not spec:
