@@ -14,7 +14,7 @@ from skimage.metrics import structural_similarity
 from harness.references import get_reference
 from harness.tonemap import tonemap
 from renderers.lrsm.config import LRSMConfig
-from renderers.lrsm.layers import (LayerSplit, compute_split, layer_index, split_even, split_kmeans,
+from renderers.lrsm.layers import (LayerSplit, cap_bins, compute_split, layer_index, split_even, split_kmeans,
                                    split_quantile)
 from renderers.registry import create_renderer
 from scenes import load_scene
@@ -66,6 +66,27 @@ def test_quantile_split_equal_mass():
     assert b[0] == pytest.approx(z.min(), abs=8 / 1024) and b[-1] == pytest.approx(z.max(), abs=8 / 1024)
 
 
+def test_quantile_split_caps_a_single_dense_depth():
+    edges = np.linspace(0.0, 4.0, 257)
+    counts = np.zeros(256)
+    counts[40:200] = 10.0  # surfaces spread over depth
+    counts[230] = 1e5      # a ground plane facing a spot light: 98 % of the fragments at one light depth
+    raw = split_quantile(counts, edges, 5, cap=False)
+    assert np.sum(raw[1:-1] >= edges[230]) == 4  # uncapped: every inner boundary falls into the plane's bin
+    w = cap_bins(counts, 5)
+    assert w[230] == pytest.approx(w.sum() / 5, rel=1e-9) and np.all(w[40:200] == 10.0)
+    capped = split_quantile(counts, edges, 5)
+    assert np.all(np.diff(capped) > 0)
+    # the spread surfaces get the other four layers' weight: three boundaries inside them
+    np.testing.assert_allclose(capped[1:4], edges[[80, 120, 160]], atol=1e-9)
+    # a histogram without a bin above 1/K of the weight is split exactly as before
+    rng = np.random.default_rng(5)
+    z = np.concatenate([rng.normal(2.0, 0.05, 20000), rng.uniform(2.5, 6.0, 5000)])
+    c2, e2 = np.histogram(z, np.linspace(0.0, 8.0, 1025))
+    np.testing.assert_array_equal(split_quantile(c2, e2, 5), split_quantile(c2, e2, 5, cap=False))
+    np.testing.assert_array_equal(cap_bins(c2, 5), c2)
+
+
 def test_kmeans_split_separates_clusters():
     edges = np.linspace(0.0, 10.0, 201)
     x = 0.5 * (edges[:-1] + edges[1:])
@@ -81,7 +102,7 @@ def test_split_degenerate_histograms():
     edges = np.linspace(0.0, 4.0, 257)
     one_bin = np.zeros(256)
     one_bin[100] = 5000  # a flat floor facing the light: all depth in one bin
-    for mode in ("quantile", "kmeans", "even"):
+    for mode in ("quantile", "quantile_raw", "kmeans", "even"):
         s = compute_split(mode, one_bin, edges, 5)
         assert isinstance(s, LayerSplit) and s.count == 5
         assert np.all(np.diff(s.boundaries) > 0), mode
@@ -226,6 +247,40 @@ def test_occlusion_off_worsens_occluder(lrsm, ref_cache):
     assert right[0] < 1e-4  # the reference's receiver sees no lit surface
     assert right[2] > 1.2 * right[1]
     assert rel_off > 1.3 * rel_on
+
+
+GROUND_PLANE = """
+[materials.black-ground]
+albedo = [0.0, 0.0, 0.0]
+
+[[shapes]]
+name = "black-ground"
+type = "rectangle"
+material = "black-ground"
+to_world = [{scale = [8.0, 8.0, 1.0]}, {rotate = [1, 0, 0, -90]}, {translate = [0.0, -0.01, 0.0]}]
+"""
+
+
+def test_an_albedo_zero_ground_plane_adds_no_light(lrsm, tmp_path):
+    """Known truth: a black plane just below leak-window (under its one-sided floor and the void
+    around it) reflects nothing and hides nothing the receivers see, so their one-bounce light is
+    unchanged.  The plane holds most of the light-space fragments at one light depth: the uncapped
+    quantile split gave it 4 of the 5 layers and the LRSM's mean indirect rose 6.9x."""
+    from pathlib import Path
+
+    shipped = Path(__file__).resolve().parents[1] / "scenes" / "data" / "leak-window.toml"
+    grounded = tmp_path / "leak-window-ground.toml"
+    grounded.write_text(shipped.read_text() + GROUND_PLANE)
+    size = (96, 54)
+    ratio = {}
+    for split in ("quantile", "quantile_raw"):
+        cfg = {"rsm_size": RSM_SIZE, "split": split}
+        base = lrsm.render(load_scene(shipped, size=size), config=cfg).images["indirect"].mean()
+        ground = lrsm.render(load_scene(grounded, size=size), config=cfg).images["indirect"].mean()
+        ratio[split] = float(ground / base)
+    print(f"mean indirect with / without the black ground plane: {ratio}")
+    assert 0.8 <= ratio["quantile"] <= 1.25
+    assert ratio["quantile_raw"] > 3.0  # the failure the cap removes (the test can fail)
 
 
 def test_moved_light_is_recomputed_and_matches_fresh_renderer(lrsm, cornell):

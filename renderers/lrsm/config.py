@@ -38,7 +38,7 @@ class LRSMConfig(GLConfig):
                                 "moments; 0 = the core's shadow-map frustum")
     layers: int = knob(5, lo=1, hi=MAX_LAYERS, doc="number of depth layers K (paper: 5 for the Cornell box)")
     split: str = knob("quantile", choices=SPLIT_MODES,
-                      doc="layer boundaries: quantiles of the light-depth histogram, 1-D k-means on it, or even")
+                      doc="layer boundaries: quantiles of the light-depth histogram with no bin above 1/K of it, 'quantile_raw' without that cap, 1-D k-means on it, or even")
     histogram_bins: int = knob(256, lo=8, hi=4096, doc="bins of the light-depth histogram the split is derived from")
     lit_test: str = knob("layers", choices=("layers", "shadow_map"),
                          doc="which RSM texels carry flux: those with no surface in a nearer layer (exact at RSM "

@@ -11,7 +11,13 @@ offered (knob ``split``):
     Boundaries at the ``k / K`` quantiles of the depth histogram of *all*
     surface fragments seen from the light (every rasterised fragment counts,
     not just the nearest one, so hidden surfaces also shape the split).  Each
-    layer then holds about the same projected surface area.
+    layer then holds about the same projected surface area.  No histogram bin
+    may hold more than ``1 / K`` of the weight (bins above are capped,
+    :func:`cap_bins`): a surface at one light depth facing the light (a ground
+    plane under a spot) would otherwise take ``K - 1`` boundaries and leave
+    the rest of the scene in one layer.
+``'quantile_raw'``
+    The same quantiles without the cap (this rule's behaviour before the cap).
 ``'kmeans'``
     1-D weighted k-means (Lloyd) on the histogram bins, deterministic (best of
     a quantile and an even initialisation); boundaries are the midpoints
@@ -35,6 +41,7 @@ __all__ = [
     "LayerSplit",
     "split_even",
     "split_quantile",
+    "cap_bins",
     "split_kmeans",
     "compute_split",
     "layer_index",
@@ -43,7 +50,7 @@ __all__ = [
 ]
 
 #: Split rules offered by the ``split`` knob.
-SPLIT_MODES = ("quantile", "kmeans", "even")
+SPLIT_MODES = ("quantile", "quantile_raw", "kmeans", "even")
 #: The thinnest allowed layer, as a fraction of the occupied depth range: quantiles of a histogram
 #: with a few dominant bins (a flat floor facing the light) would otherwise give zero-width layers.
 MIN_LAYER_FRACTION = 1e-3
@@ -110,7 +117,35 @@ def split_even(z_min: float, z_max: float, k: int) -> np.ndarray:
     return np.linspace(float(z_min), float(z_max), k + 1)
 
 
-def split_quantile(counts: np.ndarray, edges: np.ndarray, k: int) -> np.ndarray:
+def cap_bins(counts: np.ndarray, k: int) -> np.ndarray:
+    """Histogram weights with every bin capped so that none holds more than ``1 / k`` of the total.
+
+    The cap is the level ``tau`` at which a capped bin holds exactly ``1 / k`` of the capped total,
+    ``sum(min(counts, tau)) = k tau``.  Counts are returned unchanged when no bin holds more than
+    ``1 / k`` already, when ``k <= 1``, or when ``k`` or fewer bins are occupied (no ``tau`` exists).
+
+    Why: quantiles of a histogram in which one bin holds a share ``p`` of the fragments put about
+    ``p k`` boundaries inside that bin.  A ground plane under a spot light (one light depth, most of
+    the fragments) then took 4 of 5 layers and left every other surface in one; that layer's mips
+    mixed the bright tops of walls near the light into the depth windows of samples far below them,
+    and the LRSM's mean indirect in ``leak-window`` with an albedo-0 ground plane went to 11.6x
+    Mitsuba's (1.48x capped; 1.69x without the plane).  Scenes without such a bin are unchanged.
+    """
+    c = np.asarray(counts, dtype=np.float64)
+    top = float(c.max(initial=0.0))
+    if k <= 1 or top <= 0.0 or np.count_nonzero(c) <= k or c.sum() >= k * top:
+        return c
+    lo, hi = 0.0, top  # f(tau) = sum(min(c, tau)) - k tau is > 0 just above 0 and < 0 at top
+    for _ in range(100):
+        mid = 0.5 * (lo + hi)
+        if np.minimum(c, mid).sum() > k * mid:
+            lo = mid
+        else:
+            hi = mid
+    return np.minimum(c, hi)
+
+
+def split_quantile(counts: np.ndarray, edges: np.ndarray, k: int, *, cap: bool = True) -> np.ndarray:
     """Boundaries at the ``i / k`` quantiles of a depth histogram.
 
     Parameters
@@ -121,6 +156,8 @@ def split_quantile(counts: np.ndarray, edges: np.ndarray, k: int) -> np.ndarray:
         Bin edges, increasing, world units.
     k : int
         Number of layers, >= 1.
+    cap : bool
+        Cap every bin at ``1 / k`` of the weight first (:func:`cap_bins`); False is ``'quantile_raw'``.
 
     Returns
     -------
@@ -133,6 +170,8 @@ def split_quantile(counts: np.ndarray, edges: np.ndarray, k: int) -> np.ndarray:
     rng = _occupied_range(counts, edges)
     if rng is None:
         return split_even(edges[0], edges[-1], k)
+    if cap:
+        counts = cap_bins(counts, k)
     cdf = np.concatenate([[0.0], np.cumsum(counts)])
     cdf /= cdf[-1]
     q = np.arange(1, k) / k
@@ -174,7 +213,7 @@ def split_kmeans(counts: np.ndarray, edges: np.ndarray, k: int, *, iterations: i
     x = 0.5 * (edges[:-1] + edges[1:])
     tol = 1e-12 * max(1.0, abs(rng[1]))
     best = None
-    for init in (split_quantile(counts, edges, k), split_even(rng[0], rng[1], k)):
+    for init in (split_quantile(counts, edges, k, cap=False), split_even(rng[0], rng[1], k)):
         c, sse = _lloyd(x, counts, 0.5 * (init[:-1] + init[1:]), iterations, tol)
         if best is None or sse < best[1] - tol:
             best = (c, sse)
@@ -187,6 +226,8 @@ def compute_split(mode: str, counts: np.ndarray, edges: np.ndarray, k: int) -> L
     """The ``k``-layer split of ``mode`` (one of :data:`SPLIT_MODES`) for a depth histogram."""
     if mode == "quantile":
         b = split_quantile(counts, edges, k)
+    elif mode == "quantile_raw":
+        b = split_quantile(counts, edges, k, cap=False)
     elif mode == "kmeans":
         b = split_kmeans(counts, edges, k)
     elif mode == "even":
