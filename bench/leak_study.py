@@ -94,7 +94,12 @@ def main(argv=None) -> int:
     p.add_argument("--leak-scenes", nargs="*", default=list(LEAK_SCENES))
     p.add_argument("--quality", nargs="*", default=list(QUALITY_SCENES))
     p.add_argument("--timing-rounds", type=int, default=0)
+    p.add_argument("--vct-phases", type=int, default=1,
+                   help="also render the VCT peer at grid placements 1..n-1 (knob grid_phase) and print the mean "
+                        "and range of its figures over the n placements (default 1: placement 0 only)")
     a = p.parse_args(argv)
+    if a.vct_phases < 1:
+        p.error("--vct-phases must be >= 1")
     size = tuple(int(v) for v in a.size.lower().split("x"))
     configs = [parse_config(c) for c in a.configs]
 
@@ -119,6 +124,15 @@ def main(argv=None) -> int:
                 rows.append((name, label, m))
                 print(f"{name:<12} {label:<34} {_iv(m['leak']):>26} {_iv(m['blocked']):>26} {m['lit_ratio']:8.3f}",
                       flush=True)
+                if rname == "vct" and a.vct_phases > 1:
+                    ms = [m] + [leak_figures(s, rw, ro, r.render(s, config={**cfg, "grid_phase": i}),
+                                             r.render(s0, config={**cfg, "grid_phase": i}))
+                                for i in range(1, a.vct_phases)]
+                    cols = [np.array([x["leak"].value for x in ms]), np.array([x["blocked"].value for x in ms]),
+                            np.array([x["lit_ratio"] for x in ms])]
+                    txt = [f"{c.mean():.4f} [{c.min():.4f}, {c.max():.4f}]" for c in cols]
+                    print(f"{name:<12} {label + f' over {len(ms)} grid placements':<34} {txt[0]:>26} {txt[1]:>26} "
+                          f"{txt[2]:>8}  (mean [min, max])", flush=True)
         if a.quality:
             print(f"\n# indirect relMSE vs Mitsuba ({a.spp} spp) at {size[0]}x{size[1]}, and ratio to the LRSM default")
             print(f"{'scene':<16} {'configuration':<34} {'relMSE':>9} {'x default':>9}")

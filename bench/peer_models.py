@@ -13,6 +13,12 @@ the green wall, x > 0.6; ``contrast`` = (R/G red side) / (R/G green side) relati
 and cost: median frame ms over ``--rounds`` rounds in which every model renders once in turn
 (round-robin in one process, so the load of other processes hits all models alike), and that
 median relative to the first row's.
+
+``--grid-phases n`` (VCT): every VCT model is also rendered at grid placements 1..n-1 (the knob
+``grid_phase``: sub-voxel shifts of the grid, Roberts' R3 points in [-0.5, 0.5)^3 voxels) and each
+image column shows the value at placement 0 followed by the mean and range over the n placements:
+how much of a VCT figure is owed to where its voxels happen to fall.  The bracketed reference-noise
+interval of the bleeding is placement 0's.
 """
 from __future__ import annotations
 
@@ -107,7 +113,7 @@ def _floor_masks(frame):
 
 
 def measure(technique: str, *, size, spp: int, rounds: int, scene_name: str = "cornell",
-            lrsm_row: bool = True) -> list[dict]:
+            lrsm_row: bool = True, grid_phases: int = 1) -> list[dict]:
     from harness.metrics import relmse, scale_fitted_relmse
     from harness.references import get_reference
     from renderers.registry import create_renderer
@@ -134,6 +140,12 @@ def measure(technique: str, *, size, spp: int, rounds: int, scene_name: str = "c
             red, green = _floor_masks(f)
             bc = bleeding_contrast(ref, T, red, green)
             row.update(bleed_ref=bc["ref_bleeding"], bleed=bc["bleeding"], bleed_lo=bc["lo"], bleed_hi=bc["hi"])
+            row["phases"] = [{"ratio": row["ratio"], "relmse": row["relmse"], "bleeding": bc["contrast"]}]
+            if row["technique"] == "vct":
+                for i in range(1, grid_phases):
+                    T = r.render(scene, config={**row["config"], "grid_phase": i}).images["indirect"]
+                    row["phases"].append({"ratio": float(T.mean() / R.mean()), "relmse": relmse(R, T).value,
+                                          "bleeding": bleeding_contrast(ref, T, red, green)["contrast"]})
         for _ in range(rounds):
             for row in rows:
                 t0 = time.perf_counter()
@@ -150,13 +162,21 @@ def _format(rows, *, size, spp, rounds) -> str:
            "(llvmpipe, shared machine)", "",
            "| model | ind/ref | relMSE | scale-fitted relMSE (k) | floor R/G red -> green (Mitsuba) | "
            "bleeding contrast vs Mitsuba [95 % reference noise] | frame ms | cost vs first |", "|---|---|---|---|---|---|---|---|"]
-    base = float(np.median(rows[0]["ms"]))
+    base = float(np.median(rows[0]["ms"])) if rows[0]["ms"] else float("nan")
+
+    def spread(r, key, fmt):
+        v = [p[key] for p in r.get("phases", [])]
+        if len(v) < 2:
+            return ""
+        return f" (over {len(v)} grid placements: {fmt.format(np.mean(v))}, {fmt.format(min(v))}-{fmt.format(max(v))})"
+
     for r in rows:
         (br, bg), (tr, tg) = r["bleed_ref"], r["bleed"]
-        ms = float(np.median(r["ms"]))
-        out.append(f"| {r['model']} | {r['ratio']:.3f} | {r['relmse']:.4f} | {r['fit']:.4f} ({r['k']:.2f}) | "
+        ms = float(np.median(r["ms"])) if r["ms"] else float("nan")
+        out.append(f"| {r['model']} | {r['ratio']:.3f}{spread(r, 'ratio', '{:.3f}')} | "
+                   f"{r['relmse']:.4f}{spread(r, 'relmse', '{:.4f}')} | {r['fit']:.4f} ({r['k']:.2f}) | "
                    f"{tr:.2f} -> {tg:.2f} ({br:.2f} -> {bg:.2f}) | {(tr / tg) / (br / bg):.3f}x "
-                   f"[{r['bleed_lo']:.3f}, {r['bleed_hi']:.3f}] | {ms:.0f} | "
+                   f"[{r['bleed_lo']:.3f}, {r['bleed_hi']:.3f}]{spread(r, 'bleeding', '{:.3f}x')} | {ms:.0f} | "
                    f"{ms / base:.2f}x |")
     return "\n".join(out)
 
@@ -170,9 +190,14 @@ def main(argv=None) -> int:
                          "256-spp reference over-states by ~1.5 %%; 16384 for the README tables, ~80 s at 160x120)")
     ap.add_argument("--rounds", type=int, default=3, help="round-robin timing rounds (default 3)")
     ap.add_argument("--json", default=None, help="also write the rows to this JSON file")
+    ap.add_argument("--grid-phases", type=int, default=1,
+                    help="VCT: also render every model at grid placements 1..n-1 (knob grid_phase) and show mean "
+                         "and range over the n placements (default 1: placement 0 only)")
     args = ap.parse_args(argv)
+    if args.grid_phases < 1:
+        ap.error("--grid-phases must be >= 1")
     w, h = (int(v) for v in args.size.lower().split("x"))
-    rows = measure(args.technique, size=(w, h), spp=args.spp, rounds=args.rounds)
+    rows = measure(args.technique, size=(w, h), spp=args.spp, rounds=args.rounds, grid_phases=args.grid_phases)
     print(_format(rows, size=(w, h), spp=args.spp, rounds=args.rounds))
     if args.json:
         Path(args.json).write_text(json.dumps(rows, indent=1, default=float))

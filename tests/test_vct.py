@@ -11,7 +11,7 @@ import pytest
 from renderers.gl.cones import ARRANGEMENTS, CONE_COUNTS, cone_set, tangent_frame
 from renderers.gl.lights import light_view
 from renderers.registry import create_renderer
-from renderers.vct.passes.grid import AREA_SCALE
+from renderers.vct.passes.grid import AREA_SCALE, grid_phase_offset, voxel_grid
 from renderers.vct.passes.inject import flux_scale
 from scenes import load_scene
 from scenes.errors import ConfigError
@@ -44,10 +44,10 @@ def _rsm_flux_total(r, scene, size) -> np.ndarray:
     return np.frombuffer(maps.flux.read(), dtype=np.float32).reshape(h, w, 4)[..., :3].sum(axis=(0, 1))
 
 
-@pytest.mark.parametrize("voxel_supersample", [1, 2])
-def test_voxelize_conserves_area_and_inject_conserves_flux(vct, voxel_supersample):
+@pytest.mark.parametrize("voxel_supersample,grid_phase", [(1, 0), (2, 0), (2, 3)])
+def test_voxelize_conserves_area_and_inject_conserves_flux(vct, voxel_supersample, grid_phase):
     scene = load_scene("cornell", size=(32, 32))
-    vct.render(scene, config={**SMALL, "voxel_supersample": voxel_supersample})
+    vct.render(scene, config={**SMALL, "voxel_supersample": voxel_supersample, "grid_phase": grid_phase})
     acc = vct.read_accumulators().astype(np.float64)
     g = vct.grid
     area = acc[..., VOX_AREA].sum() / AREA_SCALE * g.voxel_size ** 2
@@ -59,6 +59,35 @@ def test_voxelize_conserves_area_and_inject_conserves_flux(vct, voxel_supersampl
     scale = flux_scale(scene, light_view(scene, size=SMALL["rsm_size"]))
     injected = acc[..., VOX_FLUX:VOX_FLUX + 3].sum(axis=(0, 1, 2)) / scale
     np.testing.assert_allclose(injected, _rsm_flux_total(vct, scene, SMALL["rsm_size"]), rtol=2e-3)
+
+
+def test_grid_phase_places_the_grid_by_sub_voxel_shifts(vct):
+    assert grid_phase_offset(0) == (0.0, 0.0, 0.0)
+    pts = np.array([grid_phase_offset(i) for i in range(1, 65)])
+    assert np.all(pts >= -0.5) and np.all(pts < 0.5)
+    # low discrepancy: along every axis each quarter of [-0.5, 0.5) holds 16 +- 4 of the first 64 placements,
+    # and placements 1..7 (a sweep 0..7) put at least 3 on either side of 0 per axis
+    for axis in range(3):
+        assert np.all(np.abs(np.histogram(pts[:, axis], np.linspace(-0.5, 0.5, 5))[0] - 16) <= 4)
+    assert np.all((pts[:7] > 0).sum(axis=0) >= 3) and np.all((pts[:7] < 0).sum(axis=0) >= 3)
+    scene = load_scene("cornell", size=(32, 24))
+    g0 = voxel_grid(scene, 32)
+    g5 = voxel_grid(scene, 32, grid_phase_offset(5))
+    np.testing.assert_allclose(np.subtract(g5.origin, g0.origin), np.multiply(grid_phase_offset(5), g0.voxel_size),
+                               rtol=0, atol=1e-12)
+    lo, hi = scene.bounds()  # the scene stays at least half a voxel inside the shifted grid
+    assert np.all(lo - np.array(g5.origin) >= 0.5 * g5.voxel_size - 1e-9)
+    assert np.all(np.array(g5.origin) + g5.extent - hi >= 0.5 * g5.voxel_size - 1e-9)
+    with pytest.raises(ValueError, match="grid phase"):
+        voxel_grid(scene, 32, (0.6, 0.0, 0.0))
+    base = vct.render(scene, config=SMALL)
+    same = vct.render(scene, config={**SMALL, "grid_phase": 0})
+    moved = vct.render(scene, config={**SMALL, "grid_phase": 5})
+    np.testing.assert_array_equal(base.images["indirect"], same.images["indirect"])
+    assert moved.stats["voxel_grid_phase"] == pytest.approx(list(grid_phase_offset(5)))
+    assert not np.array_equal(base.images["indirect"], moved.images["indirect"])
+    with pytest.raises(ConfigError, match="grid_phase"):
+        vct.render(scene, config={**SMALL, "grid_phase": -1})
 
 
 def test_lit_plane_level0_radiance_and_one_sidedness(vct):

@@ -77,6 +77,12 @@ class VCTConfig(GLConfig):
         texel) or ``'projected'`` (optical depths weighted by |dir_i|: a surface layer keeps its
         opacity at every crossing angle; with ``opacity_interp='optical_depth'`` it over-blocks
         openings and over-brightens lit regions, measured in renderers/vct/README.md).
+    grid_phase : int
+        Where the voxel grid lies, to a fraction of a voxel: 0 (default) centres it on the scene
+        bounds, which puts the walls of a box scene on voxel faces; i > 0 shifts it by the i-th point
+        of Roberts' R3 sequence in [-0.5, 0.5)^3 voxels.  A VCT image depends on this arbitrary
+        choice (Cornell's floor colour bleeding 0.45-0.60x Mitsuba's over 8 placements):
+        ``bench/peer_models.py --grid-phases n`` and a run-config sweep over it measure by how much.
     """
 
     resolution: int = knob(64, choices=RESOLUTIONS, doc="voxels per axis")
@@ -100,6 +106,10 @@ class VCTConfig(GLConfig):
                                doc="what the voxel textures filter and interpolate: optical_depth -ln(1-a) or opacity a (Crassin 2011)")
     aniso_blend: str = knob("dir2", choices=ANISO_BLENDS,
                             doc="directional textures per ray: dir2 (dir_i^2 on opacities, Crassin 2011) or projected (|dir_i| on optical depths)")
+    grid_phase: int = knob(0, lo=0, hi=4096,
+                           doc="sub-voxel placement of the grid: 0 = centred on the scene bounds, i > 0 = the i-th "
+                               "point of the R3 sequence in [-0.5, 0.5)^3 voxels (renderers/vct/passes/grid.py); "
+                               "a sweep over 0..n-1 measures how much a result owes to where the voxels fall")
     trace_scale: int = knob(2, choices=SCALES,
                             doc="trace the cones on every n-th pixel's G-buffer sample (1/n resolution) and upsample "
                                 "with the GL core's joint bilateral filter; 1 = full resolution (Crassin 2011). "

@@ -13,7 +13,7 @@ from renderers.gl.passes import SubsamplePass, UpsamplePass
 from renderers.rsm.passes import RSMMapPass
 
 from .config import VCTConfig
-from .passes import InjectPass, MipmapPass, TracePass, VoxelizePass, voxel_grid
+from .passes import InjectPass, MipmapPass, TracePass, VoxelizePass, grid_phase_offset, voxel_grid
 from .passes.grid import VOXEL_UINTS, GridStorage
 from .passes.inject import TAU_OPAQUE
 
@@ -58,7 +58,8 @@ class VCTRenderer(GLRenderer):
     def _indirect(self, inputs: FrameInputs):
         cfg: VCTConfig = inputs.config
         scene = inputs.scene
-        grid = voxel_grid(scene, cfg.resolution)
+        phase = grid_phase_offset(cfg.grid_phase)
+        grid = voxel_grid(scene, cfg.resolution, phase)
         self.grid = grid
         self.storage.ensure(cfg.resolution)
         with inputs.timer("vct.voxelize"):
@@ -90,7 +91,7 @@ class VCTRenderer(GLRenderer):
             with inputs.timer("vct.upsample"):
                 out = self.upsample_pass.run(out, g_low, inputs.gbuffer, scale=scale, camera=inputs.camera)
         self._last_stats = {"voxel_bytes": self.storage.gpu_bytes(), "voxel_resolution": cfg.resolution,
-                            "voxel_size": grid.voxel_size}
+                            "voxel_size": grid.voxel_size, "voxel_grid_phase": list(phase)}
         return out
 
     def cone_transmittance(self, scene, config=None) -> tuple[np.ndarray, np.ndarray]:

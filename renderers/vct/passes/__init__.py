@@ -1,8 +1,8 @@
 """GPU passes of voxel cone tracing: voxelize, inject, mipmap, trace (one file each) on one grid."""
-from .grid import VoxelGrid, voxel_grid
+from .grid import VoxelGrid, grid_phase_offset, voxel_grid
 from .inject import InjectPass
 from .mipmap import MipmapPass
 from .trace import TracePass
 from .voxelize import VoxelizePass
 
-__all__ = ["VoxelGrid", "voxel_grid", "VoxelizePass", "InjectPass", "MipmapPass", "TracePass"]
+__all__ = ["VoxelGrid", "voxel_grid", "grid_phase_offset", "VoxelizePass", "InjectPass", "MipmapPass", "TracePass"]

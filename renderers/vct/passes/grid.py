@@ -14,7 +14,8 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["VoxelGrid", "voxel_grid", "GridStorage", "GLSL_DIR", "VOXEL_UINTS", "AREA_SCALE", "GRID_PAD_VOXELS"]
+__all__ = ["VoxelGrid", "voxel_grid", "grid_phase_offset", "GridStorage", "GLSL_DIR", "VOXEL_UINTS", "AREA_SCALE",
+           "GRID_PAD_VOXELS"]
 
 #: GLSL of the VCT package.
 GLSL_DIR = Path(__file__).resolve().parent.parent / "glsl"
@@ -50,13 +51,36 @@ class VoxelGrid:
                 "u_vox_res": int(self.resolution)}
 
 
-def voxel_grid(scene, resolution: int) -> VoxelGrid:
-    """The cube around ``scene.bounds()`` with GRID_PAD_VOXELS empty voxels of margin."""
+#: Roberts' R3 low-discrepancy sequence: phi_3 is the real root of x^4 = x + 1.
+_PHI3 = 1.2207440846057596
+_R3_ALPHA = np.array([1.0 / _PHI3, 1.0 / _PHI3 ** 2, 1.0 / _PHI3 ** 3])
+
+
+def grid_phase_offset(index: int) -> tuple[float, float, float]:
+    """Sub-voxel grid placement number ``index``, in voxels along x, y, z, each in [-0.5, 0.5).
+
+    0 is (0, 0, 0): the grid centred on the scene bounds (a box scene's walls on voxel faces).
+    ``index`` >= 1 is the index-th point of Roberts' R3 sequence, ``frac(0.5 + index alpha) - 0.5``,
+    so the first n placements cover the unit cell of phases evenly (deterministic, no seed).
+    """
+    if index < 0:
+        raise ValueError(f"grid phase index must be >= 0, got {index}")
+    if index == 0:
+        return (0.0, 0.0, 0.0)
+    p = np.mod(0.5 + index * _R3_ALPHA, 1.0) - 0.5
+    return tuple(float(c) for c in p)
+
+
+def voxel_grid(scene, resolution: int, phase: tuple[float, float, float] = (0.0, 0.0, 0.0)) -> VoxelGrid:
+    """The cube around ``scene.bounds()`` with GRID_PAD_VOXELS empty voxels of margin, shifted by
+    ``phase`` voxels (each |phase_i| <= 0.5, so the bounds stay at least half a voxel inside)."""
+    if any(abs(float(c)) > 0.5 for c in phase):
+        raise ValueError(f"grid phase must lie in [-0.5, 0.5] voxels per axis, got {tuple(phase)}")
     lo, hi = scene.bounds()
     longest = max(float(np.max(hi - lo)), 1e-6)
     size = longest / (resolution - 2.0 * GRID_PAD_VOXELS)
     centre = 0.5 * (lo + hi)
-    origin = centre - 0.5 * size * resolution
+    origin = centre - 0.5 * size * resolution + size * np.asarray(phase, dtype=np.float64)
     return VoxelGrid(tuple(float(c) for c in origin), float(size), int(resolution))
 
 
