@@ -1,0 +1,83 @@
+"""Known truth: a one-bounce image does not depend on the scene's unit or where it stands.
+
+Scaling every position by s (and a spot light's intensity by s^2, so the irradiance stays) or
+translating the whole scene leaves the true image unchanged.  Every GL technique must reproduce
+that; a length hard-coded in world units, or a grid fitted with an absolute epsilon, would show up
+here.  Scales by powers of two are exact in floating point, so there the image must be the same bit
+for bit; for other scales and for translations LRSM and RSM keep 99.5 % of the pixels within 1e-3
+(at 160x90: relMSE <= 1e-9 on leak-window and occluder).  VCT is tested at powers of two only: with a scale of 10, rounding moved a leak-window wall
+across a voxel face and its mean indirect by 1.13x -- a change of grid placement, which its knob
+``grid_phase`` measures (renderers/vct/README.md).
+"""
+from __future__ import annotations
+
+import tomllib
+import warnings
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from harness.metrics import relmse
+from renderers.registry import create_renderer
+from scenes.loader import load_scene_dict
+
+DATA = Path(__file__).resolve().parents[1] / "scenes" / "data"
+SIZE = (64, 36)
+
+
+def transformed(name: str, scale: float = 1.0, shift=(0.0, 0.0, 0.0)):
+    """Shipped scene ``name`` with every position p -> scale p + shift (camera, light, shapes, leak boxes)."""
+    path = DATA / f"{name}.toml"
+    d = tomllib.loads(path.read_text())
+    move = lambda p: [float(p[i]) * scale + shift[i] for i in range(3)]  # noqa: E731
+    d["camera"]["position"], d["camera"]["target"] = move(d["camera"]["position"]), move(d["camera"]["target"])
+    light = d["light"]
+    for key in ("position", "target"):
+        if key in light:
+            light[key] = move(light[key])
+    if light["type"] == "spot":
+        light["intensity"] = [c * scale * scale for c in light["intensity"]]
+    for shape in d["shapes"]:
+        shape["to_world"] = list(shape.get("to_world", [])) + [{"scale": [scale] * 3}, {"translate": list(shift)}]
+    for key in ("zero", "lit"):
+        for box in d.get("leak", {}).get(key, []):
+            box["min"], box["max"] = move(box["min"]), move(box["max"])
+    return load_scene_dict(d, file=path, size=SIZE)
+
+
+@pytest.fixture(scope="module", params=["lrsm", "rsm", "vct"])
+def renderer(request):
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        r = create_renderer(request.param)
+    yield request.param, r
+    r.close()
+
+
+@pytest.mark.parametrize("scene", ["cornell", "leak-window"])
+def test_power_of_two_scale_leaves_the_image_bit_for_bit(renderer, scene):
+    _, r = renderer
+    base = r.render(transformed(scene), config={})
+    for s in (4.0, 0.25):
+        f = r.render(transformed(scene, scale=s), config={})
+        for image in ("indirect", "total"):
+            err = relmse(base.images[image], f.images[image]).value
+            assert err < 1e-10, (scene, s, image, err)
+
+
+@pytest.mark.parametrize("scene", ["cornell", "occluder", "leak-window"])
+def test_any_scale_and_translation_leave_lrsm_and_rsm_unchanged(renderer, scene):
+    """A length in world units would change most pixels; rounding may flip the odd pixel whose
+    geometry is degenerate (a receiver in the plane of a sender's edge, a silhouette on a sample
+    point: 0-4 of 2304 pixels here, one of them from 0.024 to 0).  So: 99.5 % of the pixels within
+    1e-3 of the pixel's value (plus 1e-3 of the mean), and the mean within 3 %."""
+    name, r = renderer
+    if name == "vct":
+        pytest.skip("VCT's grid placement moves with rounding: measured by its grid_phase knob instead")
+    base = r.render(transformed(scene), config={}).images["indirect"]
+    for kw in ({"scale": 10.0}, {"scale": 0.1}, {"shift": (50.0, 20.0, -30.0)}):
+        f = r.render(transformed(scene, **kw), config={}).images["indirect"]
+        close = np.all(np.abs(f - base) <= 1e-3 * np.abs(base) + 1e-3 * base.mean(), axis=-1)
+        assert close.mean() >= 0.995, (scene, kw, int((~close).sum()))
+        assert f.mean() == pytest.approx(base.mean(), rel=0.03), (scene, kw)
