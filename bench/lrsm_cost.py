@@ -43,6 +43,8 @@ CONFIGS = (
     ("lrsm best gather_scale=2", "lrsm", {"cones": 16, "aperture": 15.0, "backface_occlusion": True}),
     ("lrsm cones16 preset (16 cones, 15 deg, backface, interleave=2, blur=3)", "lrsm",
      dict(BUILTIN_PRESETS["lrsm"]["cones16"])),
+    ("lrsm mip_filter=dither (one mip level per lookup)", "lrsm", {"mip_filter": "dither"}),
+    ("lrsm cones16 preset + mip_filter=dither", "lrsm", {**BUILTIN_PRESETS["lrsm"]["cones16"], "mip_filter": "dither"}),
     ("lrsm occlusion preset (solid, 16 cones, 8 layers)", "lrsm", dict(BUILTIN_PRESETS["lrsm"]["occlusion"])),
     ("rsm", "rsm", {}),
     ("direct", "direct", {}),

@@ -197,6 +197,37 @@ def test_interleave_is_unbiased_and_cheaper(gl, cornell):
     assert s_int / s_full == pytest.approx(3 / 9, rel=0.15)
 
 
+def test_mip_dither_is_trilinear_in_expectation_at_half_the_texels(gl):
+    """mip_filter = dither reads one mip level per lookup (floor or ceil of the sample's level with
+    probability its fraction): 4 texels instead of trilinear's 8, counted so; without blur the image mean
+    matches trilinear's within 2 % (opacity compositing is not linear, so not exactly); the textures'
+    filter is trilinear again after the gather."""
+    import moderngl
+
+    scene = load_scene("cornell", size=(64, 48))
+    r = create_renderer("lrsm", gl_context=gl)
+    try:
+        base = {"supersample": 1, "counters": True, "gather_scale": 1, "blur": 0}
+        tri = r.render(scene, config=base)
+        dit = r.render(scene, config={**base, "mip_filter": "dither"})
+        filters = [t.filter for t in (r.rsm_pass.directional, r.rsm_pass.moments, r.rsm_pass.glossy)]
+    finally:
+        r.close()
+    a, b = tri.images["indirect"].mean(), dit.images["indirect"].mean()
+    assert abs(b / a - 1) < 0.02
+    assert not np.array_equal(tri.images["indirect"], dit.images["indirect"])
+    assert filters == [(moderngl.LINEAR_MIPMAP_LINEAR, moderngl.LINEAR)] * 3
+    for frame, per_lookup in ((tri, 8), (dit, 4)):
+        g = frame.aux["counters"]["passes"]["lrsm.gather"]
+        lk = g["lookups"]
+        layer_lookups = lk["moments"] + lk["directional"] + lk["glossy"]
+        assert layer_lookups > 0
+        assert g["texels"] == lk["gbuffer"] + per_lookup * layer_lookups + lk.get("solid", 0)
+    lt = tri.aux["counters"]["passes"]["lrsm.gather"]["lookups"]["moments"]
+    ld = dit.aux["counters"]["passes"]["lrsm.gather"]["lookups"]["moments"]
+    assert ld == pytest.approx(lt, rel=0.1)  # the same samples read (layer skips see other levels' moments)
+
+
 def _phase_spread(img):
     """RMS of each pixel's luminance about its 2x2 tile's mean, relative to the image mean (an interleave-2
     phase pattern raises it)."""

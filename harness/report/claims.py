@@ -18,6 +18,7 @@ from dataclasses import dataclass
 from harness.batch.jobs import PRESET_ALIASES_COLUMN
 
 from .model import is_number
+from .pooling import pool_placements
 
 __all__ = [
     "Claim",
@@ -277,6 +278,14 @@ def _three_ways(rows, scene, a_name, b_name, metrics=QUALITY_WAY_METRICS) -> str
     return f" [{scene}, {a_name.upper()} vs {b_name.upper()} three ways — " + "; ".join(parts) + "]"
 
 
+def _placements_note(row: dict) -> str:
+    """``"; VCT: mean of 4 grid_phase placements, interval spanning them"`` for a pooled row, else ``""``."""
+    n = row.get("placements")
+    if not is_number(n) or n <= 1:
+        return ""
+    return f"; VCT: mean of {int(n)} {row.get('placements.knobs') or 'placement'} placements, interval spanning them"
+
+
 def _claim_vct(rows) -> Claim:
     claim = "Quality similar to voxel cone tracing (VCT)"
     basis = (f"best LRSM vs best VCT configuration per scene; similar = SSIM within {SIMILAR_SSIM_DELTA} "
@@ -291,7 +300,7 @@ def _claim_vct(rows) -> Claim:
         ok, text = _similar(a, b)
         if ok is None:
             continue
-        texts.append(f"{s}: {text} (LRSM vs VCT) → {_word(ok)}" + _three_ways(rows, s, "lrsm", "vct"))
+        texts.append(f"{s}: {text} (LRSM vs VCT{_placements_note(b)}) → {_word(ok)}" + _three_ways(rows, s, "lrsm", "vct"))
         oks.append(ok)
     if not oks:
         return Claim(claim, "no scene has both LRSM and VCT results (add renderers lrsm and vct to the run "
@@ -548,5 +557,6 @@ def evaluate_claims(rows: list[dict], *, run_info: dict | None = None) -> list[C
         that order.
     """
     info = run_info or {}
+    rows = pool_placements(rows)  # a sweep over a placement knob (VCT grid_phase) is one configuration
     return [_claim_fps(rows, info), _claim_vct(rows), _claim_rsm(rows), _claim_cost(rows, info),
             _claim_stripes(rows), _claim_glossy(rows)]

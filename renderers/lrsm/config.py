@@ -16,6 +16,9 @@ from renderers.gl.passes.subsample import SCALES
 
 from .layers import SPLIT_MODES
 
+#: Values of the ``mip_filter`` knob.
+MIP_FILTERS = ("trilinear", "dither")
+
 __all__ = ["LRSMConfig", "MAX_LAYERS"]
 
 #: Largest layer count (size of ``u_layer_bounds`` in glsl/lrsm_layers.glsl is MAX_LAYERS + 1).
@@ -74,6 +77,10 @@ class LRSMConfig(GLConfig):
     min_sigma: float = knob(1e-3, lo=0.0, hi=0.1, doc="smallest depth std-dev in a texel, fraction of the scene "
                                                       "diagonal (a flat texel has sigma = 0)")
     # --- issue 15: occlusion beyond the paper (renderers/lrsm/README.md, "Occlusion beyond the paper") ---
+    mip_filter: str = knob("trilinear", choices=MIP_FILTERS,
+                           doc="how a cone sample reads the RSM mip chain: trilinear (two levels blended, 8 texels) or "
+                               "dither (one level, floor or ceil of the sample's level with probability its fraction, "
+                               "4 texels: trilinear in expectation, noise left to the blur; issue 19 cost knob)")
     lod_bias: float = knob(0.0, lo=-4.0, hi=2.0,
                            doc="added to the mip level of every RSM lookup: -1 = level from the footprint radius "
                                "instead of its diameter (bilinear+trilinear support nearer the sample's sphere)")

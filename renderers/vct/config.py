@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import ClassVar
 
 from renderers.config import knob
 from renderers.gl.base import GLConfig
@@ -84,6 +85,10 @@ class VCTConfig(GLConfig):
         choice (Cornell's floor colour bleeding 0.45-0.60x Mitsuba's over 8 placements):
         ``bench/peer_models.py --grid-phases n`` and a run-config sweep over it measure by how much.
     """
+
+    #: Knobs that choose something arbitrary the image should not depend on (harness/report/pooling.py:
+    #: the claims pool the jobs of a sweep over them into one row whose interval covers every placement).
+    PLACEMENT_KNOBS: ClassVar[tuple[str, ...]] = ("grid_phase",)
 
     resolution: int = knob(64, choices=RESOLUTIONS, doc="voxels per axis")
     cones: int = knob(9, choices=CONE_COUNTS, doc="diffuse cones per pixel")

@@ -62,6 +62,18 @@ float cone_axis_cutoff = 0.0;   // the cutoff traceCone applies, set by the call
 uniform float u_g_skip;        // skip the facing/glossy lookups of a layer whose depth share G < this (0: G == 0 only, < 0: never)
 
 // --- issue 15: occlusion beyond the paper (knobs lod_bias, solid*, see renderers/lrsm/README.md) ---
+// mip_filter 'dither' (issue 19 cost knob): a sample reads one whole mip level, floor(lod) or floor(lod) + 1
+// with probability fract(lod), so its expectation is the trilinear lookup at half the texels; the
+// caller sets g_dither_px / g_dither_cone, the textures' min filter is LINEAR_MIPMAP_NEAREST (passes/gather.py).
+uniform bool u_mip_dither;
+ivec2 g_dither_px = ivec2(0);
+int g_dither_cone = 0;
+// uniform in [0, 1) from (pixel, cone, sample): an integer hash (xorshift-multiply, "lowbias32")
+float ditherUniform(ivec2 p, int cone, int i) {
+    uint h = uint(p.x) * 73856093u ^ uint(p.y) * 19349663u ^ uint(cone) * 83492791u ^ uint(i) * 2654435761u;
+    h ^= h >> 16; h *= 0x7feb352du; h ^= h >> 15; h *= 0x846ca68bu; h ^= h >> 16;
+    return float(h >> 8) * (1.0 / 16777216.0);
+}
 uniform float u_lod_bias;      // added to the mip level of every RSM lookup (< 0: a support nearer the sphere)
 uniform bool u_lit_side;       // lit texels light only the part of a sample on their lit side (knob lit_side)
 uniform bool u_solid;          // block samples inside the light's first occluder (passes/solid.py)
@@ -201,6 +213,10 @@ vec3 traceCone(vec3 o, vec3 dir, float tan_half) {
         if (lightProject(q, uv, z)) {
             float texel = rsmTexelWorld(z);
             float lod = clamp(log2(max(s / max(texel, 1e-20), 1.0)) + u_lod_bias, 0.0, u_rsm_max_lod);
+            // the level the layer arrays are read at (the solid pyramid keeps lod: its own texelFetch rule)
+            float lod_tex = u_mip_dither
+                ? min(floor(lod) + (ditherUniform(g_dither_px, g_dither_cone, i) < fract(lod) ? 1.0 : 0.0), u_rsm_max_lod)
+                : lod;
             float r = 0.5 * s;
             float d1 = z - r, d2 = z + r;
             int l0 = u_overlap_layers ? layerOf(d1) : layerOf(z);
@@ -208,7 +224,7 @@ vec3 traceCone(vec3 o, vec3 dir, float tan_half) {
             float w = (u_falloff == 1) ? clamp(1.0 - d / u_d_max, 0.0, 1.0) : 1.0;
             float a_here = 0.0;  // opacity of this sample's layer surfaces (solid knob, issue 15)
             for (int l = l0; l <= l1; ++l) {
-                vec4 m = textureLod(u_rsm_moments, vec3(uv, float(l)), lod);
+                vec4 m = textureLod(u_rsm_moments, vec3(uv, float(l)), lod_tex);
                 COUNT_FETCH(3, 1);
                 float c = m.z;
                 if (c < COVERAGE_EPS) continue;
@@ -245,13 +261,13 @@ vec3 traceCone(vec3 o, vec3 dir, float tan_half) {
                     if (da <= cone_axis_cutoff) continue;
                     int fs = dir[ax] > 0.0 ? 1 : 0;   // a cone going +axis sees surfaces with n_axis < 0
                     float base_layer = float(6 * l + 2 * ax);
-                    vec4 tf = textureLod(u_rsm_directional, vec3(uv, base_layer + float(fs)), lod);
+                    vec4 tf = textureLod(u_rsm_directional, vec3(uv, base_layer + float(fs)), lod_tex);
                     COUNT_FETCH(4, 1);
                     fa_axis[ax] = tf.a;
                     frgb += da * side_w[ax] * tf.rgb;
                     fa += da * side_w[ax] * tf.a;
                     if (u_backface_occlusion || u_coverage == 0) {
-                        vec4 tb = textureLod(u_rsm_directional, vec3(uv, base_layer + float(1 - fs)), lod);
+                        vec4 tb = textureLod(u_rsm_directional, vec3(uv, base_layer + float(1 - fs)), lod_tex);
                         COUNT_FETCH(4, 1);
                         brgb += da * tb.rgb;
                         ba += da * tb.a;
@@ -267,7 +283,7 @@ vec3 traceCone(vec3 o, vec3 dir, float tan_half) {
                     // m.w = GGX alpha x coverage of glossy senders (> 0 wherever one is, lrsm_rsm.frag): a texel
                     // without any reads no glossy texel (its glossy coverage is 0 too; the same image bit for bit)
                     if (u_glossy_senders && fa > 0.0 && m.w > 0.0) {
-                        vec4 gt = textureLod(u_rsm_glossy, vec3(uv, float(l)), lod);
+                        vec4 gt = textureLod(u_rsm_glossy, vec3(uv, float(l)), lod_tex);
                         COUNT_FETCH(5, 1);
                         if (gt.a > COVERAGE_EPS) {
                             // sender normal from the surfaces facing the cone: along axis ax they face -sign(dir)
@@ -276,7 +292,7 @@ vec3 traceCone(vec3 o, vec3 dir, float tan_half) {
                                 int fs = dir[ax] > 0.0 ? 1 : 0;
                                 float a_ax = fa_axis[ax];  // the same texel as above: read only if skipped there
                                 if (a_ax < 0.0) {
-                                    a_ax = textureLod(u_rsm_directional, vec3(uv, float(6 * l + 2 * ax + fs)), lod).a;
+                                    a_ax = textureLod(u_rsm_directional, vec3(uv, float(6 * l + 2 * ax + fs)), lod_tex).a;
                                     COUNT_FETCH(4, 1);
                                 }
                                 ns[ax] = (fs == 1) ? -a_ax : a_ax;

@@ -48,6 +48,8 @@ void main() {
         if (u_only_cone >= 0 && u_only_cone != k) continue;
         float iw = interleaveWeight(k, px);
         if (iw == 0.0) continue;
+        g_dither_px = px;
+        g_dither_cone = k;
         diffuse += iw * coneWeight(k) * traceCone(o, coneDirection(k, frame), u_cone_tan_half);
     }
     vec3 result = (1.0 - gw) * albedo * diffuse;
@@ -56,6 +58,8 @@ void main() {
         vec3 r = reflect(-v, n);
         float half_angle = clamp(u_glossy_spread * ggx_alpha, u_glossy_min_half, u_glossy_max_half);
         cone_axis_cutoff = 0.0;  // a narrow glossy lobe weighs every axis it moves along (not skipped)
+        g_dither_px = px;
+        g_dither_cone = u_cone_count;
         result += gw * traceCone(o, r, tan(half_angle));
     }
     o_indirect = vec4(result, 1.0);

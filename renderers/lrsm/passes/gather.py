@@ -20,13 +20,16 @@ from .common import glsl, set_rsm_light_uniforms
 from .layered_rsm import LayeredRSM
 
 __all__ = ["GatherPass", "GatherSettings", "GLOSSY_SPREAD", "GLOSSY_MIN_HALF_DEG", "GLOSSY_MAX_HALF_DEG",
-           "ALPHA_DONE", "GATHER_CLASSES"]
+           "ALPHA_DONE", "GATHER_CLASSES", "GATHER_CLASSES_DITHER"]
 
 #: Lookups the counted gather reports (glsl/lrsm_cone.glsl): the moments array (RGBA32F), the facing
 #: ("directional") array and the glossy array (RGBA16F), all trilinear over their mip chains, and the
 #: solid pyramid (RGBA32F, one texel a texelFetch; knob ``solid``).
 GATHER_CLASSES = (FetchClass("moments", 3, 16, 8), FetchClass("directional", 4, 8, 8), FetchClass("glossy", 5, 8, 8),
                   FetchClass("solid", 6, 16, 1))
+#: The same with ``mip_filter = "dither"``: one mip level per lookup, bilinear, 4 texels.
+GATHER_CLASSES_DITHER = (FetchClass("moments", 3, 16, 4), FetchClass("directional", 4, 8, 4),
+                         FetchClass("glossy", 5, 8, 4), FetchClass("solid", 6, 16, 1))
 
 #: Glossy cone half-angle per unit GGX alpha (radians).  The GGX NDF falls to half its peak at
 #: tan(theta_h) = alpha * sqrt(sqrt(2) - 1) = 0.644 alpha; reflection doubles the angle, so the
@@ -74,6 +77,7 @@ class GatherSettings:
     axis_cutoff: float = 0.0
     interleave: int = 1
     g_skip: float = 0.0
+    mip_filter: str = "trilinear"
 
     @classmethod
     def from_config(cls, cfg, diagonal: float) -> "GatherSettings":
@@ -84,7 +88,7 @@ class GatherSettings:
                    cfg.overlap_layers, cfg.min_sigma * diagonal, cfg.glossy, cfg.coverage,
                    cfg.glossy_senders, cfg.lod_bias, cfg.solid, cfg.solid_level_bias, cfg.solid_self,
                    cfg.solid_lookup, cfg.solid_extra, cfg.lit_side, float(cfg.axis_cutoff), int(cfg.interleave),
-                   float(cfg.g_skip))
+                   float(cfg.g_skip), str(cfg.mip_filter))
 
 
 class GatherPass:
@@ -128,7 +132,8 @@ class GatherPass:
             if use_solid:
                 solid.texture.use(location=self.RSM_UNIT + 3)
             p["u_solid_map"].value = self.RSM_UNIT + 3
-        set_uniforms(p, {"u_lod_bias": float(settings.lod_bias), "u_lit_side": bool(settings.lit_side), "u_solid": use_solid,
+        dither = settings.mip_filter == "dither"
+        set_uniforms(p, {"u_mip_dither": dither, "u_lod_bias": float(settings.lod_bias), "u_lit_side": bool(settings.lit_side), "u_solid": use_solid,
                          "u_solid_max_level": int(solid.levels - 1) if use_solid else 0,
                          "u_solid_level_bias": float(settings.solid_level_bias), "u_solid_self": ("off", "texel", "plane").index(settings.solid_self),
                          "u_solid_lookup": ("footprint", "texel").index(settings.solid_lookup),
@@ -160,6 +165,15 @@ class GatherPass:
         })
         fbo.use()
         ctx.enable_only(0)
-        with counted(counters, "lrsm.gather", GATHER_CLASSES):
-            self.vao.render(moderngl.TRIANGLES, vertices=3)
+        arrays = (rsm.directional, rsm.moments, rsm.glossy)
+        if dither:  # the shader passes whole levels; NEAREST between levels reads exactly that one
+            for t in arrays:
+                t.filter = (moderngl.LINEAR_MIPMAP_NEAREST, moderngl.LINEAR)
+        try:
+            with counted(counters, "lrsm.gather", GATHER_CLASSES_DITHER if dither else GATHER_CLASSES):
+                self.vao.render(moderngl.TRIANGLES, vertices=3)
+        finally:
+            if dither:
+                for t in arrays:
+                    t.filter = (moderngl.LINEAR_MIPMAP_LINEAR, moderngl.LINEAR)
         return self.targets.textures[0]

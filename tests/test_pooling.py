@@ -1,0 +1,54 @@
+"""Placement knobs (harness/report/pooling.py): jobs that differ only in VCT's grid_phase are one
+configuration for the claims -- their mean, with an interval covering every placement's -- so a sweep
+over placements can neither be cherry-picked ("best of the sweep") nor hide its spread."""
+from __future__ import annotations
+
+import pytest
+
+from harness.report.claims import evaluate_claims
+from harness.report.pooling import placement_knobs, pool_placements
+
+
+def _vct(phase, rel, lo, hi, preset="default", scene="cornell", **extra):
+    return {"scene": scene, "renderer": "vct", "preset": preset, "cfg.grid_phase": phase, "cfg.cones": 9,
+            "total.relmse": rel, "total.relmse.lo": lo, "total.relmse.hi": hi, "total.ssim": 0.9,
+            "job_id": f"{scene}-vct-{preset}-{phase}", **extra}
+
+
+def test_vct_declares_grid_phase_and_others_declare_nothing():
+    assert placement_knobs("vct") == ("grid_phase",)
+    assert placement_knobs("lrsm") == () and placement_knobs("rsm") == ()
+    assert placement_knobs("no-such-technique") == ()
+
+
+def test_placements_pool_to_their_mean_with_the_union_of_their_intervals():
+    rows = [_vct(0, 0.010, 0.009, 0.011), {"scene": "cornell", "renderer": "lrsm", "total.relmse": 0.02},
+            _vct(1, 0.030, 0.028, 0.032), _vct(2, 0.050, 0.047, 0.053),
+            _vct(0, 0.008, 0.007, 0.009, preset="tuned"),           # another configuration: kept apart
+            _vct(1, 0.012, 0.011, 0.013, cones_note=1, scene="sponza")]
+    out = pool_placements(rows)
+    assert [r.get("renderer") for r in out] == ["vct", "lrsm", "vct", "vct"]
+    p = out[0]
+    assert p["total.relmse"] == pytest.approx(0.030)
+    assert (p["total.relmse.lo"], p["total.relmse.hi"]) == (0.009, 0.053)
+    assert p["placements"] == 3 and p["placements.knobs"] == "grid_phase"
+    assert p["cfg.grid_phase"] == 0 and p["job_id"] == "cornell-vct-default-0"
+    assert out[1] is rows[1] and out[2] is rows[4] and out[3] is rows[5]  # groups of one: untouched
+    # a knob other than the placement separates configurations
+    other = dict(rows[2], **{"cfg.cones": 16})
+    assert len(pool_placements([rows[0], other])) == 2
+
+
+def test_the_vct_claim_judges_the_pooled_placements_not_the_best_one():
+    lrsm = {"scene": "cornell", "renderer": "lrsm", "preset": "default", "total.relmse": 0.020,
+            "total.relmse.lo": 0.019, "total.relmse.hi": 0.021, "total.ssim": 0.9}
+    placements = [_vct(0, 0.010, 0.009, 0.011), _vct(1, 0.030, 0.028, 0.032), _vct(2, 0.050, 0.047, 0.053)]
+    alone = evaluate_claims([lrsm, placements[0]])[1]
+    pooled = evaluate_claims([lrsm, *placements])[1]
+    # placement 0 alone: VCT clearly better (LRSM's relMSE 2x VCT's, intervals apart) -> not similar
+    assert alone.verdict == "not supported"
+    # pooled: VCT 0.03 [0.009, 0.053]; LRSM's 0.020 lies inside -> the interval decides nothing
+    assert pooled.verdict == "not distinguishable"
+    assert "0.03 [0.009, 0.053]" in pooled.measured and "0.01 " not in pooled.measured
+    assert "VCT: mean of 3 grid_phase placements, interval spanning them" in pooled.measured
+    assert "placements" not in alone.measured
