@@ -297,6 +297,15 @@ def test_cli_render_rejects_unknown_knob(tmp_path, capsys):
     assert "did you mean 'supersample'" in capsys.readouterr().err
 
 
+def test_cli_render_names_the_flag_of_an_unknown_renderer(tmp_path, capsys):
+    from harness.cli import main
+
+    rc = main(["render", "--scene", "cornell", "--renderer", "lrsn", "--size", "40x30", "--out", str(tmp_path)])
+    assert rc == 2
+    err = capsys.readouterr().err
+    assert "--renderer: unknown renderer 'lrsn'; did you mean 'lrsm'?" in err
+
+
 def test_cli_render_rejects_oversized_image(tmp_path, capsys):
     from harness.cli import main
 

@@ -65,7 +65,7 @@ def run(args) -> int:
     from harness.confine import check_output_root
     from harness.confine import WRITE_PATH_KNOBS, confine
 
-    cls = renderer_class(args.renderer)  # unknown renderer -> ConfigError with a suggestion
+    cls = renderer_class(args.renderer, source="--renderer", key=None)  # unknown -> ConfigError with a suggestion
     check_output_root(args.out)
     knobs = {**_preset_knobs(args), **parse_sets(args.set)}  # --set wins over the preset
     out_abs = args.out.resolve()
