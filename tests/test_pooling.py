@@ -24,7 +24,7 @@ def test_vct_declares_grid_phase_and_others_declare_nothing():
 def test_placements_pool_to_their_mean_with_the_union_of_their_intervals():
     rows = [_vct(0, 0.010, 0.009, 0.011), {"scene": "cornell", "renderer": "lrsm", "total.relmse": 0.02},
             _vct(1, 0.030, 0.028, 0.032), _vct(2, 0.050, 0.047, 0.053),
-            _vct(0, 0.008, 0.007, 0.009, preset="tuned"),           # another configuration: kept apart
+            dict(_vct(0, 0.008, 0.007, 0.009, preset="tuned"), **{"cfg.cones": 16}),  # other knobs: kept apart
             _vct(1, 0.012, 0.011, 0.013, cones_note=1, scene="sponza")]
     out = pool_placements(rows)
     assert [r.get("renderer") for r in out] == ["vct", "lrsm", "vct", "vct"]
@@ -34,6 +34,15 @@ def test_placements_pool_to_their_mean_with_the_union_of_their_intervals():
     assert p["placements"] == 3 and p["placements.knobs"] == "grid_phase"
     assert p["cfg.grid_phase"] == 0 and p["job_id"] == "cornell-vct-default-0"
     assert out[1] is rows[1] and out[2] is rows[4] and out[3] is rows[5]  # groups of one: untouched
+    # a run's sweep points carry no preset label, its base job "default": one configuration all the same
+    swept = [_vct(0, 0.010, 0.009, 0.011), dict(_vct(1, 0.030, 0.028, 0.032), preset=""),
+             dict(_vct(2, 0.050, 0.047, 0.053), preset="")]
+    (one,) = pool_placements(swept)
+    assert one["placements"] == 3 and one["preset"] == "default" and one["total.relmse"] == pytest.approx(0.03)
+    # rows that do not record the placement knob, or two rows at one placement, are no placement sweep
+    bare = [{k: v for k, v in r.items() if k != "cfg.grid_phase"} for r in rows[:3]]
+    assert len(pool_placements(bare)) == 3
+    assert len(pool_placements([rows[0], dict(rows[0], preset="tuned")])) == 2
     # a knob other than the placement separates configurations
     other = dict(rows[2], **{"cfg.cones": 16})
     assert len(pool_placements([rows[0], other])) == 2

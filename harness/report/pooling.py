@@ -13,7 +13,8 @@ one pooled row for the claims:
   holds whatever the placement;
 * ``placements`` holds their number and ``placements.knobs`` the knob names.
 
-Rows of one placement are returned unchanged (``placements`` = 1 is not added).
+Rows of one placement are returned unchanged (``placements`` = 1 is not added), and so are rows that
+do not record their placement knobs, or a group with two rows at one placement (not a placement sweep).
 """
 from __future__ import annotations
 
@@ -45,9 +46,11 @@ def _number(v) -> float | None:
 
 
 def _group_key(row: dict, knobs: tuple[str, ...]) -> tuple:
+    # the knob values, not the preset label: a sweep's points carry no label while the base job is
+    # "default", and the batch never runs one knob set under two labels (harness/batch/config.py)
     cfg = tuple(sorted((k, str(v)) for k, v in row.items()
                        if k.startswith("cfg.") and k[4:] not in knobs))
-    return (row.get("scene_key") or row.get("scene"), row.get("renderer"), row.get("preset") or "", cfg)
+    return (row.get("scene_key") or row.get("scene"), row.get("renderer"), cfg)
 
 
 def _pool(group: list[dict], knobs: tuple[str, ...]) -> dict:
@@ -72,7 +75,8 @@ def _pool(group: list[dict], knobs: tuple[str, ...]) -> dict:
 
 
 def pool_placements(rows: list[dict]) -> list[dict]:
-    """Rows with each group of placements (same scene, renderer, preset and every other knob) pooled.
+    """Rows with each group of placements (same scene, renderer and every other knob) pooled; the
+    pooled row keeps the lowest placement's labels (``preset``, ``job_id``).
 
     Parameters
     ----------
@@ -93,7 +97,8 @@ def pool_placements(rows: list[dict]) -> list[dict]:
         if name not in knobs_of:
             knobs_of[name] = placement_knobs(name) if name else ()
         knobs = knobs_of[name]
-        key = _group_key(r, knobs) if knobs else ("row", id(r))
+        placed = bool(knobs) and all(f"cfg.{k}" in r for k in knobs)  # a row that records its placement
+        key = _group_key(r, knobs) if placed else ("row", id(r))
         if key not in groups:
             groups[key] = []
             order.append(key)
@@ -101,5 +106,10 @@ def pool_placements(rows: list[dict]) -> list[dict]:
     out = []
     for key in order:
         g = groups[key]
-        out.append(g[0] if len(g) == 1 else _pool(g, knobs_of[str(g[0].get("renderer") or "")]))
+        knobs = knobs_of[str(g[0].get("renderer") or "")]
+        places = [tuple(str(r.get(f"cfg.{k}")) for k in knobs) for r in g]
+        if len(g) == 1 or len(set(places)) < len(places):  # one job, or not one job per placement: as they are
+            out.extend(g)
+        else:
+            out.append(_pool(g, knobs))
     return out
