@@ -1,0 +1,94 @@
+"""Orientation study: every technique against Mitsuba on a scene turned about the vertical axis.
+
+The true one-bounce image does not depend on how a scene is turned in world space (camera and light
+turn with it: Mitsuba's mean indirect stays within 0.1 %), but a technique built on world axes does:
+VCT's voxel grid and its six anisotropic directions are axis-aligned, so a box whose walls lie along
+the axes (Cornell as shipped) is its best case.  Prints, per angle, each technique's mean indirect
+against Mitsuba's and its total relMSE.
+
+Usage::
+
+    .venv/bin/python bench/orientation.py --scenes cornell cornell-glossy occluder --angles 0 15 30 45
+"""
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+import tomllib
+import warnings
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+if str(ROOT) not in sys.path:
+    sys.path.insert(0, str(ROOT))
+
+DATA = ROOT / "scenes" / "data"
+
+
+def turned(name: str, degrees: float, size: tuple[int, int]):
+    """Shipped scene ``name`` turned by ``degrees`` about the world's y axis (camera and light included).
+
+    Only for scenes without leak boxes (world-axis boxes cannot turn with the scene)."""
+    from scenes.loader import load_scene_dict
+
+    path = DATA / f"{name}.toml"
+    d = tomllib.loads(path.read_text())
+    if "leak" in d:
+        raise SystemExit(f"{name}: a leak scene's zero/lit boxes are world-axis boxes and cannot be turned")
+    a = math.radians(degrees)
+    c, s = math.cos(a), math.sin(a)
+    turn = lambda p: [c * p[0] + s * p[2], p[1], -s * p[0] + c * p[2]]  # noqa: E731  (Mitsuba's rotate about +y)
+    d["camera"]["position"], d["camera"]["target"] = turn(d["camera"]["position"]), turn(d["camera"]["target"])
+    light = d["light"]
+    for key in ("position", "target", "direction"):
+        if key in light:
+            light[key] = turn(light[key])
+    for shape in d["shapes"]:
+        shape["to_world"] = list(shape.get("to_world", [])) + [{"rotate": [0, 1, 0, degrees]}]
+    d["name"] = f"{name}-turned{degrees:g}"
+    return load_scene_dict(d, file=path, size=size)
+
+
+def main(argv=None) -> int:
+    from harness.metrics import relmse
+    from harness.references import get_reference
+    from renderers.registry import create_renderer
+
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--scenes", nargs="+", default=["cornell", "cornell-glossy", "occluder"])
+    p.add_argument("--angles", nargs="+", type=float, default=[0.0, 15.0, 30.0, 45.0])
+    p.add_argument("--techniques", nargs="+", default=["lrsm", "vct", "rsm"])
+    p.add_argument("--size", default="160x120")
+    p.add_argument("--spp", type=int, default=256)
+    a = p.parse_args(argv)
+    size = tuple(int(v) for v in a.size.lower().split("x"))
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        renderers = {t: create_renderer(t) for t in a.techniques}
+    print(f"# scenes turned about +y, {size[0]}x{size[1]}, Mitsuba {a.spp} spp; per technique: mean indirect / "
+          "Mitsuba's, total relMSE")
+    print("| scene | angle | Mitsuba mean / at 0 | " + " | ".join(a.techniques) + " |")
+    print("|---|---|---|" + "---|" * len(a.techniques))
+    try:
+        for name in a.scenes:
+            base = None
+            for deg in a.angles:
+                sc = turned(name, deg, size)
+                ref = get_reference(sc, spp=a.spp, seed=0)[0]
+                R = ref.images["indirect"]
+                base = R.mean() if base is None else base
+                cells = []
+                for t, r in renderers.items():
+                    f = r.render(sc, config={})
+                    cells.append(f"{f.images['indirect'].mean() / R.mean():.3f}, "
+                                 f"{relmse(ref.images['total'], f.images['total']).value:.4f}")
+                print(f"| {name} | {deg:g} | {R.mean() / base:.3f} | " + " | ".join(cells) + " |", flush=True)
+    finally:
+        for r in renderers.values():
+            r.close()
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
