@@ -386,7 +386,16 @@ def test_default_config_is_the_paper_evaluation():
     assert set(names) == {"direct", "lrsm", "rsm", "vct"}
     lrsm = cfg.renderers[names.index("lrsm")]
     assert lrsm.configs[0] == renderer_class("lrsm").Config().to_dict()  # the paper's configuration
-    assert 1 < len(lrsm.configs) <= 10  # a small sweep, plus the paper and tuned presets (issue 16)
+    # a small sweep plus the paper and tuned presets (issue 16), and the default at three more sample phases
+    # (march_phase, a placement knob the claims pool: harness/report/pooling.py)
+    base = lrsm.configs[0]
+    phases = [c["march_phase"] for c in lrsm.configs
+              if c["march_phase"] != base["march_phase"] and {**c, "march_phase": base["march_phase"]} == base]
+    assert phases == [0.25, 0.5, 0.75]
+    assert 1 < len(lrsm.configs) - len(phases) <= 10
+    vct = cfg.renderers[names.index("vct")]
+    vbase = vct.configs[0]
+    assert [c["grid_phase"] for c in vct.configs if {**c, "grid_phase": 0} == vbase and c["grid_phase"]] == [1, 2, 3]
     assert lrsm.labels[:2] == ("default", "paper") and "occlusion" in lrsm.labels
     from renderers.presets import load_presets_file
 

@@ -249,6 +249,36 @@ def test_occlusion_off_worsens_occluder(lrsm, ref_cache):
     assert rel_off > 1.3 * rel_on
 
 
+@pytest.mark.parametrize("name,size", [("cornell", (64, 48)), ("occluder", (128, 72))])
+def test_march_jitter_makes_the_image_independent_of_the_sample_phase(lrsm, name, size):
+    """The samples along a cone are d_i = start q^i, so `start` sets their phase against thin geometry:
+    a 25 % change of it moved the mean indirect by up to 36 % (the sample either lands in a wall's depth
+    window or steps over it).  With march_jitter every pixel and cone draws its own phase, so the mean
+    stops depending on it (within 3 %, measured <= 1.5 %)."""
+    scene = load_scene(name, size=size)
+    spread = {}
+    for jitter in (False, True):
+        m = np.array([lrsm.render(scene, config={"start": st, "march_jitter": jitter}).images["indirect"].mean()
+                      for st in (0.003, 0.0035, 0.004, 0.005)])
+        spread[jitter] = float(np.max(np.abs(m / m[2] - 1.0)))
+    print(f"{name}: largest mean change over start 0.003-0.005: {spread}")
+    assert spread[True] < 0.03
+    assert spread[False] > 0.1  # the aliasing the knob removes (the test can fail)
+
+
+def test_march_phase_zero_is_the_default_and_other_phases_move_the_samples(lrsm):
+    """march_phase (a placement knob, pooled by the claims) shifts every cone's samples by a fraction of a
+    step; 0 is the default bit for bit, and on Cornell other phases change the mean by several percent
+    (160x120: 0.957 / 0.998 / 1.070 / 1.027x Mitsuba's at phases 0 / 0.25 / 0.5 / 0.75)."""
+    scene = load_scene("cornell", size=(64, 48))
+    base = lrsm.render(scene, config={}).images["indirect"]
+    np.testing.assert_array_equal(base, lrsm.render(scene, config={"march_phase": 0.0}).images["indirect"])
+    means = [lrsm.render(scene, config={"march_phase": p}).images["indirect"].mean() / base.mean() for p in (0.25, 0.5, 0.75)]
+    assert max(abs(m - 1.0) for m in means) > 0.02
+    with pytest.raises(ConfigError, match="march_phase"):
+        LRSMConfig.from_mapping({"march_phase": 1.0})
+
+
 GROUND_PLANE = """
 [materials.black-ground]
 albedo = [0.0, 0.0, 0.0]

@@ -15,9 +15,10 @@ def _vct(phase, rel, lo, hi, preset="default", scene="cornell", **extra):
             "job_id": f"{scene}-vct-{preset}-{phase}", **extra}
 
 
-def test_vct_declares_grid_phase_and_others_declare_nothing():
+def test_vct_and_lrsm_declare_their_placements_and_others_nothing():
     assert placement_knobs("vct") == ("grid_phase",)
-    assert placement_knobs("lrsm") == () and placement_knobs("rsm") == ()
+    assert placement_knobs("lrsm") == ("march_phase",)
+    assert placement_knobs("rsm") == () and placement_knobs("direct") == ()
     assert placement_knobs("no-such-technique") == ()
 
 

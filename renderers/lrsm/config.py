@@ -8,6 +8,7 @@ CLI: ``lrsm render --renderer lrsm --set cones=16 --set layers=3``.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import ClassVar
 
 from renderers.config import knob
 from renderers.gl.base import GLConfig
@@ -32,6 +33,9 @@ class LRSMConfig(GLConfig):
     Distances ``start`` and ``d_max`` are fractions of the scene's bounding-box diagonal so one
     setting works for Cornell (diagonal 3.5) and Sponza (diagonal ~40).
     """
+
+    #: Knobs that choose something arbitrary the image should not depend on (harness/report/pooling.py).
+    PLACEMENT_KNOBS: ClassVar[tuple[str, ...]] = ("march_phase",)
 
     rsm_size: int = knob(512, lo=16, hi=4096, doc="layered RSM resolution, texels per side (power of two "
                                                    "keeps mip levels exact box averages)")
@@ -81,6 +85,13 @@ class LRSMConfig(GLConfig):
                            doc="how a cone sample reads the RSM mip chain: trilinear (two levels blended, 8 texels) or "
                                "dither (one level, floor or ceil of the sample's level with probability its fraction, "
                                "4 texels: trilinear in expectation, noise left to the blur; issue 19 cost knob)")
+    march_jitter: bool = knob(False, doc="per pixel and cone, shift every sample along the cone by a random fraction of "
+                                         "one step (d_0 = start q^u): the sample phase no longer decides whether a thin "
+                                         "surface is met (aliasing becomes noise for the blur); renderers/lrsm/README.md")
+    march_phase: float = knob(0.0, lo=0.0, hi=0.999,
+                              doc="where the samples fall along every cone, as a fraction of one step (d_0 = start q^p, "
+                                  "q = 1 + 2 step tan(aperture)); 0 = the paper's d_0 = start. A placement knob: a sweep "
+                                  "over it measures how much a result owes to where the samples happen to fall")
     lod_bias: float = knob(0.0, lo=-4.0, hi=2.0,
                            doc="added to the mip level of every RSM lookup: -1 = level from the footprint radius "
                                "instead of its diameter (bilinear+trilinear support nearer the sample's sphere)")

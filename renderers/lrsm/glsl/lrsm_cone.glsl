@@ -193,10 +193,20 @@ vec3 onLightRay(vec3 q, float z, float zs) {
     return u_light_position + (q - u_light_position) * (zs / max(z, 1e-20));
 }
 
+uniform bool u_march_jitter;   // knob march_jitter: per pixel and cone, a random phase of the samples along the cone
+uniform float u_march_phase;   // knob march_phase in [0, 1): one phase for every cone (0: the paper's d_0 = start)
+
 vec3 traceCone(vec3 o, vec3 dir, float tan_half) {
     vec3 L = vec3(0.0);
     float A = 0.0;
     float d = u_start;
+    // the samples are d_i = d_0 q^i (q = 1 + 2 step tan): d_0 = start q^u, u uniform in [0, 1), moves them all
+    // by a random fraction of one step, so a thin surface between two samples is met by some pixels'
+    // samples instead of by all or none (aliasing along the cone becomes noise the blur removes)
+    // march_phase p shifts them all alike (d_0 = start q^p): where the samples fall is an arbitrary choice
+    float phase = u_march_phase;
+    if (u_march_jitter) phase = fract(phase + ditherUniform(g_dither_px, g_dither_cone, 1000));
+    if (phase > 0.0) d = u_start * pow(1.0 + 2.0 * u_step * tan_half, phase);
     vec2 ouv = vec2(-1.0);  // apex in the RSM (solid self-test); outside the frustum: never equal
     float oz;
     if (u_solid && !lightProject(o, ouv, oz)) ouv = vec2(-1.0);

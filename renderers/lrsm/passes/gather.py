@@ -78,6 +78,8 @@ class GatherSettings:
     interleave: int = 1
     g_skip: float = 0.0
     mip_filter: str = "trilinear"
+    march_jitter: bool = False
+    march_phase: float = 0.0
 
     @classmethod
     def from_config(cls, cfg, diagonal: float) -> "GatherSettings":
@@ -88,7 +90,8 @@ class GatherSettings:
                    cfg.overlap_layers, cfg.min_sigma * diagonal, cfg.glossy, cfg.coverage,
                    cfg.glossy_senders, cfg.lod_bias, cfg.solid, cfg.solid_level_bias, cfg.solid_self,
                    cfg.solid_lookup, cfg.solid_extra, cfg.lit_side, float(cfg.axis_cutoff), int(cfg.interleave),
-                   float(cfg.g_skip), str(cfg.mip_filter))
+                   float(cfg.g_skip), str(cfg.mip_filter), bool(cfg.march_jitter),
+                   float(cfg.march_phase))
 
 
 class GatherPass:
@@ -133,7 +136,7 @@ class GatherPass:
                 solid.texture.use(location=self.RSM_UNIT + 3)
             p["u_solid_map"].value = self.RSM_UNIT + 3
         dither = settings.mip_filter == "dither"
-        set_uniforms(p, {"u_mip_dither": dither, "u_lod_bias": float(settings.lod_bias), "u_lit_side": bool(settings.lit_side), "u_solid": use_solid,
+        set_uniforms(p, {"u_march_jitter": bool(settings.march_jitter), "u_march_phase": float(settings.march_phase), "u_mip_dither": dither, "u_lod_bias": float(settings.lod_bias), "u_lit_side": bool(settings.lit_side), "u_solid": use_solid,
                          "u_solid_max_level": int(solid.levels - 1) if use_solid else 0,
                          "u_solid_level_bias": float(settings.solid_level_bias), "u_solid_self": ("off", "texel", "plane").index(settings.solid_self),
                          "u_solid_lookup": ("footprint", "texel").index(settings.solid_lookup),
