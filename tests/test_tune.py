@@ -39,6 +39,10 @@ def test_bad_tuning_configs_are_clear_errors():
     assert exc.value.key == "techniques.mitsuba"
     with pytest.raises(ConfigError, match="unknown scene"):
         parse_tune_config(_data(eval_scenes=["cornel"]), source="x.toml")
+    for tech, knob in (("vct", "grid_phase"), ("lrsm", "march_phase")):  # tuning a placement picks the luckiest one
+        with pytest.raises(ConfigError, match=f"'{knob}' is a placement knob") as exc:
+            parse_tune_config(_data(techniques={tech: {knob: True}}), source="x.toml")
+        assert exc.value.key == f"techniques.{tech}.{knob}" and "sweep it in a run config" in exc.value.fix
 
 
 def test_tuning_and_evaluating_on_the_same_scene_warns():
