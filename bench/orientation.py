@@ -13,7 +13,6 @@ Usage::
 from __future__ import annotations
 
 import argparse
-import math
 import sys
 import tomllib
 import warnings
@@ -27,25 +26,16 @@ DATA = ROOT / "scenes" / "data"
 
 
 def turned(name: str, degrees: float, size: tuple[int, int]):
-    """Shipped scene ``name`` turned by ``degrees`` about the world's y axis (camera and light included).
-
-    Only for scenes without leak boxes (world-axis boxes cannot turn with the scene)."""
+    """Shipped scene ``name`` turned by ``degrees`` about the world's y axis (camera and light included;
+    not leak scenes: their zero/lit boxes are world-axis boxes)."""
     from scenes.loader import load_scene_dict
+    from scenes.transform import transform_scene_data
 
     path = DATA / f"{name}.toml"
-    d = tomllib.loads(path.read_text())
-    if "leak" in d:
-        raise SystemExit(f"{name}: a leak scene's zero/lit boxes are world-axis boxes and cannot be turned")
-    a = math.radians(degrees)
-    c, s = math.cos(a), math.sin(a)
-    turn = lambda p: [c * p[0] + s * p[2], p[1], -s * p[0] + c * p[2]]  # noqa: E731  (Mitsuba's rotate about +y)
-    d["camera"]["position"], d["camera"]["target"] = turn(d["camera"]["position"]), turn(d["camera"]["target"])
-    light = d["light"]
-    for key in ("position", "target", "direction"):
-        if key in light:
-            light[key] = turn(light[key])
-    for shape in d["shapes"]:
-        shape["to_world"] = list(shape.get("to_world", [])) + [{"rotate": [0, 1, 0, degrees]}]
+    try:
+        d = transform_scene_data(tomllib.loads(path.read_text()), rotate_y=degrees)
+    except ValueError as exc:
+        raise SystemExit(f"{name}: {exc}") from None
     d["name"] = f"{name}-turned{degrees:g}"
     return load_scene_dict(d, file=path, size=size)
 

@@ -21,6 +21,7 @@ import pytest
 from harness.metrics import relmse
 from renderers.registry import create_renderer
 from scenes.loader import load_scene_dict
+from scenes.transform import transform_scene_data
 
 DATA = Path(__file__).resolve().parents[1] / "scenes" / "data"
 SIZE = (64, 36)
@@ -29,21 +30,8 @@ SIZE = (64, 36)
 def transformed(name: str, scale: float = 1.0, shift=(0.0, 0.0, 0.0)):
     """Shipped scene ``name`` with every position p -> scale p + shift (camera, light, shapes, leak boxes)."""
     path = DATA / f"{name}.toml"
-    d = tomllib.loads(path.read_text())
-    move = lambda p: [float(p[i]) * scale + shift[i] for i in range(3)]  # noqa: E731
-    d["camera"]["position"], d["camera"]["target"] = move(d["camera"]["position"]), move(d["camera"]["target"])
-    light = d["light"]
-    for key in ("position", "target"):
-        if key in light:
-            light[key] = move(light[key])
-    if light["type"] == "spot":
-        light["intensity"] = [c * scale * scale for c in light["intensity"]]
-    for shape in d["shapes"]:
-        shape["to_world"] = list(shape.get("to_world", [])) + [{"scale": [scale] * 3}, {"translate": list(shift)}]
-    for key in ("zero", "lit"):
-        for box in d.get("leak", {}).get(key, []):
-            box["min"], box["max"] = move(box["min"]), move(box["max"])
-    return load_scene_dict(d, file=path, size=SIZE)
+    data = transform_scene_data(tomllib.loads(path.read_text()), scale=scale, shift=shift)
+    return load_scene_dict(data, file=path, size=SIZE)
 
 
 @pytest.fixture(scope="module", params=["lrsm", "rsm", "vct"])
@@ -81,3 +69,18 @@ def test_any_scale_and_translation_leave_lrsm_and_rsm_unchanged(renderer, scene)
         close = np.all(np.abs(f - base) <= 1e-3 * np.abs(base) + 1e-3 * base.mean(), axis=-1)
         assert close.mean() >= 0.995, (scene, kw, int((~close).sum()))
         assert f.mean() == pytest.approx(base.mean(), rel=0.03), (scene, kw)
+
+
+def test_transform_scene_data_moves_everything_and_copies():
+    data = tomllib.loads((DATA / "cornell.toml").read_text())
+    before = repr(data)
+    d = transform_scene_data(data, scale=2.0, rotate_y=90.0, shift=(1.0, 0.0, 0.0))
+    assert repr(data) == before  # the input is not modified
+    # camera (0, 0, 3.9) -> scaled (0, 0, 7.8) -> turned 90 deg about +y (x' = z, z' = -x) -> shifted
+    np.testing.assert_allclose(d["camera"]["position"], [8.8, 0.0, 0.0], atol=1e-12)
+    assert d["light"]["intensity"] == [4 * c for c in data["light"]["intensity"]]
+    assert d["shapes"][0]["to_world"][-3:] == [{"scale": [2.0] * 3}, {"rotate": [0, 1, 0, 90.0]},
+                                              {"translate": [1.0, 0.0, 0.0]}]
+    assert transform_scene_data(data)["shapes"][0]["to_world"] == data["shapes"][0]["to_world"]  # identity
+    with pytest.raises(ValueError, match="world-axis boxes"):
+        transform_scene_data(tomllib.loads((DATA / "leak-thin.toml").read_text()), rotate_y=30.0)
