@@ -14,7 +14,7 @@ import dataclasses
 import math
 import typing
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, ClassVar
 
 from scenes.errors import ConfigError, suggest
 
@@ -45,6 +45,10 @@ def parse_value(text: str):
 @dataclass(frozen=True)
 class KnobConfig:
     """Base class: subclass with ``knob`` fields."""
+
+    #: Knobs that choose something arbitrary the image should not depend on (where the samples or voxels
+    #: fall): the claims pool a sweep over them (harness/report/pooling.py) and ``lrsm tune`` refuses them.
+    PLACEMENT_KNOBS: ClassVar[tuple[str, ...]] = ()
 
     @classmethod
     def knobs(cls) -> dict[str, dataclasses.Field]:

@@ -62,3 +62,8 @@ def test_the_vct_claim_judges_the_pooled_placements_not_the_best_one():
     assert "0.03 [0.009, 0.053]" in pooled.measured and "0.01 " not in pooled.measured
     assert "VCT: mean of 3 grid_phase placements, interval spanning them" in pooled.measured
     assert "placements" not in alone.measured
+    # a pooled LRSM side is said too
+    lrsm_phases = [dict(lrsm, **{"cfg.march_phase": p, "total.relmse": v}) for p, v in ((0.0, 0.02), (0.5, 0.04))]
+    both = evaluate_claims([*lrsm_phases, *placements])[1]
+    assert "LRSM: mean of 2 march_phase placements, interval spanning them" in both.measured
+    assert "VCT: mean of 3 grid_phase placements" in both.measured

@@ -278,12 +278,12 @@ def _three_ways(rows, scene, a_name, b_name, metrics=QUALITY_WAY_METRICS) -> str
     return f" [{scene}, {a_name.upper()} vs {b_name.upper()} three ways — " + "; ".join(parts) + "]"
 
 
-def _placements_note(row: dict) -> str:
+def _placements_note(row: dict, label: str) -> str:
     """``"; VCT: mean of 4 grid_phase placements, interval spanning them"`` for a pooled row, else ``""``."""
     n = row.get("placements")
     if not is_number(n) or n <= 1:
         return ""
-    return f"; VCT: mean of {int(n)} {row.get('placements.knobs') or 'placement'} placements, interval spanning them"
+    return f"; {label}: mean of {int(n)} {row.get('placements.knobs') or 'placement'} placements, interval spanning them"
 
 
 def _claim_vct(rows) -> Claim:
@@ -300,7 +300,7 @@ def _claim_vct(rows) -> Claim:
         ok, text = _similar(a, b)
         if ok is None:
             continue
-        texts.append(f"{s}: {text} (LRSM vs VCT{_placements_note(b)}) → {_word(ok)}" + _three_ways(rows, s, "lrsm", "vct"))
+        texts.append(f"{s}: {text} (LRSM vs VCT{_placements_note(a, 'LRSM')}{_placements_note(b, 'VCT')}) → {_word(ok)}" + _three_ways(rows, s, "lrsm", "vct"))
         oks.append(ok)
     if not oks:
         return Claim(claim, "no scene has both LRSM and VCT results (add renderers lrsm and vct to the run "
@@ -355,7 +355,7 @@ def _claim_rsm(rows) -> Claim:
             continue
         verdicts = [compare_intervals(a, b, "leak.leaked_light", higher_is_better=False)]
         text = (f"{s}: leaked light {_iv(a, 'leak.leaked_light')} (LRSM) vs {_iv(b, 'leak.leaked_light')} (RSM), "
-                f"Mitsuba {_f(a.get('leak.ref_leaked_light'))}")
+                f"Mitsuba {_f(a.get('leak.ref_leaked_light'))}{_placements_note(a, 'LRSM')}")
         if is_number(a.get("leak.blocked_fraction")) and is_number(b.get("leak.blocked_fraction")):
             verdicts.append(compare_intervals(a, b, "leak.blocked_fraction", higher_is_better=True))
             text += (f"; blocked fraction {_iv(a, 'leak.blocked_fraction')} vs {_iv(b, 'leak.blocked_fraction')}, "

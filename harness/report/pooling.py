@@ -4,8 +4,8 @@ A placement knob chooses something arbitrary that the technique's result should 
 does: VCT's ``grid_phase`` (where the voxel grid lies, to a fraction of a voxel) moved Cornell's floor
 colour bleeding between 0.418x and 0.600x Mitsuba's over 8 placements, more than the reference noise
 interval of one placement (+-0.002). A technique declares such knobs in its config class
-(``Config.PLACEMENT_KNOBS``, a tuple of knob names); a run that sweeps them gets, per configuration,
-one pooled row for the claims:
+(``Config.PLACEMENT_KNOBS``, a tuple of knob names; none by default, ``renderers.config.KnobConfig``);
+a run that sweeps them gets, per configuration, one pooled row for the claims:
 
 * every numeric column is the mean over the placements;
 * a metric's interval ``<metric>.lo`` / ``<metric>.hi`` becomes the smallest ``lo`` and the largest
@@ -29,10 +29,9 @@ def placement_knobs(renderer: str) -> tuple[str, ...]:
     from scenes.errors import ConfigError
 
     try:
-        cls = renderer_class(renderer)
-    except (ConfigError, ImportError, AttributeError):
+        return tuple(renderer_class(renderer).Config.PLACEMENT_KNOBS)
+    except ConfigError:  # a results table may name a technique this installation lacks
         return ()
-    return tuple(getattr(getattr(cls, "Config", None), "PLACEMENT_KNOBS", ()))
 
 
 def _number(v) -> float | None:
@@ -54,7 +53,7 @@ def _group_key(row: dict, knobs: tuple[str, ...]) -> tuple:
 
 
 def _pool(group: list[dict], knobs: tuple[str, ...]) -> dict:
-    first = min(group, key=lambda r: tuple(str(r.get(f"cfg.{k}")) for k in knobs))  # the lowest placement
+    first = min(group, key=lambda r: tuple(_number(r.get(f"cfg.{k}")) or 0.0 for k in knobs))  # the lowest placement
     out = dict(first)
     keys = {k for r in group for k in r}
     for k in keys:

@@ -108,7 +108,7 @@ def build_space(renderer: str, spec: dict, *, source: str, key: str) -> KnobSpac
         if name not in fields:
             raise ConfigError(source, where, f"unknown knob '{name}' for '{renderer}'{suggest(name, fields)}",
                               f"known knobs: {', '.join(sorted(fields))}")
-        if name in getattr(cfg_cls, "PLACEMENT_KNOBS", ()):
+        if name in cfg_cls.PLACEMENT_KNOBS:
             raise ConfigError(source, where, f"'{name}' is a placement knob of '{renderer}' (where its samples or "
                               "voxels happen to fall): tuning it would pick the luckiest placement on the tuning "
                               "scenes", f"remove {name} from the space; sweep it in a run config instead and the "

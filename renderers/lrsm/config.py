@@ -34,7 +34,7 @@ class LRSMConfig(GLConfig):
     setting works for Cornell (diagonal 3.5) and Sponza (diagonal ~40).
     """
 
-    #: Knobs that choose something arbitrary the image should not depend on (harness/report/pooling.py).
+    #: where the cone samples fall (KnobConfig.PLACEMENT_KNOBS)
     PLACEMENT_KNOBS: ClassVar[tuple[str, ...]] = ("march_phase",)
 
     rsm_size: int = knob(512, lo=16, hi=4096, doc="layered RSM resolution, texels per side (power of two "

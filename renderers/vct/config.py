@@ -86,8 +86,7 @@ class VCTConfig(GLConfig):
         ``bench/peer_models.py --grid-phases n`` and a run-config sweep over it measure by how much.
     """
 
-    #: Knobs that choose something arbitrary the image should not depend on (harness/report/pooling.py:
-    #: the claims pool the jobs of a sweep over them into one row whose interval covers every placement).
+    #: where the voxel grid lies (KnobConfig.PLACEMENT_KNOBS)
     PLACEMENT_KNOBS: ClassVar[tuple[str, ...]] = ("grid_phase",)
 
     resolution: int = knob(64, choices=RESOLUTIONS, doc="voxels per axis")
