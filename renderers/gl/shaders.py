@@ -9,6 +9,13 @@ per shader stage (implicit include guard).  ``#line`` directives give every
 file its own GLSL source-string number, so a driver error such as Mesa's
 ``0:12(5): error: ...`` is reported as :class:`ShaderCompileError` naming the
 ``.glsl`` file and line.
+
+``constants`` (shader permutations): a ``uniform bool|int|uint|float NAME;`` declaration can be
+compiled as ``const TYPE NAME = value;`` instead, so the compiler folds the branches a knob selects
+(a GPU driver skips a uniform branch at run time; Mesa's llvmpipe runs both sides under a lane
+mask, so there a disabled feature still costs its ALU: the LRSM gather was 28 % faster folded,
+bit for bit the same image).  Setting a folded name as a uniform is a no-op
+(:func:`renderers.gl.lights.set_uniforms` skips names a program lacks).
 """
 from __future__ import annotations
 
@@ -24,6 +31,7 @@ __all__ = [
     "preprocess",
     "load_program",
     "load_compute",
+    "fold_constants",
     "ShaderCompileError",
 ]
 
@@ -64,6 +72,69 @@ def _resolve(name: str, including: Path | None, extra: tuple[Path, ...]) -> Path
     where = str(including) if including is not None else "<program>"
     raise ShaderCompileError(where, None, f'#include "{name}" not found; searched: '
                              + ", ".join(str(d) for d in cands))
+
+
+_UNIFORM_DECL = r"(?m)^(\s*)uniform\s+(bool|int|uint|float)\s+{name}\s*;"
+
+
+def _const_literal(name: str, gl_type: str, value) -> str:
+    if gl_type == "bool":
+        if not isinstance(value, (bool, int)) or (not isinstance(value, bool) and value not in (0, 1)):
+            raise ValueError(f"constant {name} (bool) got {value!r}: pass True/False")
+        return "true" if value else "false"
+    if gl_type in ("int", "uint"):
+        if isinstance(value, float) and not value.is_integer():
+            raise ValueError(f"constant {name} ({gl_type}) got the non-integer {value!r}")
+        v = int(value)
+        if gl_type == "uint" and v < 0:
+            raise ValueError(f"constant {name} (uint) got the negative {v}")
+        return f"{v}u" if gl_type == "uint" else str(v)
+    v = float(value)
+    if v != v or v in (float("inf"), float("-inf")):
+        raise ValueError(f"constant {name} (float) got {v!r}: GLSL has no literal for it")
+    return repr(v) if ("." in repr(v) or "e" in repr(v)) else repr(v) + ".0"
+
+
+def fold_constants(source: str, constants: dict, *, where: str = "<program>", required: bool = True,
+                   folded: set | None = None) -> str:
+    """Rewrite ``uniform TYPE NAME;`` as ``const TYPE NAME = value;`` for every ``NAME -> value``.
+
+    Parameters
+    ----------
+    source : str
+        Preprocessed GLSL (includes resolved).
+    constants : dict
+        Uniform name -> Python bool / int / float; the declared GLSL type decides the literal.
+    where : str, keyword-only
+        The stage file, named in errors.
+    required : bool, keyword-only
+        Every name must be declared in ``source`` (False: names it lacks are left alone; a program's
+        other stages may declare them).
+    folded : set, keyword-only
+        Receives the names folded here.
+
+    Raises
+    ------
+    ShaderCompileError
+        A name that has no scalar ``uniform`` declaration in ``source`` (renamed or mistyped: folding
+        it silently would leave the uniform unset), or a value its type cannot hold.
+    """
+    for name, value in constants.items():
+        pat = re.compile(_UNIFORM_DECL.format(name=re.escape(name)))
+        m = pat.search(source)
+        if m is None and not required:
+            continue
+        if m is None:
+            raise ShaderCompileError(where, None, f"cannot fold {name!r}: no 'uniform bool|int|uint|float "
+                                                  f"{name};' declaration in the stage (check the name)")
+        try:
+            lit = _const_literal(name, m.group(2), value)
+        except ValueError as exc:
+            raise ShaderCompileError(where, None, str(exc)) from None
+        source = pat.sub(lambda mm: f"{mm.group(1)}const {mm.group(2)} {name} = {lit};", source, count=1)
+        if folded is not None:
+            folded.add(name)
+    return source
 
 
 def preprocess(path, *, defines: dict | None = None, search_dirs=()) -> tuple[str, list[str]]:
@@ -166,15 +237,23 @@ def _translate(log: str, files: list[str]) -> tuple[str, int | None, str, str]:
     return first[0], first[1], first[2], text
 
 
-def _build(ctx, stages: dict[str, Path], defines, search_dirs, compute: bool):
+def _build(ctx, stages: dict[str, Path], defines, search_dirs, compute: bool, constants=None):
     import moderngl
 
     sources, tables = {}, {}
+    folded: set = set()
     for stage, p in stages.items():
         if p is None:
             continue
         src, files = preprocess(p, defines=defines, search_dirs=search_dirs)
+        if constants:  # every stage that declares a name folds it (a uniform shared by two stages stays one value)
+            src = fold_constants(src, constants, where=str(p), required=False, folded=folded)
         sources[stage], tables[stage] = src, files
+    missing = sorted(set(constants or ()) - folded)
+    if missing:
+        where = ", ".join(str(p) for p in stages.values() if p is not None)
+        raise ShaderCompileError(where, None, f"cannot fold {', '.join(map(repr, missing))}: no stage declares "
+                                              "'uniform bool|int|uint|float NAME;' (check the name)")
     try:
         if compute:
             return ctx.compute_shader(sources["compute_shader"])
@@ -192,7 +271,8 @@ def _build(ctx, stages: dict[str, Path], defines, search_dirs, compute: bool):
         raise ShaderCompileError(f, line, msg, text) from None
 
 
-def load_program(ctx, *, vertex, fragment=None, geometry=None, defines: dict | None = None, search_dirs=()):
+def load_program(ctx, *, vertex, fragment=None, geometry=None, defines: dict | None = None, search_dirs=(),
+                 constants: dict | None = None):
     """Compile and link a program from ``.glsl`` files.
 
     Parameters
@@ -204,6 +284,8 @@ def load_program(ctx, *, vertex, fragment=None, geometry=None, defines: dict | N
         Preprocessor definitions injected after ``#version``.
     search_dirs : iterable of Path, keyword-only
         Extra include directories for this program.
+    constants : dict, keyword-only
+        Uniforms compiled as constants in every stage that declares them (:func:`fold_constants`).
 
     Returns
     -------
@@ -218,9 +300,9 @@ def load_program(ctx, *, vertex, fragment=None, geometry=None, defines: dict | N
     stages = {"vertex_shader": Path(vertex),
               "fragment_shader": Path(fragment) if fragment else None,
               "geometry_shader": Path(geometry) if geometry else None}
-    return _build(ctx, stages, defines, search_dirs, compute=False)
+    return _build(ctx, stages, defines, search_dirs, compute=False, constants=constants)
 
 
-def load_compute(ctx, path, *, defines: dict | None = None, search_dirs=()):
+def load_compute(ctx, path, *, defines: dict | None = None, search_dirs=(), constants: dict | None = None):
     """Compile a compute shader from a ``.glsl`` file (see :func:`load_program`)."""
-    return _build(ctx, {"compute_shader": Path(path)}, defines, search_dirs, compute=True)
+    return _build(ctx, {"compute_shader": Path(path)}, defines, search_dirs, compute=True, constants=constants)

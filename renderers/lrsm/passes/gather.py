@@ -14,6 +14,7 @@ from renderers.gl.passes.fullscreen import fullscreen_program
 from renderers.gl.objects import GLObjects
 from renderers.gl.passes.targets import TargetSet
 from renderers.gl.lights import set_light_uniforms, set_uniforms
+from renderers.gl.variants import ProgramVariants, variant_key
 
 from ..config import MAX_LAYERS
 from .common import glsl, set_rsm_light_uniforms
@@ -103,9 +104,33 @@ class GatherPass:
     def __init__(self, gl, objects: GLObjects):
         self.gl = gl
         self.objs = objects
-        self.program, self.vao = fullscreen_program(gl, objects, glsl("lrsm_gather.frag"))
-        self._plain = (self.program, self.vao)
+        # one program per knob set (renderers/gl/variants.py): the knobs' branches are folded away
+        self.variants = ProgramVariants(objects, lambda consts: fullscreen_program(
+            gl, objects, glsl("lrsm_gather.frag"), constants=consts))
+        self.program = self.vao = None
         self.targets = TargetSet(objects, [(4, "f4")], depth=False)
+
+    @staticmethod
+    def constants(settings: GatherSettings, *, use_solid: bool) -> dict:
+        """The gather's knob uniforms and their values: compiled as constants (one program per set).
+        (``u_only_cone``, the debug view's cone, stays a uniform: folded, the compiler would keep one
+        element of the cone array and the array's upload would no longer fit.)"""
+        return {
+            "u_march_jitter": bool(settings.march_jitter), "u_march_phase": float(settings.march_phase),
+            "u_mip_dither": settings.mip_filter == "dither", "u_lod_bias": float(settings.lod_bias),
+            "u_lit_side": bool(settings.lit_side), "u_solid": bool(use_solid),
+            "u_solid_level_bias": float(settings.solid_level_bias),
+            "u_solid_self": ("off", "texel", "plane").index(settings.solid_self),
+            "u_solid_lookup": ("footprint", "texel").index(settings.solid_lookup),
+            "u_solid_extra": bool(settings.solid_extra),
+            "u_falloff": _FALLOFF.index(settings.falloff), "u_g_form": _G_FORMS.index(settings.g_form),
+            "u_occlusion": bool(settings.occlusion), "u_backface_occlusion": bool(settings.backface_occlusion),
+            "u_overlap_layers": bool(settings.overlap_layers), "u_coverage": _COVERAGE.index(settings.coverage),
+            "u_glossy_senders": bool(settings.glossy_senders), "u_glossy": bool(settings.glossy),
+            "u_axis_cutoff": float(settings.axis_cutoff),
+            "u_g_skip": float(settings.g_skip), "u_interleave": int(settings.interleave),
+            "u_step": float(settings.step), "u_max_steps": int(settings.max_steps),
+        }
 
     def run(self, gbuffer, rsm: LayeredRSM, settings: GatherSettings, *, light, camera_position, only_cone: int = -1,
             solid=None, counters=None):
@@ -115,9 +140,11 @@ class GatherPass:
         ``counters`` (WorkCounters) runs the counted variant and collects pass ``lrsm.gather``."""
         import moderngl
 
-        self.program, self.vao = self._plain if counters is None else counters.program(
-            "lrsm.gather", lambda objs: fullscreen_program(self.gl, objs, glsl("lrsm_gather.frag"),
-                                                 defines={"COUNTERS": 1}))
+        use_solid = bool(settings.solid and solid is not None)
+        consts = self.constants(settings, use_solid=use_solid)
+        self.program, self.vao = self.variants.get(consts) if counters is None else counters.program(
+            ("lrsm.gather", variant_key(consts)), lambda objs: fullscreen_program(
+                self.gl, objs, glsl("lrsm_gather.frag"), defines={"COUNTERS": 1}, constants=consts))
 
         ctx = self.gl.ctx
         fbo = self.targets.ensure(gbuffer.width, gbuffer.height)
@@ -128,7 +155,6 @@ class GatherPass:
             if name in p:
                 tex.use(location=self.RSM_UNIT + i)
                 p[name].value = self.RSM_UNIT + i
-        use_solid = bool(settings.solid and solid is not None)
         if "u_solid_map" in p:
             # always its own unit: left at 0, this sampler2DArray would share the G-buffer's sampler2D unit
             # and GL refuses the draw (two sampler types on one unit) even with u_solid false

@@ -23,6 +23,7 @@ import numpy as np
 from renderers.gl.lights import LightView, set_light_uniforms, set_uniforms
 from renderers.gl.objects import GLObjects
 from renderers.gl.shaders import load_program
+from renderers.gl.variants import ProgramVariants
 
 from ..config import MAX_LAYERS
 from ..layers import LayerSplit
@@ -106,7 +107,11 @@ class LayeredRSMPass:
     def __init__(self, gl, objects: GLObjects):
         self.gl = gl
         self.objs = objects
-        self.program = objects.track(load_program(gl.ctx, vertex=glsl("lrsm_scene.vert"), fragment=glsl("lrsm_rsm.frag")))
+        # one program per (sub-pass, lit test) (renderers/gl/variants.py): the depth sub-pass compiles to
+        # its atomicMin alone instead of running the attribute code under a lane mask
+        self.variants = ProgramVariants(objects, lambda consts: (objects.track(load_program(
+            gl.ctx, vertex=glsl("lrsm_scene.vert"), fragment=glsl("lrsm_rsm.frag"), constants=consts)),))
+        self.program = None
         self._key = None
         self.directional = self.moments = self.glossy = None
         self.slots = None
@@ -158,16 +163,6 @@ class LayeredRSMPass:
         for fbo in self.clear_fbos:
             fbo.clear(0.0, 0.0, 0.0, 0.0)
         self.slots.clear(chunk=b"\xff\xff\xff\xff")
-        p = self.program
-        if lit_test == "shadow_map":
-            shadow_inputs.shadow_uniforms(p, unit=SHADOW_UNIT)
-        set_rsm_light_uniforms(p, lv)
-        set_light_uniforms(p, scene.light)
-        set_uniforms(p, {"u_rsm_size": size,
-                         "u_layer_count": layers, "u_lit_test": LIT_TESTS.index(lit_test),
-                         "u_max_area": float(max_area)})
-        if "u_layer_bounds" in p:
-            p["u_layer_bounds"].write(split.uniform_array(MAX_LAYERS).tobytes())
         self.slots.bind_to_storage_buffer(0)
         self.directional.bind_to_image(0, read=False, write=True)
         self.moments.bind_to_image(1, read=False, write=True)
@@ -175,7 +170,15 @@ class LayeredRSMPass:
         self.raster_fbo.use()
         ctx.enable_only(0)
         for pass_index in (0, 1):
-            p["u_pass"].value = pass_index
+            (p,) = self.variants.get({"u_pass": pass_index, "u_lit_test": LIT_TESTS.index(lit_test)})
+            self.program = p
+            if lit_test == "shadow_map" and pass_index == 1:
+                shadow_inputs.shadow_uniforms(p, unit=SHADOW_UNIT)
+            set_rsm_light_uniforms(p, lv)
+            set_light_uniforms(p, scene.light)
+            set_uniforms(p, {"u_rsm_size": size, "u_layer_count": layers, "u_max_area": float(max_area)})
+            if "u_layer_bounds" in p:
+                p["u_layer_bounds"].write(split.uniform_array(MAX_LAYERS).tobytes())
             resources.draw(p)
             ctx.memory_barrier()
         return LayeredRSM(self.directional, self.moments, self.glossy, split, lv, size)

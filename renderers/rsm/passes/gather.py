@@ -5,6 +5,7 @@ from renderers.gl.counters import FetchClass, counted
 from renderers.gl.passes.fullscreen import fullscreen_program
 from renderers.gl.lights import mat_bytes, set_uniforms
 from renderers.gl.passes.targets import TargetSet
+from renderers.gl.variants import ProgramVariants, variant_key
 
 from ..pattern import SamplePattern
 from .rsm_map import GLSL_DIR, RSMMaps
@@ -28,8 +29,10 @@ class RSMGatherPass:
     def __init__(self, gl, *, objects):
         self.gl = gl
         self.objs = objects
-        self.program, self.vao = fullscreen_program(gl, objects, GLSL_DIR / "rsm_gather.frag")
-        self._plain = (self.program, self.vao)
+        # one program per knob set (renderers/gl/variants.py), as the LRSM gather and the VCT trace
+        self.variants = ProgramVariants(objects, lambda consts: fullscreen_program(
+            gl, objects, GLSL_DIR / "rsm_gather.frag", constants=consts))
+        self.program = self.vao = None
         self._pattern_key = None
         self._ssbo = None
         self.targets = TargetSet(objects, [(4, "f4")], depth=False)
@@ -70,9 +73,10 @@ class RSMGatherPass:
         import moderngl
 
         ctx = self.gl.ctx
-        self.program, self.vao = self._plain if counters is None else counters.program(
-            "rsm.gather", lambda objs: fullscreen_program(self.gl, objs, GLSL_DIR / "rsm_gather.frag",
-                                                 defines={"COUNTERS": 1}))
+        consts = {"u_use_interpolated": int(interpolated is not None), "u_whole_map": int(bool(whole_map))}
+        self.program, self.vao = self.variants.get(consts) if counters is None else counters.program(
+            ("rsm.gather", variant_key(consts)), lambda objs: fullscreen_program(
+                self.gl, objs, GLSL_DIR / "rsm_gather.frag", defines={"COUNTERS": 1}, constants=consts))
         self._upload_pattern(pattern)
         ts = targets or self.targets
         fbo = ts.ensure(gbuffer.width, gbuffer.height)
@@ -88,9 +92,9 @@ class RSMGatherPass:
             t.use(location=i)
             if name in p:
                 p[name].value = i
-        set_uniforms(p, {"u_use_interpolated": int(interpolated is not None), "u_whole_map": int(bool(whole_map))})
         self._ssbo.bind_to_storage_buffer(0)
-        p["u_rsm_view_proj"].write(mat_bytes(maps.light_view.view_proj))
+        if "u_rsm_view_proj" in p:  # folded whole-map sampling does not project
+            p["u_rsm_view_proj"].write(mat_bytes(maps.light_view.view_proj))
         set_uniforms(p, {"u_sample_count": len(pattern.weights), "u_density": float(pattern.density),
                          "u_min_dist2": float(min_dist2)})
         with counted(counters, pass_name, GATHER_CLASSES):

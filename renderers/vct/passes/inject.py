@@ -7,6 +7,7 @@ import math
 
 from renderers.gl.lights import set_uniforms
 from renderers.gl.shaders import load_compute
+from renderers.gl.variants import ProgramVariants
 
 from .grid import GLSL_DIR, GridStorage, VoxelGrid
 
@@ -44,7 +45,10 @@ class InjectPass:
     def __init__(self, gl, *, objects):
         self.gl = gl
         self.inject = objects.track(load_compute(gl.ctx, GLSL_DIR / "inject.comp"))
-        self.resolve = objects.track(load_compute(gl.ctx, GLSL_DIR / "resolve.comp"))
+        # one resolve program per opacity model / interpolation (renderers/gl/variants.py)
+        self.resolve_variants = ProgramVariants(objects, lambda consts: (objects.track(load_compute(
+            gl.ctx, GLSL_DIR / "resolve.comp", constants=consts)),))
+        self.resolve = None
 
     def run(self, maps, scene, grid: VoxelGrid, storage: GridStorage, *, opacity_model: str = "occupancy",
             opacity_interp: str = "opacity") -> None:
@@ -67,13 +71,13 @@ class InjectPass:
         n = math.ceil(maps.size / 8)
         p.run(n, n, 1)
         ctx.memory_barrier()
-        r = self.resolve
+        (r,) = self.resolve_variants.get({"u_opacity_model": OPACITY_MODELS.index(opacity_model),
+                                          "u_opacity_interp": OPACITY_INTERPS.index(opacity_interp)})
+        self.resolve = r
         storage.texture.bind_to_image(0, read=False, write=True, level=0)
         for k, t in enumerate(storage.aniso):
             t.bind_to_image(1 + k, read=False, write=True, level=0)
-        set_uniforms(r, {**grid.uniforms(), "u_flux_scale": scale,
-                         "u_opacity_model": OPACITY_MODELS.index(opacity_model),
-                         "u_opacity_interp": OPACITY_INTERPS.index(opacity_interp)})
+        set_uniforms(r, {**grid.uniforms(), "u_flux_scale": scale})
         g = math.ceil(grid.resolution / 4)
         r.run(g, g, g)
         ctx.memory_barrier()

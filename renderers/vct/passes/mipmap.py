@@ -11,6 +11,7 @@ import math
 
 from renderers.gl.lights import set_uniforms
 from renderers.gl.shaders import load_compute
+from renderers.gl.variants import ProgramVariants
 
 from .grid import GLSL_DIR, GridStorage
 
@@ -25,7 +26,10 @@ class MipmapPass:
 
     def __init__(self, gl, *, objects):
         self.gl = gl
-        self.program = objects.track(load_compute(gl.ctx, GLSL_DIR / "mipmap_aniso.comp"))
+        # one program per opacity interpolation (renderers/gl/variants.py)
+        self.variants = ProgramVariants(objects, lambda consts: (objects.track(load_compute(
+            gl.ctx, GLSL_DIR / "mipmap_aniso.comp", constants=consts)),))
+        self.program = None
 
     def run(self, storage: GridStorage, *, mode: str, optical_depth: bool = False) -> None:
         """Fill levels 1.. of ``storage``'s textures; ``mode`` is one of :data:`MIPMAP_MODES`;
@@ -36,10 +40,11 @@ class MipmapPass:
             storage.texture.build_mipmaps()
             return
         ctx = self.gl.ctx
-        p = self.program
+        (p,) = self.variants.get({"u_opacity_interp": int(bool(optical_depth))})
+        self.program = p
         for k, t in enumerate(storage.aniso):
             t.use(location=k)
-        set_uniforms(p, {**{f"u_src{k}": k for k in range(6)}, "u_opacity_interp": int(bool(optical_depth))})
+        set_uniforms(p, {f"u_src{k}": k for k in range(6)})
         res = storage.resolution // 2
         level = 1
         while res >= 1:

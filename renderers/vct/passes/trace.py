@@ -9,6 +9,7 @@ from renderers.gl.cones import ConeSet
 from renderers.gl.counters import FetchClass, counted
 from renderers.gl.passes.fullscreen import fullscreen_program
 from renderers.gl.lights import set_uniforms
+from renderers.gl.variants import ProgramVariants, variant_key
 from renderers.gl.passes.targets import TargetSet
 
 from .grid import GLSL_DIR, GridStorage, VoxelGrid
@@ -38,8 +39,11 @@ class TracePass:
     def __init__(self, gl, *, objects):
         self.gl = gl
         self.objs = objects
-        self.program, self.vao = fullscreen_program(gl, objects, GLSL_DIR / "trace.frag")
-        self._plain = (self.program, self.vao)
+        # one program per knob set (renderers/gl/variants.py): the knobs' branches are folded away,
+        # exactly as for the LRSM gather, so their costs compare like for like
+        self.variants = ProgramVariants(objects, lambda consts: fullscreen_program(
+            gl, objects, GLSL_DIR / "trace.frag", constants=consts))
+        self.program = self.vao = None
         self._transmittance = None
         self.targets = TargetSet(objects, [(4, "f4")], depth=False)
 
@@ -62,15 +66,21 @@ class TracePass:
         if aniso_blend not in ANISO_BLENDS:
             raise ValueError(f"aniso_blend {aniso_blend!r} is not one of {ANISO_BLENDS}")
         tan_half = math.tan(half_angle) if half_angle is not None else cones.tan_half_angle
+        # the knob uniforms, compiled as constants (one program per set)
+        consts = {"u_aniso": int(bool(anisotropic)), "u_aniso_norm": int(bool(normalised_blend)),
+                  "u_aniso_blend": ANISO_BLENDS.index(aniso_blend), "u_opacity_interp": int(bool(optical_depth)),
+                  "u_step": float(step), "u_start_offset": float(start_offset),
+                  "u_normal_offset": float(normal_offset), "u_specular": int(bool(specular)),
+                  "u_grid_border": GRID_BORDERS.index(grid_border)}
         if transmittance:
             if self._transmittance is None:
                 self._transmittance = fullscreen_program(self.gl, self.objs, GLSL_DIR / "trace.frag",
                                                          defines={"CONE_TRANSMITTANCE": 1})
             self.program, self.vao = self._transmittance
         else:
-            self.program, self.vao = self._plain if counters is None else counters.program(
-                "vct.trace", lambda objs: fullscreen_program(self.gl, objs, GLSL_DIR / "trace.frag",
-                                                     defines={"COUNTERS": 1}))
+            self.program, self.vao = self.variants.get(consts) if counters is None else counters.program(
+                ("vct.trace", variant_key(consts)), lambda objs: fullscreen_program(
+                    self.gl, objs, GLSL_DIR / "trace.frag", defines={"COUNTERS": 1}, constants=consts))
         ctx = self.gl.ctx
         fbo = self.targets.ensure(gbuffer.width, gbuffer.height)
         fbo.use()

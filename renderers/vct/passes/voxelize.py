@@ -3,6 +3,7 @@ from __future__ import annotations
 
 from renderers.gl.lights import set_uniforms
 from renderers.gl.shaders import load_program
+from renderers.gl.variants import ProgramVariants
 
 from .grid import GLSL_DIR, GridStorage, VoxelGrid
 
@@ -15,9 +16,11 @@ class VoxelizePass:
     def __init__(self, gl, *, objects):
         self.gl = gl
         self.objs = objects
-        self.program = objects.track(load_program(gl.ctx, vertex=GLSL_DIR / "voxelize.vert",
-                                                  geometry=GLSL_DIR / "voxelize.geom",
-                                                  fragment=GLSL_DIR / "voxelize.frag"))
+        # one program per knob set (renderers/gl/variants.py), as every per-pixel pass
+        self.variants = ProgramVariants(objects, lambda consts: (objects.track(load_program(
+            gl.ctx, vertex=GLSL_DIR / "voxelize.vert", geometry=GLSL_DIR / "voxelize.geom",
+            fragment=GLSL_DIR / "voxelize.frag", constants=consts)),))
+        self.program = None
         self._fbo = None
         self._raster = 0
 
@@ -50,7 +53,7 @@ class VoxelizePass:
         self._fbo.viewport = (0, 0, raster, raster)
         ctx.enable_only(moderngl.NOTHING)
         storage.ssbo.bind_to_storage_buffer(0)
-        set_uniforms(self.program, {**grid.uniforms(), "u_raster_res": raster,
-                                     "u_conservative": int(bool(conservative))})
+        (self.program,) = self.variants.get({"u_conservative": int(bool(conservative))})
+        set_uniforms(self.program, {**grid.uniforms(), "u_raster_res": raster})
         resources.draw(self.program)
         ctx.memory_barrier()
