@@ -126,3 +126,33 @@ def test_folded_programs_render_the_same_image(technique, knobs):
         a, b = folded.images[name], plain.images[name]
         assert float(np.abs(b).max()) > 0.0
         assert np.array_equal(a, b), f"{technique} {knobs}: {name} differs by {float(np.abs(a - b).max())}"
+
+
+def test_glossy_mip_chain_is_skipped_only_where_no_glossy_sender_reads_it(monkeypatch):
+    """Cornell has no glossy material: its glossy array's mip chain is not built, and the image is the one
+    with the chain built (the gather never reads it); cornell-glossy builds it."""
+    from renderers.lrsm.passes import layered_rsm as L
+
+    calls = []
+    orig = L.LayeredRSMPass.build_mipmaps
+
+    def spy(rsm, *, glossy=True):
+        calls.append(glossy)
+        return orig(rsm, glossy=glossy)
+
+    def forced(rsm, *, glossy=True):
+        return orig(rsm, glossy=True)
+
+    r = create_renderer("lrsm")
+    try:
+        monkeypatch.setattr(L.LayeredRSMPass, "build_mipmaps", staticmethod(spy))
+        for name in ("cornell", "cornell-glossy"):
+            r.render(load_scene(name, size=(48, 36)))
+        assert calls == [False, True]
+        scene = load_scene("cornell", size=(48, 36))
+        skipped = r.render(scene).images["indirect"]
+        monkeypatch.setattr(L.LayeredRSMPass, "build_mipmaps", staticmethod(forced))
+        built = r.render(scene).images["indirect"]
+    finally:
+        r.close()
+    assert skipped.max() > 0 and np.array_equal(skipped, built)

@@ -89,8 +89,13 @@ class LRSMRenderer(GLRenderer):
             split = compute_split(cfg.split, counts, edges, cfg.layers)
             rsm = self.rsm_pass.run(inputs.resources, scene, lv, split, lit_test=cfg.lit_test,
                                      max_area=cfg.max_area, shadow_inputs=inputs)
+        settings = GatherSettings.from_config(cfg, diagonal)
+        if not any(m.is_glossy for m in scene.materials):
+            # no glossy sender can exist: skip the glossy texel fetch (same image, less work)
+            settings = dataclasses.replace(settings, glossy_senders=False)
         with timer("lrsm.mipmaps"):
-            self.rsm_pass.build_mipmaps(rsm)
+            # the glossy array is read only by glossy senders: without any, its mip chain is not built
+            self.rsm_pass.build_mipmaps(rsm, glossy=settings.glossy_senders)
         solid = None
         if cfg.solid:  # issue 15: entry/exit intervals of the light's first occluder
             if self.solid_pass is None:
@@ -100,10 +105,6 @@ class LRSMRenderer(GLRenderer):
             with timer("lrsm.solid"):
                 solid = self.solid_pass.run(inputs.resources, scene, lv, split, max_thickness=cfg.solid_max_thickness * diagonal,
                                             filter=cfg.solid_filter)
-        settings = GatherSettings.from_config(cfg, diagonal)
-        if not any(m.is_glossy for m in scene.materials):
-            # no glossy sender can exist: skip the glossy texel fetch (same image, less work)
-            settings = dataclasses.replace(settings, glossy_senders=False)
         cam_pos = inputs.camera.position
         scale = int(cfg.gather_scale)
         with timer("lrsm.gather"):

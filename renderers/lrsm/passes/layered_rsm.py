@@ -184,7 +184,8 @@ class LayeredRSMPass:
         return LayeredRSM(self.directional, self.moments, self.glossy, split, lv, size)
 
     @staticmethod
-    def build_mipmaps(rsm: LayeredRSM) -> None:
-        """Box-filter every layer of the three arrays down to 1x1."""
-        for t in (rsm.directional, rsm.moments, rsm.glossy):
+    def build_mipmaps(rsm: LayeredRSM, *, glossy: bool = True) -> None:
+        """Box-filter every layer of the arrays down to 1x1; ``glossy=False`` leaves the glossy array's
+        levels above 0 stale (a gather without glossy senders never reads it: 7 of Cornell's 62 ms)."""
+        for t in (rsm.directional, rsm.moments) + ((rsm.glossy,) if glossy else ()):
             t.build_mipmaps()
