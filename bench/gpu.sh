@@ -21,7 +21,8 @@
 # First (within COST_TIMEOUT_S) bench/lrsm_cost.py: LRSM's cost knobs (interleave, axis_cutoff,
 # gather_scale, the best-quality configuration) against VCT at the paper's 1280x720 on Sponza and
 # Cornell -- interleaved frame-time ratios, the work counters (renderers/gl/counters.py) and relMSE vs
-# Mitsuba -- into lrsm_cost.md; then `lrsm bench` (its rows carry the counters too) with the time left.
+# Mitsuba -- into lrsm_cost.md; bench/constant_folding.py (folded vs uniform shader programs) into
+# constant_folding.md; then `lrsm bench` (its rows carry the counters too) with the time left.
 set -euo pipefail
 
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -41,6 +42,7 @@ COST_SIZE="1280x720"                    # bench/lrsm_cost.py: the paper's frame 
 COST_ROUNDS=5
 COST_SPP=256
 COST_TIMEOUT_S=150
+FOLD_TIMEOUT_S=40                       # bench/constant_folding.py (seconds on a GPU)
 QUICK_COST=(--size 64x36 --rounds 1 --spp 16 --scenes cornell)
 SITE=/tmp/lrsm-site                     # where the carried wheels are unpacked on the device
 ASSETS=/tmp/lrsm-assets                 # where the carried Sponza is unpacked on the device
@@ -187,6 +189,12 @@ set +e
 timeout "$COST_TIMEOUT_S" "$PY" bench/lrsm_cost.py "${COST_ARGS[@]}" --mitsuba-variant "$VARIANT" \
     | tee "$OUTDIR/lrsm_cost.md"
 echo "gpu.sh: lrsm_cost exit ${PIPESTATUS[0]} in $((SECONDS - t_cost)) s"
+# folded vs uniform programs (renderers/gl/variants.py): on llvmpipe folding made LRSM 0.59-0.71x; a GPU
+# skips uniform branches, so this says whether the cost ratios above depend on the shader form there
+if [[ $QUICK == 1 ]]; then FOLD_ARGS=(--size 64x36 --rounds 1 --scenes cornell); else
+    FOLD_ARGS=(--size "$COST_SIZE" --rounds "$COST_ROUNDS" --scenes ${SCENES//,/ }); fi
+timeout "$FOLD_TIMEOUT_S" "$PY" bench/constant_folding.py "${FOLD_ARGS[@]}" | tee "$OUTDIR/constant_folding.md"
+echo "gpu.sh: constant_folding exit ${PIPESTATUS[0]}"
 BENCH_TIMEOUT_S=$((TIMEOUT_S - (SECONDS - t_cost)))
 (( BENCH_TIMEOUT_S < 60 )) && BENCH_TIMEOUT_S=60
 timeout "$BENCH_TIMEOUT_S" "$PY" -m harness.cli bench --out "$OUTDIR" --scenes "$SCENES" --sponza-sizes "$SPONZA_SIZES" \
@@ -194,7 +202,7 @@ timeout "$BENCH_TIMEOUT_S" "$PY" -m harness.cli bench --out "$OUTDIR" --scenes "
 rc=$?
 set -e
 if [[ -n "${OUT:-}" && -d "$OUTDIR" ]]; then
-    for f in summary.md bench.csv derived.csv mitsuba.csv equal_quality.csv lrsm_cost.md; do
+    for f in summary.md bench.csv derived.csv mitsuba.csv equal_quality.csv lrsm_cost.md constant_folding.md; do
         [[ -f "$OUTDIR/$f" ]] && cp "$OUTDIR/$f" "$OUT/$f"
     done
     tar -C "$OUTDIR" -czf "$OUT/bench-run.tar.gz" .
