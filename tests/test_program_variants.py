@@ -36,6 +36,12 @@ def test_fold_writes_typed_literals():
     assert fold_constants(SRC, {"u_gain": 1e-5}).count("const float u_gain = 1e-05;") == 1
 
 
+def test_fold_rewrites_each_branch_of_a_conditional_declaration():
+    src = "#ifdef A\nuniform int u_k;\n#else\nuniform int u_k;\n#endif\n"
+    out = fold_constants(src, {"u_k": 4})
+    assert out.count("const int u_k = 4;") == 2 and "uniform" not in out
+
+
 @pytest.mark.parametrize("consts, words", [
     ({"u_flg": True}, ["u_flg", "check the name"]),             # mistyped: would leave u_flag unset
     ({"u_colour": 1.0}, ["u_colour"]),                          # not a scalar uniform

@@ -131,7 +131,9 @@ def fold_constants(source: str, constants: dict, *, where: str = "<program>", re
             lit = _const_literal(name, m.group(2), value)
         except ValueError as exc:
             raise ShaderCompileError(where, None, str(exc)) from None
-        source = pat.sub(lambda mm: f"{mm.group(1)}const {mm.group(2)} {name} = {lit};", source, count=1)
+        # every declaration (one per branch of an #if/#else is legal GLSL), each with its own type's literal
+        source = pat.sub(lambda mm: f"{mm.group(1)}const {mm.group(2)} {name} = "
+                                    f"{_const_literal(name, mm.group(2), value)};", source)
         if folded is not None:
             folded.add(name)
     return source
