@@ -162,11 +162,8 @@ class GatherPass:
                 solid.texture.use(location=self.RSM_UNIT + 3)
             p["u_solid_map"].value = self.RSM_UNIT + 3
         dither = settings.mip_filter == "dither"
-        set_uniforms(p, {"u_march_jitter": bool(settings.march_jitter), "u_march_phase": float(settings.march_phase), "u_mip_dither": dither, "u_lod_bias": float(settings.lod_bias), "u_lit_side": bool(settings.lit_side), "u_solid": use_solid,
-                         "u_solid_max_level": int(solid.levels - 1) if use_solid else 0,
-                         "u_solid_level_bias": float(settings.solid_level_bias), "u_solid_self": ("off", "texel", "plane").index(settings.solid_self),
-                         "u_solid_lookup": ("footprint", "texel").index(settings.solid_lookup),
-                         "u_solid_extra": settings.solid_extra})
+        set_uniforms(p, consts)  # the knob uniforms: a no-op where folded (always, but with folding(False))
+        set_uniforms(p, {"u_solid_max_level": int(solid.levels - 1) if use_solid else 0})
         cs = cone_set(settings.cones, settings.arrangement)
         lv = rsm.light
         set_light_uniforms(p, light)
@@ -179,13 +176,7 @@ class GatherPass:
             "u_cone_count": cs.n, "u_cone_tan_half": math.tan(settings.half_angle),
             "u_rsm_max_lod": float(rsm.max_lod), "u_layer_count": rsm.layers,
             "u_start": settings.start, "u_normal_offset": settings.start, "u_d_max": settings.d_max,
-            "u_step": settings.step, "u_max_steps": settings.max_steps,
-            "u_falloff": _FALLOFF.index(settings.falloff), "u_g_form": _G_FORMS.index(settings.g_form),
-            "u_occlusion": settings.occlusion, "u_backface_occlusion": settings.backface_occlusion,
-            "u_overlap_layers": settings.overlap_layers, "u_min_sigma": settings.min_sigma,
-            "u_coverage": _COVERAGE.index(settings.coverage), "u_glossy_senders": settings.glossy_senders,
-            "u_only_cone": int(only_cone), "u_glossy": settings.glossy,
-            "u_axis_cutoff": float(settings.axis_cutoff), "u_g_skip": float(settings.g_skip), "u_interleave": int(settings.interleave),
+            "u_min_sigma": settings.min_sigma, "u_only_cone": int(only_cone),
             "u_interleave_block": (max(1, gbuffer.width // max(1, settings.interleave)),
                                    max(1, gbuffer.height // max(1, settings.interleave))),
             "u_glossy_spread": GLOSSY_SPREAD, "u_glossy_min_half": math.radians(GLOSSY_MIN_HALF_DEG),

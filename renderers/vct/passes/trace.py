@@ -92,16 +92,11 @@ class TracePass:
         for k, t in enumerate(storage.aniso):
             t.use(location=unit + 1 + k)
         set_uniforms(p, {f"u_aniso{k}": unit + 1 + k for k in range(6)})
-        set_uniforms(p, {"u_aniso": int(bool(anisotropic)), "u_aniso_norm": int(bool(normalised_blend)),
-                         "u_aniso_blend": ANISO_BLENDS.index(aniso_blend),
-                         "u_opacity_interp": int(bool(optical_depth))})
+        set_uniforms(p, consts)  # the knob values where this program is not folded (the transmittance view)
         p["u_cones"].write(cones.uniform_array().tobytes())
         set_uniforms(p, {**grid.uniforms(), "u_voxels": unit, "u_cone_count": cones.n,
-                         "u_cone_tan_half": float(tan_half), "u_step": float(step),
-                         "u_start_offset": float(start_offset), "u_normal_offset": float(normal_offset),
-                         "u_max_distance": float(max_distance), "u_specular": int(bool(specular)),
+                         "u_cone_tan_half": float(tan_half), "u_max_distance": float(max_distance),
                          "u_max_lod": float(grid.levels - 1),
-                         "u_grid_border": GRID_BORDERS.index(grid_border),
                          "u_camera_position": tuple(float(c) for c in camera.position)})
         with counted(counters, "vct.trace", TRACE_CLASSES):
             self.vao.render(moderngl.TRIANGLES, vertices=3)
