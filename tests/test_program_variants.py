@@ -162,3 +162,22 @@ def test_glossy_mip_chain_is_skipped_only_where_no_glossy_sender_reads_it(monkey
     finally:
         r.close()
     assert skipped.max() > 0 and np.array_equal(skipped, built)
+
+
+@pytest.mark.parametrize("technique, passes", [
+    ("lrsm", {"gather_pass": "variants", "rsm_pass": "variants"}),
+    ("vct", {"voxelize_pass": "variants", "inject_pass": "resolve_variants", "mipmap_pass": "variants",
+             "trace_pass": "variants"}),
+    ("rsm", {"gather_pass": "variants"}),
+])
+def test_every_technique_compiles_its_knobs_as_constants(technique, passes):
+    """A like-for-like cost comparison needs every technique's knob-dependent passes folded: a peer left an
+    uber-shader would pay on llvmpipe for code its knobs switch off (LRSM's frame was 1.4-1.7x)."""
+    r = create_renderer(technique)
+    try:
+        r.render(load_scene("cornell", size=(32, 24)))
+        for name, attr in passes.items():
+            pv = getattr(getattr(r, name), attr)
+            assert isinstance(pv, ProgramVariants) and pv.compiled >= 1, f"{technique}.{name}"
+    finally:
+        r.close()
