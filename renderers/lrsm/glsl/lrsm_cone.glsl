@@ -120,7 +120,7 @@ float solidInterval(ivec2 tq, int level, ivec2 size, vec2 ouv, float z, float r,
 float solidOpacity(vec2 uv, float z, float r, float lod, vec2 ouv, vec3 ldir, float r_uv, int l0, int l1) {
     int level = clamp(int(ceil(lod + u_solid_level_bias)), 0, u_solid_max_level);
     // the level's size from level 0's (GL: max(size >> level, 1)): textureSize at a per-pixel level is
-    // not to be trusted on llvmpipe (its size query reads one lane's level for the whole SIMD vector;
+    // not to be trusted on llvmpipe (the image changed with unrelated code around it, most likely one lane's level served the whole SIMD vector;
     // images changed with unrelated code around it, tests/test_program_variants.py)
     ivec2 size = max(textureSize(u_solid_map, 0).xy >> level, ivec2(1));
     vec2 fs = vec2(size);
