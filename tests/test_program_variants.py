@@ -79,9 +79,9 @@ def test_variants_cache_and_evict(tmp_path):
     v.write_text("#version 450 core\nuniform int u_x;\nuniform bool u_y;\n"
                  "void main() { gl_Position = vec4(u_y ? float(u_x) : 0.0); }\n")
 
-    def make(consts):
+    def make(owner, consts, defines):
         made.append(consts)
-        return (objs.track(load_program(gl.ctx, vertex=v, constants=consts)),)
+        return (owner.track(load_program(gl.ctx, vertex=v, defines=defines, constants=consts)),)
 
     pv = ProgramVariants(objs, make, limit=2)
     a = pv.get({"u_x": 1, "u_y": True})

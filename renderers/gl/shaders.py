@@ -127,13 +127,12 @@ def fold_constants(source: str, constants: dict, *, where: str = "<program>", re
         if m is None:
             raise ShaderCompileError(where, None, f"cannot fold {name!r}: no 'uniform bool|int|uint|float "
                                                   f"{name};' declaration in the stage (check the name)")
+        # every declaration (one per branch of an #if/#else is legal GLSL), each with its own type's literal
         try:
-            lit = _const_literal(name, m.group(2), value)
+            source = pat.sub(lambda mm: f"{mm.group(1)}const {mm.group(2)} {name} = "
+                                        f"{_const_literal(name, mm.group(2), value)};", source)
         except ValueError as exc:
             raise ShaderCompileError(where, None, str(exc)) from None
-        # every declaration (one per branch of an #if/#else is legal GLSL), each with its own type's literal
-        source = pat.sub(lambda mm: f"{mm.group(1)}const {mm.group(2)} {name} = "
-                                    f"{_const_literal(name, mm.group(2), value)};", source)
         if folded is not None:
             folded.add(name)
     return source

@@ -15,6 +15,8 @@ from collections import OrderedDict
 from contextlib import contextmanager
 from typing import Callable
 
+from .lights import set_uniforms
+
 __all__ = ["ProgramVariants", "variant_key", "folding", "folding_enabled"]
 
 _FOLD = [True]
@@ -54,35 +56,42 @@ class ProgramVariants:
     objects : renderers.gl.objects.GLObjects
         Owner of the programs and vertex arrays ``make`` creates; an evicted variant's are released.
     make : callable
-        ``make(constants) -> (program, vao)``, compiling the pass with ``constants`` folded.
+        ``make(objects, constants, defines) -> (program, ...)``: compile the pass with ``constants``
+        folded and ``defines`` for the preprocessor, its GL objects owned by ``objects``.
+    name : str, keyword-only
+        The pass's name in the work counters (its counted variant, ``#define COUNTERS``).
     limit : int, keyword-only
         Variants kept (a sweep over many knob values recompiles the oldest instead of growing).
     """
 
-    def __init__(self, objects, make: Callable[[dict], tuple], *, limit: int = 16):
+    def __init__(self, objects, make: Callable[..., tuple], *, name: str = "", limit: int = 16):
         if limit < 1:
             raise ValueError(f"limit must be >= 1, got {limit}")
         self.objects = objects
         self._make = make
+        self.name = name
         self.limit = int(limit)
         self._cache: OrderedDict[tuple, tuple] = OrderedDict()
         self.compiled = 0  #: programs compiled so far (a test of the cache reads it)
 
-    def get(self, constants: dict) -> tuple:
+    def get(self, constants: dict, *, counters=None) -> tuple:
         """What ``make`` returned (the program first) with ``constants`` folded, compiled on first use.
 
         The values are also set as uniforms on the program: a no-op where they are folded
         (:func:`renderers.gl.lights.set_uniforms` skips names a program lacks), their values where
-        folding is off (:func:`folding`)."""
-        from .lights import set_uniforms
-
+        folding is off (:func:`folding`).  ``counters`` (a ``WorkCounters``): the counted variant
+        instead, always folded (its counts are those of the same work), owned and cached by the
+        counters under ``(name, constants)``."""
+        if counters is not None:
+            return counters.program((self.name, variant_key(constants)),
+                                    lambda objs: self._make(objs, dict(constants), {"COUNTERS": 1}))
         fold = folding_enabled()
         key = (fold, variant_key(constants) if fold else ())
         made = self._cache.get(key)
         if made is not None:
             self._cache.move_to_end(key)
         else:
-            made = self._make(dict(constants) if fold else {})
+            made = self._make(self.objects, dict(constants) if fold else {}, None)
             self.compiled += 1
             self._cache[key] = made
             while len(self._cache) > self.limit:

@@ -14,7 +14,7 @@ from renderers.gl.passes.fullscreen import fullscreen_program
 from renderers.gl.objects import GLObjects
 from renderers.gl.passes.targets import TargetSet
 from renderers.gl.lights import set_light_uniforms, set_uniforms
-from renderers.gl.variants import ProgramVariants, variant_key
+from renderers.gl.variants import ProgramVariants
 
 from ..config import MAX_LAYERS
 from .common import glsl, set_rsm_light_uniforms
@@ -105,8 +105,8 @@ class GatherPass:
         self.gl = gl
         self.objs = objects
         # one program per knob set (renderers/gl/variants.py): the knobs' branches are folded away
-        self.variants = ProgramVariants(objects, lambda consts: fullscreen_program(
-            gl, objects, glsl("lrsm_gather.frag"), constants=consts))
+        self.variants = ProgramVariants(objects, lambda objs, consts, defines: fullscreen_program(
+            gl, objs, glsl("lrsm_gather.frag"), defines=defines, constants=consts), name="lrsm.gather")
         self.program = self.vao = None
         self.targets = TargetSet(objects, [(4, "f4")], depth=False)
 
@@ -142,9 +142,7 @@ class GatherPass:
 
         use_solid = bool(settings.solid and solid is not None)
         consts = self.constants(settings, use_solid=use_solid)
-        self.program, self.vao = self.variants.get(consts) if counters is None else counters.program(
-            ("lrsm.gather", variant_key(consts)), lambda objs: fullscreen_program(
-                self.gl, objs, glsl("lrsm_gather.frag"), defines={"COUNTERS": 1}, constants=consts))
+        self.program, self.vao = self.variants.get(consts, counters=counters)
 
         ctx = self.gl.ctx
         fbo = self.targets.ensure(gbuffer.width, gbuffer.height)
@@ -162,7 +160,6 @@ class GatherPass:
                 solid.texture.use(location=self.RSM_UNIT + 3)
             p["u_solid_map"].value = self.RSM_UNIT + 3
         dither = settings.mip_filter == "dither"
-        set_uniforms(p, consts)  # the knob uniforms: a no-op where folded (always, but with folding(False))
         set_uniforms(p, {"u_solid_max_level": int(solid.levels - 1) if use_solid else 0})
         cs = cone_set(settings.cones, settings.arrangement)
         lv = rsm.light

@@ -109,9 +109,9 @@ class LayeredRSMPass:
         self.objs = objects
         # one program per (sub-pass, lit test) (renderers/gl/variants.py): the depth sub-pass compiles to
         # its atomicMin alone instead of running the attribute code under a lane mask
-        self.variants = ProgramVariants(objects, lambda consts: (objects.track(load_program(
-            gl.ctx, vertex=glsl("lrsm_scene.vert"), fragment=glsl("lrsm_rsm.frag"), constants=consts)),))
-        self.program = None
+        self.variants = ProgramVariants(objects, lambda objs, consts, defines: (objs.track(load_program(
+            gl.ctx, vertex=glsl("lrsm_scene.vert"), fragment=glsl("lrsm_rsm.frag"), defines=defines,
+            constants=consts)),))
         self._key = None
         self.directional = self.moments = self.glossy = None
         self.slots = None
@@ -171,7 +171,6 @@ class LayeredRSMPass:
         ctx.enable_only(0)
         for pass_index in (0, 1):
             (p,) = self.variants.get({"u_pass": pass_index, "u_lit_test": LIT_TESTS.index(lit_test)})
-            self.program = p
             if lit_test == "shadow_map" and pass_index == 1:
                 shadow_inputs.shadow_uniforms(p, unit=SHADOW_UNIT)
             set_rsm_light_uniforms(p, lv)

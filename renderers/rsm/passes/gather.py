@@ -5,7 +5,7 @@ from renderers.gl.counters import FetchClass, counted
 from renderers.gl.passes.fullscreen import fullscreen_program
 from renderers.gl.lights import mat_bytes, set_uniforms
 from renderers.gl.passes.targets import TargetSet
-from renderers.gl.variants import ProgramVariants, variant_key
+from renderers.gl.variants import ProgramVariants
 
 from ..pattern import SamplePattern
 from .rsm_map import GLSL_DIR, RSMMaps
@@ -30,8 +30,8 @@ class RSMGatherPass:
         self.gl = gl
         self.objs = objects
         # one program per knob set (renderers/gl/variants.py), as the LRSM gather and the VCT trace
-        self.variants = ProgramVariants(objects, lambda consts: fullscreen_program(
-            gl, objects, GLSL_DIR / "rsm_gather.frag", constants=consts))
+        self.variants = ProgramVariants(objects, lambda objs, consts, defines: fullscreen_program(
+            gl, objs, GLSL_DIR / "rsm_gather.frag", defines=defines, constants=consts), name="rsm.gather")
         self.program = self.vao = None
         self._pattern_key = None
         self._ssbo = None
@@ -74,9 +74,7 @@ class RSMGatherPass:
 
         ctx = self.gl.ctx
         consts = {"u_use_interpolated": int(interpolated is not None), "u_whole_map": int(bool(whole_map))}
-        self.program, self.vao = self.variants.get(consts) if counters is None else counters.program(
-            ("rsm.gather", variant_key(consts)), lambda objs: fullscreen_program(
-                self.gl, objs, GLSL_DIR / "rsm_gather.frag", defines={"COUNTERS": 1}, constants=consts))
+        self.program, self.vao = self.variants.get(consts, counters=counters)
         self._upload_pattern(pattern)
         ts = targets or self.targets
         fbo = ts.ensure(gbuffer.width, gbuffer.height)

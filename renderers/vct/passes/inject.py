@@ -46,9 +46,8 @@ class InjectPass:
         self.gl = gl
         self.inject = objects.track(load_compute(gl.ctx, GLSL_DIR / "inject.comp"))
         # one resolve program per opacity model / interpolation (renderers/gl/variants.py)
-        self.resolve_variants = ProgramVariants(objects, lambda consts: (objects.track(load_compute(
-            gl.ctx, GLSL_DIR / "resolve.comp", constants=consts)),))
-        self.resolve = None
+        self.resolve_variants = ProgramVariants(objects, lambda objs, consts, defines: (objs.track(load_compute(
+            gl.ctx, GLSL_DIR / "resolve.comp", defines=defines, constants=consts)),))
 
     def run(self, maps, scene, grid: VoxelGrid, storage: GridStorage, *, opacity_model: str = "occupancy",
             opacity_interp: str = "opacity") -> None:
@@ -73,7 +72,6 @@ class InjectPass:
         ctx.memory_barrier()
         (r,) = self.resolve_variants.get({"u_opacity_model": OPACITY_MODELS.index(opacity_model),
                                           "u_opacity_interp": OPACITY_INTERPS.index(opacity_interp)})
-        self.resolve = r
         storage.texture.bind_to_image(0, read=False, write=True, level=0)
         for k, t in enumerate(storage.aniso):
             t.bind_to_image(1 + k, read=False, write=True, level=0)

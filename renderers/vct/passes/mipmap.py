@@ -27,9 +27,8 @@ class MipmapPass:
     def __init__(self, gl, *, objects):
         self.gl = gl
         # one program per opacity interpolation (renderers/gl/variants.py)
-        self.variants = ProgramVariants(objects, lambda consts: (objects.track(load_compute(
-            gl.ctx, GLSL_DIR / "mipmap_aniso.comp", constants=consts)),))
-        self.program = None
+        self.variants = ProgramVariants(objects, lambda objs, consts, defines: (objs.track(load_compute(
+            gl.ctx, GLSL_DIR / "mipmap_aniso.comp", defines=defines, constants=consts)),))
 
     def run(self, storage: GridStorage, *, mode: str, optical_depth: bool = False) -> None:
         """Fill levels 1.. of ``storage``'s textures; ``mode`` is one of :data:`MIPMAP_MODES`;
@@ -41,7 +40,6 @@ class MipmapPass:
             return
         ctx = self.gl.ctx
         (p,) = self.variants.get({"u_opacity_interp": int(bool(optical_depth))})
-        self.program = p
         for k, t in enumerate(storage.aniso):
             t.use(location=k)
         set_uniforms(p, {f"u_src{k}": k for k in range(6)})

@@ -9,7 +9,7 @@ from renderers.gl.cones import ConeSet
 from renderers.gl.counters import FetchClass, counted
 from renderers.gl.passes.fullscreen import fullscreen_program
 from renderers.gl.lights import set_uniforms
-from renderers.gl.variants import ProgramVariants, variant_key
+from renderers.gl.variants import ProgramVariants
 from renderers.gl.passes.targets import TargetSet
 
 from .grid import GLSL_DIR, GridStorage, VoxelGrid
@@ -41,8 +41,8 @@ class TracePass:
         self.objs = objects
         # one program per knob set (renderers/gl/variants.py): the knobs' branches are folded away,
         # exactly as for the LRSM gather, so their costs compare like for like
-        self.variants = ProgramVariants(objects, lambda consts: fullscreen_program(
-            gl, objects, GLSL_DIR / "trace.frag", constants=consts))
+        self.variants = ProgramVariants(objects, lambda objs, consts, defines: fullscreen_program(
+            gl, objs, GLSL_DIR / "trace.frag", defines=defines, constants=consts), name="vct.trace")
         self.program = self.vao = None
         self._transmittance = None
         self.targets = TargetSet(objects, [(4, "f4")], depth=False)
@@ -77,10 +77,9 @@ class TracePass:
                 self._transmittance = fullscreen_program(self.gl, self.objs, GLSL_DIR / "trace.frag",
                                                          defines={"CONE_TRANSMITTANCE": 1})
             self.program, self.vao = self._transmittance
+            set_uniforms(self.program, consts)  # the diagnostic program is not folded
         else:
-            self.program, self.vao = self.variants.get(consts) if counters is None else counters.program(
-                ("vct.trace", variant_key(consts)), lambda objs: fullscreen_program(
-                    self.gl, objs, GLSL_DIR / "trace.frag", defines={"COUNTERS": 1}, constants=consts))
+            self.program, self.vao = self.variants.get(consts, counters=counters)
         ctx = self.gl.ctx
         fbo = self.targets.ensure(gbuffer.width, gbuffer.height)
         fbo.use()
@@ -92,7 +91,6 @@ class TracePass:
         for k, t in enumerate(storage.aniso):
             t.use(location=unit + 1 + k)
         set_uniforms(p, {f"u_aniso{k}": unit + 1 + k for k in range(6)})
-        set_uniforms(p, consts)  # the knob values where this program is not folded (the transmittance view)
         p["u_cones"].write(cones.uniform_array().tobytes())
         set_uniforms(p, {**grid.uniforms(), "u_voxels": unit, "u_cone_count": cones.n,
                          "u_cone_tan_half": float(tan_half), "u_max_distance": float(max_distance),

@@ -17,10 +17,9 @@ class VoxelizePass:
         self.gl = gl
         self.objs = objects
         # one program per knob set (renderers/gl/variants.py), as every per-pixel pass
-        self.variants = ProgramVariants(objects, lambda consts: (objects.track(load_program(
+        self.variants = ProgramVariants(objects, lambda objs, consts, defines: (objs.track(load_program(
             gl.ctx, vertex=GLSL_DIR / "voxelize.vert", geometry=GLSL_DIR / "voxelize.geom",
-            fragment=GLSL_DIR / "voxelize.frag", constants=consts)),))
-        self.program = None
+            fragment=GLSL_DIR / "voxelize.frag", defines=defines, constants=consts)),))
         self._fbo = None
         self._raster = 0
 
@@ -53,7 +52,7 @@ class VoxelizePass:
         self._fbo.viewport = (0, 0, raster, raster)
         ctx.enable_only(moderngl.NOTHING)
         storage.ssbo.bind_to_storage_buffer(0)
-        (self.program,) = self.variants.get({"u_conservative": int(bool(conservative))})
-        set_uniforms(self.program, {**grid.uniforms(), "u_raster_res": raster})
-        resources.draw(self.program)
+        (p,) = self.variants.get({"u_conservative": int(bool(conservative))})
+        set_uniforms(p, {**grid.uniforms(), "u_raster_res": raster})
+        resources.draw(p)
         ctx.memory_barrier()
