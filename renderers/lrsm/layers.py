@@ -135,14 +135,15 @@ def cap_bins(counts: np.ndarray, k: int) -> np.ndarray:
     top = float(c.max(initial=0.0))
     if k <= 1 or top <= 0.0 or np.count_nonzero(c) <= k or c.sum() >= k * top:
         return c
-    lo, hi = 0.0, top  # f(tau) = sum(min(c, tau)) - k tau is > 0 just above 0 and < 0 at top
-    for _ in range(100):
-        mid = 0.5 * (lo + hi)
-        if np.minimum(c, mid).sum() > k * mid:
-            lo = mid
-        else:
-            hi = mid
-    return np.minimum(c, hi)
+    # exactly: with the bins sorted down, capping the j largest gives j tau + (sum of the rest) = k tau,
+    # tau = rest / (k - j), for the smallest j whose tau lies at or above the (j+1)-th largest bin
+    d = np.sort(c)[::-1]
+    rest = np.cumsum(d[::-1])[::-1]  # rest[j] = sum of d[j:]
+    for j in range(1, k):
+        tau = rest[j] / (k - j)
+        if tau >= d[j]:
+            return np.minimum(c, tau)
+    raise AssertionError("unreachable: more than k bins are occupied and one exceeds 1/k")
 
 
 def split_quantile(counts: np.ndarray, edges: np.ndarray, k: int, *, cap: bool = True) -> np.ndarray:
