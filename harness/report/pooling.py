@@ -89,8 +89,7 @@ def pool_placements(rows: list[dict]) -> list[dict]:
         In the order of each group's first row; a group of one row is that row itself.
     """
     knobs_of: dict[str, tuple[str, ...]] = {}
-    groups: dict[tuple, list[dict]] = {}
-    order: list[tuple] = []
+    groups: dict[tuple, list[dict]] = {}  # in the order of each group's first row (dict order)
     for r in rows:
         name = str(r.get("renderer") or "")
         if name not in knobs_of:
@@ -98,13 +97,9 @@ def pool_placements(rows: list[dict]) -> list[dict]:
         knobs = knobs_of[name]
         placed = bool(knobs) and all(f"cfg.{k}" in r for k in knobs)  # a row that records its placement
         key = _group_key(r, knobs) if placed else ("row", id(r))
-        if key not in groups:
-            groups[key] = []
-            order.append(key)
-        groups[key].append(r)
+        groups.setdefault(key, []).append(r)
     out = []
-    for key in order:
-        g = groups[key]
+    for g in groups.values():
         knobs = knobs_of[str(g[0].get("renderer") or "")]
         places = [tuple(str(r.get(f"cfg.{k}")) for k in knobs) for r in g]
         if len(g) == 1 or len(set(places)) < len(places):  # one job, or not one job per placement: as they are
