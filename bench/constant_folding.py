@@ -74,9 +74,10 @@ def main(argv=None) -> int:
     ap.add_argument("--rounds", type=int, default=5)
     args = ap.parse_args(argv)
     w, h = (int(v) for v in args.size.lower().split("x"))
+    from harness.provenance import cpu_description
     from renderers.gl.context import GLContext
 
-    print(f"Folded vs uniform programs ({GLContext.shared().renderer_string}), {w}x{h}, median of {args.rounds} "
+    print(f"Folded vs uniform programs ({GLContext.shared().renderer_string} on {cpu_description()}), {w}x{h}, median of {args.rounds} "
           "interleaved rounds in one process; ratio = folded / uniform per round, median [min, max]\n")
     print("| scene | technique | folded ms | uniform ms | frame ratio | heaviest pass | pass folded / uniform ms | "
           "pass ratio | same image |")

@@ -8,7 +8,9 @@ where the six processes' median was about 6.2).  This script runs ``lrsm gate SU
 ``--processes`` separate processes, each on a copy of the suite's folder in a temporary directory (the
 real baseline file is not touched by them), prints every job's ratio per process with the median, the
 spread (max - min) / median and the largest deviation from the median, and with ``--write`` replaces the
-cost values of the real baseline file by the medians (every other value and every tolerance is kept).
+cost values of the real baseline file by the medians (every other value and every tolerance is kept) and
+records the machine they were measured on (``meta.cost_machine``: GL renderer and CPU; on another machine
+the gate shows its cost checks as "not comparable" instead of judging them).
 
     .venv/bin/python bench/gate_cost_baselines.py [--suite gate/suite.toml] [--processes 5] [--write]
 
@@ -33,8 +35,9 @@ from harness.gate.suite import load_suite  # noqa: E402
 __all__ = ["main", "one_process"]
 
 
-def one_process(suite_file: Path, work: Path) -> dict[str, float]:
-    """``lrsm gate --update`` on a copy of the suite's folder: job -> recorded cost ratio."""
+def one_process(suite_file: Path, work: Path) -> tuple[dict[str, float], str]:
+    """``lrsm gate --update`` on a copy of the suite's folder: (job -> recorded cost ratio, the machine it
+    recorded as ``meta.cost_machine``)."""
     suite = load_suite(suite_file)
     copy = work / suite_file.parent.name
     shutil.copytree(suite_file.parent, copy)
@@ -43,8 +46,9 @@ def one_process(suite_file: Path, work: Path) -> dict[str, float]:
     res = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True)
     if res.returncode != 0:
         raise RuntimeError(f"{' '.join(cmd)} exited {res.returncode}:\n{res.stderr[-2000:]}")
-    written, _ = bl.read_baselines(copy / suite.baselines.relative_to(suite_file.parent.resolve()))
-    return {job: m[suite.cost_metric][0] for job, m in written.items() if suite.cost_metric in m}
+    written, meta = bl.read_baselines(copy / suite.baselines.relative_to(suite_file.parent.resolve()))
+    return ({job: m[suite.cost_metric][0] for job, m in written.items() if suite.cost_metric in m},
+            str(meta.get(bl.COST_MACHINE_KEY, "")))
 
 
 def main(argv=None) -> int:
@@ -58,10 +62,17 @@ def main(argv=None) -> int:
     suite_file = Path(args.suite).resolve()
     suite = load_suite(suite_file)
     runs: list[dict[str, float]] = []
+    machines = set()
     for i in range(args.processes):
         with tempfile.TemporaryDirectory(prefix="lrsm-gate-cost-") as tmp:
-            runs.append(one_process(suite_file, Path(tmp)))
+            costs, machine = one_process(suite_file, Path(tmp))
+        runs.append(costs)
+        machines.add(machine)
         print(f"process {i + 1}/{args.processes} done", file=sys.stderr, flush=True)
+    if len(machines) != 1:
+        raise SystemExit(f"the processes recorded different machines {sorted(machines)}: run them on one machine")
+    (machine,) = machines
+    print(f"measured on: {machine}")
     jobs = sorted(set().union(*runs))
     old, meta = bl.read_baselines(suite.baselines)
     print(f"| job | {' | '.join(f'p{i + 1}' for i in range(len(runs)))} | median | spread | max dev | old baseline |")
@@ -80,6 +91,7 @@ def main(argv=None) -> int:
         for job, med in medians.items():
             if job in new and suite.cost_metric in new[job]:
                 new[job][suite.cost_metric] = (med, new[job][suite.cost_metric][1])
+        meta = {**meta, bl.COST_MACHINE_KEY: machine}  # the costs hold on this machine only
         text = bl.render_baselines(new, meta=meta, suite_label=str(Path(args.suite)))
         old_text = suite.baselines.read_text(encoding="utf-8")
         label = suite.baselines.relative_to(ROOT) if suite.baselines.is_relative_to(ROOT) else suite.baselines

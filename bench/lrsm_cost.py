@@ -84,6 +84,7 @@ def measure_scene(gl, name: str, size: tuple[int, int], configs, rounds: int, sa
         if tech not in renderers:
             renderers[tech] = create_renderer(tech, gl_context=gl)
     frames, times = {}, {label: [] for label, _, _ in configs}
+    passes = {label: {} for label, _, _ in configs}
     try:
         for label, tech, knobs in configs:  # warm-up: shader compilation, allocations
             renderers[tech].render(scene, config=knobs)
@@ -92,6 +93,8 @@ def measure_scene(gl, name: str, size: tuple[int, int], configs, rounds: int, sa
             for label, tech, knobs in order:
                 f = renderers[tech].render(scene, config=knobs)
                 times[label].append(f.total_ms)
+                for key, ms in f.timings_ms.items():
+                    passes[label].setdefault(key, []).append(ms)
                 frames[label] = f
             say(f"{name}: round {rnd + 1}/{rounds}")
         counted = {}
@@ -115,7 +118,9 @@ def measure_scene(gl, name: str, size: tuple[int, int], configs, rounds: int, sa
         if tech == "lrsm" and base_rel is None:
             base_rel = (rel_t, rel_i)
         rows.append({"scene": f"{name} {size[0]}x{size[1]}", "config": label, "frame_ms": statistics.median(times[label]),
-                     "ratio": statistics.median(ratios), "fetches": counted[label].get("work.fetches_per_px", float("nan")),
+                     "ratio": statistics.median(ratios), "ratio_lo": min(ratios), "ratio_hi": max(ratios),
+                     "passes": {k: statistics.median(v) for k, v in passes[label].items()},
+                     "fetches": counted[label].get("work.fetches_per_px", float("nan")),
                      "tech_fetches": tf, "tech_texels": tt, "samples": ts,
                      "kb": counted[label].get("work.bytes_per_px", float("nan")) / 1e3,
                      "tris": counted[label].get("work.triangles", float("nan")),
@@ -160,21 +165,29 @@ def main(argv=None) -> int:
 
 
 def _header(gl, configs, rounds, spp) -> None:
-    print(f"Cost vs {configs[0][0]} ({gl.renderer_string}): median over {rounds} interleaved rounds of the "
+    from harness.provenance import cpu_description
+
+    print(f"Cost vs {configs[0][0]} ({gl.renderer_string} on {cpu_description()}): median over {rounds} interleaved rounds of the "
           f"per-round frame-time ratio; work counters of one counted frame (per output pixel, whole frame; "
           f"'tech' = the technique's own passes); relMSE vs Mitsuba {spp} spp seed {REFERENCE_SEED}")
 
 
 def _table(rows) -> None:
     print()
-    print("| scene | config | frame ms | cost / VCT | lookups/px | tech lookups/px | tech texel fetches/px "
+    print("| scene | config | frame ms | cost / VCT [min, max] | lookups/px | tech lookups/px | tech texel fetches/px "
           "| cone samples/px | KB/px | tris/frame | total relMSE | indirect relMSE | total relMSE / before "
           "| indirect relMSE / before |")
     print("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
     for r in rows:
-        print(f"| {r['scene']} | {r['config']} | {r['frame_ms']:.0f} | {r['ratio']:.2f}x | {r['fetches']:.0f} "
+        print(f"| {r['scene']} | {r['config']} | {r['frame_ms']:.0f} | {r['ratio']:.2f}x [{r['ratio_lo']:.2f}, {r['ratio_hi']:.2f}] | {r['fetches']:.0f} "
               f"| {r['tech_fetches']:.0f} | {r['tech_texels']:.0f} | {r['samples']:.1f} | {r['kb']:.1f} | {r['tris']:.0f} | {r['rel_total']:.4f} "
               f"| {r['rel_indirect']:.4f} | {r['rel_vs_default']:.3f} | {r['reli_vs_default']:.3f} |", flush=True)
+    print()
+    print("Per pass, median ms over the rounds (the technique's own passes and the shared G-buffer/shadow/direct):")
+    print()
+    for r in rows:
+        parts = ", ".join(f"{k} {v:.0f}" for k, v in r["passes"].items() if v >= 0.5)
+        print(f"- {r['scene']} {r['config']}: {parts}", flush=True)
 
 
 if __name__ == "__main__":

@@ -52,17 +52,27 @@ def git_commit(root: Path | None = None) -> str:
 
 
 def cpu_description() -> str:
-    """CPU model name and logical core count, e.g. ``"AMD EPYC 7B13 (2 logical cores)"``."""
-    model = ""
+    """CPU model name, its x86 family/model numbers where the kernel gives them, and the logical core count,
+    e.g. ``"AMD EPYC (family 25 model 1, 2 logical cores)"``.
+
+    A virtual machine may report only ``"AMD EPYC"``; the family and model numbers then still tell one CPU
+    generation from another, which matters because a software rasterizer's cost ratios move with it.
+    """
+    model, fields = "", {}
     try:
         for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.lower().startswith("model name"):
-                model = line.split(":", 1)[1].strip()
-                break
+            key, _, value = line.partition(":")
+            key = key.strip().lower()
+            if key == "processor" and fields:
+                break  # the first processor's entry is enough
+            if key in ("model name", "cpu family", "model") and key not in fields:
+                fields[key] = value.strip()
     except OSError:
         pass
-    model = model or platform.processor() or platform.machine() or UNKNOWN
-    return f"{model} ({os.cpu_count() or '?'} logical cores)"
+    model = fields.get("model name") or platform.processor() or platform.machine() or UNKNOWN
+    numbers = (f"family {fields['cpu family']} model {fields['model']}, "
+               if fields.get("cpu family") and fields.get("model") else "")
+    return f"{model} ({numbers}{os.cpu_count() or '?'} logical cores)"
 
 
 def gl_renderer_string(gl_context=None) -> str:

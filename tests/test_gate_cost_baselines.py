@@ -36,7 +36,7 @@ def test_the_median_of_the_processes_is_written_and_nothing_else(tmp_path, monke
 
     def scripted(suite_file, work):
         f = next(factors)
-        return {j: v * f for j, v in costs.items()}
+        return {j: v * f for j, v in costs.items()}, "llvmpipe on the test's CPU"
 
     monkeypatch.setattr(mod, "one_process", scripted)
     assert mod.main(["--suite", str(gate / "suite.toml"), "--processes", "5", "--write"]) == 0
@@ -52,6 +52,21 @@ def test_the_median_of_the_processes_is_written_and_nothing_else(tmp_path, monke
             else:
                 assert got == value or (got != got and value != value)  # NaN stays NaN
     assert "| median | spread | max dev |" in out and "30.0%" in out  # the x1.3 process: 30 % from the median
+    _, meta = bl.read_baselines(gate / "baselines.toml")
+    assert meta[bl.COST_MACHINE_KEY] == "llvmpipe on the test's CPU"  # the costs hold on that machine only
+    assert "measured on: llvmpipe on the test's CPU" in out
+
+
+def test_processes_on_different_machines_are_refused(tmp_path, monkeypatch):
+    gate = tmp_path / "gate"
+    shutil.copytree(ROOT / "gate", gate)
+    before = (gate / "baselines.toml").read_text()
+    machines = iter(["machine A", "machine B", "machine A"])
+    mod = _module()
+    monkeypatch.setattr(mod, "one_process", lambda suite_file, work: ({"cornell/lrsm": 1.0}, next(machines)))
+    with pytest.raises(SystemExit, match="different machines"):
+        mod.main(["--suite", str(gate / "suite.toml"), "--processes", "3", "--write"])
+    assert (gate / "baselines.toml").read_text() == before  # nothing written
 
 
 def test_fewer_than_three_processes_are_refused(tmp_path):

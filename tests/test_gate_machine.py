@@ -42,6 +42,14 @@ SCENES = ("cornell", "cornell-glossy")  # 6 gated cost ratios (lrsm, rsm, vct ea
 ROUNDS = 2
 
 
+@pytest.fixture(autouse=True)
+def _scripted_machine_is_the_recorded_one(monkeypatch):
+    """The scripted clock plays the machine that recorded the baselines (meta.cost_machine), so cost is judged."""
+    _, meta = bl.read_baselines(ROOT / "gate" / "baselines.toml")
+    recorded = meta.get(bl.COST_MACHINE_KEY, "unrecorded")
+    monkeypatch.setattr(bl, "cost_machine", lambda gl_renderer: recorded)
+
+
 def _suite(tmp_path, *, factor: bool = True, tol: str = "0.15", scene: bool | None = None) -> Path:
     dst = tmp_path / "gate"
     shutil.copytree(ROOT / "gate", dst)
@@ -182,6 +190,59 @@ def test_too_few_cost_ratios_use_no_factor(tmp_path, capsys, monkeypatch):
     assert rc == 0  # judged raw: 1.10x its baseline, inside 15 %
     assert checks[("cornell/lrsm", METRIC)]["measured"] == pytest.approx(base["cornell/lrsm"][METRIC][0] * 1.10,
                                                                          rel=1e-9)
+
+
+def test_on_another_machine_cost_is_not_comparable_and_quality_still_gates(tmp_path, capsys, monkeypatch):
+    """Cost baselines hold only on the machine in meta.cost_machine: on a software rasterizer the CPU
+    reweighs the passes (an unchanged tree: cornell/lrsm 9.38 -> 5.59 x direct-only on an AMD EPYC, with the
+    machine factor divided out).  On another machine every cost check is shown, not judged."""
+    suite = _suite(tmp_path)
+    _, meta = bl.read_baselines(suite.parent / "baselines.toml")
+    recorded = meta[bl.COST_MACHINE_KEY]
+    monkeypatch.setattr(bl, "cost_machine", lambda gl_renderer: "softpipe on a CPU of another generation")
+    mult = {j: 2.0 for j in _jobs()}
+    mult["cornell/lrsm"] = 0.5  # far outside 15 % either way, and a machine factor of 2
+    _scripted_clock(monkeypatch, suite, mult)
+    rc, out, summary, checks = _run(suite, tmp_path, capsys)
+    assert rc == 0, out
+    costs = {k: c for k, c in checks.items() if k[1] == METRIC}
+    assert len(costs) == 6 and {c["verdict"] for c in costs.values()} == {"not comparable"}
+    assert summary["machine"] is None and summary["retimed"] == {}  # neither divided out nor re-timed
+    assert (MACHINE_JOB, MACHINE_METRIC) not in checks
+    quality = [c for k, c in checks.items() if k[1] != METRIC]
+    assert quality and all(c["verdict"] in ("pass", "improved") for c in quality)  # still judged
+    assert recorded in out and "softpipe on a CPU of another generation" in out
+    assert "bench/gate_cost_baselines.py" in out and "6 cost checks not comparable" in out
+    assert any(recorded in w for w in summary["warnings"])
+
+
+def test_a_quality_regression_fails_on_another_machine(tmp_path, capsys, monkeypatch):
+    suite = _suite(tmp_path)
+    monkeypatch.setattr(bl, "cost_machine", lambda gl_renderer: "another machine")
+    _scripted_clock(monkeypatch, suite, {})
+    rc = cli.main(["gate", str(suite), "--only", "cornell/lrsm", "--set", "lrsm.max_steps=1", "--timing-repeats", "1",
+                   "--out", str(tmp_path / "out"), "--no-report"])
+    out = capsys.readouterr().out
+    assert rc == 1 and "GATE FAILED" in out and "total.relmse" in out
+
+
+def test_update_records_this_machine_and_a_legacy_file_is_judged(tmp_path, capsys, monkeypatch):
+    suite = _suite(tmp_path)
+    path = suite.parent / "baselines.toml"
+    monkeypatch.setattr(bl, "cost_machine", lambda gl_renderer: "llvmpipe on the machine of this test")
+    _scripted_clock(monkeypatch, suite, {})
+    assert cli.main(["gate", str(suite), "--only", "cornell/lrsm", "--only", "cornell/direct", "--update",
+                     "--timing-repeats", "1", "--out", str(tmp_path / "out"), "--no-report"]) == 0
+    capsys.readouterr()
+    _, meta = bl.read_baselines(path)
+    assert meta[bl.COST_MACHINE_KEY] == "llvmpipe on the machine of this test"
+    # a file from before cost_machine existed (no key) is judged as it always was: a +50 % cost fails
+    base, meta = bl.read_baselines(path)
+    meta.pop(bl.COST_MACHINE_KEY)
+    path.write_text(bl.render_baselines(base, meta=meta))
+    _scripted_clock(monkeypatch, suite, {"cornell/lrsm": 1.5})
+    rc, out, summary, checks = _run(suite, tmp_path, capsys, only=("cornell/lrsm",))
+    assert rc == 1 and checks[("cornell/lrsm", METRIC)]["verdict"] == "FAIL"
 
 
 @pytest.mark.parametrize("key, value, fragment", [("machine_factor", "1", "true or false"),

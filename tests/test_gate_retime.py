@@ -30,6 +30,14 @@ METRIC = "cost.vs_direct"
 FIRST, CONFIRM = 2, 4  # timed rounds, re-timing rounds (small: every round renders 64x64 for real)
 
 
+@pytest.fixture(autouse=True)
+def _scripted_machine_is_the_recorded_one(monkeypatch):
+    """The scripted clock plays the machine that recorded the baselines (meta.cost_machine), so cost is judged."""
+    _, meta = bl.read_baselines(ROOT / "gate" / "baselines.toml")
+    recorded = meta.get(bl.COST_MACHINE_KEY, "unrecorded")
+    monkeypatch.setattr(bl, "cost_machine", lambda gl_renderer: recorded)
+
+
 def _suite(tmp_path, confirm: int) -> Path:
     dst = tmp_path / "gate"
     shutil.copytree(ROOT / "gate", dst)

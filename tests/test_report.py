@@ -584,3 +584,8 @@ def test_cost_claim_judges_the_interleaved_ratio_with_its_quartiles():
     assert evaluate_claims(plain)[3].verdict == NOT_MEASURED
     soft = [dict(r, gl_renderer="llvmpipe (LLVM 15)") for r in rows(0.6, 0.7, 0.8)]
     assert "software rasterizer" in evaluate_claims(soft)[3].measured
+    # on a software rasterizer the CPU decides the ratio: the claim names it (run.json provenance)
+    info = {"provenance": {"cpu": "AMD EPYC 7B13 (2 logical cores)"}}
+    assert "running on AMD EPYC 7B13 (2 logical cores)" in evaluate_claims(soft, run_info=info)[3].measured
+    assert "an unrecorded CPU" in evaluate_claims(soft)[3].measured
+    assert "running on" not in evaluate_claims(rows(0.6, 0.7, 0.8), run_info=info)[3].measured  # a GPU: no CPU

@@ -136,5 +136,10 @@ def run(args) -> int:
               + (f", {len(result.job_errors)} jobs raised" if result.job_errors else "")
               + f" in {result.seconds:.0f} s: " + "; ".join(bad[:10]) + (" ..." if len(bad) > 10 else ""))
         return GateFailure.exit_code
-    print(f"gate passed: {len(result.checks)} checks in {result.seconds:.0f} s")
+    from harness.gate.verdict import NOT_COMPARABLE
+
+    skipped = sum(c.verdict == NOT_COMPARABLE for c in result.checks)
+    print(f"gate passed: {len(result.checks)} checks in {result.seconds:.0f} s"
+          + (f" ({skipped} cost checks not comparable on this machine, not judged: see the warning above)"
+             if skipped else ""))
     return 0

@@ -24,10 +24,13 @@ from scenes.errors import ConfigError
 from .verdict import Tolerance
 
 __all__ = ["Baselines", "read_baselines", "render_baselines", "write_baselines", "diff_text",
-           "SIGNIFICANT_DIGITS"]
+           "SIGNIFICANT_DIGITS", "COST_MACHINE_KEY", "cost_machine"]
 
 #: Digits kept per value: far below every tolerance, few enough that the file stays readable.
 SIGNIFICANT_DIGITS = 6
+
+#: ``[meta]`` key naming the machine the cost baselines were measured on (:func:`cost_machine`).
+COST_MACHINE_KEY = "cost_machine"
 
 #: job -> metric -> (value, tolerance)
 Baselines = dict[str, dict[str, tuple[float, Tolerance]]]
@@ -39,7 +42,21 @@ _HEADER = """\
 # Per metric: value = the baseline; better = which direction is an improvement;
 # a regression is a move the other way by more than abs + rel * |value|
 # (tolerances come from the suite's [gate.tolerances] when the file is regenerated).
+# meta.cost_machine: the GL renderer and CPU the cost ratios were measured on; on another machine
+# the gate reports its cost checks as "not comparable" instead of judging them.
 """
+
+
+def cost_machine(gl_renderer: str) -> str:
+    """The identity a cost baseline holds only on: GL renderer and CPU (``harness.provenance``).
+
+    A software rasterizer weighs passes by the CPU it runs on: with the same tree and the machine factor
+    divided out, cornell/lrsm's cost over direct-only was 9.38 on the machine that recorded the baselines
+    of 2026-12-15 and 5.59 on an AMD EPYC (family 25 model 1), cornell/rsm 2.47 and 3.07.
+    """
+    from harness.provenance import cpu_description
+
+    return f"{gl_renderer} on {cpu_description()}"
 
 
 def read_baselines(path: Path) -> tuple[Baselines, dict]:

@@ -38,6 +38,7 @@ The gate always measures afresh: the previous gate run folder (marked by ``gate.
 """
 from __future__ import annotations
 
+import dataclasses
 import math
 import shutil
 import time
@@ -58,7 +59,7 @@ from .references import check_sample, load_committed, reference_dir, render_refe
 from .suite import (MACHINE_FACTOR_MIN_JOBS, MACHINE_JOB, MACHINE_METRIC, SCENE_FACTOR_MIN_JOBS, SCENE_METRIC,
                     GateSuite, job_name, scene_job)
 from .noise import metric_noise, noise_tolerance
-from .verdict import Check, Tolerance, judge, judge_all, sort_checks
+from .verdict import NOT_COMPARABLE, Check, Tolerance, judge, judge_all, sort_checks
 
 __all__ = ["GateResult", "run_gate", "frame_cost_ms", "regenerate_hint", "GATE_FILE", "DEFAULT_OUT"]
 
@@ -357,7 +358,18 @@ def run_gate(suite: GateSuite, *, out_dir: Path | str = DEFAULT_OUT, update: boo
         # unchanged tree); a real regression stays.  The first measurement is kept in the row.  This runs
         # after every scene is timed, so that "outside" means what the verdict will mean: after dividing by
         # the machine factor of the first timings (see machine_factor below)
-        if not update and suite.confirm_repeats:
+        # cost baselines hold only on the machine that measured them (baselines meta.cost_machine)
+        here = bl.cost_machine(_gl_renderer_of(records))
+        recorded = meta.get(bl.COST_MACHINE_KEY)
+        costs_comparable = update or recorded is None or recorded == here
+        if not costs_comparable:
+            warnings.append(f"cost checks not judged: the cost baselines in {_relative(suite.baselines)} were "
+                            f"measured on {recorded!r}, this is {here!r} (a software rasterizer's cost ratios "
+                            "move with the CPU). Measure them on this machine with "
+                            f"`.venv/bin/python bench/gate_cost_baselines.py --suite {_relative(suite.file)} "
+                            "--write` to gate costs here")
+            _emit(progress, "warning", message=warnings[-1])
+        if not update and suite.confirm_repeats and costs_comparable:
             first_ratios = _cost_ratios_so_far(suite, jobs, rounds_ms, name_of, selected, errors)
             factors = (_judge_factors(_machine_factor(suite, first_ratios, baselines))
                        if suite.machine_factor else {})
@@ -432,7 +444,7 @@ def run_gate(suite: GateSuite, *, out_dir: Path | str = DEFAULT_OUT, update: boo
     # put every occluder ratio 19-23 % above its baseline, Sponza's 5-7 % below, with M = 1.065, an unchanged
     # tree): with scene_factor, that scene's median shift beyond M is divided out too and gated per scene
     machine = None
-    if suite.machine_factor and not update:
+    if suite.machine_factor and not update and costs_comparable:
         machine = _machine_factor(suite, measured, baselines)
         if machine is not None:
             factors = _judge_factors(machine)
@@ -471,7 +483,7 @@ def run_gate(suite: GateSuite, *, out_dir: Path | str = DEFAULT_OUT, update: boo
                 continue
             new[name] = {m: (v, _tolerance(suite, m, noise.get(name, {}).get(m))) for m, v in vals.items()}
         meta = {"suite": cfg.name, "scenes": sorted({n.split("/", 1)[0] for n in new}),
-                "renderers": sorted({n.split("/", 1)[1] for n in new})}
+                "renderers": sorted({n.split("/", 1)[1] for n in new}), bl.COST_MACHINE_KEY: here}
         label = _relative(suite.file)
         text = bl.render_baselines(new, meta=meta, suite_label=label)
         result.diff = bl.diff_text(old_text, text, path=_relative(suite.baselines))
@@ -479,7 +491,11 @@ def run_gate(suite: GateSuite, *, out_dir: Path | str = DEFAULT_OUT, update: boo
             bl.write_baselines(suite.baselines, text)
             result.updated = True
         baselines = new
-    result.checks = sort_checks(judge_all(measured, baselines, jobs=gated_jobs, failed_jobs=set(errors)))
+    checks = judge_all(measured, baselines, jobs=gated_jobs, failed_jobs=set(errors))
+    if not costs_comparable:
+        checks = [dataclasses.replace(c, verdict=NOT_COMPARABLE)
+                  if c.metric == suite.cost_metric and c.job not in errors else c for c in checks]
+    result.checks = sort_checks(checks)
 
     # job records with their verdicts; the table lists jobs with a failing check first (so does the report)
     failing = {c.job for c in result.checks if c.failed} | set(errors)
@@ -514,6 +530,17 @@ def run_gate(suite: GateSuite, *, out_dir: Path | str = DEFAULT_OUT, update: boo
     run_json["status"] = {"state": "finished", "computed": len(records), "failed": sorted(errors)}
     write_json(store.run_json, run_json)
     return result
+
+
+def _gl_renderer_of(records: dict) -> str:
+    """The GL renderer string the jobs' rows recorded (the first one found), or ``provenance.UNKNOWN``."""
+    from harness.provenance import UNKNOWN
+
+    for rec in records.values():
+        g = rec.get("row", {}).get("gl_renderer")
+        if isinstance(g, str) and g:
+            return g
+    return UNKNOWN
 
 
 def _machine_factor(suite: GateSuite, measured: dict, baselines: dict) -> dict | None:

@@ -32,6 +32,7 @@ __all__ = [
     "FAIL",
     "NO_BASELINE",
     "NOT_MEASURED",
+    "NOT_COMPARABLE",
     "FAILING",
     "judge",
     "judge_all",
@@ -55,6 +56,9 @@ FAIL = "FAIL"
 NO_BASELINE = "FAIL:no-baseline"
 #: The baseline names a metric this run did not produce (or produced NaN).
 NOT_MEASURED = "FAIL:not-measured"
+#: A cost check on another machine than the one its baseline was measured on (baselines ``meta.cost_machine``):
+#: shown with both values, not judged (a software rasterizer's cost ratios move with the CPU).
+NOT_COMPARABLE = "not comparable"
 #: Verdicts that make the gate exit 1.
 FAILING = frozenset({FAIL, NO_BASELINE, NOT_MEASURED})
 _DIRECTIONS = ("higher", "lower", "either")

@@ -536,7 +536,13 @@ def _claim_cost(rows, info) -> Claim:
         return Claim(claim, "no scene has interleaved LRSM and VCT default frames (run both with "
                      "timing.interleaved = true)", NOT_MEASURED, basis)
     gl = _gl_renderer(next(r for r in rows if r.get("renderer") == "lrsm"), info)
-    where = f" (on {gl}, a software rasterizer: not a GPU)" if any(m in gl.lower() for m in SOFTWARE_GL_MARKERS) else ""
+    where = ""
+    if any(m in gl.lower() for m in SOFTWARE_GL_MARKERS):
+        prov = info.get("provenance") if isinstance(info.get("provenance"), dict) else info
+        cpu = prov.get("cpu") if isinstance(prov, dict) and isinstance(prov.get("cpu"), str) else "an unrecorded CPU"
+        # measured: the same code gave Cornell 1.19x on one 2-core machine and 0.83x-1.0x on an AMD EPYC one
+        where = (f" (on {gl}, a software rasterizer, running on {cpu}: not a GPU, and the ratio moves with the "
+                 "CPU that runs it)")
     return Claim(claim, "; ".join(texts) + where, _overall(oks), basis)
 
 
