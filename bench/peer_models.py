@@ -56,6 +56,9 @@ MODELS = {
         ("step 0.25", {"step": 0.25}),
         ("arrangement fibonacci", {"arrangement": "fibonacci"}),
         ("cones 16", {"cones": 16}),
+        ("cones 6 vxgi (the public implementations' set: normal + 5 at 60 deg, 30 deg half-angle)",
+         {"cones": 6, "arrangement": "vxgi"}),
+        ("cones 6 rings (normal + 5, equal-cosine ring, 33.6 deg)", {"cones": 6}),
     ],
     "rsm": [
         ("default: 2005 disc, xi1^2 weights, 400 samples", {}),
@@ -113,7 +116,7 @@ def _floor_masks(frame):
 
 
 def measure(technique: str, *, size, spp: int, rounds: int, scene_name: str = "cornell",
-            lrsm_row: bool = True, grid_phases: int = 1) -> list[dict]:
+            lrsm_row: bool = True, grid_phases: int = 1, only: tuple[str, ...] = ()) -> list[dict]:
     from harness.metrics import relmse, scale_fitted_relmse
     from harness.references import get_reference
     from renderers.registry import create_renderer
@@ -125,7 +128,9 @@ def measure(technique: str, *, size, spp: int, rounds: int, scene_name: str = "c
     from renderers.presets import builtin_presets
 
     lrsm_rows = [("lrsm", "LRSM default", {}), ("lrsm", "LRSM paper preset", builtin_presets("lrsm").get("paper", {}))]
-    models = [(technique, n, c) for n, c in MODELS[technique]] + (lrsm_rows if lrsm_row else [])
+    own = [(technique, n, c) for i, (n, c) in enumerate(MODELS[technique])
+           if i == 0 or not only or any(o in n for o in only)]  # the default always: it is the cost unit
+    models = own + (lrsm_rows if lrsm_row else [])
     renderers = {t: create_renderer(t) for t in {m[0] for m in models}}
     rows = [{"technique": t, "model": n, "config": c, "ms": []} for t, n, c in models]
     try:
@@ -193,11 +198,14 @@ def main(argv=None) -> int:
     ap.add_argument("--grid-phases", type=int, default=1,
                     help="VCT: also render every model at grid placements 1..n-1 (knob grid_phase) and show mean "
                          "and range over the n placements (default 1: placement 0 only)")
+    ap.add_argument("--models", nargs="+", default=(),
+                    help="only the models whose label contains one of these strings (the default is always run)")
     args = ap.parse_args(argv)
     if args.grid_phases < 1:
         ap.error("--grid-phases must be >= 1")
     w, h = (int(v) for v in args.size.lower().split("x"))
-    rows = measure(args.technique, size=(w, h), spp=args.spp, rounds=args.rounds, grid_phases=args.grid_phases)
+    rows = measure(args.technique, size=(w, h), spp=args.spp, rounds=args.rounds, grid_phases=args.grid_phases,
+                   only=tuple(args.models))
     print(_format(rows, size=(w, h), spp=args.spp, rounds=args.rounds))
     if args.json:
         Path(args.json).write_text(json.dumps(rows, indent=1, default=float))

@@ -129,12 +129,23 @@ def test_cone_sets(n, arrangement):
     np.testing.assert_allclose(np.linalg.norm(c.directions, axis=1), 1.0, atol=1e-6)
     assert c.directions[:, 2].min() > 0.0
     assert c.weights.sum() == pytest.approx(1.0, abs=1e-5) and c.weights.min() > 0.0
-    assert math.cos(c.half_angle) == pytest.approx(1.0 - 1.0 / n)
-    # cosine-weighted mean direction of the hemisphere is (0, 0, 2/3); one direction per cell is a
-    # quadrature of it: balanced sideways, and within 0.07 along z (measured 0.697..0.727)
     mean = (c.weights[:, None] * c.directions).sum(0)
     assert np.abs(mean[:2]).max() < 0.03
-    assert 2.0 / 3.0 <= mean[2] < 2.0 / 3.0 + 0.07
+    if arrangement == "vxgi":
+        # the public voxel cone tracers' set: normal + n-1 at 60 deg, half-angle 30 deg, weights 1/4 and the rest
+        # shared (n = 6: pi/4 and 3 pi/20 over pi, as published); its mean cosine is 1/4 + 3/4 cos 60 = 0.625,
+        # under the hemisphere's 2/3 (a coarser quadrature than the cell-weighted sets)
+        assert math.degrees(c.half_angle) == pytest.approx(30.0)
+        np.testing.assert_allclose(np.degrees(np.arccos(c.directions[1:, 2])), 60.0, atol=1e-4)
+        assert c.weights[0] == pytest.approx(0.25) and np.allclose(c.weights[1:], 0.75 / (n - 1))
+        if n == 6:
+            np.testing.assert_allclose(c.weights * math.pi, [math.pi / 4] + [3 * math.pi / 20] * 5, rtol=1e-6)
+        assert mean[2] == pytest.approx(0.625, abs=1e-6)
+    else:
+        assert math.cos(c.half_angle) == pytest.approx(1.0 - 1.0 / n)
+        # cosine-weighted mean direction of the hemisphere is (0, 0, 2/3); one direction per cell is a
+        # quadrature of it: balanced sideways, and within 0.07 along z (measured 0.697..0.727)
+        assert 2.0 / 3.0 <= mean[2] < 2.0 / 3.0 + 0.07
     u = c.uniform_array()
     assert u.shape == (16, 4) and np.all(u[n:] == 0.0)
     if arrangement == "rings":

@@ -14,13 +14,23 @@ Arrangements
     (the cosine measure of the cap ``theta < t`` is ``sin^2 t``): ``n = 5``
     and ``n = 9`` use one ring of 4 / 8 cones, ``n = 16`` two rings of 5 and
     10 (the outer ring rotated half a step).
+    ``n = 6`` is one ring of 5.
 ``'fibonacci'``
     A cosine-distributed spherical Fibonacci set: cone ``k`` is at
     ``sin^2 theta = (k + 0.5) / n`` and azimuth ``k * golden_angle``.
+``'vxgi'``
+    The diffuse set of the public voxel cone tracers (compix/VoxelConeTracingGI,
+    Friduric/voxel-cone-tracing and the demos derived from them): one cone along
+    the normal and ``n - 1`` at 60 deg from it, equally spaced in azimuth, each
+    of half-angle 30 deg (aperture ``tan = 0.577``), with the published weights
+    ``pi/4`` and ``3 pi/20`` (divided by ``pi``: 0.25 and 0.15 for ``n = 6``):
+    the normal cone stands for the cap ``theta < 30 deg`` (``sin^2 30 deg = 1/4``)
+    and the others share the rest equally.  These are not the cones' Voronoi
+    cells (0.277 / 0.144 for ``n = 6``).
 
 Weights
 -------
-``weights[k]`` is the cosine-weighted solid angle of cone ``k``'s Voronoi cell
+``weights[k]`` (``'vxgi'``: see above) is the cosine-weighted solid angle of cone ``k``'s Voronoi cell
 on the hemisphere divided by ``pi``, i.e. the fraction of irradiance the cone
 stands for, so ``sum(weights) == 1`` and, for a gathered incoming radiance
 ``L_k`` per cone, ``E = pi * sum_k weights[k] * L_k`` and diffuse outgoing
@@ -29,9 +39,10 @@ numerically on a fixed dense grid (deterministic, cached per set).
 
 Aperture
 --------
-Every cone of a set has the half-angle ``acos(1 - 1/n)``: then ``n`` cones of
-solid angle ``2 pi (1 - cos a)`` add up to the hemisphere's ``2 pi`` sr
-(``n = 5``: 36.9 deg, ``n = 9``: 27.3 deg, ``n = 16``: 20.4 deg).
+Every cone of a ``rings`` or ``fibonacci`` set has the half-angle ``acos(1 - 1/n)``: then
+``n`` cones of solid angle ``2 pi (1 - cos a)`` add up to the hemisphere's ``2 pi`` sr
+(``n = 5``: 36.9 deg, ``n = 6``: 33.6 deg, ``n = 9``: 27.3 deg, ``n = 16``: 20.4 deg); a ``vxgi``
+set keeps its published 30 deg.
 """
 from __future__ import annotations
 
@@ -41,12 +52,16 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["CONE_COUNTS", "ARRANGEMENTS", "ConeSet", "cone_set", "tangent_frame", "MAX_CONES"]
+__all__ = ["CONE_COUNTS", "ARRANGEMENTS", "ConeSet", "cone_set", "tangent_frame", "MAX_CONES", "VXGI_POLAR",
+           "VXGI_HALF_ANGLE"]
 
 #: Cone counts offered by every cone-based technique.
-CONE_COUNTS = (5, 9, 16)
+CONE_COUNTS = (5, 6, 9, 16)
 #: Cone arrangements offered by every cone-based technique.
-ARRANGEMENTS = ("rings", "fibonacci")
+ARRANGEMENTS = ("rings", "fibonacci", "vxgi")
+#: Polar angle and half-angle of the ``vxgi`` set's side cones (the public implementations' 60 deg and 30 deg).
+VXGI_POLAR = math.radians(60.0)
+VXGI_HALF_ANGLE = math.radians(30.0)
 #: Size of the uniform array in cones.glsl (must match ``MAX_CONES`` there).
 MAX_CONES = 16
 #: Resolution (polar x azimuth) of the grid the Voronoi cell weights are integrated on.
@@ -62,15 +77,15 @@ class ConeSet:
     Attributes
     ----------
     n : int
-        Number of cones (5, 9 or 16).
+        Number of cones (one of :data:`CONE_COUNTS`).
     arrangement : str
-        ``'rings'`` or ``'fibonacci'``.
+        One of :data:`ARRANGEMENTS`.
     directions : ndarray, float32 (n, 3)
         Unit directions, ``z`` = surface normal, ``z > 0``.
     weights : ndarray, float32 (n,)
         Cosine weight of each cone (fraction of irradiance), sums to 1.
     half_angle : float
-        Cone half-angle in radians, ``acos(1 - 1/n)``.
+        Cone half-angle in radians: ``acos(1 - 1/n)``, or :data:`VXGI_HALF_ANGLE` for ``'vxgi'``.
     """
 
     n: int
@@ -98,7 +113,7 @@ def _sph(theta, phi) -> np.ndarray:
 
 
 def _ring_directions(n: int) -> np.ndarray:
-    rings = {5: (4,), 9: (8,), 16: (5, 10)}[n]
+    rings = {5: (4,), 6: (5,), 9: (8,), 16: (5, 10)}[n]
     dirs = [np.array([0.0, 0.0, 1.0])]
     bound = 1.0 / n  # sin^2 of the centre cell's boundary (equal cosine measure per cone)
     for i, m in enumerate(rings):
@@ -117,6 +132,11 @@ def _fibonacci_directions(n: int) -> np.ndarray:
     return _sph(theta, k * _GOLDEN_ANGLE)
 
 
+def _vxgi_directions(n: int) -> np.ndarray:
+    side = [_sph(VXGI_POLAR, 2.0 * math.pi * k / (n - 1)) for k in range(n - 1)]
+    return np.asarray([np.array([0.0, 0.0, 1.0])] + side)
+
+
 def _cell_weights(dirs: np.ndarray) -> np.ndarray:
     nt, nphi = _WEIGHT_GRID
     theta = (np.arange(nt) + 0.5) / nt * (math.pi / 2)
@@ -131,17 +151,22 @@ def _cell_weights(dirs: np.ndarray) -> np.ndarray:
 
 @functools.lru_cache(maxsize=None)
 def _cached(n: int, arrangement: str) -> ConeSet:
-    dirs = _ring_directions(n) if arrangement == "rings" else _fibonacci_directions(n)
+    dirs = {"rings": _ring_directions, "fibonacci": _fibonacci_directions, "vxgi": _vxgi_directions}[arrangement](n)
     dirs = dirs / np.linalg.norm(dirs, axis=1, keepdims=True)
-    weights = _cell_weights(dirs)
+    if arrangement == "vxgi":  # the published weights: the cosine measure of the cap theta < 30 deg, the rest shared
+        cap = math.sin(math.radians(30.0)) ** 2
+        weights = np.array([cap] + [(1.0 - cap) / (n - 1)] * (n - 1))
+    else:
+        weights = _cell_weights(dirs)
     d32, w32 = dirs.astype(np.float32), weights.astype(np.float32)
     d32.setflags(write=False)
     w32.setflags(write=False)
-    return ConeSet(n, arrangement, d32, w32, math.acos(1.0 - 1.0 / n))
+    half = VXGI_HALF_ANGLE if arrangement == "vxgi" else math.acos(1.0 - 1.0 / n)
+    return ConeSet(n, arrangement, d32, w32, half)
 
 
 def cone_set(n: int, arrangement: str = "rings") -> ConeSet:
-    """The cone set of ``n`` cones (5, 9 or 16) in ``arrangement`` ('rings' or 'fibonacci').
+    """The cone set of ``n`` cones (one of :data:`CONE_COUNTS`) in ``arrangement`` (:data:`ARRANGEMENTS`).
 
     Raises
     ------
