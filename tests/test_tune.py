@@ -7,6 +7,7 @@ import pytest
 
 from harness.tune import build_space, parse_tune_config
 from harness.tune.presets_io import format_presets
+from renderers.gl.cones import CONE_COUNTS
 from renderers.presets import load_presets_file
 from scenes.errors import ConfigError
 
@@ -27,7 +28,7 @@ def test_bad_tuning_configs_are_clear_errors():
         parse_tune_config(_data(techniques={"vct": {"cone": True}}), source="x.toml")
     with pytest.raises(ConfigError, match="cones") as exc:
         parse_tune_config(_data(techniques={"vct": {"cones": [7]}}), source="x.toml")
-    assert exc.value.source == "x.toml" and exc.value.key == "techniques.vct.cones" and "{5, 9, 16}" in exc.value.fix
+    assert exc.value.source == "x.toml" and exc.value.key == "techniques.vct.cones" and "{" + ", ".join(map(str, CONE_COUNTS)) + "}" in exc.value.fix
     with pytest.raises(ConfigError, match="above the maximum") as exc:
         parse_tune_config(_data(techniques={"vct": {"step": {"lo": 0.5, "hi": 99.0}}}), source="x.toml")
     assert exc.value.key == "techniques.vct.step" and "[0.05, 2.0]" in exc.value.fix
@@ -59,7 +60,7 @@ def test_samples_are_reproducible_and_inside_the_declared_space(method):
     a = space.sample(16, seed=3, method=method)
     assert a == space.sample(16, seed=3, method=method)
     assert a != space.sample(16, seed=4, method=method)
-    assert {p["cones"] for p in a} == {5, 9, 16}
+    assert {p["cones"] for p in a} == set(CONE_COUNTS)  # 16 points cover the declared choices
     assert all(1.0 <= p["start_offset"] <= 5.0 for p in a)
     assert {p["resolution"] for p in a} <= {32, 64} and {p["conservative"] for p in a} == {False, True}
     assert all(isinstance(p["voxel_supersample"], int) and 1 <= p["voxel_supersample"] <= 4 for p in a)
