@@ -51,24 +51,26 @@ def git_commit(root: Path | None = None) -> str:
         return UNKNOWN
 
 
-def cpu_description() -> str:
+def cpu_description(cpuinfo: str | None = None) -> str:
     """CPU model name, its x86 family/model numbers where the kernel gives them, and the logical core count,
     e.g. ``"AMD EPYC (family 25 model 1, 2 logical cores)"``.
 
     A virtual machine may report only ``"AMD EPYC"``; the family and model numbers then still tell one CPU
     generation from another, which matters because a software rasterizer's cost ratios move with it.
+    ``cpuinfo`` is the text of ``/proc/cpuinfo`` (read when None).
     """
-    model, fields = "", {}
+    fields = {}
     try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            key, _, value = line.partition(":")
-            key = key.strip().lower()
-            if key == "processor" and fields:
-                break  # the first processor's entry is enough
-            if key in ("model name", "cpu family", "model") and key not in fields:
-                fields[key] = value.strip()
+        text = Path("/proc/cpuinfo").read_text() if cpuinfo is None else cpuinfo
     except OSError:
-        pass
+        text = ""
+    for line in text.splitlines():
+        key, _, value = line.partition(":")
+        key = key.strip().lower()
+        if key == "processor" and fields:
+            break  # the first processor's entry is enough
+        if key in ("model name", "cpu family", "model") and key not in fields:
+            fields[key] = value.strip()
     model = fields.get("model name") or platform.processor() or platform.machine() or UNKNOWN
     numbers = (f"family {fields['cpu family']} model {fields['model']}, "
                if fields.get("cpu family") and fields.get("model") else "")

@@ -311,6 +311,7 @@ def test_tiny_run_writes_tables_and_plots(tmp_path, reference_cache):
     rec = json.loads(paths["bench.json"].read_text())
     assert len(rec["cases"][3]["samples_ms"]["total"]) == 2
     assert rec["environment"]["gl_renderer"]
+    assert rec["environment"]["cpu"].endswith("logical cores)")  # the CPU model: llvmpipe's ratios depend on it
     assert {"scaling_pixels.png", "passes.png", "sweeps.png", "triangles.png", "equal_quality.png"} <= set(plots)
     for p in plots.values():
         assert p.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"

@@ -183,9 +183,12 @@ class _Scenes:
 
 
 def _environment(gl) -> dict:
+    from harness.provenance import cpu_description
+
     env = {"gl_renderer": gl.renderer_string, "gl_vendor": getattr(gl, "vendor_string", ""),
            "gl_software": bool(gl.is_software), "python": platform.python_version(),
            "machine": platform.machine(), "processor": platform.processor() or platform.machine(),
+           "cpu": cpu_description(),  # llvmpipe's cost ratios move with the CPU model (docs/BENCHMARKS.md)
            "cpu_count": os.cpu_count(), "platform": platform.platform()}
     try:
         env["load_average_start"] = list(os.getloadavg())

@@ -120,7 +120,7 @@ def summary_markdown(result, *, title: str = "Benchmark run") -> str:
     env = result.environment
     lines = [f"## {title}", "",
              f"- device: `{env.get('gl_renderer', '?')}` ({'software rasterizer' if env.get('gl_software') else 'GPU'}), "
-             f"{env.get('cpu_count', '?')} CPU cores, {env.get('platform', '')}",
+             f"{env.get('cpu', str(env.get('cpu_count', '?')) + ' CPU cores')}, {env.get('platform', '')}",
              f"- started {env.get('started', '?')}, finished {env.get('finished', '?')}, "
              f"wall {env.get('wall_s', math.nan):.0f} s; git {env.get('git_commit', '?')}",
              f"- load average at start / end: {env.get('load_average_start', '?')} / {env.get('load_average_end', '?')}",
