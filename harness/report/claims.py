@@ -453,10 +453,15 @@ def _resolution(row: dict, run_info: dict) -> tuple[int, int] | None:
     return None
 
 
+def _provenance(run_info: dict) -> dict:
+    """The run's provenance record (``run.json``'s ``provenance``; older files kept its keys at the top)."""
+    return run_info.get("provenance") if isinstance(run_info.get("provenance"), dict) else run_info
+
+
 def _gl_renderer(row: dict, run_info: dict) -> str:
     if row.get("gl_renderer"):
         return str(row["gl_renderer"])
-    prov = run_info.get("provenance") if isinstance(run_info.get("provenance"), dict) else run_info
+    prov = _provenance(run_info)
     for k in ("gl_renderer", "gl"):
         v = prov.get(k) if isinstance(prov, dict) else None
         if isinstance(v, str):
@@ -538,9 +543,9 @@ def _claim_cost(rows, info) -> Claim:
     gl = _gl_renderer(next(r for r in rows if r.get("renderer") == "lrsm"), info)
     where = ""
     if any(m in gl.lower() for m in SOFTWARE_GL_MARKERS):
-        prov = info.get("provenance") if isinstance(info.get("provenance"), dict) else info
-        cpu = prov.get("cpu") if isinstance(prov, dict) and isinstance(prov.get("cpu"), str) else "an unrecorded CPU"
-        # measured: the same code gave Cornell 1.19x on one 2-core machine and 0.83x-1.0x on an AMD EPYC one
+        cpu = _provenance(info).get("cpu")
+        cpu = cpu if isinstance(cpu, str) else "an unrecorded CPU"
+        # measured: the same code gave Cornell 1.19x on one 2-core machine and 0.72x-0.93x on an AMD EPYC one
         where = (f" (on {gl}, a software rasterizer, running on {cpu}: not a GPU, and the ratio moves with the "
                  "CPU that runs it)")
     return Claim(claim, "; ".join(texts) + where, _overall(oks), basis)

@@ -153,15 +153,18 @@ def _cell_weights(dirs: np.ndarray) -> np.ndarray:
 def _cached(n: int, arrangement: str) -> ConeSet:
     dirs = {"rings": _ring_directions, "fibonacci": _fibonacci_directions, "vxgi": _vxgi_directions}[arrangement](n)
     dirs = dirs / np.linalg.norm(dirs, axis=1, keepdims=True)
-    if arrangement == "vxgi":  # the published weights: the cosine measure of the cap theta < 30 deg, the rest shared
-        cap = math.sin(math.radians(30.0)) ** 2
+    if arrangement == "vxgi":
+        # the published weights: the normal cone stands for the cap up to the bisector of the normal and the
+        # ring (theta < 30 deg, cosine measure sin^2 = 1/4), the ring shares the rest; the published aperture
+        cap = math.sin(0.5 * VXGI_POLAR) ** 2
         weights = np.array([cap] + [(1.0 - cap) / (n - 1)] * (n - 1))
+        half = VXGI_HALF_ANGLE
     else:
         weights = _cell_weights(dirs)
+        half = math.acos(1.0 - 1.0 / n)
     d32, w32 = dirs.astype(np.float32), weights.astype(np.float32)
     d32.setflags(write=False)
     w32.setflags(write=False)
-    half = VXGI_HALF_ANGLE if arrangement == "vxgi" else math.acos(1.0 - 1.0 / n)
     return ConeSet(n, arrangement, d32, w32, half)
 
 
