@@ -185,6 +185,49 @@ def test_alpha_mask_cuts_geometry(renderer):
     assert d[16, 20, 0] == pytest.approx(0.5 / np.pi, rel=2e-3)
 
 
+def _striped_quad(theta_deg: float, *, n: int = 1024, period: int = 16) -> Scene:
+    # the unit quad of _quad_scene with rows of 0.8 / 0.2 albedo (period texels, mean 0.5), lit by a
+    # directional light theta_deg from its normal, tilted about y: the light sees x foreshortened by cos
+    tex = np.full((n, n, 3), 0.2, np.float32)
+    tex[(np.arange(n) // (period // 2)) % 2 == 0] = 0.8
+    s = _quad_scene(tex)
+    t = np.radians(theta_deg)
+    return dataclasses.replace(s, light=DirectionalLight((float(np.sin(t)), 0.0, -float(np.cos(t))), (1.0, 1.0, 1.0)))
+
+
+def test_light_view_samples_albedo_isotropically_and_keeps_its_mean(gl):
+    """Light-space maps sample albedo with an isotropic trilinear sampler (resources.VIEWS): the texels
+    still hold the footprint's mean albedo (known truth 0.5 of the stripes), and at grazing incidence
+    the stripes the light's footprint spans are averaged (with the camera's 16x anisotropic filter they
+    survive, std 0.19); the camera's view is untouched by a light-space draw."""
+    from renderers.gl import resources
+    from renderers.lrsm.renderer import LRSMRenderer
+
+    r = LRSMRenderer(gl)
+    d = DirectRenderer(gl)
+    try:
+        camera_before = d.render(_striped_quad(0.0), config={"supersample": 1}).images["direct"]
+        spread = {}
+        for theta in (0.0, 60.0, 84.0):
+            r.render(_striped_quad(theta), config={"layers": 1, "rsm_size": 256})
+            layer = r.last_rsm.read_layer(0)
+            full = layer["coverage"] > 0.99
+            albedo = layer["flux"][..., 0][full] * np.pi / np.cos(np.radians(theta))  # E = 1: L = a E cos / pi
+            assert full.sum() > 5000
+            assert albedo.mean() == pytest.approx(0.5, rel=3e-3), theta
+            spread[theta] = albedo.std()
+        assert spread[84.0] < 0.01          # footprint 10x longer along x than y: averaged
+        assert spread[0.0] > 0.1            # not a blur: an isotropic footprint keeps what it resolves
+        camera_after = d.render(_striped_quad(0.0), config={"supersample": 1}).images["direct"]
+        np.testing.assert_array_equal(camera_before, camera_after)
+        with pytest.raises(ValueError, match="view must be one of"):
+            r.resources.draw(None, view="sideways")
+        assert resources.VIEWS == ("camera", "light")
+    finally:
+        r.close()
+        d.close()
+
+
 def test_resources_reupload_only_changed_meshes(renderer, cornell):
     renderer.render(cornell)
     n = renderer.resources.uploads

@@ -14,7 +14,7 @@ from scenes.model import Material, Mesh, Scene, Texture
 
 from .objects import GLObjects, nbytes
 
-__all__ = ["SceneResources", "DrawBatch", "MATERIAL_TEXTURE_UNITS", "VERTEX_FORMAT", "VERTEX_ATTRIBUTES"]
+__all__ = ["SceneResources", "DrawBatch", "MATERIAL_TEXTURE_UNITS", "VERTEX_FORMAT", "VERTEX_ATTRIBUTES", "VIEWS"]
 
 #: Interleaved vertex layout of every scene VBO: position (3 f32), normal (3 f32), uv (2 f32).
 VERTEX_FORMAT = "3f 3f 2f"
@@ -22,8 +22,15 @@ VERTEX_FORMAT = "3f 3f 2f"
 VERTEX_ATTRIBUTES = ("in_position", "in_normal", "in_uv")
 #: Texture units used by :meth:`SceneResources.draw` for (albedo texture, alpha mask).
 MATERIAL_TEXTURE_UNITS = (0, 1)
-#: Maximum texture anisotropy requested (clamped to the implementation's limit).
+#: Maximum texture anisotropy requested (clamped to the implementation's limit) for the camera's views.
 MAX_ANISOTROPY = 16.0
+#: What :meth:`SceneResources.draw` renders for: ``"camera"`` samples albedo textures with their own
+#: anisotropic trilinear filter (the image the user sees); ``"light"`` (the light-space maps: RSM flux
+#: map, layered RSM) with an isotropic trilinear sampler.  A light-space texel is only ever re-filtered
+#: downstream (box mips, voxel sums, area-weighted samples), so its albedo needs the footprint's mean,
+#: not the anisotropic detail; on llvmpipe 16x anisotropic lookups cost Sponza's layered RSM 402 -> 250 ms
+#: and VCT's inject 194 -> 124 ms (320x180, docs/ARCHITECTURE.md).
+VIEWS = ("camera", "light")
 
 
 @dataclass
@@ -88,6 +95,7 @@ class SceneResources:
         self.bounds = (np.zeros(3), np.zeros(3))
         self.uploads = 0  # number of mesh uploads so far (for tests / stats)
         self.triangles_drawn = 0  # scene triangles submitted by draw() since the last reset (work counters)
+        self._light_sampler = None  # isotropic trilinear sampler of view="light", made on first use
 
     # -- upload -----------------------------------------------------------------------------------
     def sync(self, scene: Scene) -> None:
@@ -178,7 +186,7 @@ class SceneResources:
             v = g.vaos.pop(program.glo, None)
             self.objs.release(v)
 
-    def draw(self, program, *, materials: bool = True, batches=None) -> None:
+    def draw(self, program, *, materials: bool = True, batches=None, view: str = "camera") -> None:
         """Draw the scene's triangles with ``program``.
 
         Parameters
@@ -190,10 +198,15 @@ class SceneResources:
             Set material uniforms and bind textures to :data:`MATERIAL_TEXTURE_UNITS`.
         batches : iterable of DrawBatch, keyword-only
             Subset to draw (default: all).
+        view : {'camera', 'light'}, keyword-only
+            ``'light'`` for a light-space map: albedo textures are sampled isotropically (:data:`VIEWS`).
         """
         import moderngl
 
+        if view not in VIEWS:
+            raise ValueError(f"SceneResources.draw: view must be one of {VIEWS}, got {view!r}")
         ua, um = MATERIAL_TEXTURE_UNITS
+        sampler = self._sampler_for(view) if materials else None
         for b in (self.batches if batches is None else batches):
             if materials:
                 m = self.materials[b.material_id]
@@ -214,6 +227,20 @@ class SceneResources:
                     mt.use(location=um)
             self.vao(program, b.mesh_index).render(moderngl.TRIANGLES, vertices=3 * b.count, first=3 * b.first)
             self.triangles_drawn += int(b.count)
+        if sampler is not None:
+            sampler.clear(location=ua)
+
+    def _sampler_for(self, view: str):
+        """The sampler bound over the albedo unit for ``view`` (None: the texture's own parameters)."""
+        import moderngl
+
+        if view == "camera":
+            return None
+        if self._light_sampler is None:
+            self._light_sampler = self.objs.sampler(repeat_x=True, repeat_y=True, anisotropy=1.0,
+                                                    filter=(moderngl.LINEAR_MIPMAP_LINEAR, moderngl.LINEAR))
+        self._light_sampler.use(location=MATERIAL_TEXTURE_UNITS[0])
+        return self._light_sampler
 
     def gpu_bytes(self) -> int:
         """Bytes of vertex, index and texture data uploaded."""
@@ -226,7 +253,9 @@ class SceneResources:
             g.release(self.objs)
         for _, t in self._textures.values():
             self.objs.release(t)
+        self.objs.release(self._light_sampler)
         self._meshes, self._textures, self.batches = [], {}, []
+        self._light_sampler = None
 
 
 def _set(program, name, value):

@@ -88,5 +88,5 @@ class ShadowMapPass:
         self.program["u_light_view"].write(mat_bytes(lv.view))
         self.program["u_light_proj"].write(mat_bytes(lv.proj))
         set_uniforms(self.program, {"u_shadow_ortho": int(lv.ortho), "u_shadow_near": float(lv.near)})
-        resources.draw(self.program)
+        resources.draw(self.program, view="light")
         return ShadowMap(self.targets.textures[0], self.targets.depth_texture, lv)

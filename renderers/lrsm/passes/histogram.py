@@ -50,7 +50,7 @@ class HistogramPass:
         set_uniforms(p, {"u_bins": int(bins), "u_depth_range": (lo, hi)})
         self.fbo.use()
         ctx.enable_only(0)
-        resources.draw(p)
+        resources.draw(p, view="light")
         ctx.memory_barrier()
         counts = np.frombuffer(self.buffer.read(), dtype=np.uint32).astype(np.int64)
         edges = np.linspace(lo, hi, bins + 1)

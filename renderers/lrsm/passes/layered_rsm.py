@@ -178,7 +178,7 @@ class LayeredRSMPass:
             set_uniforms(p, {"u_rsm_size": size, "u_layer_count": layers, "u_max_area": float(max_area)})
             if "u_layer_bounds" in p:
                 p["u_layer_bounds"].write(split.uniform_array(MAX_LAYERS).tobytes())
-            resources.draw(p)
+            resources.draw(p, view="light")
             ctx.memory_barrier()
         return LayeredRSM(self.directional, self.moments, self.glossy, split, lv, size)
 

@@ -83,7 +83,7 @@ class SolidPass:
         ctx.enable_only(0)
         for pass_index in range(2 * INTERVALS):
             p["u_pass"].value = pass_index
-            resources.draw(p)
+            resources.draw(p, view="light")
             ctx.memory_barrier()
         r = self.reduce
         levels = size.bit_length()  # size = 2^(levels - 1)

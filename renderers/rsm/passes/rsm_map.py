@@ -88,7 +88,7 @@ class RSMMapPass:
         p["u_rsm_view_proj"].write(mat_bytes(light_view.view_proj))
         if "u_rsm_view" in p:
             p["u_rsm_view"].write(mat_bytes(light_view.view))
-        resources.draw(p)
+        resources.draw(p, view="light")
         ctx.disable(moderngl.DEPTH_TEST)
         return RSMMaps(flux, normal, pos, light_view)
 
