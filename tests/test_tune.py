@@ -69,6 +69,40 @@ def test_samples_are_reproducible_and_inside_the_declared_space(method):
         assert lo == 8
 
 
+
+def test_candidates_are_distinct_and_never_the_defaults_again():
+    """An equal budget is not spent twice on one configuration.  In a finite space a Sobol sequence
+    repeats points within a few draws (the old first-n draw gave LRSM 3 distinct candidates of 4 here,
+    its first Sobol point being its default, and RSM 2, never trying samples = 1024); candidates skip
+    repeats and the technique's default (t000), an exhausted space is searched exhaustively, and a
+    continuous one keeps the sequence's first points exactly (the shipped tuning is unchanged)."""
+    from scipy.stats import qmc
+
+    from harness.tune.protocol import _candidates, default_point
+
+    cfg = parse_tune_config(_data(budget=12, techniques={
+        "lrsm": {"cones": [6, 9], "gather_scale": [1, 2]},           # 4 points, the default (9, 2) among them
+        "rsm": {"samples": [100, 400, 1024]},                          # 3 points, the default 400 among them
+        "vct": {"cones": True, "step": {"lo": 0.25, "hi": 1.0}}}), source="x.toml")
+    assert cfg.per_technique == 4
+    cands = _candidates(cfg)
+    lrsm = list(cands["lrsm"].values())
+    assert lrsm[0] == {} and sorted((p["cones"], p["gather_scale"]) for p in lrsm[1:]) == [(6, 1), (6, 2), (9, 1)]
+    assert list(cands["rsm"].values()) == [{}, {"samples": 100}, {"samples": 1024}]  # exhausted: 3, not 4
+    vct = list(cands["vct"].values())[1:]
+    assert len(vct) == 3 and len({tuple(sorted(p.items())) for p in vct}) == 3
+    space = cfg.spaces[2]
+    assert default_point(space) == {"cones": 9, "step": 0.5} and space.size() is None
+    u = qmc.Sobol(2, scramble=True, seed=cfg.seed + 7919 * 2).random_base2(2)[:3]
+    assert vct == [{d.knob: d.value(ui[k]) for k, d in enumerate(space.dims)} for ui in u]
+    assert cfg.spaces[0].size() == 4 and cfg.spaces[1].size() == 3
+    # the old draw (each sequence's first 3 points, repeats and the default included) wasted budget
+    def first3(k):
+        sp = cfg.spaces[k]
+        u = qmc.Sobol(len(sp.dims), scramble=True, seed=cfg.seed + 7919 * k).random_base2(2)[:3]
+        return {tuple(d.value(ui[j]) for j, d in enumerate(sp.dims)) for ui in u}
+    assert first3(0) - {(9, 2)} == {(6, 1), (6, 2)} and first3(1) - {(400,)} == {(100,)}
+
 def test_presets_file_round_trip(tmp_path):
     p = {"vct": {"tuned": {"cones": 16, "start_offset": 2.5, "opacity_model": "occupancy", "conservative": False}},
          "rsm": {"tuned": {}}}
@@ -80,12 +114,15 @@ def test_presets_file_round_trip(tmp_path):
 def test_tiny_tuning_run_end_to_end(tmp_path):
     from harness.tune import run_tuning
 
-    cfg = parse_tune_config({"name": "tiny", "size": [32, 24], "budget": 2, "tune_scenes": ["cornell"],
+    cfg = parse_tune_config({"name": "tiny", "size": [32, 24], "budget": 3, "tune_scenes": ["cornell"],
                              "eval_scenes": ["occluder"], "reference": {"spp": 8},
                              "knobs": {"rsm": {"rsm_size": 64}},
                              "techniques": {"rsm": {"sampling": ["disc", "flux"]}}}, source="tiny.toml")
     res = run_tuning(cfg, out_dir=tmp_path, cache_dir=tmp_path / "cache")
-    assert res.evaluations_per_technique == {"rsm": 2}
+    assert res.evaluations_per_technique == {"rsm": 2}  # a budget of 3, but the space holds 2 configurations
+    assert any("rsm: its knob space holds only 1 configuration(s) besides its defaults, so it got 2 evaluations, "
+               "not 3" in w for w in res.warnings)
+    assert "searched exhaustively" in res.page_path.read_text()
     scores = {c["preset"]: c["score"] for c in res.candidates}
     assert set(scores) == {"t000", "t001"} and all(np.isfinite(list(scores.values())))
     best = min(scores, key=scores.get)

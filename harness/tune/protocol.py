@@ -1,7 +1,8 @@
 """The equal-budget tuning protocol behind ``lrsm tune``.
 
 1. Per technique, ``budget // techniques`` candidate configurations: its default first, then seeded
-   Sobol or random points of its knob space (:mod:`harness.tune.space`); written as presets
+   Sobol or random points of its knob space (:mod:`harness.tune.space`), each distinct from the
+   others and from the default (fewer only where the space holds fewer); written as presets
    ``t000, t001, ...`` to ``<run>/candidates.toml``.
 2. A batch run ``<run>/tune/`` (the resumable job store of :mod:`harness.batch`) renders every
    candidate on every tuning scene; a candidate's score is the mean of the objective column over
@@ -44,10 +45,21 @@ def candidate_names(n: int) -> list[str]:
     return [f"t{i:03d}" for i in range(n)]
 
 
+def default_point(space) -> dict:
+    """The technique's default configuration on ``space``'s knobs (candidate ``t000``; a tuned knob is
+    never also fixed in ``[knobs.<renderer>]``, the config refuses that)."""
+    from renderers.registry import renderer_class
+
+    defaults = renderer_class(space.renderer).Config().to_dict()
+    return {dim.knob: defaults.get(dim.knob) for dim in space.dims}
+
+
 def _candidates(cfg: TuneConfig) -> dict[str, dict[str, dict]]:
+    """Per technique: ``t000`` = its defaults, then distinct points of its space that differ from them."""
     out = {}
     for k, space in enumerate(cfg.spaces):
-        points = [{}] + space.sample(cfg.per_technique - 1, seed=cfg.seed + 7919 * k, method=cfg.method)
+        points = [{}] + space.sample(cfg.per_technique - 1, seed=cfg.seed + 7919 * k, method=cfg.method,
+                                     exclude=(default_point(space),))
         out[space.renderer] = dict(zip(candidate_names(len(points)), points))
     return out
 
@@ -136,6 +148,11 @@ def run_tuning(cfg: TuneConfig, *, out_dir: Path | str = "reports", executor=Non
             best = min(finite, key=lambda s: s["score"])
         result.chosen[r] = {k: best[k] for k in ("preset", "knobs", "score", "cost_ms")}
         tuned[r] = {"tuned": dict(best["knobs"])}
+    for r, named in cands.items():
+        if len(named) < cfg.per_technique:
+            result.warnings.append(f"{r}: its knob space holds only {len(named) - 1} configuration(s) besides its "
+                                   f"defaults, so it got {len(named)} evaluations, not {cfg.per_technique} (its space "
+                                   "was searched exhaustively; widen it to use the whole budget)")
     counts = set(result.evaluations_per_technique.values())
     if len(counts) > 1:
         result.warnings.append(f"distinct evaluations differ between techniques {result.evaluations_per_technique} "

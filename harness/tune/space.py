@@ -46,21 +46,75 @@ class KnobSpace:
     renderer: str
     dims: tuple[Dimension, ...]
 
-    def sample(self, n: int, *, seed: int, method: str = "sobol") -> list[dict]:
-        """``n`` knob dicts (partial: only the tuned knobs), reproducible from ``seed``."""
+    def size(self) -> int | None:
+        """Number of distinct configurations: the product of the dimensions' sizes (a list: its
+        length, an integer range: ``hi - lo + 1`` rounded values), ``None`` if any is continuous."""
+        total = 1
+        for dim in self.dims:
+            if dim.values is not None:
+                total *= len(set(dim.values))
+            elif dim.integer:
+                total *= int(round(dim.hi)) - int(round(dim.lo)) + 1
+            else:
+                return None
+        return total
+
+    def sample(self, n: int, *, seed: int, method: str = "sobol", exclude: tuple[dict, ...] = ()) -> list[dict]:
+        """Up to ``n`` distinct knob dicts (partial: only the tuned knobs), reproducible from ``seed``.
+
+        The points are the first of the seeded sequence (scrambled Sobol or uniform random) that
+        differ from every earlier point and from every dict in ``exclude`` (e.g. the technique's
+        default), so no evaluation of an equal budget is spent twice on one configuration (a finite
+        space, two values of ``cones``, say, repeats values within a few points).  Fewer than ``n``
+        come back only when the space holds fewer distinct configurations (:meth:`size`) outside
+        ``exclude``.  Where no point repeats, they are the sequence's first ``n`` points.
+        """
         if method not in METHODS:
             raise ValueError(f"method must be one of {METHODS}, got {method!r}")
         d = len(self.dims)
         if n <= 0:
             return []
-        if method == "sobol":
-            from scipy.stats import qmc
+        taken = {self._key(e) for e in exclude}
+        size = self.size()
+        want = n if size is None else min(n, size - sum(1 for k in taken if self._inside(k)))
+        out: list[dict] = []
+        # draw the sequence in growing prefixes (a prefix of a longer draw is the shorter draw) until
+        # `want` distinct points are found; 2^16 points x the space's size bounds the search
+        m = max(0, math.ceil(math.log2(n)))
+        while True:
+            count = 2 ** m
+            if method == "sobol":
+                from scipy.stats import qmc
 
-            m = max(0, math.ceil(math.log2(n)))
-            u = qmc.Sobol(d, scramble=True, seed=seed).random_base2(m)[:n]
-        else:
-            u = np.random.default_rng(seed).random((n, d))
-        return [{dim.knob: dim.value(ui[k]) for k, dim in enumerate(self.dims)} for ui in u]
+                u = qmc.Sobol(d, scramble=True, seed=seed).random_base2(m)
+            else:
+                u = np.random.default_rng(seed).random((count, d))
+            out, seen = [], set(taken)
+            for ui in u:
+                p = {dim.knob: dim.value(ui[k]) for k, dim in enumerate(self.dims)}
+                key = self._key(p)
+                if key in seen:
+                    continue
+                seen.add(key)
+                out.append(p)
+                if len(out) == want:
+                    return out
+            if m >= 16 + math.ceil(math.log2(max(n, 1))):
+                return out
+            m += 2
+
+    def _key(self, point: dict) -> tuple:
+        return tuple((dim.knob, point.get(dim.knob)) for dim in self.dims)
+
+    def _inside(self, key: tuple) -> bool:
+        """Whether an excluded point (as :meth:`_key`) is one of the space's own configurations."""
+        for dim, (_, v) in zip(self.dims, key):
+            if dim.values is not None:
+                if v not in dim.values:
+                    return False
+            elif not (isinstance(v, (int, float)) and dim.lo <= v <= dim.hi and (not dim.integer or v == int(v))):
+                return False
+        return True
 
 
 def _check_value(cfg_cls, name: str, value, md, source: str, where: str) -> None:
