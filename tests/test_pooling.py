@@ -67,3 +67,33 @@ def test_the_vct_claim_judges_the_pooled_placements_not_the_best_one():
     both = evaluate_claims([*lrsm_phases, *placements])[1]
     assert "LRSM: mean of 2 march_phase placements, interval spanning them" in both.measured
     assert "VCT: mean of 3 grid_phase placements" in both.measured
+
+
+def test_the_at_a_glance_table_scores_placements_by_their_mean_not_the_luckiest():
+    """The report's "best configuration per scene and technique" pools a placement sweep as the claims
+    do: in the default run VCT's best row on occluder, leak-window and Sponza had been a lucky grid
+    placement (occluder 0.001497 at grid_phase 1 against 0.001605 over the four)."""
+    from types import SimpleNamespace
+
+    from harness.report.model import JobView
+    from harness.report.pages import _best_table
+
+    def job(row):
+        cfg = {k[4:]: v for k, v in row.items() if k.startswith("cfg.")}
+        return JobView(job_id=row["job_id"], scene=row["scene"], renderer=row["renderer"], row=row, config=cfg,
+                       folder=None)
+
+    default = [_vct(p, rel, rel * 0.9, rel * 1.1) for p, rel in enumerate((0.03, 0.01, 0.05, 0.05))]  # mean 0.035
+    for tuned_rel, want_rel, want_note in ((0.02, "0.02", None), (0.04, "0.035", "(mean of 4 placements of grid_phase)")):
+        tuned = dict(_vct(0, tuned_rel, tuned_rel * 0.9, tuned_rel * 1.1, preset="tuned"), **{"cfg.cones": 16})
+        rows = default + [tuned]
+        model = SimpleNamespace(rows=rows, jobs=[job(r) for r in rows])
+        cols, out = _best_table(model)
+        (best,) = out
+        assert best["n"] == 2  # two configurations: the default (four placements) and the tuned preset
+        assert best["cells"][cols.index("total.relmse")] == want_rel  # never 0.01, the luckiest placement
+        if want_note:
+            assert best["config"].endswith(want_note) and "grid_phase" not in best["config"].split(" (")[0]
+            assert best["href"].endswith("cornell-vct-default-0.html")
+        else:
+            assert "cones=16" in best["config"] and "mean of" not in best["config"]

@@ -26,6 +26,7 @@ from .model import JobView, RunModel, is_number, job_folder_name
 from .sequence import write_sequence_page
 from .templating import INDIRECT_DISPLAY_LEVEL, INDIRECT_PERCENTILE, environment
 from .plots import plot_knob_sweeps, plot_quality_vs_time, plot_spp_curve
+from .pooling import pool_placements
 
 __all__ = [
     "write_pages",
@@ -252,21 +253,34 @@ BEST_COLUMNS = ("total.relmse", "total.ssim", "total.psnr", "indirect.relmse", "
 
 
 def _best_table(model: RunModel) -> tuple[list[str], list[dict]]:
-    """Per (scene, technique): the configuration with the lowest :data:`DEFAULT_SORT`, scenes in run order."""
+    """Per (scene, technique): the configuration with the lowest :data:`DEFAULT_SORT`, scenes in run order.
+
+    Jobs that differ only in a placement knob (VCT ``grid_phase``, LRSM ``march_phase``;
+    :mod:`harness.report.pooling`) are one configuration scored by its mean over the placements, as
+    in the claims: the minimum over placements would pick the luckiest one (in the default run VCT's
+    best row on occluder, leak-window and Sponza was a grid placement other than the centred one).
+    ``n`` counts configurations after pooling; a pooled row links to its lowest placement's job.
+    """
     cols = [c for c in BEST_COLUMNS if any(is_number(r.get(c)) for r in model.rows)]
-    groups: dict[tuple[str, str], list[JobView]] = {}
-    for j in model.jobs:
-        groups.setdefault((j.scene, j.renderer), []).append(j)
+    by_id = {j.job_id: j for j in model.jobs}
+    groups: dict[tuple[str, str], list[tuple[dict, JobView]]] = {}
+    for row in pool_placements([dict(j.row, job_id=j.job_id) for j in model.jobs]):
+        job = by_id[row["job_id"]]
+        groups.setdefault((job.scene, job.renderer), []).append((row, job))
     varying = _varying_knobs(model)
     out = []
-    for (scene, tech), jobs in groups.items():
-        scored = [j for j in jobs if is_number(j.row.get(DEFAULT_SORT))]
+    for (scene, tech), members in groups.items():
+        scored = [(r, j) for r, j in members if is_number(r.get(DEFAULT_SORT))]
         if not scored:
             continue
-        best = min(scored, key=lambda j: j.row[DEFAULT_SORT])
-        out.append({"scene": scene, "renderer": tech, "href": _job_href(best), "n": len(jobs),
-                    "config": _config_summary(best, varying.get(tech, [])),
-                    "cells": [_cell_text(best.row, c) for c in cols]})
+        row, job = min(scored, key=lambda m: m[0][DEFAULT_SORT])
+        config = _config_summary(job, varying.get(tech, []))
+        if row.get("placements"):
+            knobs = str(row.get("placements.knobs", "")).split(",")
+            config = _config_summary(job, [k for k in varying.get(tech, []) if k not in knobs])
+            config += f" (mean of {row['placements']} placements of {', '.join(knobs)})"
+        out.append({"scene": scene, "renderer": tech, "href": _job_href(job), "n": len(members),
+                    "config": config, "cells": [_cell_text(row, c) for c in cols]})
     return cols, out
 
 
