@@ -124,3 +124,28 @@ def test_a_dark_presets_leak_figures_are_not_shown_as_a_leak():
     text = evaluate_claims(rows)[2].measured
     assert "paper: leak.leaked_light n/a (lit-region light 1.2e-08x Mitsuba's: no leak to measure) vs 1.56" in text
     assert "9493" not in text
+
+
+def test_quality_claims_judge_equal_budget_presets_not_the_best_of_unequal_sweeps():
+    """The best of many configurations, chosen on the judged scene, flatters the technique run in more of
+    them (the default run: LRSM 10 configurations per scene, VCT 2).  With both techniques' equal-budget
+    tuned presets in the run the quality claims compare those; without, the best rows, and say how many
+    each was chosen from."""
+    from harness.report.claims import NOT_SUPPORTED, SUPPORTED
+
+    sweep = [_row("cornell", "lrsm", "", 0.004 + 0.002 * i, 0.004, ssim=0.95) for i in range(8)]  # lucky 0.004
+    rows = sweep + [_row("cornell", "lrsm", "tuned", 0.02, 0.018, ssim=0.85),
+                    _row("cornell", "vct", "default", 0.012, 0.011), _row("cornell", "vct", "tuned", 0.008, 0.0075)]
+    vct_claim = evaluate_claims(rows)[1]
+    assert "equal-budget tuned presets" in vct_claim.measured and "relMSE 0.02 vs 0.008" in vct_claim.measured
+    assert vct_claim.verdict == NOT_SUPPORTED  # 0.02 > 1.25 x 0.008 and SSIM 0.05 lower: worse
+    assert "equal-budget tuned preset" in vct_claim.basis
+    # the same run without tuned presets: the best rows, with the counts they were chosen from
+    untuned = [r for r in rows if r["preset"] != "tuned"]
+    best = evaluate_claims(untuned)[1]
+    assert "best of 8 LRSM and 1 VCT configurations of this run, chosen on this scene" in best.measured
+    assert "relMSE 0.004 vs 0.012" in best.measured and best.verdict == SUPPORTED
+    # the glossy claim follows the same rule
+    g = [dict(r, scene="cornell-glossy") for r in rows]
+    glossy = evaluate_claims(g)[5]
+    assert "equal-budget tuned presets" in glossy.measured and glossy.verdict == NOT_SUPPORTED

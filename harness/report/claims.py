@@ -286,21 +286,48 @@ def _placements_note(row: dict, label: str) -> str:
     return f"; {label}: mean of {int(n)} {row.get('placements.knobs') or 'placement'} placements, interval spanning them"
 
 
+#: How the quality claims pick the configuration each technique is judged by (:func:`_judged_pair`).
+JUDGED_BY = ("each technique's equal-budget tuned preset (`lrsm tune`: the same number of evaluations per "
+             "technique) where the run has one for both; otherwise each one's best configuration of the run "
+             "on that scene, a choice made on the judged scene that favours the technique run in more "
+             "configurations (the counts are given)")
+
+
+def _tuned_row(rows, scene, renderer) -> dict | None:
+    return _preset_row(rows, scene, renderer, "tuned") or _alias_row(rows, scene, renderer, "tuned")
+
+
+def _judged_pair(rows, scene, a_tech: str = "lrsm", b_tech: str = "vct") -> tuple[dict | None, dict | None, str]:
+    """The rows the quality claims compare on ``scene`` and how they were chosen (:data:`JUDGED_BY`).
+
+    Both techniques' ``tuned`` presets when the run has both: an equal tuning budget. Otherwise each
+    one's best row: the minimum total relMSE over all its configurations of the run on this very scene
+    (in the default run LRSM 10, VCT 2 after pooling placements), which is said in the text.
+    """
+    a, b = _tuned_row(rows, scene, a_tech), _tuned_row(rows, scene, b_tech)
+    if a is not None and b is not None:
+        return a, b, "equal-budget tuned presets"
+    a, b = _best(rows, scene, a_tech), _best(rows, scene, b_tech)
+    na, nb = len(_rows(rows, scene, a_tech)), len(_rows(rows, scene, b_tech))
+    return a, b, (f"best of {na} {a_tech.upper()} and {nb} {b_tech.upper()} configurations of this run, "
+                  "chosen on this scene")
+
+
 def _claim_vct(rows) -> Claim:
     claim = "Quality similar to voxel cone tracing (VCT)"
-    basis = (f"best LRSM vs best VCT configuration per scene; similar = SSIM within {SIMILAR_SSIM_DELTA} "
+    basis = (f"LRSM vs VCT per scene, judged by {JUDGED_BY}; similar = SSIM within {SIMILAR_SSIM_DELTA} "
              f"and relMSE at most {SIMILAR_RELMSE_RATIO}x VCT's, on every scene, judged with both 95 % "
              f"intervals (overlapping the threshold: not distinguishable)")
     scenes = sorted({_scene_of(r) for r in rows if r.get("renderer") == "lrsm"})
     texts, oks = [], []
     for s in scenes:
-        a, b = _best(rows, s, "lrsm"), _best(rows, s, "vct")
+        a, b, how = _judged_pair(rows, s)
         if a is None or b is None:
             continue
         ok, text = _similar(a, b)
         if ok is None:
             continue
-        texts.append(f"{s}: {text} (LRSM vs VCT{_placements_note(a, 'LRSM')}{_placements_note(b, 'VCT')}) → {_word(ok)}" + _three_ways(rows, s, "lrsm", "vct"))
+        texts.append(f"{s}: {text} (LRSM vs VCT, {how}{_placements_note(a, 'LRSM')}{_placements_note(b, 'VCT')}) → {_word(ok)}" + _three_ways(rows, s, "lrsm", "vct"))
         oks.append(ok)
     if not oks:
         return Claim(claim, "no scene has both LRSM and VCT results (add renderers lrsm and vct to the run "
@@ -414,20 +441,19 @@ def _claim_stripes(rows) -> Claim:
 
 def _claim_glossy(rows) -> Claim:
     claim = "Supports glossy indirect reflections"
-    basis = (f"scene '{GLOSSY_SCENE}': best LRSM vs best VCT with the same similarity rule as above "
-             "(VCT traces a glossy cone)")
-    a = _best(rows, GLOSSY_SCENE, "lrsm")
+    basis = (f"scene '{GLOSSY_SCENE}': LRSM vs VCT, judged by {JUDGED_BY}, with the same similarity rule as "
+             "above (VCT traces a glossy cone)")
+    a, b, how = _judged_pair(rows, GLOSSY_SCENE)
     if a is None:
         return Claim(claim, f"scene '{GLOSSY_SCENE}' not run with LRSM (add it, with renderers lrsm and vct, "
                      "to the run config)", NOT_MEASURED, basis)
-    b = _best(rows, GLOSSY_SCENE, "vct")
     if b is None:
         return Claim(claim, f"{GLOSSY_SCENE}: LRSM relMSE {_f(a.get('total.relmse'))}, SSIM "
                      f"{_f(a.get('total.ssim'), '.3f')}; no VCT result to compare with", NOT_MEASURED, basis)
     ok, text = _similar(a, b)
     if ok is None:
         return Claim(claim, "quality columns missing", NOT_MEASURED, basis)
-    return Claim(claim, f"{GLOSSY_SCENE}: {text} (LRSM vs VCT) → {_word(ok)}"
+    return Claim(claim, f"{GLOSSY_SCENE}: {text} (LRSM vs VCT, {how}) → {_word(ok)}"
                  + _three_ways(rows, GLOSSY_SCENE, "lrsm", "vct"), _overall([ok]), basis)
 
 
