@@ -549,7 +549,9 @@ def _claim_cost(rows, info) -> Claim:
     basis = ("each technique's default configuration; frame time of LRSM / VCT per round of frames interleaved "
              "in one process (harness/batch/cost.py, timing.interleaved), median and range over rounds: "
              "faster if the largest per-round ratio is below 1, slower if the smallest is above 1, else not "
-             "distinguishable; on every scene. Texel lookups and texel fetches (lookups x the texels each filtered "
+             "distinguishable; on every scene. The range is that of one process's rounds, a few seconds apart: "
+             "separate runs on a shared machine can move a scene's median by more (README, Cost), so a per-scene "
+             "label close to 1 is a statement about this run. Texel lookups and texel fetches (lookups x the texels each filtered "
              "lookup reads) are the work counters of the techniques' own passes (hardware-independent); frame "
              "times on a software rasterizer say nothing about a GPU")
     texts, oks = [], []
