@@ -584,6 +584,15 @@ def test_timing_repeats_config_key(tmp_path):
     p.write_text(base + "[timing]\nrepeats = 0\n")
     with pytest.raises(ConfigError, match="timing.repeats"):
         load_run_config(p)
+    assert load_run_config(_write(p, base)).timing.cost_batches == 2
+    assert load_run_config(_write(p, base + "[timing]\ncost_batches = 1\n")).timing.cost_batches == 1
+    with pytest.raises(ConfigError, match="timing.cost_batches.*below the minimum 1"):
+        load_run_config(_write(p, base + "[timing]\ncost_batches = 0\n"))
+
+
+def _write(p, text):
+    p.write_text(text)
+    return p
 
 
 TWO_CAMERAS = """
@@ -680,22 +689,46 @@ def test_interleaved_cost_columns_are_per_round_ratios_of_the_default_jobs(tmp_p
         "[renderers.direct]\n[[renderers.direct.sweep]]\nshadow_map_size = [128, 256, 512]\n",
         "[timing]\nrepeats = 3\n[renderers.direct]\n[renderers.rsm]\n[[renderers.rsm.sweep]]\nsamples = [50]\n")
     result = run_batch(load_run_config(write_config(tmp_path, text=text)), out_dir=tmp_path / "out")
-    cost = json.loads((result.run_dir / "references" / "cornell" / "cost.json").read_text())
-    assert set(cost["frames_ms"]) == {"direct", "rsm"} and cost["rounds"] == 3
-    f = cost["frames_ms"]
+    refdir = result.run_dir / "references" / "cornell"
+    cost = json.loads((refdir / "cost.json").read_text())
+    second = json.loads((refdir / "cost.1.json").read_text())  # timing.cost_batches = 2 (the default)
+    assert set(cost["frames_ms"]) == {"direct", "rsm"} and cost["rounds"] == 3 and second["rounds"] == 3
+    assert (cost["batch"], second["batch"]) == (0, 1) and second["jobs"] == cost["jobs"]
+    # the first batch ran before the scene's jobs, the second after them (in-process executor)
+    job_times = [p.stat().st_mtime for p in (result.run_dir / "jobs").glob("*/job.json")]
+    assert (refdir / "cost.json").stat().st_mtime <= min(job_times) <= max(job_times) <= (refdir / "cost.1.json").stat().st_mtime
+    f = {n: cost["frames_ms"][n] + second["frames_ms"][n] for n in ("rsm", "direct")}  # pooled, batch order
     want = statistics.median(a / b for a, b in zip(f["rsm"], f["direct"]))
     df = result.table.set_index("job_id")
     row = df.loc[cost["jobs"]["rsm"]]
     per_round = [a / b for a, b in zip(f["rsm"], f["direct"])]
     assert row["cost.vs_direct"] == pytest.approx(want)
     assert row["cost.vs_direct.lo"] == pytest.approx(min(per_round)) and row["cost.vs_direct.hi"] == pytest.approx(max(per_round))
-    assert int(row["cost.rounds"]) == 3
+    assert int(row["cost.rounds"]) == 6 and int(row["cost.batches"]) == 2
     sweep = df[(df["renderer"] == "rsm") & (df.index != cost["jobs"]["rsm"])]
     assert len(sweep) == 1 and sweep["cost.vs_direct"].isna().all()  # only the default job is measured
     # a resumed run reuses the stored measurement (same identity): the same columns
     again = run_batch(load_run_config(write_config(tmp_path, text=text)), out_dir=tmp_path / "out")
     assert again.table.set_index("job_id").loc[cost["jobs"]["rsm"], "cost.vs_direct"] == pytest.approx(want)
 
+
+
+def test_cost_batches_pool_their_rounds():
+    """Known truth: batches of known frames pool into one median and range over every round; one batch is
+    itself; a technique missing from a batch is left out of the pooled ratios rather than mispaired."""
+    from harness.batch.cost import combine_batches, cost_columns
+
+    a = {"identity": "a", "rounds": 2, "frames_ms": {"vct": [10.0, 20.0], "lrsm": [30.0, 40.0]}, "jobs": {"lrsm": "j"}}
+    b = {"identity": "b", "rounds": 1, "frames_ms": {"vct": [10.0], "lrsm": [5.0]}, "jobs": {"lrsm": "j"}}
+    pooled = combine_batches([a, b])  # per-round ratios 3, 2, 0.5
+    assert pooled["rounds"] == 3 and pooled["batches"] == 2 and pooled["frames_ms"]["lrsm"] == [30.0, 40.0, 5.0]
+    assert cost_columns(pooled, "lrsm") == {"cost.vs_vct": 2.0, "cost.vs_vct.lo": 0.5, "cost.vs_vct.hi": 3.0,
+                                           "cost.rounds": 3, "cost.batches": 2}
+    one = combine_batches([a])
+    assert one["batches"] == 1 and one["frames_ms"] == a["frames_ms"]
+    c = {"identity": "c", "rounds": 1, "frames_ms": {"vct": [10.0], "rsm": [7.0]}, "jobs": {}}
+    assert set(combine_batches([a, c])["frames_ms"]) == {"vct"}
+    assert combine_batches([]) == {}
 
 def test_cost_task_on_techniques_of_known_cost(tmp_path, monkeypatch):
     """Known truth: techniques whose frames report known pass times give exactly the per-round ratios,
@@ -729,7 +762,7 @@ def test_cost_task_on_techniques_of_known_cost(tmp_path, monkeypatch):
     res = cost_task(item)
     assert res["frames_ms"] == {"vct": [10.0, 20.0, 10.0], "lrsm": [30.0, 40.0, 20.0]}
     cols = cost_columns(res, "lrsm")
-    assert cols == {"cost.vs_vct": 2.0, "cost.vs_vct.lo": 2.0, "cost.vs_vct.hi": 3.0, "cost.rounds": 3}
+    assert cols == {"cost.vs_vct": 2.0, "cost.vs_vct.lo": 2.0, "cost.vs_vct.hi": 3.0, "cost.rounds": 3, "cost.batches": 1}
     assert cost_columns(res, "vct") == {}  # no ratio of a base to itself
     stored = tmp_path / "r" / "references" / "cornell" / "cost.json"
     assert json.loads(stored.read_text())["identity"] == res["identity"]

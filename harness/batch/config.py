@@ -38,7 +38,9 @@ DEFAULT_CONFIG = Path(__file__).resolve().parent.parent / "configs" / "default.t
 
 _TOP = {"name", "description", "size", "reference", "equal_quality", "comparison", "timing", "scenes",
         "renderers", "presets"}
-_TIMING = {"warmup", "repeats", "counters", "interleaved"}
+_TIMING = {"warmup", "repeats", "counters", "interleaved", "cost_batches"}
+#: Most batches of the interleaved cost rounds (``timing.cost_batches``).
+MAX_COST_BATCHES = 10
 #: Most warm-up renders per job accepted (more only wastes time).
 MAX_WARMUP = 10
 #: Most timed frames per job (``timing.repeats``).
@@ -170,13 +172,17 @@ class TimingSpec:
     and add its ``work.*`` figures to the job's stats (untimed: the timed frames are uncounted).
     ``interleaved``: per scene, also render the default configuration of every GL technique once per
     round for ``repeats`` rounds in one process (:mod:`harness.batch.cost`), giving the load-proof
-    ``cost.vs_vct`` / ``cost.vs_direct`` ratios the claims judge.
+    ``cost.vs_vct`` / ``cost.vs_direct`` ratios the claims judge.  ``cost_batches``: those rounds are run
+    that many times per scene at different points of the run (the first before the scene's jobs, the
+    others after them) and pooled: the rounds of one batch lie seconds apart, and three runs of the same
+    code on the shared 2-core machine put a scene's median up to 16 % apart with disjoint ranges.
     """
 
     warmup: int = 1
     repeats: int = 5
     counters: bool = True
     interleaved: bool = True
+    cost_batches: int = 2
 
 
 @dataclass(frozen=True)
@@ -320,7 +326,9 @@ def parse_run_config(data: dict, *, source: str = "<run config>", base_dir: Path
                         repeats=r.integer(tt.get("repeats", TimingSpec.repeats), "timing.repeats", lo=1,
                                           hi=MAX_TIMING_REPEATS),
                         counters=r.boolean(tt.get("counters", TimingSpec.counters), "timing.counters"),
-                        interleaved=r.boolean(tt.get("interleaved", TimingSpec.interleaved), "timing.interleaved"))
+                        interleaved=r.boolean(tt.get("interleaved", TimingSpec.interleaved), "timing.interleaved"),
+                        cost_batches=r.integer(tt.get("cost_batches", TimingSpec.cost_batches), "timing.cost_batches",
+                                               lo=1, hi=MAX_COST_BATCHES))
     scenes = _scenes(r, data.get("scenes"), default_size, size, base_dir, reference=reference, eq=eq,
                      spp_override=spp)
     presets = _presets_files(r, data.get("presets"), base_dir)

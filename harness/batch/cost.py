@@ -9,8 +9,10 @@ context (:func:`harness.perf.interleaved.interleaved_frames`), and forms each ra
 before taking the median (:func:`harness.perf.interleaved.cost_ratios`).  The result goes to
 ``references/<scene>/cost.json`` and becomes the columns ``cost.vs_<base>`` (median),
 ``cost.vs_<base>.lo`` / ``.hi`` (smallest and largest per-round ratio: two default runs' medians differed by
-more than one run's quartiles, 1.80x vs 1.97x on Cornell, but each lay in the other's range) and ``cost.rounds`` of those
-jobs' rows; the report's claim "faster than VCT" is judged on them.
+more than one run's quartiles, 1.80x vs 1.97x on Cornell, but each lay in the other's range), ``cost.rounds`` and
+``cost.batches`` of those jobs' rows; the report's claim "faster than VCT" is judged on them.  The rounds run in
+``timing.cost_batches`` batches at different points of the run (:func:`combine_batches` pools them): on the
+shared 2-core machine three runs of the same code put a scene's median up to 16 % apart, with disjoint ranges.
 
 Like the other scene tasks it takes plain data and communicates through the file system; a stored
 result whose identity (jobs, knobs, rounds) matches is reused.
@@ -28,7 +30,7 @@ from .scene_tasks import SceneItem
 from .store import RunStore
 from .worker import STATE, _without_write_paths
 
-__all__ = ["CostItem", "cost_task", "cost_columns", "COST_BASES", "COST_FILE"]
+__all__ = ["CostItem", "cost_task", "cost_columns", "combine_batches", "cost_file", "COST_BASES", "COST_FILE"]
 
 #: Baselines a ratio is formed against, in order, when the scene ran them: VCT (the paper's claim) and direct-only.
 COST_BASES = ("vct", "direct")
@@ -50,6 +52,9 @@ class CostItem:
         Discarded frames per technique first; timed rounds (one frame per technique each).
     force : bool
         Measure again even when ``cost.json`` matches.
+    batch : int
+        Which of the scene's ``timing.cost_batches`` batches this is (0: ``cost.json``, b: ``cost.b.json``);
+        :func:`combine_batches` pools them.
     """
 
     scene: SceneItem
@@ -57,12 +62,40 @@ class CostItem:
     warmup: int
     rounds: int
     force: bool = False
+    batch: int = 0
+
+
+def cost_file(batch: int) -> str:
+    """File name of batch ``batch``'s result in ``references/<scene>/``."""
+    return COST_FILE if batch == 0 else f"cost.{int(batch)}.json"
 
 
 def _identity(item: CostItem) -> str:
-    blob = json.dumps({"jobs": [[r, j, k] for r, j, k in item.entries], "rounds": item.rounds,
-                       "warmup": item.warmup, "scene": item.scene.scene_hash}, sort_keys=True, default=str)
+    d = {"jobs": [[r, j, k] for r, j, k in item.entries], "rounds": item.rounds, "warmup": item.warmup,
+         "scene": item.scene.scene_hash}
+    if item.batch:
+        d["batch"] = item.batch
+    blob = json.dumps(d, sort_keys=True, default=str)
     return hashlib.sha256(blob.encode()).hexdigest()[:16]
+
+
+def combine_batches(results: list[dict]) -> dict:
+    """One result from a scene's batches: their rounds in batch order, ratios formed per round as before.
+
+    The median and range then run over every round of every batch, so a range covers the machine's
+    state at each point of the run a batch was measured, not only the seconds of one batch.
+    """
+    from harness.perf.interleaved import cost_ratios
+
+    results = [r for r in results if r]
+    if len(results) <= 1:
+        return dict(results[0], batches=1) if results else {}
+    names = [n for n in results[0]["frames_ms"] if all(n in r["frames_ms"] for r in results)]
+    frames = {n: [ms for r in results for ms in r["frames_ms"][n]] for n in names}
+    ratios = {base: {n: st.to_dict() for n, st in cost_ratios(frames, base).items()}
+              for base in COST_BASES if base in frames}
+    return {"identity": "+".join(r.get("identity", "") for r in results), "rounds": len(frames[names[0]]) if names else 0,
+            "frames_ms": frames, "ratios": ratios, "jobs": dict(results[0].get("jobs") or {}), "batches": len(results)}
 
 
 def cost_task(item: CostItem) -> dict:
@@ -74,7 +107,7 @@ def cost_task(item: CostItem) -> dict:
     from harness.perf.interleaved import cost_ratios, interleaved_frames
 
     ident = _identity(item)
-    path = RunStore(Path(item.scene.out_dir), item.scene.run_name).reference_dir(item.scene.scene_key) / COST_FILE
+    path = RunStore(Path(item.scene.out_dir), item.scene.run_name).reference_dir(item.scene.scene_key) / cost_file(item.batch)
     if path.is_file() and not item.force:
         try:
             d = json.loads(path.read_text())
@@ -93,7 +126,7 @@ def cost_task(item: CostItem) -> dict:
     ratios = {base: {n: s.to_dict() for n, s in cost_ratios(frames, base).items()}
               for base in COST_BASES if base in frames}
     d = {"identity": ident, "rounds": item.rounds, "frames_ms": frames, "ratios": ratios,
-         "jobs": {name: job for name, job, _k in item.entries}}
+         "jobs": {name: job for name, job, _k in item.entries}, "batch": int(item.batch)}
     write_json(path, d)
     return d
 
@@ -110,4 +143,5 @@ def cost_columns(result: dict, renderer: str) -> dict:
         out[f"cost.vs_{base}.hi"] = s["max"]
     if out:
         out["cost.rounds"] = int(result.get("rounds", 0))
+        out["cost.batches"] = int(result.get("batches", 1))
     return out

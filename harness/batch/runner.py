@@ -41,7 +41,7 @@ from .config import RunConfig, resolve_frames
 from .executors import Executor, InProcessExecutor, Task
 from .jobs import PRESET_ALIASES_COLUMN, JobSpec, PlannedScene, expand_jobs
 from .store import RunStore, safe_name
-from .cost import CostItem, cost_columns, cost_task
+from .cost import CostItem, combine_batches, cost_columns, cost_task
 from .scene_tasks import SceneItem, curve_task, reference_task
 from .worker import STATE, WorkItem, execute_job
 
@@ -157,19 +157,28 @@ def _task_graph(plan: RunPlan, store: RunStore, cache_dir: Path, done: set, forc
         if config.equal_quality.enabled:
             tasks.append(Task(key=f"curve/{ps.key}", fn=curve_task, arg=item, deps=(ref_key,), kind="curve"))
             scene_of[f"curve/{ps.key}"] = ps
+        entries = _cost_entries(plan, ps) if config.timing.interleaved else ()
+        batches = int(config.timing.cost_batches) if len(entries) > 1 else 0
+
+        def cost(b):
+            key = f"cost/{ps.key}" if b == 0 else f"cost/{ps.key}#{b}"
+            scene_of[key] = ps
+            return Task(key=key, fn=cost_task, deps=(ref_key,), kind="cost",
+                        arg=CostItem(scene=item, entries=entries, warmup=config.timing.warmup,
+                                     rounds=config.timing.repeats, force=force, batch=b))
+
+        # batch 0 before the scene's jobs in list order, the others after them: the in-process executor
+        # runs them at those points, minutes apart on a large scene (timing.cost_batches)
+        if batches > 1:
+            tasks.append(cost(0))
         for j in plan.jobs:
             if j.scene_key == ps.key and j.job_id not in done:
                 tasks.append(Task(key=j.job_id, fn=execute_job, deps=(ref_key,), kind="job",
                                   arg=WorkItem(job=j, out_dir=str(store.out_dir), run_name=config.name,
                                                cache_dir=str(cache_dir), warmup=config.timing.warmup,
                                                repeats=config.timing.repeats, counters=config.timing.counters)))
-        entries = _cost_entries(plan, ps) if config.timing.interleaved else ()
-        if len(entries) > 1:  # after the scene's jobs in list order: the in-process executor runs it last
-            key = f"cost/{ps.key}"
-            tasks.append(Task(key=key, fn=cost_task, deps=(ref_key,), kind="cost",
-                              arg=CostItem(scene=item, entries=entries, warmup=config.timing.warmup,
-                                           rounds=config.timing.repeats, force=force)))
-            scene_of[key] = ps
+        for b in range(1 if batches > 1 else 0, batches):
+            tasks.append(cost(b))
     return tasks, scene_of
 
 
@@ -382,7 +391,7 @@ def _run_locked(config: RunConfig, plan: RunPlan, store: RunStore, prov: dict, *
                                          f"{type(outcome).__name__}: {outcome}")
                     _emit(progress, "warning", message=plan.warnings[-1])
                 else:
-                    costs[ps.key] = outcome
+                    costs.setdefault(ps.key, []).append(outcome)
                     _emit(progress, "cost", scene=ps.name, rounds=outcome.get("rounds"))
                 continue
             if task.kind != "job":  # a scene's reference or curve: its failure stops the run, as before
@@ -437,7 +446,8 @@ def _run_locked(config: RunConfig, plan: RunPlan, store: RunStore, prov: dict, *
              PRESET_ALIASES_COLUMN: also.get(row.get("job_id"), "")}
             for row in store.rows([j.job_id for j in plan.jobs])]
     # cost.* columns of the jobs a scene's interleaved cost measured (its default job per technique)
-    cost_cols = {job: cost_columns(res, renderer) for res in costs.values()
+    pooled = [combine_batches(sorted(batch, key=lambda r: r.get("batch", 0))) for batch in costs.values()]
+    cost_cols = {job: cost_columns(res, renderer) for res in pooled
                  for renderer, job in (res.get("jobs") or {}).items()}
     rows = [{**row, **cost_cols.get(row.get("job_id"), {})} for row in rows]
     df = build_table(rows, curves)

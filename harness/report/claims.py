@@ -549,9 +549,10 @@ def _claim_cost(rows, info) -> Claim:
     basis = ("each technique's default configuration; frame time of LRSM / VCT per round of frames interleaved "
              "in one process (harness/batch/cost.py, timing.interleaved), median and range over rounds: "
              "faster if the largest per-round ratio is below 1, slower if the smallest is above 1, else not "
-             "distinguishable; on every scene. The range is that of one process's rounds, a few seconds apart: "
-             "separate runs on a shared machine can move a scene's median by more (README, Cost), so a per-scene "
-             "label close to 1 is a statement about this run. Texel lookups and texel fetches (lookups x the texels each filtered "
+             "distinguishable; on every scene. The rounds run in timing.cost_batches batches at different points "
+             "of the run (before and after the scene's jobs) and are pooled, since the rounds of one batch lie "
+             "seconds apart; separate runs on a shared machine can still move a scene's median (README, Cost), so a "
+             "per-scene label close to 1 is a statement about this run. Texel lookups and texel fetches (lookups x the texels each filtered "
              "lookup reads) are the work counters of the techniques' own passes (hardware-independent); frame "
              "times on a software rasterizer say nothing about a GPU")
     texts, oks = [], []
@@ -561,8 +562,9 @@ def _claim_cost(rows, info) -> Claim:
             continue
         med, lo, hi = (float(a.get(k, "nan")) for k in ("cost.vs_vct", "cost.vs_vct.lo", "cost.vs_vct.hi"))
         ok = True if hi < 1.0 else False if lo > 1.0 else NOT_DISTINGUISHABLE
+        nb = int(a.get("cost.batches")) if is_number(a.get("cost.batches")) else 1
         texts.append(f"{s}: {med:.2f}x [{lo:.2f}, {hi:.2f}] of VCT's frame over {int(a.get('cost.rounds') or 0)} "
-                     f"rounds{_work_text(a, b)} → "
+                     f"rounds{f' in {nb} batches' if nb > 1 else ''}{_work_text(a, b)} → "
                      + {True: "faster", False: "slower"}.get(ok, "not distinguishable"))
         oks.append(ok)
     if not oks:
