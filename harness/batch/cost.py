@@ -85,17 +85,22 @@ def combine_batches(results: list[dict]) -> dict:
     The median and range then run over every round of every batch, so a range covers the machine's
     state at each point of the run a batch was measured, not only the seconds of one batch.
     """
-    from harness.perf.interleaved import cost_ratios
-
     results = [r for r in results if r]
     if len(results) <= 1:
         return dict(results[0], batches=1) if results else {}
     names = [n for n in results[0]["frames_ms"] if all(n in r["frames_ms"] for r in results)]
     frames = {n: [ms for r in results for ms in r["frames_ms"][n]] for n in names}
-    ratios = {base: {n: st.to_dict() for n, st in cost_ratios(frames, base).items()}
-              for base in COST_BASES if base in frames}
     return {"identity": "+".join(r.get("identity", "") for r in results), "rounds": len(frames[names[0]]) if names else 0,
-            "frames_ms": frames, "ratios": ratios, "jobs": dict(results[0].get("jobs") or {}), "batches": len(results)}
+            "frames_ms": frames, "ratios": _ratios(frames), "jobs": dict(results[0].get("jobs") or {}),
+            "batches": len(results)}
+
+
+def _ratios(frames: dict) -> dict:
+    """``{base: {name: Stats dict}}``: per-round ratios of every technique to each base of :data:`COST_BASES` run."""
+    from harness.perf.interleaved import cost_ratios
+
+    return {base: {n: st.to_dict() for n, st in cost_ratios(frames, base).items()}
+            for base in COST_BASES if base in frames}
 
 
 def cost_task(item: CostItem) -> dict:
@@ -104,7 +109,7 @@ def cost_task(item: CostItem) -> dict:
     Returns (and writes to ``references/<scene>/cost.json``) ``{"identity", "rounds", "frames_ms":
     {renderer: [ms per round]}, "ratios": {base: {renderer: Stats.to_dict()}}}``.
     """
-    from harness.perf.interleaved import cost_ratios, interleaved_frames
+    from harness.perf.interleaved import interleaved_frames
 
     ident = _identity(item)
     path = RunStore(Path(item.scene.out_dir), item.scene.run_name).reference_dir(item.scene.scene_key) / cost_file(item.batch)
@@ -123,9 +128,7 @@ def cost_task(item: CostItem) -> dict:
 
     renders = {name: render(name, _without_write_paths(knobs)) for name, _job, knobs in item.entries}
     frames = interleaved_frames(renders, warmup=item.warmup, rounds=item.rounds)
-    ratios = {base: {n: s.to_dict() for n, s in cost_ratios(frames, base).items()}
-              for base in COST_BASES if base in frames}
-    d = {"identity": ident, "rounds": item.rounds, "frames_ms": frames, "ratios": ratios,
+    d = {"identity": ident, "rounds": item.rounds, "frames_ms": frames, "ratios": _ratios(frames),
          "jobs": {name: job for name, job, _k in item.entries}, "batch": int(item.batch)}
     write_json(path, d)
     return d

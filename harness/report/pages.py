@@ -274,10 +274,9 @@ def _best_table(model: RunModel) -> tuple[list[str], list[dict]]:
         if not scored:
             continue
         row, job = min(scored, key=lambda m: m[0][DEFAULT_SORT])
-        config = _config_summary(job, varying.get(tech, []))
-        if row.get("placements"):
-            knobs = str(row.get("placements.knobs", "")).split(",")
-            config = _config_summary(job, [k for k in varying.get(tech, []) if k not in knobs])
+        knobs = str(row.get("placements.knobs", "")).split(",") if row.get("placements") else []
+        config = _config_summary(job, [k for k in varying.get(tech, []) if k not in knobs])
+        if knobs:
             config += f" (mean of {row['placements']} placements of {', '.join(knobs)})"
         out.append({"scene": scene, "renderer": tech, "href": _job_href(job), "n": len(members),
                     "config": config, "cells": [_cell_text(row, c) for c in cols]})

@@ -77,7 +77,6 @@ class KnobSpace:
         taken = {self._key(e) for e in exclude}
         size = self.size()
         want = n if size is None else min(n, size - sum(1 for k in taken if self._inside(k)))
-        out: list[dict] = []
         # draw the sequence in growing prefixes (a prefix of a longer draw is the shorter draw) until
         # `want` distinct points are found; 2^16 points x the space's size bounds the search
         m = max(0, math.ceil(math.log2(n)))
