@@ -436,9 +436,13 @@ def test_gate_is_stable(clean_runs):
     for k in set(v1) - set(quality):  # cost ratios are timings: they repeat within a fraction of their tolerance
         m1, m2 = v1[k]["measured"], v2[k]["measured"]
         assert abs(m1 - m2) <= COST_REPEATABILITY * max(m1, m2), (k, m1, m2)
-        if v1[k]["verdict"] != v2[k]["verdict"]:  # possible only when the threshold lies between the two
+        if v1[k]["verdict"] != v2[k]["verdict"]:  # possible only when a threshold lies between the two
             base, tol = committed[k[0]][k[1]]
-            assert min(m1, m2) <= base + tol.slack(base) <= max(m1, m2), (k, m1, m2, base)
+            # the thresholds of the tolerance's direction: a cost ratio is 'either', two-sided (it had checked
+            # only base + slack, and failed a fresh-clone CI whose two runs, 6.94 and 5.45, straddled base - slack)
+            edges = {"lower": [base + tol.slack(base)], "higher": [base - tol.slack(base)],
+                     "either": [base - tol.slack(base), base + tol.slack(base)]}[tol.better]
+            assert any(min(m1, m2) <= e <= max(m1, m2) for e in edges), (k, m1, m2, base, edges)
     if all(v1[k]["verdict"] == v2[k]["verdict"] for k in v1):
         assert rc1 == rc2
 
