@@ -125,3 +125,41 @@ def test_lit_side_stops_light_seen_from_below_a_one_sided_floor(lrsm):
         ratio[side] = (img[lit].mean() / truth[lit].mean(), img[base].mean() / truth[base].mean())
     assert ratio[False][0] > 1.15 and ratio[False][1] > 2.0  # measured 1.27, 2.83
     assert 0.8 < ratio[True][0] < 1.1 and ratio[True][1] < 1.8  # measured 0.91, 1.58
+
+
+def _stack_scene(upper: str):
+    """A spot 3 units above the floor looking straight down (light depth of height y = 3 - y) over a closed
+    cube B at y in [0.4, 1.0] and, above it, ``upper``: 'cube' (a closed cube A at y in [1.6, 2.0]) or
+    'sheet' (a one-sided rectangle at y = 2, facing the light: no far side, so no solid)."""
+    from scenes.loader import load_scene_dict
+
+    upper_shape = ({"name": "A", "type": "cube", "material": "white",
+                    "to_world": [{"scale": [0.4, 0.2, 0.4]}, {"translate": [0.0, 1.8, 0.0]}]} if upper == "cube" else
+                   {"name": "A", "type": "rectangle", "material": "white",
+                    "to_world": [{"scale": [0.4, 0.4, 1.0]}, {"rotate": [1, 0, 0, -90]}, {"translate": [0.0, 2.0, 0.0]}]})
+    return load_scene_dict({
+        "name": f"stack-{upper}", "camera": {"position": [0.0, 1.2, 6.0], "target": [0.0, 1.0, 0.0], "fov": 50.0,
+                                             "resolution": [48, 27]},
+        "light": {"type": "spot", "position": [0.0, 3.0, 0.0], "target": [0.0, 0.0, 0.0], "cutoff_angle": 40.0,
+                  "beam_width": 35.0, "intensity": [8.0, 8.0, 8.0]},
+        "materials": {"white": {"albedo": [0.8, 0.8, 0.8]}},
+        "shapes": [{"name": "floor", "type": "rectangle", "material": "white",
+                    "to_world": [{"scale": [2.0, 2.0, 1.0]}, {"rotate": [1, 0, 0, -90]}]},
+                   {"name": "B", "type": "cube", "material": "white",
+                    "to_world": [{"scale": [0.4, 0.3, 0.4]}, {"translate": [0.0, 0.7, 0.0]}]},
+                   upper_shape]})
+
+
+@pytest.mark.parametrize("upper, interval", [("cube", (1.0, 2.6)), ("sheet", (2.0, 2.6))])
+def test_solid_map_finds_the_second_object_along_a_light_ray(lrsm, upper, interval):
+    """Two objects along one light ray (a wall with a window is two): with one layer slab the texel above
+    the centre holds the union of the ray's valid intervals.  Cube over cube: [1.0, 1.4] and [2.0, 2.6],
+    so exit 2.6 shows the second interval was found; a one-sided sheet over the cube: the sheet is no
+    matter (the next light-facing depth, B's top, comes before any far side), and the second interval,
+    which starts at that next depth, is B alone: [2.0, 2.6]."""
+    s = _stack_scene(upper)
+    lrsm.render(s, config={"solid": True, "rsm_size": 128, "blur": 0, "layers": 1})
+    x, y = _texel_of(lrsm, (0.0, 2.0, 0.0))
+    entry, exit_, occ_u, occ_v = _merged(_solid_level(lrsm, 0)[:, y, x])
+    assert (entry, exit_) == (pytest.approx(interval[0], abs=1e-3), pytest.approx(interval[1], abs=1e-3))
+    assert occ_u == 1.0 and occ_v == 1.0

@@ -9,8 +9,11 @@
 // is only its top face in the layers).  Slots per texel (6 t + k), one sub-pass per row:
 //   u_pass 0: k = 0 entry 1  = min light-facing depth
 //   u_pass 1: k = 1 exit 1   = min far-facing depth > entry 1;   k = 2 next 1 = min light-facing > entry 1
-//   u_pass 2: k = 3 entry 2  = min light-facing depth > start 2 (exit 1 if interval 1 is matter, else entry 1)
-//   u_pass 3: k = 4 exit 2   = min far-facing depth > entry 2;   k = 5 next 2 = min light-facing > entry 2
+//   u_pass 2: k = 3 entry 2  = next 1, stored;  k = 4 exit 2 = min far-facing depth > entry 2;
+//             k = 5 next 2 = min light-facing > entry 2
+// Entry 2 is the nearest light-facing depth behind interval 1 (behind exit 1 if interval 1 is matter,
+// else behind entry 1), and that is next 1 in both cases: no light-facing depth lies in (entry 1, next 1),
+// and exit 1 < next 1 when interval 1 is matter.  So three draws serve (a fourth computed entry 2 again).
 #include "common.glsl"
 #include "light.glsl"
 #include "material.glsl"
@@ -25,8 +28,6 @@ layout(std430, binding = 0) buffer SolidSlots { uint slots[]; };
 uniform int u_pass;
 uniform int u_rsm_size;
 
-const uint EMPTY_SLOT = 0xFFFFFFFFu;
-
 void main() {
     if (material_cut(v_uv)) discard;
     precise float z = lightDepth(v_world);
@@ -38,12 +39,12 @@ void main() {
     uint key = floatBitsToUint(z);           // order-preserving for z > 0
     if (u_pass == 0) {
         if (faces_light) atomicMin(slots[base], key);
-    } else if (u_pass == 1 || u_pass == 3) {
-        uint entry = slots[base + (u_pass == 1 ? 0 : 3)];
-        if (key > entry) atomicMin(slots[base + (u_pass == 1 ? 1 : 4) + (faces_light ? 1 : 0)], key);
+    } else if (u_pass == 1) {
+        uint entry = slots[base];
+        if (key > entry) atomicMin(slots[base + 1 + (faces_light ? 1 : 0)], key);
     } else {
-        uint x1 = slots[base + 1], n1 = slots[base + 2];
-        uint start = (x1 != EMPTY_SLOT && x1 < n1) ? x1 : slots[base];
-        if (faces_light && key > start) atomicMin(slots[base + 3], key);
+        uint entry = slots[base + 2];
+        slots[base + 3] = entry;  // every fragment of the texel stores the same value (a texel with none has next 1 empty)
+        if (key > entry) atomicMin(slots[base + 4 + (faces_light ? 1 : 0)], key);
     }
 }

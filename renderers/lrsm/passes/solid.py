@@ -1,9 +1,10 @@
 """Solid intervals of the light's first occluder and their min/max pyramid (issue 15, knob ``solid``).
 
-``glsl/lrsm_solid.frag`` rasterises the scene from the light four times: per texel the nearest
+``glsl/lrsm_solid.frag`` rasterises the scene from the light three times: per texel the nearest
 light-facing depth (entry), the nearest far-facing depth behind it (exit) and the nearest light-facing
 one behind the entry (next; the interval is matter only if exit < next), then the same behind the
-first interval (a second one: a wall with a window is two objects along a light ray).  The compute
+first interval (a second one: a wall with a window is two objects along a light ray), whose entry is the
+first one's next (so it needs no draw of its own).  The compute
 shader ``glsl/lrsm_solid_reduce.comp`` clips them to each layer's depth slab (level 0 of an RGBA32F
 array, one array layer per RSM layer: entry, exit, occupancy seen along u and v) and reduces level by level: entry = min, exit = max, occupancy per ``solid_filter``: 'directional'
 (the share of rows holding matter seen along each light-space axis: a thin wall crossing a cone stays
@@ -23,6 +24,9 @@ __all__ = ["SolidMap", "SolidPass", "SOLID_FILTERS", "INTERVALS"]
 
 #: Solid intervals kept per light ray (the first two objects along it: a wall with a window is two).
 INTERVALS = 2
+
+#: Scene draws per frame: entry 1; exit 1 and next 1; exit 2 and next 2 (entry 2 = next 1).
+DRAWS = 1 + INTERVALS
 
 #: ``solid_filter`` knob values.
 SOLID_FILTERS = ("directional", "max", "mean")
@@ -81,7 +85,7 @@ class SolidPass:
         self.slots.bind_to_storage_buffer(0)
         self.raster_fbo.use()
         ctx.enable_only(0)
-        for pass_index in range(2 * INTERVALS):
+        for pass_index in range(DRAWS):
             p["u_pass"].value = pass_index
             resources.draw(p, view="light")
             ctx.memory_barrier()
