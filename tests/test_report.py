@@ -560,9 +560,9 @@ def test_preset_tables_show_each_named_preset_as_its_diff_from_the_defaults():
 def test_cost_claim_judges_the_interleaved_ratio_with_its_quartiles():
     from harness.report.claims import NOT_DISTINGUISHABLE, NOT_MEASURED, NOT_SUPPORTED, SUPPORTED, evaluate_claims
 
-    def rows(lo, med, hi, scene="cornell"):
+    def rows(lo, med, hi, scene="cornell", n=10):
         return [dict(scene=scene, renderer="lrsm", preset="default", gl_renderer="NVIDIA GeForce", **{
-                    "cost.vs_vct": med, "cost.vs_vct.lo": lo, "cost.vs_vct.hi": hi, "cost.rounds": 5,
+                    "cost.vs_vct": med, "cost.vs_vct.lo": lo, "cost.vs_vct.hi": hi, "cost.rounds": n,
                     "stats.work.fetches_per_px": 999.0, "stats.work.direct.fetches_per_px": 50.0,
                     "stats.work.lrsm.gather.fetches_per_px": 140.0, "stats.work.lrsm.blur.fetches_per_px": 3.0,
                     "stats.work.lrsm.gather.texels_per_px": 1120.0, "stats.work.lrsm.blur.texels_per_px": 3.0,
@@ -578,6 +578,11 @@ def test_cost_claim_judges_the_interleaved_ratio_with_its_quartiles():
     assert "texel fetches/px 1123 vs 3296" in cost.measured
     assert evaluate_claims(rows(1.1, 1.2, 1.3))[3].verdict == NOT_SUPPORTED
     assert evaluate_claims(rows(0.9, 0.99, 1.05))[3].verdict == NOT_DISTINGUISHABLE
+    # a sign test: one round (min = max = median) or five cannot tell; six all on one side can
+    one = evaluate_claims(rows(0.9957, 0.9957, 0.9957, n=1))[3]
+    assert one.verdict == NOT_DISTINGUISHABLE and "too few rounds" in one.measured
+    assert evaluate_claims(rows(1.1, 1.2, 1.3, n=5))[3].verdict == NOT_DISTINGUISHABLE
+    assert evaluate_claims(rows(1.1, 1.2, 1.3, n=6))[3].verdict == NOT_SUPPORTED
     both = rows(0.6, 0.7, 0.8) + rows(1.1, 1.2, 1.3, scene="sponza")
     assert evaluate_claims(both)[3].verdict == NOT_SUPPORTED  # every scene counts
     plain = [{k: v for k, v in r.items() if not k.startswith("cost.")} for r in rows(0.6, 0.7, 0.8)]

@@ -544,12 +544,21 @@ def _work_text(a: dict, b: dict) -> str:
     return text
 
 
+#: Fewest pooled cost rounds that can call a scene faster or slower: the rule "every per-round ratio on one
+#: side of 1" is a sign test, and under a true ratio of 1 all n rounds fall on one side with probability
+#: 2^(1 - n) (either side), so n >= 6 keeps a false "faster"/"slower" below 5 % (one round: 100 %, the
+#: rule then reads any single frame pair as a verdict).
+MIN_COST_ROUNDS = 6
+
+
 def _claim_cost(rows, info) -> Claim:
     claim = "Faster than voxel cone tracing, because it skips voxelization"
     basis = ("each technique's default configuration; frame time of LRSM / VCT per round of frames interleaved "
              "in one process (harness/batch/cost.py, timing.interleaved), median and range over rounds: "
              "faster if the largest per-round ratio is below 1, slower if the smallest is above 1, else not "
-             "distinguishable; on every scene. The rounds run in timing.cost_batches batches at different points "
+             f"distinguishable (a sign test: with fewer than {MIN_COST_ROUNDS} rounds a scene is not distinguishable, "
+             "since all n rounds of two equal techniques fall on one side of 1 with probability 2^(1 - n)); "
+             "on every scene. The rounds run in timing.cost_batches batches at different points "
              "of the run (before and after the scene's jobs) and are pooled, since the rounds of one batch lie "
              "seconds apart; separate runs on a shared machine can still move a scene's median (README, Cost), so a "
              "per-scene label close to 1 is a statement about this run. Texel lookups and texel fetches (lookups x the texels each filtered "
@@ -561,11 +570,15 @@ def _claim_cost(rows, info) -> Claim:
         if a is None or b is None or not is_number(a.get("cost.vs_vct")):
             continue
         med, lo, hi = (float(a.get(k, "nan")) for k in ("cost.vs_vct", "cost.vs_vct.lo", "cost.vs_vct.hi"))
-        ok = True if hi < 1.0 else False if lo > 1.0 else NOT_DISTINGUISHABLE
+        n = int(float(a.get("cost.rounds"))) if is_number(a.get("cost.rounds")) else 0
+        few = n < MIN_COST_ROUNDS
+        ok = NOT_DISTINGUISHABLE if few else True if hi < 1.0 else False if lo > 1.0 else NOT_DISTINGUISHABLE
         nb = int(a.get("cost.batches")) if is_number(a.get("cost.batches")) else 1
-        texts.append(f"{s}: {med:.2f}x [{lo:.2f}, {hi:.2f}] of VCT's frame over {int(a.get('cost.rounds') or 0)} "
+        texts.append(f"{s}: {med:.2f}x [{lo:.2f}, {hi:.2f}] of VCT's frame over {n} "
                      f"rounds{f' in {nb} batches' if nb > 1 else ''}{_work_text(a, b)} → "
-                     + {True: "faster", False: "slower"}.get(ok, "not distinguishable"))
+                     + (f"not distinguishable (too few rounds: a verdict needs {MIN_COST_ROUNDS}; raise "
+                        "timing.repeats or timing.cost_batches)" if few else
+                        {True: "faster", False: "slower"}.get(ok, "not distinguishable")))
         oks.append(ok)
     if not oks:
         return Claim(claim, "no scene has interleaved LRSM and VCT default frames (run both with "
