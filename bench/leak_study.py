@@ -152,16 +152,19 @@ def main(argv=None) -> int:
         if a.timing_rounds > 0:
             print(f"\n# frame-time ratio to the default, cornell {size[0]}x{size[1]}, {a.timing_rounds} "
                   "interleaved rounds (median of per-round ratios; llvmpipe, shared machine)")
-            r = renderers.get("lrsm") or renderers.setdefault("lrsm", create_renderer("lrsm").__enter__())
             s = load_scene("cornell", size=size)
             alls = [("default", {})] + [c for c in configs if c[0] != "default"]
-            for _, cfg in alls:
-                r.render(s, config=cfg)  # warm-up (shader variants, allocation)
+            # one renderer per configuration: a shared one reallocates its arrays whenever the layer count
+            # or RSM size changes between consecutive frames, which the round-robin does every frame
+            timed = {label: renderers.setdefault(f"timing:{label}", create_renderer("lrsm").__enter__())
+                     for label, _ in alls}
+            for label, cfg in alls:
+                timed[label].render(s, config=cfg)  # warm-up (shader variants, allocation)
             times = {label: [] for label, _ in alls}
             for _ in range(a.timing_rounds):
                 for label, cfg in alls:
                     t0 = time.perf_counter()
-                    r.render(s, config=cfg)
+                    timed[label].render(s, config=cfg)
                     times[label].append(time.perf_counter() - t0)
             base = np.asarray(times["default"])
             for label, _ in alls:

@@ -79,19 +79,20 @@ def measure_scene(gl, name: str, size: tuple[int, int], configs, rounds: int, sa
     scene = load_scene(name, size=size)
     say(f"{name}: reference ...")
     ref = get_reference(scene, spp=spp, seed=REFERENCE_SEED, variant=variant)[0]
-    renderers = {}
-    for _, tech, _ in configs:
-        if tech not in renderers:
-            renderers[tech] = create_renderer(tech, gl_context=gl)
+    # one renderer per configuration: configurations of one technique that differ in a size (layers,
+    # rsm_size, resolution) would otherwise reallocate its textures on every switch, and the interleaved
+    # rounds switch every frame (the default LRSM's layers pass took 216 ms on Cornell next to an 8-layer
+    # configuration, 55 ms alone)
+    renderers = {label: create_renderer(tech, gl_context=gl) for label, tech, _ in configs}
     frames, times = {}, {label: [] for label, _, _ in configs}
     passes = {label: {} for label, _, _ in configs}
     try:
         for label, tech, knobs in configs:  # warm-up: shader compilation, allocations
-            renderers[tech].render(scene, config=knobs)
+            renderers[label].render(scene, config=knobs)
         for rnd in range(rounds):
             order = list(configs[rnd % len(configs):]) + list(configs[:rnd % len(configs)])
             for label, tech, knobs in order:
-                f = renderers[tech].render(scene, config=knobs)
+                f = renderers[label].render(scene, config=knobs)
                 times[label].append(f.total_ms)
                 for key, ms in f.timings_ms.items():
                     passes[label].setdefault(key, []).append(ms)
@@ -101,7 +102,7 @@ def measure_scene(gl, name: str, size: tuple[int, int], configs, rounds: int, sa
         for label, tech, knobs in configs:
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore", CountersUnavailableWarning)
-                counted[label] = renderers[tech].render(scene, config={**knobs, "counters": True}).stats
+                counted[label] = renderers[label].render(scene, config={**knobs, "counters": True}).stats
     finally:
         for r in renderers.values():
             r.close()

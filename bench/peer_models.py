@@ -151,10 +151,15 @@ def measure(technique: str, *, size, spp: int, rounds: int, scene_name: str = "c
                     T = r.render(scene, config={**row["config"], "grid_phase": i}).images["indirect"]
                     row["phases"].append({"ratio": float(T.mean() / R.mean()), "relmse": relmse(R, T).value,
                                           "bleeding": bleeding_contrast(ref, T, red, green)["contrast"]})
+        # timed on one renderer per model: a shared one reallocates its grid or maps whenever consecutive
+        # models differ in a size (resolution, rsm_size, layers), and the round-robin switches every frame
+        timed = [renderers.setdefault(f"timing:{i}", create_renderer(row["technique"])) for i, row in enumerate(rows)]
+        for row, r in zip(rows, timed):
+            r.render(scene, config=row["config"])  # warm-up (shader variants, allocation)
         for _ in range(rounds):
-            for row in rows:
+            for row, r in zip(rows, timed):
                 t0 = time.perf_counter()
-                renderers[row["technique"]].render(scene, config=row["config"])
+                r.render(scene, config=row["config"])
                 row["ms"].append(1e3 * (time.perf_counter() - t0))
     finally:
         for r in renderers.values():
