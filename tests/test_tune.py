@@ -40,6 +40,15 @@ def test_bad_tuning_configs_are_clear_errors():
     assert exc.value.key == "techniques.mitsuba"
     with pytest.raises(ConfigError, match="unknown scene"):
         parse_tune_config(_data(eval_scenes=["cornel"]), source="x.toml")
+    # a mistyped objective used to pass (it only had to contain a dot): every job rendered, the presets came out
+    # as the defaults (no finite score) and the tuning page's log-scale plot crashed
+    with pytest.raises(ConfigError, match="unknown objective 'total.relmsee'.*did you mean 'total.relmse'") as exc:
+        parse_tune_config(_data(objective="total.relmsee"), source="x.toml")
+    assert exc.value.key == "objective" and "indirect.relmse" in exc.value.fix
+    with pytest.raises(ConfigError, match="better when higher") as exc:  # the tuner keeps the lowest mean
+        parse_tune_config(_data(objective="total.ssim"), source="x.toml")
+    assert "total.relmse" in exc.value.fix
+    assert parse_tune_config(_data(objective="leak.leaked_light"), source="x.toml").objective == "leak.leaked_light"
     for tech, knob in (("vct", "grid_phase"), ("lrsm", "march_phase")):  # tuning a placement picks the luckiest one
         with pytest.raises(ConfigError, match=f"'{knob}' is a placement knob") as exc:
             parse_tune_config(_data(techniques={tech: {knob: True}}), source="x.toml")
@@ -182,3 +191,17 @@ def test_scene_files_of_the_user_tune_and_evaluate(tmp_path):
     (tmp_path / "bad.toml").write_text("name = [")
     with pytest.raises(ConfigError, match="not a readable scene TOML"):
         parse_tune_config(_data(tune_scenes=["bad.toml"]), source=str(cfgfile), base_dir=tmp_path)
+
+
+def test_tuning_plot_survives_candidates_without_a_score():
+    """No candidate scored (e.g. an objective missing on the tuning scenes): the page's plot used a log axis
+    regardless and matplotlib raised 'Data cannot be log-scaled', losing the page."""
+    from types import SimpleNamespace
+
+    from harness.tune.page import plot_svg
+
+    res = SimpleNamespace(candidates=[{"renderer": "rsm", "cost_ms": 10.0, "score": float("nan")},
+                                      {"renderer": "vct", "cost_ms": 12.0, "score": float("nan")}], chosen={})
+    assert plot_svg(res, "leak.leaked_light").lstrip().startswith(b"<?xml")
+    res.candidates.append({"renderer": "rsm", "cost_ms": 11.0, "score": 0.02})
+    assert b"<svg" in plot_svg(res, "total.relmse")

@@ -2,8 +2,8 @@
 
 Keys: ``name``, ``size = [w, h]``, ``budget`` (evaluations in all, split equally over the
 techniques: each gets ``budget // techniques``, the first of which is its default configuration),
-``method`` (``sobol`` | ``random``), ``seed``, ``objective`` (a result column, mean over the tuning
-scenes, lower is better; default ``indirect.relmse``), ``tune_scenes`` and ``eval_scenes`` (shipped
+``method`` (``sobol`` | ``random``), ``seed``, ``objective`` (a result column of :data:`OBJECTIVES`, mean over
+the tuning scenes, lower is better; default ``indirect.relmse``), ``tune_scenes`` and ``eval_scenes`` (shipped
 names or paths to scene ``.toml`` / ``.gltf`` / ``.glb`` files, relative to the tuning config; a scene counts as the same
 on both lists when it resolves to the same file), ``[reference]`` (``spp``, ``seed``, ``cache_dir``), ``[knobs.<renderer>]`` (fixed knobs
 applied to every evaluation, e.g. a small ``rsm_size``) and ``[techniques.<renderer>]`` (the knob
@@ -24,6 +24,15 @@ __all__ = ["TuneConfig", "load_tune_config", "parse_tune_config"]
 _TOP = {"name", "description", "size", "budget", "method", "seed", "objective", "tune_scenes", "eval_scenes",
         "reference", "techniques", "knobs"}
 _REFERENCE = {"spp", "seed", "cache_dir"}
+
+#: Result columns the tuner may minimise: per component the error metrics whose lower value is better
+#: (harness/comparison.py), the leak scenes' leaked light, and the frame time.
+LOWER_IS_BETTER = ("relmse", "relmse_scaled", "mare", "flip", "de2000_mean", "de2000_p95")
+OBJECTIVES = tuple(f"{c}.{m}" for c in ("total", "indirect") for m in LOWER_IS_BETTER) + (
+    "leak.leaked_light", "time.total_ms")
+#: Columns whose higher value is better: refused, since the tuner keeps the lowest mean.
+HIGHER_IS_BETTER = tuple(f"{c}.{m}" for c in ("total", "indirect") for m in ("psnr", "ssim")) + (
+    "leak.blocked_fraction",)
 
 
 @dataclass(frozen=True)
@@ -141,8 +150,14 @@ def parse_tune_config(data: dict, *, source: str = "<tune config>", base_dir: Pa
     if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
         raise ConfigError(source, "seed", f"expected a non-negative integer, got {seed!r}")
     objective = data.get("objective", "indirect.relmse")
-    if not isinstance(objective, str) or "." not in objective:
+    if not isinstance(objective, str):
         raise ConfigError(source, "objective", f"expected a result column such as 'indirect.relmse', got {objective!r}")
+    if objective in HIGHER_IS_BETTER:
+        raise ConfigError(source, "objective", f"'{objective}' is better when higher, and the tuner keeps the "
+                          "candidate with the lowest mean", f"minimise an error instead: one of {', '.join(OBJECTIVES)}")
+    if objective not in OBJECTIVES:
+        raise ConfigError(source, "objective", f"unknown objective {objective!r}{suggest(objective, OBJECTIVES)}",
+                          f"use one of {', '.join(OBJECTIVES)}")
     (tune_scenes, tune_sources), (eval_scenes, eval_sources) = (_scenes(data, "tune_scenes", source, base_dir),
                                                                 _scenes(data, "eval_scenes", source, base_dir))
     warnings = []
