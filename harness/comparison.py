@@ -115,7 +115,9 @@ class ComparisonResult:
         ``".de2000"``, ``".stripes"``, and ``"indirect.leak"`` -> :class:`MapInfo`.
     params : dict
         Parameters actually used: exposure, display exposures, epsilons,
-        thresholds, the FLIP and SSIM parameters, clamped pixel counts, timings.
+        thresholds, the FLIP and SSIM parameters, clamped pixel counts, timings;
+        ``warnings`` (list of str, only when there are any): inputs under which a metric
+        is not what its name says (a black reference component).
     """
 
     metrics: dict[str, float]
@@ -335,6 +337,11 @@ def compare_frames(reference: Frame, test: Frame, *, exposure: float, maps_dir: 
             raise ComparisonError(f"{where}: {exc}") from exc
         params["clamped_negative"][comp] = {"reference": int((raw_r < 0).sum()), "test": int((raw_t < 0).sum())}
         params["display_exposure"][comp] = display_exposure(ref)
+        if not float(ref.max()) > 0.0:  # relMSE / MARE normalise by the reference's mean: undefined here
+            params.setdefault("warnings", []).append(
+                f"the reference's '{comp}' image is black (every pixel 0): relMSE and MARE fall back to scale 1 "
+                "(an absolute, exposure-dependent error, not a relative one) and PSNR/SSIM compare against "
+                "black; check that the reference file is the intended one")
 
         vals, pix = _ldr_metrics(ref, tst, exposure=exposure, flip=flip, flip_hdr=flip_hdr, params=params)
         for k, v in vals.items():

@@ -55,6 +55,21 @@ def test_compare_same_image_scores_ideal_and_text_table(ref_dir, tmp_path, capsy
     assert (tmp_path / "maps" / "total.ssim.png").is_file()
 
 
+def test_compare_warns_when_the_reference_is_black(ref_dir, tmp_path, capsys):
+    """A black reference (a wrong file, or a scene whose indirect light is exactly 0) has no scale for the
+    relative metrics: relMSE and MARE silently became absolute errors with small, good-looking values."""
+    black = tmp_path / "black.exr"
+    write_exr(black, np.zeros_like(_scene()[0]))
+    assert main(["compare", str(black), str(ref_dir / "total.exr"), "--no-flip", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert len(out["warnings"]) == 1 and "reference's 'total' image is black" in out["warnings"][0]
+    assert main(["compare", str(black), str(ref_dir / "total.exr"), "--no-flip"]) == 0
+    text = capsys.readouterr().out
+    assert text.startswith("lrsm compare: warning: the reference's 'total' image is black")
+    assert main(["compare", str(ref_dir / "total.exr"), str(black), "--no-flip", "--json"]) == 0  # a black test is fine
+    assert "warnings" not in json.loads(capsys.readouterr().out)
+
+
 def test_compare_png_test_is_decoded_with_srgb(ref_dir, tmp_path, capsys):
     g = _scene()[0]
     write_png(tmp_path / "t.png", tonemap(g, 1.0))

@@ -100,9 +100,12 @@ def run(args) -> int:
     res = compare_frames(ref, tst, exposure=exposure, maps_dir=args.maps, flip=not args.no_flip, components=comps,
                          flip_hdr=flip_hdr, floor_reference=floor_ref)
     out = {k: (v if math.isfinite(v) else None) for k, v in res.metrics.items()}
+    warns = list(res.params.get("warnings") or [])
     if args.json:
-        print(json.dumps(out, sort_keys=True))
+        print(json.dumps({**out, **({"warnings": warns} if warns else {})}, sort_keys=True))
         return 0
+    for w in warns:  # failures first
+        print(f"lrsm compare: warning: {w}")
     print(f"lrsm compare: reference {', '.join(info['files']['reference'].values())}")
     print(f"              test      {', '.join(info['files']['test'].values())}")
     print(f"              exposure {exposure:g} ({source}); 95 % intervals: block bootstrap over 16 px tiles")
