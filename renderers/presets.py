@@ -67,13 +67,29 @@ def load_presets_file(path: Path | str) -> dict[str, dict[str, dict]]:
         data = tomllib.loads(p.read_text(encoding="utf-8"))
     except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
         raise ConfigError(str(p), None, f"not a valid TOML file: {exc}") from exc
+    from renderers.registry import RENDERERS, renderer_class
+    from scenes.errors import suggest
+
     out: dict[str, dict[str, dict]] = {}
     for renderer, presets in data.items():
         if not isinstance(presets, dict):
             raise ConfigError(str(p), renderer, "expected a table of presets ([renderer.preset])")
+        # the renderer and every knob are checked here, so a typo names this file and its table (it was
+        # blamed on the run config or on --set, and a mistyped renderer table was silently ignored); a
+        # renderer that is not installed here and resembles no known name is kept unchecked (a file shared
+        # with someone who has that technique)
+        try:
+            cls = renderer_class(renderer)
+        except ConfigError as exc:
+            hint = suggest(renderer, tuple(RENDERERS))
+            if hint:
+                raise ConfigError(str(p), renderer, f"unknown renderer '{renderer}'{hint}", exc.fix) from None
+            cls = None
         for name, knobs in presets.items():
             if not isinstance(knobs, dict) or any(isinstance(v, dict) for v in knobs.values()):
                 raise ConfigError(str(p), f"{renderer}.{name}", "expected a table of knob = value pairs")
+            if getattr(cls, "Config", None) is not None:
+                cls.Config.from_mapping(dict(knobs), source=f"{p}: [{renderer}.{name}]")
             out.setdefault(renderer, {})[name] = dict(knobs)
     return out
 

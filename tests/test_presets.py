@@ -53,6 +53,16 @@ def test_unknown_preset_and_missing_file_are_clear_errors(tmp_path):
     with pytest.raises(ConfigError, match="cones"):
         parse_run_config({"size": [32, 32], "scenes": [{"name": "cornell"}], "renderers": {"vct": {"preset": "tuned"}},
                           "presets": str(bad)}, source="t.toml")
+    # the presets file and its table are named, for a knob typo and for a renderer typo (which was ignored)
+    typo = tmp_path / "typo.toml"
+    typo.write_text("[lrsm.tuned]\ncnoes = 16\n")
+    with pytest.raises(ConfigError, match="unknown knob 'cnoes'.*did you mean 'cones'") as exc:
+        load_presets_file(typo)
+    assert exc.value.source == f"{typo}: [lrsm.tuned]"
+    typo.write_text("[lrsmm.tuned]\ncones = 16\n")
+    with pytest.raises(ConfigError, match="unknown renderer 'lrsmm'.*did you mean 'lrsm'") as exc:
+        load_presets_file(typo)
+    assert exc.value.source == str(typo) and exc.value.key == "lrsmm"
     flat = tmp_path / "flat.toml"
     flat.write_text("cones = 7\n")
     with pytest.raises(ConfigError, match="table of presets"):
