@@ -284,7 +284,8 @@ def run_parity(scene: Scene, *, spp: int = DEFAULT_SPP, seed: int = 0, gl_config
         raise ConfigError("parity", "shadow", "parity compares hard shadows with Mitsuba's exact ones",
                           "drop --set shadow=pcf")
     ref, _prov, _hit = get_reference(scene, spp=spp, seed=seed, cache_dir=cache_dir, use_cache=use_cache,
-                                     progress=progress, variant=variant)
+                                     progress=progress, variant=variant,
+                                     check_leak=False)  # direct light only: a leak scene's zero region is not parity's
     cam = scene.camera
     mask = edge_mask(frame.aux["buffers"], cam.position, width=cam.width, height=cam.height)
     res = compare_direct(scene, frame.images["direct"], ref.images["direct"], mask, spp=spp,

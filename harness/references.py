@@ -237,7 +237,8 @@ def _check_leak_scene(scene: Scene, frame: Frame) -> None:
 
 def get_reference(scene: Scene, *, spp: int, seed: int = 0, variant: str = "auto", camera: Camera | None = None,
                   cache_dir: Path | str | None = None, use_cache: bool = True,
-                  progress: Callable[[float], None] | None = None, renderer=None) -> tuple[Frame, dict, bool]:
+                  progress: Callable[[float], None] | None = None, renderer=None,
+                  check_leak: bool = True) -> tuple[Frame, dict, bool]:
     """The Mitsuba reference of ``scene``, from the cache when a verified entry exists.
 
     Parameters
@@ -260,6 +261,11 @@ def get_reference(scene: Scene, *, spp: int, seed: int = 0, variant: str = "auto
         Called with the fraction done while rendering (not called on a hit).
     renderer : MitsubaRenderer, keyword-only, optional
         Renderer to reuse (its built-scene cache); default a shared instance.
+    check_leak : bool, keyword-only
+        Check a leak scene's declared zero region against the reference's indirect light (raises
+        :class:`scenes.leak.LeakSceneError`, before caching); ``False`` for callers that do not use the
+        indirect light (``lrsm parity`` compares direct light only). A cache hit is checked again by
+        every caller that asks.
 
     Returns
     -------
@@ -287,7 +293,8 @@ def get_reference(scene: Scene, *, spp: int, seed: int = 0, variant: str = "auto
     if use_cache and entry.exists():
         try:
             frame, prov = load_entry(entry, key=key, shape=(scene.camera.height, scene.camera.width))
-            _check_leak_scene(scene, frame)
+            if check_leak:
+                _check_leak_scene(scene, frame)
             return frame, prov, True
         except ReferenceCacheError:
             shutil.rmtree(entry, ignore_errors=True)  # corrupt: never used, rendered again below
@@ -296,7 +303,8 @@ def get_reference(scene: Scene, *, spp: int, seed: int = 0, variant: str = "auto
             _shared_renderer = MitsubaRenderer()
         renderer = _shared_renderer
     frame = renderer.render(scene, scene.camera, cfg.replace(variant=resolved), progress=progress)
-    _check_leak_scene(scene, frame)  # before caching: a wrong leak scene leaves no entry behind
+    if check_leak:
+        _check_leak_scene(scene, frame)  # before caching: a wrong leak scene leaves no entry behind
     if not use_cache:
         prov = {"key": key, "scene": scene.name, "content_hash": inputs["scene"], "spp": cfg.spp, "seed": cfg.seed,
                 "variant": resolved, "integrator": inputs["integrator"], "versions": _versions(),

@@ -113,6 +113,12 @@ def test_get_reference_rejects_a_wrong_leak_scene(reference_cache, mitsuba_rende
     with pytest.raises(LeakSceneError, match="leak-thin-without-occluder.*not dark"):
         get_reference(bad, spp=16, cache_dir=reference_cache, renderer=mitsuba_renderer)
     assert not reference_cache.exists() or not any(reference_cache.iterdir())  # nothing cached
+    # a caller that uses only the direct light (lrsm parity) asks without the check: it refused the scene,
+    # and with it every scene after it on the command line
+    frame, _, _ = get_reference(bad, spp=16, cache_dir=reference_cache, renderer=mitsuba_renderer, check_leak=False)
+    assert frame.images["direct"].max() > 0
+    with pytest.raises(LeakSceneError, match="not dark"):  # the now cached entry is still checked on a hit
+        get_reference(bad, spp=16, cache_dir=reference_cache, renderer=mitsuba_renderer)
     frame, _, _ = get_reference(s, spp=16, cache_dir=reference_cache, renderer=mitsuba_renderer)
     zero, lit = region_masks(s)
     y = frame.images["indirect"].mean(axis=2)
