@@ -199,3 +199,23 @@ def test_reference_lit_region_equals_the_quadrature(name, reference_cache, mitsu
     # the quadrature has converged (100 x 100 cells give the same mean within 0.1 %)
     coarse = oracle.floor_bounce(s, pts[lit], rec.normals[0], s.materials[int(rec.material_ids[0])].albedo, n=100)
     assert abs(coarse.mean() / truth.mean() - 1) < 1e-3
+
+
+def test_a_run_refuses_a_leak_box_outside_the_view_before_anything_renders(tmp_path, monkeypatch):
+    """The zero box of a user's leak scene misses every pixel: the run's plan says so, naming the file and the
+    key, before any reference or job runs (it stopped the run after the scenes listed before it had rendered)."""
+    from pathlib import Path
+
+    from harness.batch.config import parse_run_config
+    from harness.batch import runner
+
+    text = (Path(__file__).resolve().parents[1] / "scenes" / "data" / "leak-thin.toml").read_text()
+    assert "min = [0.55, 0.08, -0.95]" in text
+    bad = tmp_path / "far-zero.toml"
+    bad.write_text(text.replace('name = "leak-thin"', 'name = "far-zero"')
+                   .replace("min = [0.55, 0.08, -0.95]\nmax = [1.05, 0.72, 0.95]", "min = [50, 50, 50]\nmax = [51, 51, 51]"))
+    cfg = parse_run_config({"size": [48, 27], "scenes": [{"name": "cornell"}, {"name": str(bad)}],
+                            "renderers": {"rsm": {}}}, source=str(tmp_path / "run.toml"), base_dir=tmp_path)
+    with pytest.raises(LeakSceneError, match="zero region covers no pixel") as e:
+        runner.plan_run(cfg)
+    assert e.value.key == "leak.zero" and "far-zero.toml" in str(e.value)

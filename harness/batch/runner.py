@@ -115,6 +115,10 @@ def plan_run(config: RunConfig) -> RunPlan:
             warnings.append(f"scene '{spec.name}' skipped: asset '{exc.asset}' not found "
                             f"(looked in {', '.join(exc.searched)}); set LRSM_ASSETS or pass --assets DIR to include it")
             continue
+        if getattr(scene, "leak", None) is not None:  # a leak box that misses the view: found before anything renders
+            from scenes.leak import region_masks
+
+            region_masks(scene)
         key = base = safe_name(scene.name, fallback="scene")
         n = 2
         while key in keys:
