@@ -132,3 +132,24 @@ def test_confirm_repeats_is_validated(tmp_path):
         load_suite(suite)
     assert "gate.confirm_repeats" in str(e.value) and ">= 2" in str(e.value)
     assert load_suite(_suite(tmp_path / "b", 10)).confirm_repeats == 10
+
+
+def test_jobs_of_one_technique_on_a_scene_time_on_their_own_renderers(monkeypatch):
+    """Two gate jobs of one technique on a scene (a sweep: 5 and 8 layers) rendered round-robin on one renderer
+    reallocate its arrays at every switch (on llvmpipe the default LRSM's layers pass took 216 ms next to an
+    8-layer configuration and ~55 ms alone); each gets its own instance, a lone technique the shared one."""
+    from types import SimpleNamespace
+
+    from harness.batch import worker
+
+    asked = []
+    monkeypatch.setattr(worker.STATE, "renderer", lambda name, instance="": asked.append((name, instance)) or name)
+    monkeypatch.setattr(worker, "confined_knobs", lambda job, folder: {})
+    monkeypatch.setattr(gate_run, "frame_cost_ms", lambda renderer, scene, knobs, clock: (1.0, None))
+    jobs = [SimpleNamespace(renderer="lrsm", job_id="a"), SimpleNamespace(renderer="lrsm", job_id="b"),
+            SimpleNamespace(renderer="vct", job_id="c")]
+    store = SimpleNamespace(job_dir=lambda job_id: None)
+    got = gate_run._time_rounds(jobs, None, 2, suite=SimpleNamespace(cost_clock="cpu"), store=store,
+                                name_of={j.job_id: j.job_id for j in jobs}, errors={})
+    assert got == {"a": [1.0, 1.0], "b": [1.0, 1.0], "c": [1.0, 1.0]}
+    assert set(asked) == {("lrsm", "a"), ("lrsm", "b"), ("vct", "")}

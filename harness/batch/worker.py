@@ -89,12 +89,15 @@ class WorkerState:
             self.references[key] = (frame, prov)
         return self.references[key]
 
-    def renderer(self, name: str):
-        if name not in self.renderers:
+    def renderer(self, name: str, instance: str = ""):
+        """This process's renderer ``name``; ``instance`` names a separate one of the same technique (timed
+        configurations that differ in a size each keep their own, or every switch reallocates its arrays)."""
+        key = f"{name}#{instance}" if instance else name
+        if key not in self.renderers:
             from renderers.registry import create_renderer
 
-            self.renderers[name] = create_renderer(name)
-        return self.renderers[name]
+            self.renderers[key] = create_renderer(name)
+        return self.renderers[key]
 
     def close(self) -> None:
         for r in self.renderers.values():

@@ -623,13 +623,16 @@ def _time_rounds(timed, scene, n_rounds: int, *, suite: GateSuite, store, name_o
     from harness.batch.worker import STATE, confined_knobs
 
     got: dict[str, list[float]] = {}
+    # jobs of one technique on this scene time on one renderer each: a shared one reallocates its arrays when
+    # consecutive jobs differ in a size (layers, rsm_size, grid resolution), and the rounds switch every frame
+    shared = {r for r in {j.renderer for j in timed} if sum(j.renderer == r for j in timed) > 1}
     for rnd in range(-1 if warm_up else 0, n_rounds):
         for j in (timed if rnd < 0 else round_order(timed, rnd)):
             name = name_of[j.job_id]
             if name in errors:
                 continue
             try:
-                renderer = STATE.renderer(j.renderer)
+                renderer = STATE.renderer(j.renderer, j.job_id if j.renderer in shared else "")
                 knobs = confined_knobs(j, store.job_dir(j.job_id))
                 if rnd < 0:
                     renderer.render(scene, config=dict(knobs))
