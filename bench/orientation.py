@@ -1,4 +1,4 @@
-"""Orientation study: every technique against Mitsuba on a scene turned about the vertical axis.
+"""Orientation study: every technique against Mitsuba on a scene turned about an axis (default vertical).
 
 The true one-bounce image does not depend on how a scene is turned in world space (camera and light
 turn with it: Mitsuba's mean indirect stays within 0.1 %), but a technique built on world axes does:
@@ -9,6 +9,7 @@ against Mitsuba's and its total relMSE.
 Usage::
 
     .venv/bin/python bench/orientation.py --scenes cornell cornell-glossy occluder --angles 0 15 30 45
+    .venv/bin/python bench/orientation.py --axis 0.6 0.7 0.2 --angles 0 20 35   # every wall off the axes
 """
 from __future__ import annotations
 
@@ -25,15 +26,15 @@ if str(ROOT) not in sys.path:
 DATA = ROOT / "scenes" / "data"
 
 
-def turned(name: str, degrees: float, size: tuple[int, int]):
-    """Shipped scene ``name`` turned by ``degrees`` about the world's y axis (camera and light included;
+def turned(name: str, degrees: float, size: tuple[int, int], axis=(0.0, 1.0, 0.0)):
+    """Shipped scene ``name`` turned by ``degrees`` about ``axis`` (camera and light included;
     not leak scenes: their zero/lit boxes are world-axis boxes)."""
     from scenes.loader import load_scene_dict
     from scenes.transform import transform_scene_data
 
     path = DATA / f"{name}.toml"
     try:
-        d = transform_scene_data(tomllib.loads(path.read_text()), rotate_y=degrees)
+        d = transform_scene_data(tomllib.loads(path.read_text()), rotate_y=degrees, axis=axis)
     except ValueError as exc:
         raise SystemExit(f"{name}: {exc}") from None
     d["name"] = f"{name}-turned{degrees:g}"
@@ -51,12 +52,14 @@ def main(argv=None) -> int:
     p.add_argument("--techniques", nargs="+", default=["lrsm", "vct", "rsm"])
     p.add_argument("--size", default="160x120")
     p.add_argument("--spp", type=int, default=256)
+    p.add_argument("--axis", nargs=3, type=float, default=[0.0, 1.0, 0.0], metavar=("X", "Y", "Z"),
+                   help="rotation axis (default +y; a tilted axis turns every wall of a box off the world axes)")
     a = p.parse_args(argv)
     size = tuple(int(v) for v in a.size.lower().split("x"))
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         renderers = {t: create_renderer(t) for t in a.techniques}
-    print(f"# scenes turned about +y, {size[0]}x{size[1]}, Mitsuba {a.spp} spp; per technique: mean indirect / "
+    print(f"# scenes turned about {tuple(a.axis)}, {size[0]}x{size[1]}, Mitsuba {a.spp} spp; per technique: mean indirect / "
           "Mitsuba's, total relMSE")
     print("| scene | angle | Mitsuba mean / at 0 | " + " | ".join(a.techniques) + " |")
     print("|---|---|---|" + "---|" * len(a.techniques))
@@ -64,7 +67,7 @@ def main(argv=None) -> int:
         for name in a.scenes:
             base = None
             for deg in a.angles:
-                sc = turned(name, deg, size)
+                sc = turned(name, deg, size, tuple(a.axis))
                 ref = get_reference(sc, spp=a.spp, seed=0)[0]
                 R = ref.images["indirect"]
                 base = R.mean() if base is None else base

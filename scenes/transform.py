@@ -13,8 +13,8 @@ __all__ = ["transform_scene_data"]
 
 
 def transform_scene_data(data: dict, *, scale: float = 1.0, rotate_y: float = 0.0,
-                         shift=(0.0, 0.0, 0.0)) -> dict:
-    """A copy of parsed scene TOML ``data`` with every position p -> R_y(rotate_y) (scale p) + shift.
+                         shift=(0.0, 0.0, 0.0), axis=(0.0, 1.0, 0.0)) -> dict:
+    """A copy of parsed scene TOML ``data`` with every position p -> R_axis(rotate_y) (scale p) + shift.
 
     Parameters
     ----------
@@ -24,8 +24,11 @@ def transform_scene_data(data: dict, *, scale: float = 1.0, rotate_y: float = 0.
         Uniform scale, > 0.  A spot light's intensity is scaled by ``scale**2`` so the irradiance of
         every surface, hence the image, stays the same.
     rotate_y : float
-        Degrees about the world's +y axis, as Mitsuba's ``rotate = [0, 1, 0, deg]``; light directions
-        turn too.
+        Degrees about ``axis`` (default the world's +y axis), as Mitsuba's ``rotate = [x, y, z, deg]``
+        (right-handed, Rodrigues); light directions turn too.
+    axis : 3 floats
+        The rotation axis (normalised here; not zero).  A tilted axis puts every wall of a box scene off
+        the world axes, which the techniques' world-axis representations see (bench/orientation.py).
     shift : 3 floats
         World translation.
 
@@ -45,11 +48,21 @@ def transform_scene_data(data: dict, *, scale: float = 1.0, rotate_y: float = 0.
     d = copy.deepcopy(data)
     if rotate_y and "leak" in d:
         raise ValueError("a leak scene's zero/lit regions are world-axis boxes and cannot be turned")
+    k = [float(x) for x in axis]
+    norm = math.sqrt(sum(x * x for x in k))
+    if not norm > 0:
+        raise ValueError(f"axis must not be zero, got {axis}")
+    k = [x / norm for x in k]
     a = math.radians(rotate_y)
     c, s = math.cos(a), math.sin(a)
 
-    def turn(v):
-        return [c * v[0] + s * v[2], v[1], -s * v[0] + c * v[2]] if rotate_y else [float(x) for x in v]
+    def turn(v):  # Rodrigues: v c + (k x v) s + k (k . v)(1 - c)
+        if not rotate_y:
+            return [float(x) for x in v]
+        v = [float(x) for x in v]
+        kv = sum(k[i] * v[i] for i in range(3))
+        cross = [k[1] * v[2] - k[2] * v[1], k[2] * v[0] - k[0] * v[2], k[0] * v[1] - k[1] * v[0]]
+        return [v[i] * c + cross[i] * s + k[i] * kv * (1.0 - c) for i in range(3)]
 
     def move(p):
         q = turn([float(x) * scale for x in p])
@@ -68,7 +81,7 @@ def transform_scene_data(data: dict, *, scale: float = 1.0, rotate_y: float = 0.
     if light.get("type") == "spot" and "intensity" in light:
         light["intensity"] = [x * scale * scale for x in light["intensity"]]
     steps = ([{"scale": [scale] * 3}] if scale != 1.0 else []) \
-        + ([{"rotate": [0, 1, 0, rotate_y]}] if rotate_y else []) \
+        + ([{"rotate": [*k, rotate_y]}] if rotate_y else []) \
         + ([{"translate": [float(x) for x in shift]}] if any(shift) else [])
     for shape in d["shapes"]:
         shape["to_world"] = list(shape.get("to_world", [])) + copy.deepcopy(steps)

@@ -84,3 +84,25 @@ def test_transform_scene_data_moves_everything_and_copies():
     assert transform_scene_data(data)["shapes"][0]["to_world"] == data["shapes"][0]["to_world"]  # identity
     with pytest.raises(ValueError, match="world-axis boxes"):
         transform_scene_data(tomllib.loads((DATA / "leak-thin.toml").read_text()), rotate_y=30.0)
+
+
+def test_a_turn_about_a_tilted_axis_moves_shapes_camera_and_light_alike():
+    """Known truth: the loader's own ``rotate`` step (applied to the shapes) and this module's Rodrigues turn
+    (applied to camera and light) are two implementations of one rotation; a vertex and the light must land
+    where the turned originals do.  90 degrees about +x maps z to -y (right-handed, as Mitsuba)."""
+    from scenes.loader import load_scene_dict
+
+    data = tomllib.loads((DATA / "cornell.toml").read_text())
+    d = transform_scene_data(data, rotate_y=90.0, axis=(2.0, 0.0, 0.0))
+    np.testing.assert_allclose(d["camera"]["position"], [0.0, -data["camera"]["position"][2], 0.0], atol=1e-12)
+    axis, deg = np.array([0.6, 0.7, 0.2]), 35.0
+    a, b = load_scene_dict(data), load_scene_dict(transform_scene_data(data, rotate_y=deg, axis=tuple(axis)))
+    k = axis / np.linalg.norm(axis)
+    K = np.array([[0, -k[2], k[1]], [k[2], 0, -k[0]], [-k[1], k[0], 0]])
+    R = np.eye(3) + np.sin(np.radians(deg)) * K + (1 - np.cos(np.radians(deg))) * K @ K
+    for ma, mb in zip(a.meshes, b.meshes):
+        np.testing.assert_allclose(mb.positions, ma.positions @ R.T, atol=1e-5)
+    np.testing.assert_allclose(b.light.position, R @ np.asarray(a.light.position), atol=1e-9)
+    np.testing.assert_allclose(b.camera.position, R @ np.asarray(a.camera.position), atol=1e-9)
+    with pytest.raises(ValueError, match="axis must not be zero"):
+        transform_scene_data(data, rotate_y=10.0, axis=(0, 0, 0))
