@@ -73,15 +73,39 @@ def confine(value: str | Path, base: Path | str, *, source: str, key: str, base_
     return cand
 
 
-def check_output_root(out_dir: Path) -> None:
-    """``--out`` must be a folder (or not exist yet): :class:`ConfigError` when it names a file."""
+def check_output_root(out_dir: Path, *, option: str = "--out") -> None:
+    """The output folder ``out_dir`` (given with ``option``) must be a folder, or a folder that can be
+    created there; checked before any work, and nothing is left behind.
+
+    Raises
+    ------
+    ConfigError
+        ``out_dir`` or a parent is a file, or the file system takes no new folders there (e.g. ``/proc``);
+        names the path and ``option`` (exit status 2).
+    DiskError
+        The nearest existing folder is read-only, full or not writable (exit status 3).
+    """
+    import shutil
+    import tempfile
+
+    from harness.atomic import folder_error
+
     p = Path(out_dir)
     q = p
     while not q.exists() and q != q.parent:
         q = q.parent
     if q.exists() and not q.is_dir():
-        raise ConfigError("--out", None, f"{p} is not a folder ({q} is a file)",
-                          "pass a folder for the results (it is created if missing)")
+        raise ConfigError(option, None, f"{p} is not a folder ({q} is a file)",
+                          f"pass a folder with {option}; it is created if missing")
+    if q != p and q.is_dir():  # to be created: try a folder there now rather than fail after the work
+        try:
+            probe = tempfile.mkdtemp(prefix=".lrsm-probe.", dir=q)
+        except OSError as exc:
+            err = folder_error(exc, p, option=option)
+            if err is not None:
+                raise err from exc
+            raise
+        shutil.rmtree(probe, ignore_errors=True)
 
 
 def check_cache_dir(path: Path, *, source: str = "reference cache") -> Path:

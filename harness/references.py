@@ -27,7 +27,6 @@ import json
 import os
 import platform
 import shutil
-import tempfile
 from collections.abc import Callable
 from pathlib import Path
 
@@ -37,7 +36,7 @@ from renderers.frame import COMPONENTS, Frame
 from scenes.errors import DiskError, LrsmError
 from scenes.model import Camera, Scene
 
-from .atomic import write_json
+from .atomic import make_temp_dir, write_json
 from .imageio import ImageReadError, read_exr, write_exr, write_preview
 
 __all__ = [
@@ -180,7 +179,7 @@ def load_entry(entry: Path, *, key: str | None = None, shape: tuple[int, int] | 
 def _write_entry(root: Path, key: str, inputs: dict, scene: Scene, frame: Frame) -> dict:
     """Write ``frame`` as entry ``root/key`` (temp folder + rename); return its provenance."""
     root.mkdir(parents=True, exist_ok=True)
-    tmp = Path(tempfile.mkdtemp(prefix=f".{key[:16]}.", dir=root))
+    tmp = make_temp_dir(root, prefix=f".{key[:16]}.")  # mode 0o777 less the umask, not mkdtemp's 0700
     try:
         images = dict(frame.images)
         for h in (0, 1):

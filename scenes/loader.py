@@ -20,7 +20,8 @@ from .model import Camera, DirectionalLight, Material, Mesh, Scene, SpotLight, T
 from .obj import load_obj
 from .textures import load_rgba
 
-__all__ = ["load_scene", "load_scene_dict", "shipped_scenes", "scene_path", "DATA_DIR", "MAX_SIZE"]
+__all__ = ["load_scene", "load_scene_dict", "shipped_scenes", "scene_path", "DATA_DIR", "MAX_SIZE",
+           "looks_like_scene_path", "missing_scene_file"]
 
 DATA_DIR = Path(__file__).resolve().parent / "data"
 #: Largest image side (pixels) any entry point accepts (render, reference, run, gate, bench): one
@@ -46,6 +47,26 @@ def shipped_scenes() -> dict[str, Path]:
     return {p.stem: p for p in sorted(DATA_DIR.rglob("*.toml"))}
 
 
+def looks_like_scene_path(name: str | Path) -> bool:
+    """True when ``name`` is written as a file path (it holds a ``/`` or ends in ``.toml``/``.gltf``/``.glb``)
+    rather than as the name of a shipped scene."""
+    s = str(name)
+    return "/" in s or os.sep in s or Path(s).suffix.lower() in (".toml",) + GLTF_SUFFIXES
+
+
+def missing_scene_file(name: str | Path, resolved: Path, relative_to: str) -> tuple[str, str]:
+    """(message, fix) for a scene path ``name`` that names no file: shows the resolved path; a relative
+    path is taken from ``relative_to`` (e.g. "the current folder", "the run config's folder")."""
+    p = Path(name)
+    if resolved.is_dir():
+        return (f"scene '{name}' is a folder ({resolved}), not a scene file",
+                "name the scene's .toml (or .gltf/.glb) file inside it")
+    msg = f"scene file '{name}' not found (looked for {resolved})"
+    if not p.is_absolute():
+        msg += f"; a relative path is taken from {relative_to}"
+    return msg, f"check the path, or use a shipped scene: {', '.join(shipped_scenes())}"
+
+
 def scene_path(name_or_path: str | Path) -> Path:
     """A shipped scene name (``cornell``) or a path to a ``.toml`` file."""
     s = str(name_or_path)
@@ -53,7 +74,7 @@ def scene_path(name_or_path: str | Path) -> Path:
     if s in shipped:
         return shipped[s]
     p = Path(s)
-    if p.suffix.lower() in (".toml",) + GLTF_SUFFIXES or p.exists() or p.is_symlink():
+    if looks_like_scene_path(s) or p.exists() or p.is_symlink():
         if p.is_dir():
             raise SceneError(p, None, "is a folder, not a scene file", "name the scene's .toml file inside it")
         if p.is_symlink() and not p.exists():
@@ -68,7 +89,8 @@ def scene_path(name_or_path: str | Path) -> Path:
             raise SceneError(p, None, f"is a dangling symbolic link (to {os.readlink(p)})",
                              "point the link at an existing scene .toml file")
         if not p.is_file():
-            raise SceneError(p, None, "scene file does not exist", "check the path")
+            msg, fix = missing_scene_file(s, Path(os.path.abspath(p)), f"the current folder {Path.cwd()}")
+            raise SceneError(p, None, msg, fix)
         if p.suffix.lower() == ".xml":
             raise SceneError(p, None, "Mitsuba XML scenes are not read",
                              "export the scene as glTF 2.0 (.glb) or OBJ and pass the .glb, or a scene TOML "
@@ -184,7 +206,12 @@ def _camera(r: _Reader, t: dict, size: tuple[int, int] | None) -> Camera:
 def _light(r: _Reader, t: dict):
     if not isinstance(t, dict):
         raise r.err("light", "expected a table")
-    kind = t.get("type")
+    kinds = ("spot", "directional")
+    if "type" not in t:  # a typo of 'type' is an unknown key, as in every other table; else a missing key
+        r.check_keys(t, _SPOT | _DIRECTIONAL, "light")
+        raise r.err("light.type", "missing required key",
+                    f"add type = \"spot\" or type = \"directional\" (allowed values: {', '.join(kinds)})")
+    kind = t["type"]
     if kind == "spot":
         r.check_keys(t, _SPOT, "light")
         pos = r.vec3(r.require(t, "position", "light"), "light.position")
@@ -205,7 +232,7 @@ def _light(r: _Reader, t: dict):
         if max(irr) <= 0:
             raise r.err("light.irradiance", "irradiance must be positive", "give W/m^2 > 0 in at least one channel")
         return DirectionalLight(direction=d, irradiance=irr)
-    raise r.err("light.type", f"unknown light type {kind!r}{suggest(str(kind), ['spot', 'directional'])}",
+    raise r.err("light.type", f"unknown light type {kind!r}{suggest(str(kind), kinds)}",
                 "use 'spot' or 'directional'")
 
 

@@ -214,7 +214,8 @@ def test_bad_config_rejected_before_rendering(tmp_path, capsys, renderers, key, 
 
 @pytest.mark.parametrize("text, key, fragment", [
     (_config_text("[renderers.direct]", scene="cornel"), "scenes[0].name", "did you mean 'cornell'"),
-    (_config_text("[renderers.direct]", scene="nowhere/missing.toml"), "scenes[0].name", "unknown scene"),
+    (_config_text("[renderers.direct]", scene="nowhere/missing.toml"), "scenes[0].name",
+     "scene file 'nowhere/missing.toml' not found (looked for "),
     (_config_text("[renderers.direct]").replace("size = [48, 48]", 'size = "big"'), "size", "[width, height]"),
     (_config_text("[renderers.direct]").replace("spp = 16", 'spp = "many"'), "reference.spp", "expected an integer"),
     (_config_text("[renderers.direct]").replace("max_spp = 4", "max_spp = 8"), "equal_quality.max_spp",

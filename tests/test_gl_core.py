@@ -59,6 +59,36 @@ def test_missing_egl_names_debian_packages(monkeypatch):
     assert "libEGL.so.1" in msg
 
 
+@pytest.mark.parametrize("reason", ["eglCreateContext failed (0x3009)",
+                                    "Requested OpenGL version 450, got version 420"])
+@pytest.mark.parametrize("override", [None, "3.3"])
+def test_no_45_context_names_the_driver_and_the_mesa_override(monkeypatch, reason, override):
+    """EGL and Mesa are there but the context is refused (EGL_BAD_MATCH, or an older version comes back):
+    no install advice; a MESA_*_OVERRIDE that is set is named, with the fix to unset it."""
+    import moderngl
+
+    from renderers.gl.errors import MESA_OVERRIDE_VARS
+
+    def refuse(**kw):
+        raise Exception(reason)
+
+    for var in MESA_OVERRIDE_VARS:
+        monkeypatch.delenv(var, raising=False)
+    if override is not None:
+        monkeypatch.setenv("MESA_GL_VERSION_OVERRIDE", override)
+    monkeypatch.setattr(moderngl, "create_standalone_context", refuse)
+    with pytest.raises(GLUnavailableError) as ei:
+        GLContext()
+    msg = str(ei.value)
+    assert reason in msg and "cannot offer an OpenGL 4.5 core context" in msg, msg
+    assert "apt-get" not in msg and not ei.value.missing, msg
+    if override is None:
+        assert "MESA_GL_VERSION_OVERRIDE" not in msg and ei.value.overrides == {}
+    else:
+        assert f"MESA_GL_VERSION_OVERRIDE={override}" in msg and "unset MESA_GL_VERSION_OVERRIDE" in msg, msg
+        assert ei.value.overrides == {"MESA_GL_VERSION_OVERRIDE": override}
+
+
 # -- shader loader ---------------------------------------------------------------------------------
 
 def _write(path, text):

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import itertools
 import json
+import os
 import tomllib
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
@@ -401,7 +402,7 @@ def _fit_cap(r: _Reader, spp: int, cap: int, *, key: str, lower: bool) -> int:
 
 def _scenes(r: _Reader, items, default_size, size_override, base_dir, *, reference: ReferenceSpec,
             eq: EqualQualitySpec, spp_override: int | None) -> tuple[SceneSpec, ...]:
-    from scenes.loader import shipped_scenes
+    from scenes.loader import looks_like_scene_path, missing_scene_file, shipped_scenes
 
     mitsuba = _renderer_class(r, "mitsuba", "reference")
 
@@ -422,6 +423,9 @@ def _scenes(r: _Reader, items, default_size, size_override, base_dir, *, referen
             cand = Path(nm)
             if not cand.is_absolute() and base_dir is not None:
                 cand = base_dir / cand  # relative paths are relative to the run config file
+            if not cand.is_file() and looks_like_scene_path(nm):  # a path: say the file is missing, and where
+                base = f"the run config's folder {base_dir}" if base_dir is not None else "the current folder"
+                raise r.err(f"{key}.name", *missing_scene_file(nm, Path(os.path.abspath(cand)), base))
             if not cand.is_file():
                 raise r.err(f"{key}.name", f"unknown scene '{nm}'{suggest(nm, shipped_scenes())}",
                             f"use one of {', '.join(shipped_scenes())} or a path to a scene .toml "

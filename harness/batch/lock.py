@@ -24,7 +24,7 @@ import socket
 from collections.abc import Callable
 from pathlib import Path
 
-from harness.atomic import disk_errors, pid_alive
+from harness.atomic import disk_errors, make_dir, pid_alive
 from scenes.errors import LrsmError
 
 __all__ = ["LOCK_FILE", "RunLockedError", "run_lock", "read_lock"]
@@ -67,12 +67,14 @@ def run_lock(root: Path | str, *, wait: bool = False, note: Callable[[str], None
     RunLockedError
         ``wait`` is false and a live process holds the lock (names its PID).
     DiskError
-        The folder cannot be created or written.
+        The folder cannot be created or written (read-only, full, not permitted).
+    ConfigError
+        The folder cannot be created: a file is in the way, or the file system takes no folders there.
     """
     root = Path(root)
     path = root / LOCK_FILE
+    make_dir(root)  # a file in the way or /proc: ConfigError; read-only or full: DiskError
     with disk_errors(path):
-        root.mkdir(parents=True, exist_ok=True)
         fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o644)
     try:
         try:

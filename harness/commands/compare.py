@@ -27,7 +27,7 @@ def add_parser(sub):
                    "component both hold")
     p.add_argument("--json", action="store_true", help="print one JSON object whose keys are the results table's "
                    "column names (total.ssim, total.ssim.lo, noise.total.ssim, ...)")
-    p.add_argument("--maps", type=Path, default=None, metavar="DIR", help="write the artifact maps as PNGs here")
+    p.add_argument("--maps", type=Path, default=None, metavar="DIR", help="folder for the artifact maps as PNGs (created if missing)")
     p.add_argument("--floor-reference", type=Path, default=None, metavar="DIR",
                    help="an independent reference folder with many more samples (16x validated) and its halves: "
                    "every metric's floor then comes from it, relMSE and MARE included (docs/NOISE_FLOORS.md)")
@@ -70,10 +70,37 @@ def _exposure(args) -> tuple[float, str]:
     return 1.0, "default"
 
 
+def _hdr_flip(args) -> bool | tuple[float, float]:
+    """``--hdr-flip``: False (not given), True (the reference's range) or (START, STOP) in stops;
+    :class:`InputImageError` (exit 2) unless it is no value or two finite numbers with START <= STOP."""
+    from harness.image_inputs import InputImageError
+
+    if args.hdr_flip is None:
+        return False
+    if len(args.hdr_flip) not in (0, 2):
+        raise InputImageError(f"--hdr-flip takes no value or START STOP (two numbers), got {args.hdr_flip} "
+                              f"(fix: e.g. --hdr-flip -2 6)")
+    if not args.hdr_flip:
+        return True
+    start, stop = (float(v) for v in args.hdr_flip)
+    if not (math.isfinite(start) and math.isfinite(stop)):
+        raise InputImageError(f"--hdr-flip: START and STOP must be finite numbers, got {start:g} {stop:g} "
+                              f"(fix: e.g. --hdr-flip -2 6)")
+    if stop < start:  # the text of harness.metrics.flip's check, before any image is loaded
+        raise InputImageError(f"--hdr-flip: stop_exposure ({stop:g}) is below start_exposure ({start:g}) "
+                              f"(fix: pass start <= stop, in stops, e.g. --hdr-flip {stop:g} {start:g})")
+    return start, stop
+
+
 def run(args) -> int:
+    from harness.atomic import make_dir, output_option
     from harness.comparison import METRIC_NAMES, compare_frames
+    from harness.confine import check_output_root
     from harness.image_inputs import load_pair
 
+    flip_hdr = _hdr_flip(args)
+    if args.maps is not None:
+        check_output_root(args.maps, option="--maps")  # a file, or /proc: exit 2 before any metric
     comps = _components(args)
     exposure, source = _exposure(args)
     ref, tst, info = load_pair(args.reference, args.test, components=comps, png_reference=args.png_reference)
@@ -89,16 +116,11 @@ def run(args) -> int:
         if floor_ref.images[comps[0]].shape != ref.images[comps[0]].shape:
             raise InputImageError(f"{args.floor_reference}: floor reference size differs from the reference's "
                                   f"(fix: render it at the same size)")
-    flip_hdr: bool | tuple = False
-    if args.hdr_flip is not None:
-        if len(args.hdr_flip) not in (0, 2):
-            from harness.image_inputs import InputImageError
-
-            raise InputImageError(f"--hdr-flip takes no value or START STOP (two numbers), got {args.hdr_flip} "
-                                  f"(fix: e.g. --hdr-flip -2 6)")
-        flip_hdr = tuple(args.hdr_flip) if args.hdr_flip else True
-    res = compare_frames(ref, tst, exposure=exposure, maps_dir=args.maps, flip=not args.no_flip, components=comps,
-                         flip_hdr=flip_hdr, floor_reference=floor_ref)
+    with output_option("--maps"):  # a refused write's fix names --maps, the option that chose the folder
+        if args.maps is not None:
+            make_dir(args.maps)
+        res = compare_frames(ref, tst, exposure=exposure, maps_dir=args.maps, flip=not args.no_flip,
+                             components=comps, flip_hdr=flip_hdr, floor_reference=floor_ref)
     out = {k: (v if math.isfinite(v) else None) for k, v in res.metrics.items()}
     warns = list(res.params.get("warnings") or [])
     if args.json:

@@ -24,6 +24,8 @@ def _int_at_least(lo: int):
 
 
 def add_parser(sub):
+    from scenes.loader import shipped_scenes
+
     p = sub.add_parser(
         "reference",
         help="render the Mitsuba 3 one-bounce reference of a scene (cached)",
@@ -33,7 +35,8 @@ def add_parser(sub):
         "of every input in $LRSM_CACHE/references (default ~/.cache/lrsm/references) and verified on load.",
     )
     p.add_argument("--scene", required=True, metavar="NAME|FILE",
-                   help="shipped scene name (cornell, cornell-glossy, occluder, sponza) or a .toml scene file")
+                   help=f"shipped scene name ({', '.join(sorted(shipped_scenes()))}; `lrsm scenes` lists them) "
+                   "or a scene .toml / .gltf / .glb file")
     p.add_argument("--spp", type=_int_at_least(2), default=256, metavar="N",
                    help="samples per pixel in all, >= 2, rendered as two independent halves that give a noise "
                    "estimate (default: 256)")

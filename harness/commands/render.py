@@ -16,6 +16,13 @@ __all__ = ["add_parser", "run", "DEBUG_KNOB"]
 DEBUG_KNOB = "debug_dir"
 
 
+def _builtin_presets_text() -> str:
+    """``lrsm: paper, occlusion, cones16; rsm: paper`` from renderers.presets.BUILTIN_PRESETS."""
+    from renderers.presets import BUILTIN_PRESETS
+
+    return "; ".join(f"{r}: {', '.join(ps)}" for r, ps in BUILTIN_PRESETS.items() if ps)
+
+
 def add_parser(sub):
     from renderers.registry import RENDERERS
 
@@ -31,7 +38,7 @@ def add_parser(sub):
     p.add_argument("--set", action="append", default=[], metavar="KNOB=VALUE",
                    help="renderer knob, repeatable (e.g. --set supersample=1); unknown knobs are rejected")
     p.add_argument("--preset", default=None, metavar="NAME",
-                   help="named knob preset, applied before --set: a built-in one (lrsm: paper, occlusion, cones16) "
+                   help=f"named knob preset, applied before --set: a built-in one ({_builtin_presets_text()}) "
                    "or one from --presets FILE (e.g. 'tuned')")
     p.add_argument("--presets", type=Path, default=None, metavar="FILE",
                    help="presets TOML ([renderer.preset] tables, e.g. the tuned-presets.toml of 'lrsm tune')")
@@ -57,7 +64,7 @@ def _preset_knobs(args) -> dict:
 
 
 def run(args) -> int:
-    from harness.atomic import write_json
+    from harness.atomic import make_dir, write_json
     from harness.imageio import write_exr, write_preview
     from renderers.registry import create_renderer, renderer_class
     from scenes import load_scene
@@ -89,8 +96,7 @@ def run(args) -> int:
         frame = renderer.render(scene, config=cfg)
     finally:
         renderer.close()
-    out: Path = args.out
-    out.mkdir(parents=True, exist_ok=True)
+    out: Path = make_dir(args.out)  # a file in the way or /proc: exit 2; read-only or full: exit 3
     for comp, img in frame.images.items():
         write_exr(out / f"{comp}.exr", img)
         write_preview(out / f"{comp}.png", img, scene.exposure)

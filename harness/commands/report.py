@@ -24,6 +24,10 @@ def run(args) -> int:
     from scenes.errors import ConfigError
 
     run_dir: Path = args.run_dir
+    if run_dir.exists() and not run_dir.is_dir():
+        raise ConfigError(str(run_dir), None, "is a file, not a run folder",
+                          "pass the folder `lrsm run` wrote (it holds run.json), e.g. reports/<run-name>, "
+                          "not the run config")
     if not run_dir.is_dir():
         raise ConfigError(str(run_dir), None, "run folder not found",
                           "pass the folder `lrsm run` wrote, e.g. reports/<run-name>")

@@ -97,7 +97,7 @@ class _Bar:
 def run(args) -> int:
     from harness.batch import BatchError, RunStore, create_executor, load_run_config, run_batch
     from harness.batch.lock import RunLockedError, run_lock
-    from scenes.errors import DiskError
+    from scenes.errors import ConfigError, DiskError
     from harness.confine import check_output_root
 
     config = load_run_config(Path(args.config) if args.config else None, name=args.name,
@@ -109,8 +109,8 @@ def run(args) -> int:
         with run_lock(RunStore(Path(args.out), config.name).root, wait=args.wait,
                       note=lambda m: bar.write(f"lrsm run: {m}")):  # held through the report below
             return _run_locked(args, config, bar, BatchError, executor, run_batch)
-    except (RunLockedError, DiskError):  # refused before run_batch took the executor over
-        executor.close()
+    except (RunLockedError, DiskError, ConfigError):  # refused before run_batch took the executor over
+        executor.close()  # idempotent; the lock is held, or the run folder cannot be created or written
         raise
 
 

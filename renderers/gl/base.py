@@ -18,7 +18,7 @@ from renderers.frame import Frame
 from scenes.model import Camera, DirectionalLight, Scene
 
 from .counters import WorkCounters, counter_support, summarize_frame, warn_unavailable
-from .errors import GLResourceError
+from .errors import GLResourceError, TechniqueOutputError
 from .objects import GLObjects
 from .passes.direct import DirectPass
 from .passes.downsample import DownsamplePass
@@ -266,10 +266,10 @@ class GLRenderer(Renderer):
         elif isinstance(ind, np.ndarray):
             indirect = np.asarray(ind, dtype=np.float32)
             if indirect.shape != direct.shape:
-                raise ValueError(f"{self.name}._indirect returned shape {indirect.shape}, expected {direct.shape}")
+                raise TechniqueOutputError(self.name, indirect.shape, direct.shape)
         else:
             if tuple(ind.size) != (w, h):
-                raise ValueError(f"{self.name}._indirect returned a {ind.size} texture, expected {(w, h)}")
+                raise TechniqueOutputError(self.name, tuple(ind.size), (w, h), what="texture size")
             indirect = read_rgb(ind)
         timer.add("readback", (time.perf_counter() - t0) * 1e3)
         total = direct + indirect

@@ -34,7 +34,9 @@ class GLContext:
     Raises
     ------
     GLUnavailableError
-        When moderngl or EGL/Mesa are missing; the message names the Debian packages.
+        When moderngl or EGL/Mesa are missing (the message names the Debian packages), or when the
+        driver offers no OpenGL 4.5 core context (it says so, and names a ``MESA_*_OVERRIDE`` variable
+        that is set, to unset).
     """
 
     _shared: "GLContext | None" = None
@@ -47,7 +49,7 @@ class GLContext:
             raise GLUnavailableError(f"python package moderngl is not importable: {exc}") from exc
         try:
             self.ctx = moderngl.create_standalone_context(backend=backend, require=REQUIRED_GL_VERSION)
-        except Exception as exc:  # moderngl raises plain Exception for missing libEGL
+        except Exception as exc:  # plain Exception for missing libEGL / eglCreateContext, ValueError for < 4.5
             raise GLUnavailableError(str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__) from exc
         info = self.ctx.info
         self.renderer_string = str(info.get("GL_RENDERER", "unknown"))

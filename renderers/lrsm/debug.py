@@ -13,8 +13,9 @@ Files in ``debug_dir``:
 ``layers.txt``             the layer boundaries
 
 Radiance images share one exposure (the 99th percentile of ``indirect`` maps to 0.8) so cones compare.
-Written atomically (temp file + rename).  Renderers stay below the harness layer, so this module uses
-PIL and ``scenes.textures.linear_to_srgb`` (the sRGB curve of ``harness/tonemap.py``) directly.
+Written atomically (temp file + rename), mode 0o666 less the umask.  Renderers stay below the harness
+layer, so this module uses PIL and ``scenes.textures.linear_to_srgb`` (the sRGB curve of
+``harness/tonemap.py``) directly.
 """
 from __future__ import annotations
 
@@ -38,6 +39,10 @@ LAYER_COLOURS = np.array([[0.90, 0.10, 0.10], [0.10, 0.70, 0.10], [0.15, 0.35, 0
                           [0.80, 0.20, 0.80], [0.10, 0.80, 0.80], [0.95, 0.55, 0.15], [0.60, 0.60, 0.60]],
                          dtype=np.float32)
 _EMPTY = np.array([0.0, 0.0, 0.25], dtype=np.float32)
+_UMASK = os.umask(0)
+os.umask(_UMASK)
+#: Mode of the debug files: the usual 0o666 less the umask, like harness.atomic (mkstemp alone gives 0600).
+FILE_MODE = 0o666 & ~_UMASK
 
 
 def _png(path: Path, rgb01: np.ndarray) -> None:
@@ -49,6 +54,7 @@ def _png(path: Path, rgb01: np.ndarray) -> None:
     os.close(fd)
     try:
         Image.fromarray(a).save(tmp, format="PNG")
+        os.chmod(tmp, FILE_MODE)
         os.replace(tmp, path)
     except BaseException:
         if os.path.exists(tmp):
@@ -120,6 +126,7 @@ def write_debug_views(debug_dir, renderer, inputs, rsm, settings, indirect: np.n
         fh.write(f"split {rsm.split.mode}, {rsm.layers} layers, linear light depth (world units)\n")
         for k in range(rsm.layers):
             fh.write(f"layer {k}: [{b[k]:.6g}, {b[k + 1]:.6g})\n")
+    os.chmod(tmp, FILE_MODE)
     os.replace(tmp, txt)
     files.append(txt)
     return files
