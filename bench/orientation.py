@@ -41,6 +41,20 @@ def turned(name: str, degrees: float, size: tuple[int, int], axis=(0.0, 1.0, 0.0
     return load_scene_dict(d, file=path, size=size)
 
 
+def _entry(text: str) -> tuple[str, str, dict]:
+    """``'lrsm:facing_axes=scene,cones=16'`` -> (label, technique, knobs); values parsed as TOML."""
+    tech, _, rest = text.partition(":")
+    knobs = {}
+    for item in filter(None, rest.split(",")):
+        k, _, v = item.partition("=")
+        v = v.strip()
+        try:
+            knobs[k.strip()] = tomllib.loads(f"v = {v}")["v"]
+        except tomllib.TOMLDecodeError:
+            knobs[k.strip()] = v  # a bare word: a string knob value
+    return text, tech, knobs
+
+
 def main(argv=None) -> int:
     from harness.metrics import relmse
     from harness.references import get_reference
@@ -49,16 +63,18 @@ def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--scenes", nargs="+", default=["cornell", "cornell-glossy", "occluder"])
     p.add_argument("--angles", nargs="+", type=float, default=[0.0, 15.0, 30.0, 45.0])
-    p.add_argument("--techniques", nargs="+", default=["lrsm", "vct", "rsm"])
+    p.add_argument("--techniques", nargs="+", default=["lrsm", "vct", "rsm"],
+                   help="technique or technique:knob=value,... (e.g. lrsm:facing_axes=scene)")
     p.add_argument("--size", default="160x120")
     p.add_argument("--spp", type=int, default=256)
     p.add_argument("--axis", nargs=3, type=float, default=[0.0, 1.0, 0.0], metavar=("X", "Y", "Z"),
                    help="rotation axis (default +y; a tilted axis turns every wall of a box off the world axes)")
     a = p.parse_args(argv)
     size = tuple(int(v) for v in a.size.lower().split("x"))
+    entries = [_entry(t) for t in a.techniques]  # 'tech' or 'tech:knob=value,...'
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        renderers = {t: create_renderer(t) for t in a.techniques}
+        renderers = {label: (create_renderer(tech), knobs) for label, tech, knobs in entries}
     print(f"# scenes turned about {tuple(a.axis)}, {size[0]}x{size[1]}, Mitsuba {a.spp} spp; per technique: mean indirect / "
           "Mitsuba's, total relMSE")
     print("| scene | angle | Mitsuba mean / at 0 | " + " | ".join(a.techniques) + " |")
@@ -72,13 +88,13 @@ def main(argv=None) -> int:
                 R = ref.images["indirect"]
                 base = R.mean() if base is None else base
                 cells = []
-                for t, r in renderers.items():
-                    f = r.render(sc, config={})
+                for t, (r, knobs) in renderers.items():
+                    f = r.render(sc, config=dict(knobs))
                     cells.append(f"{f.images['indirect'].mean() / R.mean():.3f}, "
                                  f"{relmse(ref.images['total'], f.images['total']).value:.4f}")
                 print(f"| {name} | {deg:g} | {R.mean() / base:.3f} | " + " | ".join(cells) + " |", flush=True)
     finally:
-        for r in renderers.values():
+        for r, _ in renderers.values():
             r.close()
     return 0
 

@@ -76,6 +76,12 @@ class LRSMConfig(GLConfig):
     occlusion: bool = knob(True, doc="false: G := 1 (no depth test of RSM texels; shows occlusion matters)")
     backface_occlusion: bool = knob(False, doc="let texels facing away from the receiver occlude too (they then "
                                                "also block at grazing angles near the receiver's own plane)")
+    facing_axes: str = knob("scene", choices=("world", "scene"),
+                            doc="axes of the facing textures' split of each surface's projected area: 'scene' "
+                                "(the scene's own box frame, renderers/gl/axes.py: a tilted box is split as exactly "
+                                "as an axis-aligned one; the world frame wherever that is as good, e.g. every shipped "
+                                "scene) or 'world' (as VCT's anisotropic voxels; over-bright on tilted walls: "
+                                "Cornell turned 35 deg about a tilted axis 1.32x Mitsuba's mean, 'scene' 1.04x)")
     overlap_layers: bool = knob(True, doc="read every layer the sample's depth range overlaps (false: only "
                                           "the layer containing the sample's depth, as in the paper)")
     min_sigma: float = knob(1e-3, lo=0.0, hi=0.1, doc="smallest depth std-dev in a texel, fraction of the scene "

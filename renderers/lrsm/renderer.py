@@ -77,6 +77,7 @@ class LRSMRenderer(GLRenderer):
         self.debug_dir: str | None = None
         self.last_rsm = None
         self._last_stats: dict = {}
+        self._axes_cache: dict = {}
 
     def _indirect(self, inputs: FrameInputs):
         cfg: LRSMConfig = inputs.config
@@ -87,9 +88,11 @@ class LRSMRenderer(GLRenderer):
         with timer("lrsm.layers"):
             counts, edges = self.histogram_pass.run(inputs.resources, lv, bins=cfg.histogram_bins)
             split = compute_split(cfg.split, counts, edges, cfg.layers)
+            frame = self._facing_frame(scene) if cfg.facing_axes == "scene" else np.eye(3)
             rsm = self.rsm_pass.run(inputs.resources, scene, lv, split, lit_test=cfg.lit_test,
-                                     max_area=cfg.max_area, shadow_inputs=inputs)
-        settings = GatherSettings.from_config(cfg, diagonal)
+                                     max_area=cfg.max_area, shadow_inputs=inputs, facing_frame=frame)
+        settings = dataclasses.replace(GatherSettings.from_config(cfg, diagonal),
+                                       facing_frame=tuple(float(v) for v in frame.reshape(-1)))
         if not any(m.is_glossy for m in scene.materials):
             # no glossy sender can exist: skip the glossy texel fetch (same image, less work)
             settings = dataclasses.replace(settings, glossy_senders=False)
@@ -127,7 +130,8 @@ class LRSMRenderer(GLRenderer):
                                      counters=inputs.counters)
         self.last_rsm = rsm
         self._last_stats = {"lrsm_gpu_bytes": rsm.gpu_bytes, "lrsm_layer_bounds": [float(b) for b in split.boundaries],
-                            "lrsm_half_angle_deg": float(np.degrees(settings.half_angle))}
+                            "lrsm_half_angle_deg": float(np.degrees(settings.half_angle)),
+                            "lrsm_facing_frame": [round(float(v), 6) for v in settings.facing_frame]}
         debug_dir = cfg.debug_dir or self.debug_dir
         indirect = read_rgb(out)
         if debug_dir:
@@ -135,6 +139,18 @@ class LRSMRenderer(GLRenderer):
 
             write_debug_views(debug_dir, self, inputs, rsm, settings, indirect)
         return indirect
+
+    def _facing_frame(self, scene) -> np.ndarray:
+        """The scene's own box frame (renderers/gl/axes.py), computed once per scene content."""
+        from renderers.gl.axes import scene_axes
+
+        # keyed by the meshes' arrays (immutable; a Scene copy with another camera or light shares them):
+        # content_hash() costs 0.24 s per call on Sponza, the frame itself 0.1-0.3 s once
+        cached = self._axes_cache
+        if cached.get("meshes") is None or len(cached["meshes"]) != len(scene.meshes) or any(
+                a.positions is not b.positions or a.faces is not b.faces for a, b in zip(cached["meshes"], scene.meshes)):
+            self._axes_cache = cached = {"meshes": tuple(scene.meshes), "frame": scene_axes(scene)}
+        return cached["frame"]
 
     def _stats(self, inputs: FrameInputs) -> dict:
         return dict(self._last_stats)

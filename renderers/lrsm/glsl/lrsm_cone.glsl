@@ -44,6 +44,7 @@ uniform sampler2DArray u_rsm_directional; // layer 6 l + 2 i + s: rgb a_i L_exit
 uniform sampler2DArray u_rsm_moments;  // x z' c, y z'^2 c, z = c  (z' = z - b_layer), w = GGX alpha c of glossy senders
 uniform sampler2DArray u_rsm_glossy;   // rgb glossy weight * E_perp * lit * c, a = glossy coverage
 uniform bool u_glossy_senders;
+uniform mat3 u_facing_frame;   // world -> the facing textures' axes (knob facing_axes; identity = world axes)
 uniform float u_rsm_max_lod;
 
 uniform float u_start;         // first sample distance, world units
@@ -216,6 +217,7 @@ vec3 traceCone(vec3 o, vec3 dir, float tan_half) {
     float cos_n = dot(dir, u_solid_normal);  // the sample sphere stays in front of the receiver's plane
                                              // while d cos_n > r (o is already offset along the normal)
     vec3 ldir = mat3(u_rsm_view) * dir;  // cone axis in light view space: x along u, y along v, z along the ray
+    vec3 fdir = u_facing_frame * dir;    // cone axis along the facing textures' axes
     for (int i = 0; i < u_max_steps; ++i) {
         if (d >= u_d_max || A >= ALPHA_DONE) break;
         COUNT_SAMPLE();
@@ -262,6 +264,7 @@ vec3 traceCone(vec3 o, vec3 dir, float tan_half) {
                 if (u_lit_side) {
                     float front = clamp(2.0 * (m.x / c + u_layer_bounds[l] - d1) / max(d2 - d1, 1e-20), 0.0, 1.0);
                     vec3 ray = (u_light_type == LIGHT_DIRECTIONAL) ? u_light_direction : normalize(q - u_light_position);
+                    ray = u_facing_frame * ray;
                     side_w = vec3(1.0) - ray * ray * (1.0 - front);
                 }
                 // projected areas / radiance of the surfaces facing the receiver (f) and facing away (b)
@@ -269,10 +272,10 @@ vec3 traceCone(vec3 o, vec3 dir, float tan_half) {
                 float fa = 0.0, ba = 0.0;
                 vec3 fa_axis = vec3(-1.0);            // per-axis facing area read (-1: not read), reused below
                 for (int ax = 0; ax < 3; ++ax) {
-                    float da = abs(dir[ax]);
+                    float da = abs(fdir[ax]);
                     // cost knob: an axis the cone (nearly) does not move along weighs da <= cone_axis_cutoff
                     if (da <= cone_axis_cutoff) continue;
-                    int fs = dir[ax] > 0.0 ? 1 : 0;   // a cone going +axis sees surfaces with n_axis < 0
+                    int fs = fdir[ax] > 0.0 ? 1 : 0;  // a cone going +axis sees surfaces with n_axis < 0
                     float base_layer = float(6 * l + 2 * ax);
                     vec4 tf = textureLod(u_rsm_directional, vec3(uv, base_layer + float(fs)), lod_tex);
                     COUNT_FETCH(4, 1);
@@ -302,7 +305,7 @@ vec3 traceCone(vec3 o, vec3 dir, float tan_half) {
                             // sender normal from the surfaces facing the cone: along axis ax they face -sign(dir)
                             vec3 ns = vec3(0.0);
                             for (int ax = 0; ax < 3; ++ax) {
-                                int fs = dir[ax] > 0.0 ? 1 : 0;
+                                int fs = fdir[ax] > 0.0 ? 1 : 0;
                                 float a_ax = fa_axis[ax];  // the same texel as above: read only if skipped there
                                 if (a_ax < 0.0) {
                                     a_ax = textureLod(u_rsm_directional, vec3(uv, float(6 * l + 2 * ax + fs)), lod_tex).a;
@@ -310,7 +313,7 @@ vec3 traceCone(vec3 o, vec3 dir, float tan_half) {
                                 }
                                 ns[ax] = (fs == 1) ? -a_ax : a_ax;
                             }
-                            ns = normalize(ns);
+                            ns = normalize(transpose(u_facing_frame) * ns);  // back to world axes
                             vec3 ps = onLightRay(q, z, mu + b);
                             vec3 to_l = (u_light_type == LIGHT_DIRECTIONAL) ? -u_light_direction : normalize(u_light_position - ps);
                             vec3 to_r = normalize(o - ps);

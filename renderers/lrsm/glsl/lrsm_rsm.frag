@@ -40,6 +40,7 @@ uniform int u_pass;
 uniform int u_rsm_size;
 uniform int u_lit_test;    // 0: core shadow map, 1: layers
 uniform float u_max_area;  // cap of the area factor 1 / |cos| for surfaces grazing the light rays
+uniform mat3 u_facing_frame;  // world -> the facing textures' axes (knob facing_axes; identity = world axes)
 
 const uint EMPTY_SLOT = 0xFFFFFFFFu;
 
@@ -76,8 +77,9 @@ void main() {
     vec3 l_exit = albedo * e * (max(cos_l, 0.0) * lit * INV_PI);
     vec3 ray = (u_rsm_ortho == 1) ? u_light_direction : normalize(v_world - u_light_position);
     float area = min(1.0 / max(abs(dot(n, ray)), 1e-6), u_max_area);
+    vec3 nf = u_facing_frame * n;
     for (int i = 0; i < 3; ++i) {
-        float ap = area * max(n[i], 0.0), am = area * max(-n[i], 0.0);
+        float ap = area * max(nf[i], 0.0), am = area * max(-nf[i], 0.0);
         imageStore(u_img_directional, ivec3(t, 6 * layer + 2 * i), vec4(l_exit * ap, ap));
         imageStore(u_img_directional, ivec3(t, 6 * layer + 2 * i + 1), vec4(l_exit * am, am));
     }

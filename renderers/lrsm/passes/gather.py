@@ -5,6 +5,8 @@ in Mitsuba's units (W m^-2 sr^-1); see ``renderers/lrsm/README.md`` for the deri
 """
 from __future__ import annotations
 
+import numpy as np
+
 import math
 from dataclasses import dataclass
 
@@ -81,6 +83,8 @@ class GatherSettings:
     mip_filter: str = "trilinear"
     march_jitter: bool = False
     march_phase: float = 0.0
+    #: world -> facing-texture axes, 3x3 row-major (rows: the axes in world coordinates); identity = world axes
+    facing_frame: tuple = (1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0)
 
     @classmethod
     def from_config(cls, cfg, diagonal: float) -> "GatherSettings":
@@ -179,6 +183,8 @@ class GatherPass:
             "u_glossy_spread": GLOSSY_SPREAD, "u_glossy_min_half": math.radians(GLOSSY_MIN_HALF_DEG),
             "u_glossy_max_half": math.radians(GLOSSY_MAX_HALF_DEG),
             "u_camera_position": tuple(float(c) for c in camera_position),
+            # column-major for GL: the transpose of the row-major frame
+            "u_facing_frame": np.asarray(settings.facing_frame, dtype=np.float32).reshape(3, 3).T,
         })
         fbo.use()
         ctx.enable_only(0)

@@ -141,7 +141,7 @@ class LayeredRSMPass:
         self._key = (size, layers)
 
     def run(self, resources, scene, lv: LightView, split: LayerSplit, *, lit_test: str, max_area: float,
-            shadow_inputs) -> LayeredRSM:
+            shadow_inputs, facing_frame=None) -> LayeredRSM:
         """Render the layers of ``scene`` (level 0 only; call :meth:`build_mipmaps` next).
 
         Parameters
@@ -156,6 +156,9 @@ class LayeredRSMPass:
             Cap of the area factor ``1 / |cos|`` stored with the normals (>= 1).
         shadow_inputs : FrameInputs, keyword-only
             Frame inputs whose core shadow map is bound for ``lit_test='shadow_map'``.
+        facing_frame : (3, 3) array, keyword-only, optional
+            World -> facing-texture axes (rows: the axes in world coordinates; knob ``facing_axes``);
+            default the world axes.
         """
         ctx = self.gl.ctx
         size, layers = int(lv.size), split.count
@@ -175,7 +178,9 @@ class LayeredRSMPass:
                 shadow_inputs.shadow_uniforms(p, unit=SHADOW_UNIT)
             set_rsm_light_uniforms(p, lv)
             set_light_uniforms(p, scene.light)
-            set_uniforms(p, {"u_rsm_size": size, "u_layer_count": layers, "u_max_area": float(max_area)})
+            frame = np.eye(3) if facing_frame is None else np.asarray(facing_frame, dtype=np.float64)
+            set_uniforms(p, {"u_rsm_size": size, "u_layer_count": layers, "u_max_area": float(max_area),
+                             "u_facing_frame": frame.astype(np.float32).T})  # column-major for GL
             if "u_layer_bounds" in p:
                 p["u_layer_bounds"].write(split.uniform_array(MAX_LAYERS).tobytes())
             resources.draw(p, view="light")

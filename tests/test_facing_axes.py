@@ -1,0 +1,79 @@
+"""The facing textures' axes (LRSM knob ``facing_axes``, renderers/gl/axes.py): a scene's own box frame.
+
+Known truths: every shipped scene is built on the world axes, so its frame is exactly the identity (its
+images are bit for bit those of the world axes); a box scene turned about a tilted axis has the turned
+frame, in which its surfaces are as axis-aligned as before; and LRSM then renders the turned box as the
+untouched one, which it did not with world axes (an outside probe: Cornell turned 35 degrees about
+(0.6, 0.7, 0.2) read 1.32x Mitsuba's mean indirect, 0.96x untouched).
+"""
+from __future__ import annotations
+
+import tomllib
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from harness.metrics import relmse
+from renderers.gl.axes import _normals_areas, axes_score, scene_axes
+from scenes import load_scene
+from scenes.loader import load_scene_dict
+from scenes.transform import transform_scene_data
+
+DATA = Path(__file__).resolve().parents[1] / "scenes" / "data"
+TILT = dict(rotate_y=35.0, axis=(0.6, 0.7, 0.2))
+
+
+@pytest.fixture(scope="module")
+def lrsm_renderer():
+    from renderers.registry import create_renderer
+
+    r = create_renderer("lrsm")
+    yield r
+    r.close()
+
+
+@pytest.mark.parametrize("name", ["cornell", "cornell-glossy", "occluder", "leak-thin", "leak-thick", "leak-window",
+                                  "sponza"])
+def test_shipped_scenes_keep_the_world_axes(name):
+    from scenes.errors import AssetNotFoundError
+
+    try:
+        scene = load_scene(name, size=(32, 24))
+    except AssetNotFoundError:
+        pytest.skip("the Sponza asset is not installed (LRSM_ASSETS)")
+    assert np.array_equal(scene_axes(scene), np.eye(3))
+
+
+@pytest.mark.parametrize("name", ["cornell", "occluder"])
+def test_a_tilted_box_gets_its_turned_frame(name):
+    d = tomllib.loads((DATA / f"{name}.toml").read_text())
+    a, b = load_scene_dict(d, size=(32, 24)), load_scene_dict(transform_scene_data(d, **TILT), size=(32, 24))
+    na, aa = _normals_areas(a)
+    nb, ab = _normals_areas(b)
+    assert axes_score(np.eye(3), nb, ab) > axes_score(np.eye(3), na, aa) + 0.15  # world axes: far off
+    r = scene_axes(b)
+    np.testing.assert_allclose(r @ r.T, np.eye(3), atol=1e-9)
+    assert np.linalg.det(r) == pytest.approx(1.0)
+    assert axes_score(r, nb, ab) == pytest.approx(axes_score(np.eye(3), na, aa), abs=1e-4)
+    # r undoes the turn up to the axes' order and signs: r @ turn is a signed permutation
+    k = np.array(TILT["axis"]) / np.linalg.norm(TILT["axis"])
+    K = np.array([[0, -k[2], k[1]], [k[2], 0, -k[0]], [-k[1], k[0], 0]])
+    t = np.radians(TILT["rotate_y"])
+    turn = np.eye(3) + np.sin(t) * K + (1 - np.cos(t)) * K @ K
+    np.testing.assert_allclose(np.abs(r @ turn), np.round(np.abs(r @ turn)), atol=1e-3)
+
+
+@pytest.mark.parametrize("name, scene_bound, world_floor", [("cornell", 0.03, 0.1), ("occluder", 0.1, 1.0)])
+def test_lrsm_renders_a_tilted_box_as_the_untouched_one(lrsm_renderer, name, scene_bound, world_floor):
+    """Camera and light turn with the box, so the true image is the same: with the scene's axes (the default)
+    LRSM's stays close (measured relMSE 0.014 Cornell, 0.044 occluder at 64x48); with world axes it did not
+    (0.149, 2.14: tilted walls over-bright, mean 1.38x / 2.44x)."""
+    d = tomllib.loads((DATA / f"{name}.toml").read_text())
+    a = load_scene_dict(d, size=(64, 48))
+    b = load_scene_dict(transform_scene_data(d, **TILT), size=(64, 48))
+    ref = lrsm_renderer.render(a).images["indirect"]
+    scene = lrsm_renderer.render(b).images["indirect"]
+    world = lrsm_renderer.render(b, config={"facing_axes": "world"}).images["indirect"]
+    assert relmse(ref, scene).value < scene_bound and relmse(ref, world).value > world_floor
+    assert abs(scene.mean() / ref.mean() - 1.0) < 0.3 and world.mean() / ref.mean() > 1.3
