@@ -12,7 +12,9 @@ import pytest
 from renderers.registry import create_renderer
 from scenes.loader import load_scene_dict, scene_path
 
-SMALL = {"resolution": 32, "rsm_size": 256, "supersample": 1}
+# the world-aligned grid: these tests need a wall tilted against the grid (in its own frame, the default
+# grid_axes = "scene", the tilted plane lies on the grid's axes; tests/test_scene_axes.py)
+SMALL = {"resolution": 32, "rsm_size": 256, "supersample": 1, "grid_axes": "world"}
 
 
 @pytest.fixture(scope="module")

@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["scene_axes", "axes_score", "KEEP_WORLD_GAIN"]
+__all__ = ["scene_axes", "axes_score", "SceneAxesCache", "KEEP_WORLD_GAIN"]
 
 #: Smallest drop of the area-weighted mean L1 norm (world frame -> candidate) that replaces the world frame.
 KEEP_WORLD_GAIN = 0.01
@@ -135,3 +135,20 @@ def scene_axes(scene) -> np.ndarray:
     if np.linalg.det(best) < 0:
         best = best * np.array([[1.0], [1.0], [-1.0]])
     return best
+
+
+class SceneAxesCache:
+    """:func:`scene_axes` of the latest scene, kept while its meshes' arrays are the same objects (a Scene
+    copy with another camera or light shares them; ``content_hash()`` would cost 0.24 s per frame on
+    Sponza, the frame itself 0.28 s once)."""
+
+    def __init__(self):
+        self._meshes: tuple = ()
+        self._frame = None
+
+    def get(self, scene) -> np.ndarray:
+        m = tuple(scene.meshes)
+        if self._frame is None or len(m) != len(self._meshes) or any(
+                a.positions is not b.positions or a.faces is not b.faces for a, b in zip(m, self._meshes)):
+            self._meshes, self._frame = m, scene_axes(scene)
+        return self._frame

@@ -77,7 +77,9 @@ class LRSMRenderer(GLRenderer):
         self.debug_dir: str | None = None
         self.last_rsm = None
         self._last_stats: dict = {}
-        self._axes_cache: dict = {}
+        from renderers.gl.axes import SceneAxesCache
+
+        self._axes = SceneAxesCache()
 
     def _indirect(self, inputs: FrameInputs):
         cfg: LRSMConfig = inputs.config
@@ -141,16 +143,8 @@ class LRSMRenderer(GLRenderer):
         return indirect
 
     def _facing_frame(self, scene) -> np.ndarray:
-        """The scene's own box frame (renderers/gl/axes.py), computed once per scene content."""
-        from renderers.gl.axes import scene_axes
-
-        # keyed by the meshes' arrays (immutable; a Scene copy with another camera or light shares them):
-        # content_hash() costs 0.24 s per call on Sponza, the frame itself 0.1-0.3 s once
-        cached = self._axes_cache
-        if cached.get("meshes") is None or len(cached["meshes"]) != len(scene.meshes) or any(
-                a.positions is not b.positions or a.faces is not b.faces for a, b in zip(cached["meshes"], scene.meshes)):
-            self._axes_cache = cached = {"meshes": tuple(scene.meshes), "frame": scene_axes(scene)}
-        return cached["frame"]
+        """The scene's own box frame (renderers/gl/axes.py), computed once per scene geometry."""
+        return self._axes.get(scene)
 
     def _stats(self, inputs: FrameInputs) -> dict:
         return dict(self._last_stats)

@@ -90,6 +90,12 @@ class VCTConfig(GLConfig):
     PLACEMENT_KNOBS: ClassVar[tuple[str, ...]] = ("grid_phase",)
 
     resolution: int = knob(64, choices=RESOLUTIONS, doc="voxels per axis")
+    grid_axes: str = knob("scene", choices=("world", "scene"),
+                          doc="axes of the voxel grid and its six directions: 'scene' (the scene's own box frame, "
+                              "renderers/gl/axes.py, the same frame as LRSM's facing textures: the world frame "
+                              "wherever that is as good, e.g. every shipped scene) or 'world' (Crassin et al.'s "
+                              "world-aligned grid; a tilted box loses energy: Cornell turned 35 deg about a tilted "
+                              "axis 0.75x Mitsuba's mean, 0.86x untouched)")
     cones: int = knob(9, choices=CONE_COUNTS, doc="diffuse cones per pixel")
     arrangement: str = knob("rings", choices=ARRANGEMENTS, doc="diffuse cone arrangement")
     voxel_supersample: int = knob(2, lo=1, hi=4, doc="voxelization fragments per voxel along each axis")

@@ -51,6 +51,9 @@ class VCTRenderer(GLRenderer):
         self.subsample_pass = SubsamplePass(gl_context, self.objects)
         self.upsample_pass = UpsamplePass(gl_context, self.objects)
         self.grid = None
+        from renderers.gl.axes import SceneAxesCache
+
+        self._axes = SceneAxesCache()
         self._last_stats: dict = {}
         self._transmittance = False
         self._opacity_interp = "opacity"
@@ -59,7 +62,8 @@ class VCTRenderer(GLRenderer):
         cfg: VCTConfig = inputs.config
         scene = inputs.scene
         phase = grid_phase_offset(cfg.grid_phase)
-        grid = voxel_grid(scene, cfg.resolution, phase)
+        frame = self._axes.get(scene) if cfg.grid_axes == "scene" else None
+        grid = voxel_grid(scene, cfg.resolution, phase, frame=frame)
         self.grid = grid
         self.storage.ensure(cfg.resolution)
         with inputs.timer("vct.voxelize"):
@@ -91,7 +95,8 @@ class VCTRenderer(GLRenderer):
             with inputs.timer("vct.upsample"):
                 out = self.upsample_pass.run(out, g_low, inputs.gbuffer, scale=scale, camera=inputs.camera)
         self._last_stats = {"voxel_bytes": self.storage.gpu_bytes(), "voxel_resolution": cfg.resolution,
-                            "voxel_size": grid.voxel_size, "voxel_grid_phase": list(phase)}
+                            "voxel_size": grid.voxel_size, "voxel_grid_phase": list(phase),
+                            "voxel_grid_frame": [round(float(v), 6) for v in grid.frame]}
         return out
 
     def cone_transmittance(self, scene, config=None) -> tuple[np.ndarray, np.ndarray]:

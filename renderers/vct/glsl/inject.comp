@@ -20,7 +20,7 @@ void main() {
     if (p.w < 0.5) return;
     vec3 flux = texelFetch(u_rsm_flux, t, 0).rgb;
     if (max(flux.r, max(flux.g, flux.b)) <= 0.0) return;
-    ivec3 v = ivec3(floor((p.xyz - u_vox_origin) / u_vox_size));
+    ivec3 v = ivec3(floor((u_vox_frame * p.xyz - u_vox_origin) / u_vox_size));
     if (!voxel_inside(v)) return;
     int base = VOXEL_UINTS * voxel_index(v);
     vec3 f = flux * u_flux_scale;
@@ -28,7 +28,7 @@ void main() {
     atomicAdd(vox[base + VOX_FLUX + 0], q.r);
     atomicAdd(vox[base + VOX_FLUX + 1], q.g);
     atomicAdd(vox[base + VOX_FLUX + 2], q.b);
-    vec3 n = texelFetch(u_rsm_normal, t, 0).xyz;
+    vec3 n = u_vox_frame * texelFetch(u_rsm_normal, t, 0).xyz;  // along the grid's axes
     for (int i = 0; i < 3; ++i) {
         int slot = facing_slot(i, n[i]);
         uvec3 qd = uvec3(f * abs(n[i]) + 0.5);

@@ -99,6 +99,8 @@ float g_cone_alpha = 0.0;
 int g_cone_end = 0;
 
 vec3 trace_cone(vec3 origin, vec3 dir, float tan_half) {
+    origin = u_vox_frame * origin;  // world -> the grid's frame (identity for the world-aligned grid)
+    dir = u_vox_frame * dir;
     g_cone_end = 0;
     vec3 c = vec3(0.0);
     float a = 0.0;

@@ -1,5 +1,5 @@
 // The dense voxel grid of renderers/vct (see renderers/vct/passes/grid.py).
-// World point p lies in voxel floor((p - u_vox_origin) / u_vox_size), 0 <= index < u_vox_res.
+// World point p lies in voxel floor((u_vox_frame * p - u_vox_origin) / u_vox_size), 0 <= index < u_vox_res.
 // SSBO layout during a frame: VOXEL_UINTS uints per voxel, x-fastest voxel order:
 //   [0]      surface area inside the voxel                      (units: voxel face area / AREA_SCALE)
 //   [1..6]   projected area for ray direction D = +x, -x, +y, -y, +z, -z: sum of area * |n_axis|
@@ -9,7 +9,8 @@
 //            ray (n.D < 0), times |n_axis|                      (same units)
 // Surfaces are one-sided for the cones, like Mitsuba's BSDFs: a ray that meets a surface from its
 // back is neither lit nor blocked by it (closed objects still block: their front faces do).
-uniform vec3 u_vox_origin;   // world position of the grid's min corner
+uniform mat3 u_vox_frame;    // world -> grid axes (knob grid_axes; identity = the world-aligned grid)
+uniform vec3 u_vox_origin;   // position of the grid's min corner, in the grid's frame (u_vox_frame * world)
 uniform float u_vox_size;    // world size of one voxel
 uniform int u_vox_res;       // voxels per axis
 

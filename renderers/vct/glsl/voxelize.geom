@@ -26,7 +26,8 @@ uniform int u_raster_res;
 uniform int u_conservative;
 
 void main() {
-    vec3 nf = cross(v_world[1] - v_world[0], v_world[2] - v_world[0]);
+    vec3 w[3] = vec3[3](u_vox_frame * v_world[0], u_vox_frame * v_world[1], u_vox_frame * v_world[2]);  // grid frame
+    vec3 nf = cross(w[1] - w[0], w[2] - w[0]);
     float len = length(nf);
     if (len <= 0.0) return;
     vec3 an = abs(nf / len);
@@ -36,7 +37,7 @@ void main() {
     vec3 g[3];
     vec3 ndc[3];
     for (int i = 0; i < 3; ++i) {
-        g[i] = (v_world[i] - u_vox_origin) / u_vox_size;
+        g[i] = (w[i] - u_vox_origin) / u_vox_size;
         vec3 q = (axis == 0) ? g[i].yzx : ((axis == 1) ? g[i].zxy : g[i].xyz);  // xy: raster plane, z: depth
         ndc[i] = q / float(u_vox_res) * 2.0 - 1.0;
     }

@@ -35,6 +35,9 @@ class VoxelGrid:
     origin: tuple[float, float, float]
     voxel_size: float
     resolution: int
+    #: world -> grid axes, 3x3 row-major (rows: the grid's axes in world coordinates); ``origin`` is in that
+    #: frame.  Identity: the world-aligned grid (Crassin et al.'s); knob ``grid_axes``.
+    frame: tuple = (1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0)
 
     @property
     def extent(self) -> float:
@@ -48,7 +51,13 @@ class VoxelGrid:
     def uniforms(self) -> dict:
         """The ``u_vox_*`` uniforms of ``glsl/voxel_grid.glsl``."""
         return {"u_vox_origin": tuple(float(c) for c in self.origin), "u_vox_size": float(self.voxel_size),
-                "u_vox_res": int(self.resolution)}
+                "u_vox_res": int(self.resolution),
+                # column-major for GL: the transpose of the row-major frame
+                "u_vox_frame": np.asarray(self.frame, dtype=np.float32).reshape(3, 3).T}
+
+    def to_grid(self, points) -> np.ndarray:
+        """World points (..., 3) in the grid's frame (the space ``origin`` lives in)."""
+        return np.asarray(points, dtype=np.float64) @ np.asarray(self.frame, dtype=np.float64).reshape(3, 3).T
 
 
 #: Roberts' R3 low-discrepancy sequence: phi_3 is the real root of x^4 = x + 1.
@@ -71,17 +80,26 @@ def grid_phase_offset(index: int) -> tuple[float, float, float]:
     return tuple(float(c) for c in p)
 
 
-def voxel_grid(scene, resolution: int, phase: tuple[float, float, float] = (0.0, 0.0, 0.0)) -> VoxelGrid:
+def voxel_grid(scene, resolution: int, phase: tuple[float, float, float] = (0.0, 0.0, 0.0),
+               frame=None) -> VoxelGrid:
     """The cube around ``scene.bounds()`` with GRID_PAD_VOXELS empty voxels of margin, shifted by
-    ``phase`` voxels (each |phase_i| <= 0.5, so the bounds stay at least half a voxel inside)."""
+    ``phase`` voxels (each |phase_i| <= 0.5, so the bounds stay at least half a voxel inside).
+    ``frame``: a 3x3 rotation (rows: the grid's axes in world coordinates, renderers/gl/axes.py); the
+    cube is then fitted around the scene's bounds in that frame.  None or the identity: the world grid."""
     if any(abs(float(c)) > 0.5 for c in phase):
         raise ValueError(f"grid phase must lie in [-0.5, 0.5] voxels per axis, got {tuple(phase)}")
-    lo, hi = scene.bounds()
+    rot = np.eye(3) if frame is None else np.asarray(frame, dtype=np.float64).reshape(3, 3)
+    if np.array_equal(rot, np.eye(3)):
+        lo, hi = scene.bounds()
+    else:
+        pts = np.concatenate([np.asarray(m.positions, np.float64) for m in scene.meshes]) @ rot.T
+        lo, hi = pts.min(axis=0), pts.max(axis=0)
     longest = max(float(np.max(hi - lo)), 1e-6)
     size = longest / (resolution - 2.0 * GRID_PAD_VOXELS)
     centre = 0.5 * (lo + hi)
     origin = centre - 0.5 * size * resolution + size * np.asarray(phase, dtype=np.float64)
-    return VoxelGrid(tuple(float(c) for c in origin), float(size), int(resolution))
+    return VoxelGrid(tuple(float(c) for c in origin), float(size), int(resolution),
+                     tuple(float(v) for v in rot.reshape(-1)))
 
 
 class GridStorage:
