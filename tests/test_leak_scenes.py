@@ -219,3 +219,48 @@ def test_a_run_refuses_a_leak_box_outside_the_view_before_anything_renders(tmp_p
     with pytest.raises(LeakSceneError, match="zero region covers no pixel") as e:
         runner.plan_run(cfg)
     assert e.value.key == "leak.zero" and "far-zero.toml" in str(e.value)
+
+
+def test_a_run_goes_on_past_a_leak_scene_whose_zero_region_is_lit(tmp_path):
+    """Bad input found when the reference renders (a wall too low to hide the zero region): that scene is
+    reported, naming it and the light measured there, and its jobs fail; the scenes around it are evaluated
+    and the table is written (the run stopped, and lost the table of the scenes that had finished)."""
+    from pathlib import Path
+
+    from harness.batch import load_run_config, run_batch
+
+    text = (Path(__file__).resolve().parents[1] / "scenes" / "data" / "leak-thin.toml").read_text()
+    old = "to_world = [{scale = [0.015, 0.6, 1.2]}, {translate = [0.0, 0.6, 0.0]}]"
+    assert old in text
+    low = tmp_path / "low-wall.toml"
+    low.write_text(text.replace('name = "leak-thin"', 'name = "low-wall"')
+                   .replace(old, "to_world = [{scale = [0.015, 0.1, 1.2]}, {translate = [0.0, 0.1, 0.0]}]"))
+    cfg = tmp_path / "run.toml"
+    cfg.write_text(f"""
+name = "past-a-bad-scene"
+size = [48, 27]
+[reference]
+spp = 16
+cache_dir = "{(tmp_path / 'cache').as_posix()}"
+[equal_quality]
+max_spp = 2
+[comparison]
+flip = false
+[timing]
+interleaved = false
+repeats = 1
+[[scenes]]
+name = "cornell"
+[[scenes]]
+name = "{low.as_posix()}"
+[renderers.rsm]
+""")
+    from harness.batch.runner import BatchError
+
+    with pytest.raises(BatchError, match="1 of 2 jobs failed") as e:  # exit status 1: a job failed
+        run_batch(load_run_config(cfg), out_dir=tmp_path / "out")
+    result = e.value.result
+    assert any("low-wall" in w and "not dark in the Mitsuba reference" in w for w in result.warnings)
+    assert len(result.failed) == 1 and len(result.computed) == 1
+    table = (tmp_path / "out" / "past-a-bad-scene" / "results.csv").read_text()
+    assert "cornell" in table and "low-wall" not in table

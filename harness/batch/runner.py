@@ -38,7 +38,7 @@ from harness.confine import check_cache_dir, check_output_root
 from scenes.errors import AssetNotFoundError, ConfigError, LrsmError
 
 from .config import RunConfig, resolve_frames
-from .executors import Executor, InProcessExecutor, Task
+from .executors import DependencyError, Executor, InProcessExecutor, Task
 from .jobs import PRESET_ALIASES_COLUMN, JobSpec, PlannedScene, expand_jobs
 from .store import RunStore, safe_name
 from .cost import CostItem, combine_batches, cost_columns, cost_task
@@ -401,6 +401,14 @@ def _run_locked(config: RunConfig, plan: RunPlan, store: RunStore, prov: dict, *
             if task.kind != "job":  # a scene's reference or curve: its failure stops the run, as before
                 ps = scene_of[task.key]
                 if isinstance(outcome, BaseException):
+                    from scenes.leak import LeakSceneError
+
+                    if isinstance(outcome, LeakSceneError):  # the scene is wrong, not the run: the others go on
+                        plan.warnings.append(f"scene '{ps.name}' not evaluated: {outcome}")
+                        _emit(progress, "warning", message=plan.warnings[-1])
+                        continue  # its jobs come back failed (DependencyError naming this error)
+                    if isinstance(outcome, DependencyError) and isinstance(outcome.cause, LeakSceneError):
+                        continue  # the scene's spp curve: not run, for the reason reported above
                     raise outcome
                 if task.kind == "reference":
                     variant = outcome["variant"]
