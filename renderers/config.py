@@ -55,7 +55,10 @@ class KnobConfig:
         return {f.name: f for f in dataclasses.fields(cls)}
 
     @classmethod
-    def from_mapping(cls, values: dict[str, Any] | None = None, *, source: str = "config"):
+    def from_mapping(cls, values: dict[str, Any] | None = None, *, source: str = "config", strict: bool = False):
+        """A validated config from ``values``.  Strings are parsed as the knob's type (command-line ``--set``
+        values) unless ``strict`` (a typed file such as TOML: ``cones = "16"`` is then an error, as a quoted
+        number is in every other key of a run config)."""
         values = dict(values or {})
         fields = cls.knobs()
         hints = typing.get_type_hints(cls)
@@ -64,6 +67,10 @@ class KnobConfig:
             if k not in fields:
                 raise ConfigError(source, k, f"unknown knob '{k}' for {cls.__name__}{suggest(k, fields)}",
                                   f"known knobs: {', '.join(sorted(fields))}")
+            if strict and isinstance(v, str) and hints[k] is not str:
+                kind = {bool: "true or false", int: "an integer", float: "a number"}.get(hints[k], "a value")
+                raise ConfigError(source, k, f"expected {kind}, got the string {v!r}",
+                                  f"write it without quotes: {k} = {v}")
             kwargs[k] = cls._coerce(source, k, v, hints[k], fields[k])
         cfg = cls(**kwargs)
         cfg.validate(source)

@@ -89,7 +89,7 @@ def load_presets_file(path: Path | str) -> dict[str, dict[str, dict]]:
             if not isinstance(knobs, dict) or any(isinstance(v, dict) for v in knobs.values()):
                 raise ConfigError(str(p), f"{renderer}.{name}", "expected a table of knob = value pairs")
             if getattr(cls, "Config", None) is not None:
-                cls.Config.from_mapping(dict(knobs), source=f"{p}: [{renderer}.{name}]")
+                cls.Config.from_mapping(dict(knobs), source=f"{p}: [{renderer}.{name}]", strict=True)
             out.setdefault(renderer, {})[name] = dict(knobs)
     return out
 

@@ -106,3 +106,19 @@ def test_cones16_preset_is_valid_and_differs_from_the_defaults():
     assert cfg.cones == 16 and cfg.interleave == 2 and cfg.interleave_filter and cfg.blur >= cfg.interleave
     d = LRSMConfig()
     assert all(getattr(d, k) != v for k, v in p.items())
+
+
+def test_a_quoted_number_in_a_typed_file_is_an_error_but_not_on_the_command_line():
+    """``cones = "16"`` in a run config, presets file or tuning config was silently read as 16 (while a quoted
+    ``reference.spp`` was refused); the command line's ``--set cones=16`` still parses its strings."""
+    from renderers.lrsm.config import LRSMConfig
+
+    with pytest.raises(ConfigError, match="expected an integer, got the string '16'") as exc:
+        _cfg({"lrsm": {"knobs": {"cones": "16"}}})
+    assert "without quotes" in exc.value.fix
+    with pytest.raises(ConfigError, match="expected true or false, got the string 'false'"):
+        _cfg({"lrsm": {"knobs": {"occlusion": "false"}}})
+    with pytest.raises(ConfigError, match="expected a number"):
+        _cfg({"vct": {"sweep": [{"step": ["0.5"]}]}})
+    assert _cfg({"lrsm": {"knobs": {"split": "quantile"}}})  # a string knob takes a string
+    assert LRSMConfig.from_mapping({"cones": "16", "occlusion": "false"}, source="--set").cones == 16

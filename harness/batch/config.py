@@ -537,7 +537,7 @@ def _renderer_class(r: _Reader, name: str, key: str):
 def _validate_knobs(r: _Reader, cls, values: dict, key: str) -> dict:
     """Validate ``values`` with the renderer's Config; return the complete knob dict."""
     try:
-        full = cls.Config.from_mapping(dict(values), source=f"{r.source}: {key}").to_dict()
+        full = cls.Config.from_mapping(dict(values), source=f"{r.source}: {key}", strict=True).to_dict()
     except ConfigError:
         raise
     except (TypeError, ValueError) as exc:

@@ -180,7 +180,7 @@ def parse_tune_config(data: dict, *, source: str = "<tune config>", base_dir: Pa
             raise ConfigError(source, f"knobs.{r}", f"'{r}' is not one of the tuned techniques", "add it to [techniques]")
         from renderers.registry import renderer_class
 
-        renderer_class(r).Config.from_mapping(knobs, source=f"{source}: knobs.{r}")
+        renderer_class(r).Config.from_mapping(knobs, source=f"{source}: knobs.{r}", strict=True)
         both = sorted(set(knobs) & set(techniques[r]))
         if both:
             raise ConfigError(source, f"knobs.{r}", f"knobs {both} are both fixed and tuned", "remove one of the two")
