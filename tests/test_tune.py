@@ -40,6 +40,10 @@ def test_bad_tuning_configs_are_clear_errors():
     assert exc.value.key == "techniques.mitsuba"
     with pytest.raises(ConfigError, match="unknown scene"):
         parse_tune_config(_data(eval_scenes=["cornel"]), source="x.toml")
+    # a path to a missing file is not an 'unknown scene': it says where it looked
+    with pytest.raises(ConfigError, match=r"scene file '../nowhere/missing.toml' not found \(looked for /") as exc:
+        parse_tune_config(_data(tune_scenes=["../nowhere/missing.toml"]), source="x.toml", base_dir="/tmp")
+    assert "tuning config's folder" in str(exc.value)
     # a mistyped objective used to pass (it only had to contain a dot): every job rendered, the presets came out
     # as the defaults (no finite score) and the tuning page's log-scale plot crashed
     with pytest.raises(ConfigError, match="unknown objective 'total.relmsee'.*did you mean 'total.relmse'") as exc:
@@ -183,7 +187,7 @@ def test_scene_files_of_the_user_tune_and_evaluate(tmp_path):
     both = parse_tune_config(_data(tune_scenes=["scenes/my-box.toml"], eval_scenes=[str(own)]), source=str(cfgfile),
                              base_dir=tmp_path)
     assert len(both.warnings) == 1 and "my-box" in both.warnings[0] and "not held out" in both.warnings[0]
-    with pytest.raises(ConfigError, match="unknown scene 'scenes/none.toml'.*relative to the tuning config"):
+    with pytest.raises(ConfigError, match="scene file 'scenes/none.toml' not found.*the tuning config's folder"):
         parse_tune_config(_data(tune_scenes=["scenes/none.toml"]), source=str(cfgfile), base_dir=tmp_path)
     (tmp_path / "room.glb").write_bytes(b"glTF\x02\x00\x00\x00\xff\xfe")  # binary: named after the file, not parsed
     assert parse_tune_config(_data(tune_scenes=["room.glb"]), source=str(cfgfile), base_dir=tmp_path).tune_scenes \

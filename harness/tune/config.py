@@ -82,7 +82,7 @@ def load_tune_config(path: Path | str) -> TuneConfig:
 def _scenes(data, key, source, base_dir) -> tuple[tuple[str, ...], tuple[str, ...]]:
     """(names, sources) of a scene list: a shipped name stands for itself; a path (relative to the
     tuning config) must be a scene .toml, whose ``name`` (else its file stem) is the results' scene."""
-    from scenes.loader import GLTF_SUFFIXES, shipped_scenes
+    from scenes.loader import GLTF_SUFFIXES, looks_like_scene_path, missing_scene_file, shipped_scenes
 
     shipped = shipped_scenes()
     v = data.get(key)
@@ -98,6 +98,9 @@ def _scenes(data, key, source, base_dir) -> tuple[tuple[str, ...], tuple[str, ..
         cand = Path(s)
         if not cand.is_absolute() and base_dir is not None:
             cand = Path(base_dir) / cand
+        if not cand.is_file() and looks_like_scene_path(s):
+            msg, fix = missing_scene_file(s, cand.resolve(), "the tuning config's folder")
+            raise ConfigError(source, key, msg, fix)
         if not cand.is_file():
             raise ConfigError(source, key, f"unknown scene '{s}'{suggest(s, shipped)}",
                               f"use one of {', '.join(shipped)} or a path to a scene .toml or "
