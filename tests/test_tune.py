@@ -135,7 +135,9 @@ def test_tiny_tuning_run_end_to_end(tmp_path):
     assert res.evaluations_per_technique == {"rsm": 2}  # a budget of 3, but the space holds 2 configurations
     assert any("rsm: its knob space holds only 1 configuration(s) besides its defaults, so it got 2 evaluations, "
                "not 3" in w for w in res.warnings)
-    assert "searched exhaustively" in res.page_path.read_text()
+    page = res.page_path.read_text()
+    assert "searched exhaustively" in page and "held-out evaluation on occluder" in page
+    assert page.index("warning:") < page.index("evaluations per technique")  # failures first
     scores = {c["preset"]: c["score"] for c in res.candidates}
     assert set(scores) == {"t000", "t001"} and all(np.isfinite(list(scores.values())))
     best = min(scores, key=scores.get)
@@ -209,3 +211,20 @@ def test_tuning_plot_survives_candidates_without_a_score():
     assert plot_svg(res, "leak.leaked_light").lstrip().startswith(b"<?xml")
     res.candidates.append({"renderer": "rsm", "cost_ms": 11.0, "score": 0.02})
     assert b"<svg" in plot_svg(res, "total.relmse")
+
+
+def test_tuning_page_does_not_call_a_tuned_on_scene_held_out(tmp_path):
+    """The page said 'held-out evaluation on cornell, occluder' beside its own warning that cornell is tuned on."""
+    from types import SimpleNamespace
+
+    from harness.tune.page import write_tuning_page
+
+    cfg = parse_tune_config(_data(eval_scenes=["cornell", "occluder"]), source="x.toml")
+    res = SimpleNamespace(run_dir=tmp_path, page_path=tmp_path / "tuning.html", warnings=list(cfg.warnings),
+                          candidates=[{"renderer": "rsm", "preset": "t000", "score": 0.02, "cost_ms": 5.0}],
+                          chosen={"rsm": {"preset": "t000", "knobs": {}, "score": 0.02, "cost_ms": 5.0}},
+                          evaluation=[], evaluations_per_technique={"rsm": 1})
+    write_tuning_page(res, cfg)
+    page = res.page_path.read_text()
+    assert "evaluation (not held out: cornell is also tuned on) on cornell, occluder" in page
+    assert "held-out evaluation" not in page.lower()

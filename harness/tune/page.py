@@ -68,16 +68,20 @@ def write_tuning_page(result, cfg) -> None:
     """Write ``tuning.svg`` and ``tuning.html`` into ``result.run_dir``."""
     write_bytes(result.run_dir / "tuning.svg", plot_svg(result, cfg.objective))
     e = html.escape
+    tuned_on = set(cfg.sources("tune"))
+    shared = [n for n, src in zip(cfg.eval_scenes, cfg.sources("eval")) if src in tuned_on or n in cfg.tune_scenes]
+    held = ("held-out evaluation" if not shared else
+            f"evaluation (not held out: {', '.join(shared)} {'is' if len(shared) == 1 else 'are'} also tuned on)")
     parts = [f"<!doctype html><meta charset='utf-8'><title>lrsm tune: {e(cfg.name)}</title>",
              "<style>body{font-family:sans-serif;max-width:1100px;margin:1em auto}table{border-collapse:collapse}"
              "td,th{border:1px solid #ccc;padding:2px 6px;font-size:13px}.warn{color:#a40}</style>",
-             f"<h1>Equal-budget tuning: {e(cfg.name)}</h1>",
-             f"<p>{cfg.per_technique} evaluations per technique ({e(cfg.method)}, seed {cfg.seed}; the first is the "
-             f"default configuration), objective: mean <code>{e(cfg.objective)}</code> over the tuning scenes "
-             f"{e(', '.join(cfg.tune_scenes))}; held-out evaluation on {e(', '.join(cfg.eval_scenes))}; "
-             f"{cfg.size[0]}x{cfg.size[1]}, reference {int(cfg.reference.get('spp', 64))} spp.</p>"]
-    for w in result.warnings:
+             f"<h1>Equal-budget tuning: {e(cfg.name)}</h1>"]
+    for w in result.warnings:  # failures first
         parts.append(f"<p class='warn'>warning: {e(w)}</p>")
+    parts.append(f"<p>{cfg.per_technique} evaluations per technique ({e(cfg.method)}, seed {cfg.seed}; the first is "
+                 f"the default configuration), objective: mean <code>{e(cfg.objective)}</code> over the tuning scenes "
+                 f"{e(', '.join(cfg.tune_scenes))}; {e(held)} on {e(', '.join(cfg.eval_scenes))}; "
+                 f"{cfg.size[0]}x{cfg.size[1]}, reference {int(cfg.reference.get('spp', 64))} spp.</p>")
     parts.append("<img src='tuning.svg' alt='error against cost per technique'>")
     parts.append("<h2>Chosen presets (<code>tuned-presets.toml</code>)</h2><table><tr><th>technique</th>"
                  "<th>evaluations</th><th>default score</th><th>tuned score</th><th>tuned ms</th><th>knobs</th></tr>")
@@ -87,7 +91,7 @@ def write_tuning_page(result, cfg) -> None:
         parts.append(f"<tr><td>{e(r)}</td><td>{result.evaluations_per_technique.get(r, 0)}</td>"
                      f"<td>{_fmt(default['score']) if default else 'n/a'}</td><td>{_fmt(ch['score'])}</td>"
                      f"<td>{_fmt(ch['cost_ms'])}</td><td>{knobs}</td></tr>")
-    parts.append("</table><h2>Held-out evaluation</h2>")
+    parts.append(f"</table><h2>{e(held[0].upper() + held[1:])}</h2>")
     rows = result.evaluation
     cols = [c for c in EVAL_COLUMNS if any(c in r for r in rows)]
     parts.append("<table><tr><th>scene</th><th>technique</th><th>preset</th>"
