@@ -241,3 +241,15 @@ def test_render_technique_with_a_wrong_shape_is_exit_2(wrong_shape_technique, tm
     assert ("renderer 'wrongshape': _indirect returned an indirect image of shape (27, 49, 3), "
             "expected (27, 48, 3)") in err, err
     assert not (tmp_path / "out" / "total.exr").exists()
+
+
+def test_every_command_with_a_reference_cache_takes_cache_dir():
+    """One name for one thing: parity called its cache option --cache while run, reference, bench and tune say
+    --cache-dir (the old spelling still works)."""
+    from harness.cli import build_parser
+
+    parser, _ = build_parser()
+    for argv in (["parity", "--scene", "cornell", "--cache-dir", "/tmp/c"], ["parity", "--scene", "cornell", "--cache", "/tmp/c"],
+                 ["run", "--cache-dir", "/tmp/c"], ["reference", "--scene", "cornell", "--out", "/tmp/o", "--cache-dir", "/tmp/c"]):
+        args = parser.parse_args(argv)
+        assert str(getattr(args, "cache", None) or getattr(args, "cache_dir", None)) == "/tmp/c", argv

@@ -31,7 +31,7 @@ def add_parser(sub):
                    + " (e.g. --bar ssim>=0.97 --bar mean_rel_diff<=0.02)")
     p.add_argument("--out", type=Path, default=None, metavar="DIR",
                    help="write parity.json and gl/ref/diff/edge PNGs + EXRs per scene into DIR")
-    p.add_argument("--cache", type=Path, default=None, metavar="DIR",
+    p.add_argument("--cache-dir", "--cache", dest="cache", type=Path, default=None, metavar="DIR",
                    help="reference cache folder (default: the one `lrsm reference` and `lrsm run` share, "
                    "$LRSM_CACHE/references or ~/.cache/lrsm/references)")
     p.add_argument("--no-cache", action="store_true", help="render the reference without the cache")
