@@ -551,3 +551,11 @@ def test_a_crashing_renderer_fails_the_gate(tmp_path, capsys, monkeypatch):
     assert rc == 1
     assert "job cornell/lrsm failed: RuntimeError: boom" in out
     assert all(c["verdict"] == NOT_MEASURED for (j, _), c in verdicts.items() if j == "cornell/lrsm")
+
+
+def test_a_set_typo_is_blamed_on_set():
+    """gate --set lrsm.conez=3 was reported as the suite file's 'renderers.lrsm.knobs' error."""
+    with pytest.raises(ConfigError, match="unknown knob 'conez'.*did you mean 'cones'") as exc:
+        load_suite(SUITE, sets={"lrsm.conez": "3"})
+    assert exc.value.source == "--set lrsm.conez=3" and "suite.toml" not in str(exc.value)
+    assert load_suite(SUITE, sets={"lrsm.cones": "16"}) is not None

@@ -201,7 +201,13 @@ def _apply_sets(data: dict, sets: dict[str, str], source: str) -> None:
         spec = renderers[rname]
         if not isinstance(spec, dict):
             raise ConfigError(source, f"renderers.{rname}", "expected a table")
-        spec.setdefault("knobs", {})[knob_name] = parse_value(text)
+        from renderers.registry import renderer_class
+
+        cls = renderer_class(rname, source=source, key=f"renderers.{rname}")
+        value = parse_value(text)
+        # checked here, so a typo names --set and not the suite's knobs table
+        cls.Config.from_mapping({knob_name: value}, source=f"--set {key}={text}")
+        spec.setdefault("knobs", {})[knob_name] = value
 
 
 def load_suite(path: Path | str, *, sets: dict[str, str] | None = None, only: list[str] | None = None,
