@@ -124,3 +124,18 @@ def test_vct_grid_in_the_scene_frame_conserves_area(vct_renderer):
                 for m in load_scene_dict(d, size=(32, 24)).meshes)
     assert out["tilted"][0] == pytest.approx(total, rel=0.03)
     assert out["tilted"][1] == pytest.approx(out["untouched"][1], rel=0.03)
+
+
+def test_one_tilted_plane_gets_its_own_frame():
+    """A scene whose only direction is one tilted floor has no pair of orthogonal dominant normals: its frame
+    comes from that normal alone (completed by a world axis), which puts the floor on an axis (score 1)."""
+    s = load_scene_dict({
+        "name": "tilted-floor",
+        "camera": {"position": [0.0, 3.0, 3.0], "target": [0.0, 0.0, 0.0], "fov": 60.0, "resolution": [32, 32]},
+        "light": {"type": "directional", "direction": [0.0, -1.0, 0.0], "irradiance": [3.0] * 3},
+        "materials": {"grey": {"albedo": [0.6] * 3}},
+        "shapes": [{"name": "floor", "type": "rectangle", "material": "grey",
+                    "to_world": [{"rotate": [1, 0, 0, -90]}, {"rotate": [0.3, 0.2, 1.0, 28.0]}]}]})
+    n, a = _normals_areas(s)
+    assert axes_score(np.eye(3), n, a) > 1.2
+    assert axes_score(scene_axes(s), n, a) == pytest.approx(1.0, abs=1e-6)

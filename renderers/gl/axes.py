@@ -9,7 +9,8 @@ of a wall that faces away).  Measured (bench/orientation.py, Cornell turned 20 d
 world's makes a box scene's walls axis-aligned again wherever it stands.
 
 :func:`scene_axes` finds that frame from the triangles' area-weighted normals: candidates from pairs of
-near-orthogonal dominant normal directions, refined by averaging the normals near each axis, scored by
+near-orthogonal dominant normal directions (and from each one alone, completed by the world axis most
+orthogonal to it), refined by averaging the normals near each axis, scored by
 the mean L1 norm of the rotated normals (1 when every surface lies on an axis, up to sqrt(3)).  The world
 frame is kept (the identity, so images are bit for bit unchanged) unless a candidate lowers that score by
 more than :data:`KEEP_WORLD_GAIN`.
@@ -119,17 +120,19 @@ def scene_axes(scene) -> np.ndarray:
         if all(abs(dirs[j] @ p) < np.cos(np.radians(10.0)) for p in peaks):
             peaks.append(dirs[j])
     best, best_score = eye, axes_score(eye, hn, ha)
-    for a in range(len(peaks)):
-        for b in range(a + 1, len(peaks)):
-            if abs(peaks[a] @ peaks[b]) > _ORTHO_COS:
-                continue
-            f = _frame(peaks[a], peaks[b])
-            if f is None:
-                continue
-            f = _refine(f, hn, ha)
-            s = axes_score(f, hn, ha)  # candidates compete on the largest triangles; the winner on all below
-            if s < best_score:
-                best, best_score = f, s
+    # pairs of near-orthogonal peaks, and each peak alone completed by the world axis most orthogonal to it
+    # (a scene with one dominant direction, e.g. a single tilted floor, has no orthogonal pair)
+    pairs = [(peaks[a], peaks[b]) for a in range(len(peaks)) for b in range(a + 1, len(peaks))
+             if abs(peaks[a] @ peaks[b]) <= _ORTHO_COS]
+    pairs += [(p, eye[int(np.argmin(np.abs(p)))]) for p in peaks]
+    for pa, pb in pairs:
+        f = _frame(pa, pb)
+        if f is None:
+            continue
+        f = _refine(f, hn, ha)
+        s = axes_score(f, hn, ha)  # candidates compete on the largest triangles; the winner on all below
+        if s < best_score:
+            best, best_score = f, s
     if best is eye or world - axes_score(best, normals, areas) <= KEEP_WORLD_GAIN:
         return eye
     if np.linalg.det(best) < 0:
