@@ -7,7 +7,10 @@ translated as a whole (camera and light with it) has the same one-bounce image
 from __future__ import annotations
 
 import copy
-import math
+
+import numpy as np
+
+from .geometry import rotate
 
 __all__ = ["transform_scene_data"]
 
@@ -25,7 +28,7 @@ def transform_scene_data(data: dict, *, scale: float = 1.0, rotate_y: float = 0.
         every surface, hence the image, stays the same.
     rotate_y : float
         Degrees about ``axis`` (default the world's +y axis), as Mitsuba's ``rotate = [x, y, z, deg]``
-        (right-handed, Rodrigues); light directions turn too.
+        (right-handed, :func:`scenes.geometry.rotate`); light directions turn too.
     axis : 3 floats
         The rotation axis (normalised here; not zero).  A tilted axis puts every wall of a box scene off
         the world axes, which the techniques' world-axis representations see (bench/orientation.py).
@@ -48,21 +51,14 @@ def transform_scene_data(data: dict, *, scale: float = 1.0, rotate_y: float = 0.
     d = copy.deepcopy(data)
     if rotate_y and "leak" in d:
         raise ValueError("a leak scene's zero/lit regions are world-axis boxes and cannot be turned")
-    k = [float(x) for x in axis]
-    norm = math.sqrt(sum(x * x for x in k))
-    if not norm > 0:
+    k = np.asarray(axis, dtype=np.float64)
+    if not np.linalg.norm(k) > 0:
         raise ValueError(f"axis must not be zero, got {axis}")
-    k = [x / norm for x in k]
-    a = math.radians(rotate_y)
-    c, s = math.cos(a), math.sin(a)
+    k = [float(x) for x in k / np.linalg.norm(k)]
+    r = rotate(k, rotate_y)[:3, :3]  # the loader's own rotate step, so shapes, camera and light turn alike
 
-    def turn(v):  # Rodrigues: v c + (k x v) s + k (k . v)(1 - c)
-        if not rotate_y:
-            return [float(x) for x in v]
-        v = [float(x) for x in v]
-        kv = sum(k[i] * v[i] for i in range(3))
-        cross = [k[1] * v[2] - k[2] * v[1], k[2] * v[0] - k[0] * v[2], k[0] * v[1] - k[1] * v[0]]
-        return [v[i] * c + cross[i] * s + k[i] * kv * (1.0 - c) for i in range(3)]
+    def turn(v):
+        return [float(x) for x in (r @ np.asarray(v, dtype=np.float64))] if rotate_y else [float(x) for x in v]
 
     def move(p):
         q = turn([float(x) * scale for x in p])

@@ -18,6 +18,16 @@ from scenes.model import DirectionalLight, Scene, SpotLight
 __all__ = ["spot_falloff", "light_incident", "ggx_D", "smith_g1", "bsdf_eval", "occluded", "direct_radiance", "floor_bounce"]
 
 
+def rotation(axis, degrees: float) -> np.ndarray:
+    """3x3 right-handed rotation about ``axis`` by ``degrees`` (Rodrigues: I + sin t K + (1 - cos t) K^2),
+    written independently of scenes.geometry.rotate so a turned scene can be checked against it."""
+    k = np.asarray(axis, dtype=np.float64)
+    k = k / np.linalg.norm(k)
+    K = np.array([[0.0, -k[2], k[1]], [k[2], 0.0, -k[0]], [-k[1], k[0], 0.0]])
+    t = np.radians(degrees)
+    return np.eye(3) + np.sin(t) * K + (1.0 - np.cos(t)) * K @ K
+
+
 def spot_falloff(cos_theta, cutoff_deg: float, beam_deg: float):
     """Mitsuba spot falloff for the cosine between the spot axis and light->point."""
     c = np.asarray(cos_theta, dtype=np.float64)

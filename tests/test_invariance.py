@@ -87,9 +87,10 @@ def test_transform_scene_data_moves_everything_and_copies():
 
 
 def test_a_turn_about_a_tilted_axis_moves_shapes_camera_and_light_alike():
-    """Known truth: the loader's own ``rotate`` step (applied to the shapes) and this module's Rodrigues turn
-    (applied to camera and light) are two implementations of one rotation; a vertex and the light must land
-    where the turned originals do.  90 degrees about +x maps z to -y (right-handed, as Mitsuba)."""
+    """Known truth: every vertex, the camera and the light of the turned scene land where an independent
+    rotation (tests/oracle.py) puts the originals.  90 degrees about +x maps z to -y (right-handed, as Mitsuba)."""
+    import oracle
+
     from scenes.loader import load_scene_dict
 
     data = tomllib.loads((DATA / "cornell.toml").read_text())
@@ -97,9 +98,7 @@ def test_a_turn_about_a_tilted_axis_moves_shapes_camera_and_light_alike():
     np.testing.assert_allclose(d["camera"]["position"], [0.0, -data["camera"]["position"][2], 0.0], atol=1e-12)
     axis, deg = np.array([0.6, 0.7, 0.2]), 35.0
     a, b = load_scene_dict(data), load_scene_dict(transform_scene_data(data, rotate_y=deg, axis=tuple(axis)))
-    k = axis / np.linalg.norm(axis)
-    K = np.array([[0, -k[2], k[1]], [k[2], 0, -k[0]], [-k[1], k[0], 0]])
-    R = np.eye(3) + np.sin(np.radians(deg)) * K + (1 - np.cos(np.radians(deg))) * K @ K
+    R = oracle.rotation(axis, deg)
     for ma, mb in zip(a.meshes, b.meshes):
         np.testing.assert_allclose(mb.positions, ma.positions @ R.T, atol=1e-5)
     np.testing.assert_allclose(b.light.position, R @ np.asarray(a.light.position), atol=1e-9)

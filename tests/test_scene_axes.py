@@ -58,10 +58,9 @@ def test_a_tilted_box_gets_its_turned_frame(name):
     assert np.linalg.det(r) == pytest.approx(1.0)
     assert axes_score(r, nb, ab) == pytest.approx(axes_score(np.eye(3), na, aa), abs=1e-4)
     # r undoes the turn up to the axes' order and signs: r @ turn is a signed permutation
-    k = np.array(TILT["axis"]) / np.linalg.norm(TILT["axis"])
-    K = np.array([[0, -k[2], k[1]], [k[2], 0, -k[0]], [-k[1], k[0], 0]])
-    t = np.radians(TILT["rotate_y"])
-    turn = np.eye(3) + np.sin(t) * K + (1 - np.cos(t)) * K @ K
+    import oracle
+
+    turn = oracle.rotation(TILT["axis"], TILT["rotate_y"])
     np.testing.assert_allclose(np.abs(r @ turn), np.round(np.abs(r @ turn)), atol=1e-3)
 
 
