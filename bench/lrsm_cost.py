@@ -56,14 +56,19 @@ REFERENCE_SEED = 0
 
 
 def parse_config(text: str) -> tuple[str, str, dict]:
-    """``technique[:knob=value,knob=value]`` -> (label, technique, knobs); values parsed as TOML scalars."""
+    """``technique[:knob=value,knob=value]`` -> (label, technique, knobs); values parsed as TOML scalars, a
+    bare word (``facing_axes=scene``) as a string, a knob without a value as true.  Also bench/orientation.py's."""
     import tomllib
 
     tech, _, rest = text.partition(":")
     knobs = {}
     for item in filter(None, rest.split(",")):
         k, _, v = item.partition("=")
-        knobs[k.strip()] = tomllib.loads(f"v = {v.strip()}")["v"] if v.strip() not in ("",) else True
+        v = v.strip()
+        try:
+            knobs[k.strip()] = tomllib.loads(f"v = {v}")["v"] if v else True
+        except tomllib.TOMLDecodeError:
+            knobs[k.strip()] = v
     label = tech + (" " + " ".join(f"{k}={v}" for k, v in knobs.items()) if knobs else "")
     return label, tech, knobs
 

@@ -41,20 +41,6 @@ def turned(name: str, degrees: float, size: tuple[int, int], axis=(0.0, 1.0, 0.0
     return load_scene_dict(d, file=path, size=size)
 
 
-def _entry(text: str) -> tuple[str, str, dict]:
-    """``'lrsm:facing_axes=scene,cones=16'`` -> (label, technique, knobs); values parsed as TOML."""
-    tech, _, rest = text.partition(":")
-    knobs = {}
-    for item in filter(None, rest.split(",")):
-        k, _, v = item.partition("=")
-        v = v.strip()
-        try:
-            knobs[k.strip()] = tomllib.loads(f"v = {v}")["v"]
-        except tomllib.TOMLDecodeError:
-            knobs[k.strip()] = v  # a bare word: a string knob value
-    return text, tech, knobs
-
-
 def main(argv=None) -> int:
     from harness.metrics import relmse
     from harness.references import get_reference
@@ -71,7 +57,9 @@ def main(argv=None) -> int:
                    help="rotation axis (default +y; a tilted axis turns every wall of a box off the world axes)")
     a = p.parse_args(argv)
     size = tuple(int(v) for v in a.size.lower().split("x"))
-    entries = [_entry(t) for t in a.techniques]  # 'tech' or 'tech:knob=value,...'
+    from lrsm_cost import parse_config  # bench/ is this script's folder: one 'tech:knob=value,...' parser
+
+    entries = [parse_config(t) for t in a.techniques]
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         renderers = {label: (create_renderer(tech), knobs) for label, tech, knobs in entries}
