@@ -19,8 +19,10 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["scene_axes", "axes_score", "SceneAxesCache", "KEEP_WORLD_GAIN"]
+__all__ = ["scene_axes", "axes_score", "SceneAxesCache", "KEEP_WORLD_GAIN", "AXES_CHOICES"]
 
+#: Values of the knobs that choose these axes (LRSM ``facing_axes``, VCT ``grid_axes``).
+AXES_CHOICES = ("world", "scene")
 #: Smallest drop of the area-weighted mean L1 norm (world frame -> candidate) that replaces the world frame.
 KEEP_WORLD_GAIN = 0.01
 #: Peaks of the normal histogram tried as axes, and the largest |cos| between two axes of one candidate.

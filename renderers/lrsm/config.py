@@ -11,6 +11,7 @@ from dataclasses import dataclass
 from typing import ClassVar
 
 from renderers.config import knob
+from renderers.gl.axes import AXES_CHOICES
 from renderers.gl.base import GLConfig
 from renderers.gl.cones import ARRANGEMENTS, CONE_COUNTS
 from renderers.gl.passes.subsample import SCALES
@@ -76,7 +77,7 @@ class LRSMConfig(GLConfig):
     occlusion: bool = knob(True, doc="false: G := 1 (no depth test of RSM texels; shows occlusion matters)")
     backface_occlusion: bool = knob(False, doc="let texels facing away from the receiver occlude too (they then "
                                                "also block at grazing angles near the receiver's own plane)")
-    facing_axes: str = knob("scene", choices=("world", "scene"),
+    facing_axes: str = knob("scene", choices=AXES_CHOICES,
                             doc="axes of the facing textures' split of each surface's projected area: 'scene' "
                                 "(the scene's own box frame, renderers/gl/axes.py: a tilted box is split as exactly "
                                 "as an axis-aligned one; the world frame wherever that is as good, e.g. every shipped "

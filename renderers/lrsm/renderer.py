@@ -90,7 +90,7 @@ class LRSMRenderer(GLRenderer):
         with timer("lrsm.layers"):
             counts, edges = self.histogram_pass.run(inputs.resources, lv, bins=cfg.histogram_bins)
             split = compute_split(cfg.split, counts, edges, cfg.layers)
-            frame = self._facing_frame(scene) if cfg.facing_axes == "scene" else np.eye(3)
+            frame = self._axes.get(scene) if cfg.facing_axes == "scene" else np.eye(3)
             rsm = self.rsm_pass.run(inputs.resources, scene, lv, split, lit_test=cfg.lit_test,
                                      max_area=cfg.max_area, shadow_inputs=inputs, facing_frame=frame)
         settings = dataclasses.replace(GatherSettings.from_config(cfg, diagonal),
@@ -141,10 +141,6 @@ class LRSMRenderer(GLRenderer):
 
             write_debug_views(debug_dir, self, inputs, rsm, settings, indirect)
         return indirect
-
-    def _facing_frame(self, scene) -> np.ndarray:
-        """The scene's own box frame (renderers/gl/axes.py), computed once per scene geometry."""
-        return self._axes.get(scene)
 
     def _stats(self, inputs: FrameInputs) -> dict:
         return dict(self._last_stats)

@@ -5,6 +5,7 @@ from dataclasses import dataclass
 from typing import ClassVar
 
 from renderers.config import knob
+from renderers.gl.axes import AXES_CHOICES
 from renderers.gl.base import GLConfig
 from renderers.gl.cones import ARRANGEMENTS, CONE_COUNTS
 from renderers.gl.passes.subsample import SCALES
@@ -90,7 +91,7 @@ class VCTConfig(GLConfig):
     PLACEMENT_KNOBS: ClassVar[tuple[str, ...]] = ("grid_phase",)
 
     resolution: int = knob(64, choices=RESOLUTIONS, doc="voxels per axis")
-    grid_axes: str = knob("scene", choices=("world", "scene"),
+    grid_axes: str = knob("scene", choices=AXES_CHOICES,
                           doc="axes of the voxel grid and its six directions: 'scene' (the scene's own box frame, "
                               "renderers/gl/axes.py, the same frame as LRSM's facing textures: the world frame "
                               "wherever that is as good, e.g. every shipped scene) or 'world' (Crassin et al.'s "
