@@ -30,7 +30,7 @@ from scenes.errors import ConfigError, DiskError
 
 __all__ = ["atomic_path", "write_bytes", "write_text", "write_json", "remove_stale_temps", "disk_error", "disk_errors",
            "DISK_ERRNOS", "is_temp_name", "pid_alive", "make_dir", "make_temp_dir", "folder_error", "output_option",
-           "FILE_MODE", "DIR_MODE"]
+           "FILE_MODE", "DIR_MODE", "nearest_existing", "file_in_the_way"]
 
 _UMASK = os.umask(0)
 os.umask(_UMASK)
@@ -74,9 +74,7 @@ def is_temp_name(name: str) -> bool:
 
 def _probe(folder: Path) -> int | None:
     """errno of a full / read-only / unwritable ``folder`` (for writers that raise non-OSError), else None."""
-    folder = Path(folder)
-    while not folder.exists() and folder != folder.parent:
-        folder = folder.parent
+    folder = nearest_existing(folder)
     try:
         st = os.statvfs(folder)
     except OSError:
@@ -115,12 +113,17 @@ def disk_error(exc: BaseException, path: Path | str, *, option: str | None = Non
     return DiskError(path, DISK_ERRNOS[code], _FIX[code].format(option=option or _OPTION.get()))
 
 
-def _blocker(path: Path) -> Path | None:
-    """The first of ``path`` and its parents that exists and is not a folder, else None."""
-    for q in [path, *path.parents]:
-        if q.exists() or q.is_symlink():
-            return None if q.is_dir() else q
-    return None
+def nearest_existing(path: Path | str) -> Path:
+    """The first of ``path`` and its parents that exists (a dangling link counts: it is in the way)."""
+    p = Path(path)
+    return next((q for q in [p, *p.parents] if q.exists() or q.is_symlink()), p.parents[-1] if p.parents else p)
+
+
+def file_in_the_way(path: Path | str) -> Path | None:
+    """The nearest existing one of ``path`` and its parents when it is not a folder (so ``path`` cannot be a
+    folder), else None."""
+    q = nearest_existing(path)
+    return None if q.is_dir() or not (q.exists() or q.is_symlink()) else q
 
 
 def folder_error(exc: OSError, path: Path | str, *, option: str | None = None) -> ConfigError | DiskError | None:
@@ -135,7 +138,7 @@ def folder_error(exc: OSError, path: Path | str, *, option: str | None = None) -
     if err is not None:
         return err
     p = Path(path)
-    blocker = _blocker(p)
+    blocker = file_in_the_way(p)
     if blocker is not None:
         return ConfigError(option, None, f"{p} is not a folder ({blocker} is a file)",
                            f"pass a folder with {option}; it is created if missing")

@@ -88,15 +88,14 @@ def check_output_root(out_dir: Path, *, option: str = "--out") -> None:
     import shutil
     import tempfile
 
-    from harness.atomic import folder_error
+    from harness.atomic import file_in_the_way, folder_error, nearest_existing
 
     p = Path(out_dir)
-    q = p
-    while not q.exists() and q != q.parent:
-        q = q.parent
-    if q.exists() and not q.is_dir():
-        raise ConfigError(option, None, f"{p} is not a folder ({q} is a file)",
+    blocker = file_in_the_way(p)
+    if blocker is not None:
+        raise ConfigError(option, None, f"{p} is not a folder ({blocker} is a file)",
                           f"pass a folder with {option}; it is created if missing")
+    q = nearest_existing(p)
     if q != p and q.is_dir():  # to be created: try a folder there now rather than fail after the work
         try:
             probe = tempfile.mkdtemp(prefix=".lrsm-probe.", dir=q)
@@ -114,11 +113,11 @@ def check_cache_dir(path: Path, *, source: str = "reference cache") -> Path:
 
     from harness.references import CACHE_ENV
 
+    from harness.atomic import file_in_the_way
+
     p = Path(path).expanduser()
-    q = p
-    while not q.exists() and q != q.parent:
-        q = q.parent
-    if q.exists() and not q.is_dir():
+    q = file_in_the_way(p)
+    if q is not None:
         via = f" (${CACHE_ENV}={os.environ[CACHE_ENV]})" if os.environ.get(CACHE_ENV) else ""
         raise ConfigError(source, None, f"the reference cache folder {p}{via} cannot be created: {q} is a file",
                           f"point {CACHE_ENV} / --cache-dir / reference.cache_dir at a folder")

@@ -36,7 +36,7 @@ from renderers.frame import COMPONENTS, Frame
 from scenes.errors import DiskError, LrsmError
 from scenes.model import Camera, Scene
 
-from .atomic import make_temp_dir, write_json
+from .atomic import file_in_the_way, make_temp_dir, write_json
 from .imageio import ImageReadError, read_exr, write_exr, write_preview
 
 __all__ = [
@@ -281,10 +281,8 @@ def get_reference(scene: Scene, *, spp: int, seed: int = 0, variant: str = "auto
     resolved, _note = choose_variant(cfg.variant)
     key, inputs = reference_key(scene, spp=cfg.spp, seed=cfg.seed, variant=resolved)
     root = Path(cache_dir).expanduser() if cache_dir is not None else default_cache_dir()
-    blocker = root
-    while not blocker.exists() and blocker != blocker.parent:  # $LRSM_CACHE naming a file: found before rendering
-        blocker = blocker.parent
-    if blocker.exists() and not blocker.is_dir():
+    blocker = file_in_the_way(root)  # $LRSM_CACHE naming a file: found before rendering
+    if blocker is not None:
         via = f" (${CACHE_ENV}={os.environ[CACHE_ENV]})" if os.environ.get(CACHE_ENV) and cache_dir is None else ""
         raise ReferenceCacheError(f"{root}{via}: the reference cache path is not a folder ({blocker} is a file) "
                                   f"(fix: pass another cache folder or set {CACHE_ENV} to a folder)")
