@@ -201,19 +201,25 @@ def test_reference_lit_region_equals_the_quadrature(name, reference_cache, mitsu
     assert abs(coarse.mean() / truth.mean() - 1) < 1e-3
 
 
+def _leak_thin_variant(folder, name: str, old: str, new: str):
+    """A copy of leak-thin.toml named ``name`` (in ``folder``) with ``old`` replaced by ``new`` (which must occur)."""
+    from pathlib import Path
+
+    text = (Path(__file__).resolve().parents[1] / "scenes" / "data" / "leak-thin.toml").read_text()
+    assert old in text
+    path = folder / f"{name}.toml"
+    path.write_text(text.replace('name = "leak-thin"', f'name = "{name}"').replace(old, new))
+    return path
+
+
 def test_a_run_refuses_a_leak_box_outside_the_view_before_anything_renders(tmp_path, monkeypatch):
     """The zero box of a user's leak scene misses every pixel: the run's plan says so, naming the file and the
     key, before any reference or job runs (it stopped the run after the scenes listed before it had rendered)."""
-    from pathlib import Path
-
     from harness.batch.config import parse_run_config
     from harness.batch import runner
 
-    text = (Path(__file__).resolve().parents[1] / "scenes" / "data" / "leak-thin.toml").read_text()
-    assert "min = [0.55, 0.08, -0.95]" in text
-    bad = tmp_path / "far-zero.toml"
-    bad.write_text(text.replace('name = "leak-thin"', 'name = "far-zero"')
-                   .replace("min = [0.55, 0.08, -0.95]\nmax = [1.05, 0.72, 0.95]", "min = [50, 50, 50]\nmax = [51, 51, 51]"))
+    bad = _leak_thin_variant(tmp_path, "far-zero", "min = [0.55, 0.08, -0.95]\nmax = [1.05, 0.72, 0.95]",
+                             "min = [50, 50, 50]\nmax = [51, 51, 51]")
     cfg = parse_run_config({"size": [48, 27], "scenes": [{"name": "cornell"}, {"name": str(bad)}],
                             "renderers": {"rsm": {}}}, source=str(tmp_path / "run.toml"), base_dir=tmp_path)
     with pytest.raises(LeakSceneError, match="zero region covers no pixel") as e:
@@ -225,16 +231,10 @@ def test_a_run_goes_on_past_a_leak_scene_whose_zero_region_is_lit(tmp_path):
     """Bad input found when the reference renders (a wall too low to hide the zero region): that scene is
     reported, naming it and the light measured there, and its jobs fail; the scenes around it are evaluated
     and the table is written (the run stopped, and lost the table of the scenes that had finished)."""
-    from pathlib import Path
-
     from harness.batch import load_run_config, run_batch
 
-    text = (Path(__file__).resolve().parents[1] / "scenes" / "data" / "leak-thin.toml").read_text()
-    old = "to_world = [{scale = [0.015, 0.6, 1.2]}, {translate = [0.0, 0.6, 0.0]}]"
-    assert old in text
-    low = tmp_path / "low-wall.toml"
-    low.write_text(text.replace('name = "leak-thin"', 'name = "low-wall"')
-                   .replace(old, "to_world = [{scale = [0.015, 0.1, 1.2]}, {translate = [0.0, 0.1, 0.0]}]"))
+    low = _leak_thin_variant(tmp_path, "low-wall", "to_world = [{scale = [0.015, 0.6, 1.2]}, {translate = [0.0, 0.6, 0.0]}]",
+                             "to_world = [{scale = [0.015, 0.1, 1.2]}, {translate = [0.0, 0.1, 0.0]}]")
     cfg = tmp_path / "run.toml"
     cfg.write_text(f"""
 name = "past-a-bad-scene"
