@@ -31,17 +31,31 @@ void main() {
     if (t.x >= u_size || t.y >= u_size || layer >= u_layer_count) return;
     vec4 o = vec4(EMPTY_ENTRY, -EMPTY_ENTRY, 0.0, 0.0);
     if (u_level == 0) {
-        float lo = (layer == 0) ? -EMPTY_ENTRY : u_layer_bounds[layer];
-        float hi = (layer == u_layer_count - 1) ? EMPTY_ENTRY : u_layer_bounds[layer + 1];
+        // one invocation per texel and all layers (dispatched with one z slice): the texel's slots are read
+        // once, and only the layers an interval overlaps are stored -- the level was filled with the empty
+        // texel beforehand by a buffer copy (passes/solid.py).  Per-layer invocations storing every texel
+        // made this level ~90 % of the pass (77 of 84 ms, Cornell 512^2 x 8 layers, llvmpipe)
+        vec2 iv[2];
+        int valid = 0;
         for (int k = 0; k < 2; ++k) {
             int base = 6 * (t.y * u_rsm_size + t.x) + 3 * k;
             uint e = slots[base], x = slots[base + 1], n = slots[base + 2];
             if (e == EMPTY_SLOT || x == EMPTY_SLOT || x >= n) continue;
             float ze = uintBitsToFloat(e), zx = uintBitsToFloat(x);
             if (zx - ze > u_max_thickness) continue;
-            float a = max(ze, lo), b = min(zx, hi);
-            if (a < b) o = vec4(min(o.x, a), max(o.y, b), 1.0, 1.0);
+            iv[valid++] = vec2(ze, zx);
         }
+        for (int l = 0; l < u_layer_count; ++l) {
+            float lo = (l == 0) ? -EMPTY_ENTRY : u_layer_bounds[l];
+            float hi = (l == u_layer_count - 1) ? EMPTY_ENTRY : u_layer_bounds[l + 1];
+            vec4 ol = vec4(EMPTY_ENTRY, -EMPTY_ENTRY, 0.0, 0.0);
+            for (int k = 0; k < valid; ++k) {
+                float a = max(iv[k].x, lo), b = min(iv[k].y, hi);
+                if (a < b) ol = vec4(min(ol.x, a), max(ol.y, b), 1.0, 1.0);
+            }
+            if (ol.z > 0.0) imageStore(u_dst, ivec3(t, l), ol);
+        }
+        return;
     } else {
         vec4 c[4];
         for (int k = 0; k < 4; ++k) {

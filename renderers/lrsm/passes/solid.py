@@ -52,16 +52,19 @@ class SolidPass:
         self.reduce = objects.track(load_compute(gl.ctx, glsl("lrsm_solid_reduce.comp")))
         self._size = None
         self._reader = None
-        self.texture = self.slots = self.raster_fbo = None
+        self.texture = self.slots = self.raster_fbo = self.empty = None
 
     def _ensure(self, size: int, layers: int) -> None:
         import moderngl
+        import numpy as np
 
         if self._size == (size, layers):
             return
-        for o in (self.texture, self.slots, self.raster_fbo):
+        for o in (self.texture, self.slots, self.raster_fbo, self.empty):
             self.objs.release(o)
         self.texture = self.objs.texture_array((size, size, layers), 4, dtype="f4")
+        # one layer of empty texels (EMPTY_ENTRY in the reduce shader): level 0 is reset from it each frame
+        self.empty = self.objs.buffer(np.tile(np.array([1e30, -1e30, 0.0, 0.0], np.float32), size * size).tobytes())
         self.texture.filter = (moderngl.NEAREST_MIPMAP_NEAREST, moderngl.NEAREST)
         self.texture.build_mipmaps()  # allocates every level; the reduce pass overwrites them
         self.slots = self.objs.buffer(reserve=4 * 3 * INTERVALS * size * size)
@@ -96,13 +99,15 @@ class SolidPass:
             r["u_layer_bounds"].write(split.uniform_array(MAX_LAYERS).tobytes())
         set_uniforms(r, {"u_layer_count": split.count})
         tex = self.texture
+        for layer in range(split.count):  # level 0 starts empty: the reduce stores only texels holding matter
+            tex.write(self.empty, viewport=(0, 0, layer, size, size, 1))
         for level in range(levels):
             n = max(size >> level, 1)
             if level > 0:
                 tex.bind_to_image(0, read=True, write=False, level=level - 1)
             tex.bind_to_image(1, read=False, write=True, level=level)
             set_uniforms(r, {"u_level": level, "u_size": n})
-            r.run((n + 7) // 8, (n + 7) // 8, split.count)
+            r.run((n + 7) // 8, (n + 7) // 8, 1 if level == 0 else split.count)  # level 0 loops over the layers
             ctx.memory_barrier()
         return SolidMap(tex, size, levels)
 
