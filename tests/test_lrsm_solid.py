@@ -76,6 +76,26 @@ def test_solid_pyramid_keeps_a_thin_wall_opaque_across_it(lrsm):
     assert c[2] == c[3] and c[2] < 0.3  # the box filter fades it to its area share
 
 
+def test_solid_costs_one_scene_draw(lrsm):
+    """The layered-RSM pass's depth and attribute draws fill the first two slot rows (entry; exit and next),
+    so ``solid`` adds exactly one rasterisation of the scene (it added three, and four before that); the
+    maps it yields are checked against their known depths in the tests around this one."""
+    s = load_scene("leak-thick", size=(64, 36))
+    plain = lrsm.render(s, config={"rsm_size": 128, "blur": 0}).stats["triangles_rasterized"]
+    solid = lrsm.render(s, config={"rsm_size": 128, "blur": 0, "solid": True}).stats["triangles_rasterized"]
+    assert solid - plain == s.triangle_count
+
+
+def test_solid_pass_refuses_a_run_without_begin(lrsm):
+    """Rows 0 and 1 of the slots come from the RSM pass: a run whose slots were not begun for its size
+    and split would reduce stale rows, so it is refused."""
+    s = load_scene("leak-thick", size=(64, 36))
+    lrsm.render(s, config={"rsm_size": 128, "blur": 0, "solid": True})
+    split = lrsm.last_rsm.split
+    with pytest.raises(RuntimeError, match="begin"):
+        lrsm.solid_pass.run(None, s, lrsm.last_rsm.light, split, max_thickness=1.0, filter="directional")
+
+
 def test_solid_cuts_the_leak_on_the_thick_wall(lrsm):
     """The thick wall is invisible to the layers' depth test (its sides are parallel to the light rays);
     the solid intervals block most of the receiver's false light."""

@@ -91,8 +91,16 @@ class LRSMRenderer(GLRenderer):
             counts, edges = self.histogram_pass.run(inputs.resources, lv, bins=cfg.histogram_bins)
             split = compute_split(cfg.split, counts, edges, cfg.layers)
             frame = self._axes.get(scene) if cfg.facing_axes == "scene" else np.eye(3)
+            solid_slots = None
+            if cfg.solid:  # issue 15: the RSM's two draws also fill the solid intervals' first rows
+                if self.solid_pass is None:
+                    from .passes.solid import SolidPass
+
+                    self.solid_pass = SolidPass(self.gl, self.objects)
+                solid_slots = self.solid_pass.begin(lv.size, split.count)
             rsm = self.rsm_pass.run(inputs.resources, scene, lv, split, lit_test=cfg.lit_test,
-                                     max_area=cfg.max_area, shadow_inputs=inputs, facing_frame=frame)
+                                     max_area=cfg.max_area, shadow_inputs=inputs, facing_frame=frame,
+                                     solid_slots=solid_slots)
         settings = dataclasses.replace(GatherSettings.from_config(cfg, diagonal),
                                        facing_frame=tuple(float(v) for v in frame.reshape(-1)))
         if not any(m.is_glossy for m in scene.materials):
@@ -103,10 +111,6 @@ class LRSMRenderer(GLRenderer):
             self.rsm_pass.build_mipmaps(rsm, glossy=settings.glossy_senders)
         solid = None
         if cfg.solid:  # issue 15: entry/exit intervals of the light's first occluder
-            if self.solid_pass is None:
-                from .passes.solid import SolidPass
-
-                self.solid_pass = SolidPass(self.gl, self.objects)
             with timer("lrsm.solid"):
                 solid = self.solid_pass.run(inputs.resources, scene, lv, split, max_thickness=cfg.solid_max_thickness * diagonal,
                                             filter=cfg.solid_filter)

@@ -26,6 +26,7 @@
 #include "material.glsl"
 #include "lrsm_lightspace.glsl"
 #include "lrsm_layers.glsl"
+#include "lrsm_solid_slots.glsl"
 
 in vec3 v_world;
 in vec3 v_normal;
@@ -41,6 +42,7 @@ uniform int u_rsm_size;
 uniform int u_lit_test;    // 0: core shadow map, 1: layers
 uniform float u_max_area;  // cap of the area factor 1 / |cos| for surfaces grazing the light rays
 uniform mat3 u_facing_frame;  // world -> the facing textures' axes (knob facing_axes; identity = world axes)
+uniform bool u_solid_slots;   // knob solid: sub-pass u_pass also fills row u_pass of the solid slots (lrsm_solid_slots.glsl)
 
 const uint EMPTY_SLOT = 0xFFFFFFFFu;
 
@@ -53,6 +55,10 @@ void main() {
     ivec2 t = ivec2(gl_FragCoord.xy);
     int base = t.y * u_rsm_size + t.x;
     int slot = layer * u_rsm_size * u_rsm_size + base;
+    if (u_solid_slots) {  // before any discard: the solid rows see every fragment
+        vec3 sray = (u_rsm_ortho == 1) ? u_light_direction : normalize(v_world - u_light_position);
+        solidSlotsRow(u_pass, base, z, v_normal, sray);
+    }
     if (u_pass == 0) {
         atomicMin(slots[slot], key);
         return;

@@ -10,9 +10,9 @@
 // likewise with u and v swapped; the gather weights them by the cone direction (lrsm_cone.glsl).
 // An empty texel is (EMPTY_ENTRY, -EMPTY_ENTRY, 0, 0).
 #include "lrsm_layers.glsl"
+#include "lrsm_solid_slots.glsl"
 
 layout(local_size_x = 8, local_size_y = 8) in;
-layout(std430, binding = 0) buffer SolidSlots { uint slots[]; };
 layout(rgba32f, binding = 0) uniform readonly image2DArray u_src;
 layout(rgba32f, binding = 1) uniform writeonly image2DArray u_dst;
 
@@ -39,7 +39,7 @@ void main() {
         int valid = 0;
         for (int k = 0; k < 2; ++k) {
             int base = 6 * (t.y * u_rsm_size + t.x) + 3 * k;
-            uint e = slots[base], x = slots[base + 1], n = slots[base + 2];
+            uint e = solid_slots[base], x = solid_slots[base + 1], n = solid_slots[base + 2];
             if (e == EMPTY_SLOT || x == EMPTY_SLOT || x >= n) continue;
             float ze = uintBitsToFloat(e), zx = uintBitsToFloat(x);
             if (zx - ze > u_max_thickness) continue;

@@ -141,7 +141,7 @@ class LayeredRSMPass:
         self._key = (size, layers)
 
     def run(self, resources, scene, lv: LightView, split: LayerSplit, *, lit_test: str, max_area: float,
-            shadow_inputs, facing_frame=None) -> LayeredRSM:
+            shadow_inputs, facing_frame=None, solid_slots=None) -> LayeredRSM:
         """Render the layers of ``scene`` (level 0 only; call :meth:`build_mipmaps` next).
 
         Parameters
@@ -159,6 +159,9 @@ class LayeredRSMPass:
         facing_frame : (3, 3) array, keyword-only, optional
             World -> facing-texture axes (rows: the axes in world coordinates; knob ``facing_axes``);
             default the world axes.
+        solid_slots : moderngl.Buffer, keyword-only, optional
+            The solid pass's slots (``SolidPass.begin``, knob ``solid``): the depth and attribute draws also
+            fill their first two rows (``glsl/lrsm_solid_slots.glsl``), saving the solid pass two draws.
         """
         ctx = self.gl.ctx
         size, layers = int(lv.size), split.count
@@ -167,13 +170,18 @@ class LayeredRSMPass:
             fbo.clear(0.0, 0.0, 0.0, 0.0)
         self.slots.clear(chunk=b"\xff\xff\xff\xff")
         self.slots.bind_to_storage_buffer(0)
+        if solid_slots is not None:
+            from .solid import SLOTS_BINDING
+
+            solid_slots.bind_to_storage_buffer(SLOTS_BINDING)
         self.directional.bind_to_image(0, read=False, write=True)
         self.moments.bind_to_image(1, read=False, write=True)
         self.glossy.bind_to_image(2, read=False, write=True)
         self.raster_fbo.use()
         ctx.enable_only(0)
         for pass_index in (0, 1):
-            (p,) = self.variants.get({"u_pass": pass_index, "u_lit_test": LIT_TESTS.index(lit_test)})
+            (p,) = self.variants.get({"u_pass": pass_index, "u_lit_test": LIT_TESTS.index(lit_test),
+                                      "u_solid_slots": solid_slots is not None})
             if lit_test == "shadow_map" and pass_index == 1:
                 shadow_inputs.shadow_uniforms(p, unit=SHADOW_UNIT)
             set_rsm_light_uniforms(p, lv)

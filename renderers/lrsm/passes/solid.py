@@ -1,15 +1,18 @@
 """Solid intervals of the light's first occluder and their min/max pyramid (issue 15, knob ``solid``).
 
-``glsl/lrsm_solid.frag`` rasterises the scene from the light three times: per texel the nearest
-light-facing depth (entry), the nearest far-facing depth behind it (exit) and the nearest light-facing
-one behind the entry (next; the interval is matter only if exit < next), then the same behind the
-first interval (a second one: a wall with a window is two objects along a light ray), whose entry is the
-first one's next (so it needs no draw of its own).  The compute
-shader ``glsl/lrsm_solid_reduce.comp`` clips them to each layer's depth slab (level 0 of an RGBA32F
-array, one array layer per RSM layer: entry, exit, occupancy seen along u and v) and reduces level by level: entry = min, exit = max, occupancy per ``solid_filter``: 'directional'
-(the share of rows holding matter seen along each light-space axis: a thin wall crossing a cone stays
-opaque at coarse levels, one along the cone fades), 'max' (always opaque) or 'mean' (box filter).  The gather
-(``lrsm_cone.glsl``, ``solidOpacity``) blocks a cone sample whose depth window meets [entry, exit].
+Per RSM texel the nearest light-facing depth (entry), the nearest far-facing depth behind it (exit) and
+the nearest light-facing one behind the entry (next; the interval is matter only if exit < next), then
+the same behind the first interval (a second one: a wall with a window is two objects along a light
+ray), whose entry is the first one's next (``glsl/lrsm_solid_slots.glsl``).  The first two rows are
+filled by the layered-RSM pass's own two draws (``begin`` binds the slots, the RSM pass's programs
+then compile with ``u_solid_slots``), so ``run`` draws the scene once more (``glsl/lrsm_solid.frag``,
+the third row; three extra draws before, four before that).  The compute shader
+``glsl/lrsm_solid_reduce.comp`` clips them to each layer's depth slab (level 0 of an RGBA32F array,
+one array layer per RSM layer: entry, exit, occupancy seen along u and v) and reduces level by level:
+entry = min, exit = max, occupancy per ``solid_filter``: 'directional' (the share of rows holding
+matter seen along each light-space axis: a thin wall crossing a cone stays opaque at coarse levels, one
+along the cone fades), 'max' (always opaque) or 'mean' (box filter).  The gather (``lrsm_cone.glsl``,
+``solidOpacity``) blocks a cone sample whose depth window meets [entry, exit].
 """
 from __future__ import annotations
 
@@ -20,13 +23,17 @@ from renderers.gl.shaders import load_compute, load_program
 
 from .common import glsl, set_rsm_light_uniforms
 
-__all__ = ["SolidMap", "SolidPass", "SOLID_FILTERS", "INTERVALS"]
+__all__ = ["SolidMap", "SolidPass", "SOLID_FILTERS", "INTERVALS", "RSM_ROWS", "SLOTS_BINDING"]
 
 #: Solid intervals kept per light ray (the first two objects along it: a wall with a window is two).
 INTERVALS = 2
 
-#: Scene draws per frame: entry 1; exit 1 and next 1; exit 2 and next 2 (entry 2 = next 1).
-DRAWS = 1 + INTERVALS
+#: Slot rows (scene draws that fill them): entry 1; exit 1 and next 1; exit 2 and next 2 (entry 2 = next 1).
+ROWS = 1 + INTERVALS
+#: Rows the layered-RSM pass fills in its depth and attribute draws; ``run`` draws the others.
+RSM_ROWS = 2
+#: SSBO binding of the slots (``glsl/lrsm_solid_slots.glsl``).
+SLOTS_BINDING = 3
 
 #: ``solid_filter`` knob values.
 SOLID_FILTERS = ("directional", "max", "mean")
@@ -52,6 +59,7 @@ class SolidPass:
         self.reduce = objects.track(load_compute(gl.ctx, glsl("lrsm_solid_reduce.comp")))
         self._size = None
         self._reader = None
+        self._begun = None
         self.texture = self.slots = self.raster_fbo = self.empty = None
 
     def _ensure(self, size: int, layers: int) -> None:
@@ -71,25 +79,36 @@ class SolidPass:
         self.raster_fbo = self.objs.track(self.gl.ctx.empty_framebuffer((size, size)))
         self._size = (size, layers)
 
+    def begin(self, size: int, layers: int):
+        """Empty the slots for a ``size``-texel light map of ``layers`` layers and bind them, before the
+        layered-RSM pass fills rows 0 and 1 (its ``solid_slots``); returns the slot buffer."""
+        self._ensure(int(size), int(layers))
+        self.slots.clear(chunk=b"\xff\xff\xff\xff")
+        self.slots.bind_to_storage_buffer(SLOTS_BINDING)
+        self._begun = (int(size), int(layers))
+        return self.slots
+
     def run(self, resources, scene, lv, split, *, max_thickness: float, filter: str) -> SolidMap:
-        """Rasterise entry/exit depths of ``scene`` from the light camera ``lv``, clip them to the layers of
-        ``split`` and build the pyramid."""
+        """Draw the last slot row of ``scene`` from the light camera ``lv`` (after :meth:`begin` and the
+        layered-RSM pass on the same ``lv`` and ``split``), clip the intervals to the layers of ``split`` and
+        build the pyramid."""
         from ..config import MAX_LAYERS
         from renderers.gl.lights import set_light_uniforms, set_uniforms
 
         ctx = self.gl.ctx
         size = int(lv.size)
-        self._ensure(size, split.count)
-        self.slots.clear(chunk=b"\xff\xff\xff\xff")
+        if self._begun != (size, split.count):
+            raise RuntimeError("SolidPass.run: call begin(size, layers) and the layered-RSM pass with its "
+                               "solid_slots first (they fill the first slot rows)")
+        self._begun = None
         p = self.program
         set_rsm_light_uniforms(p, lv)
         set_light_uniforms(p, scene.light)
         set_uniforms(p, {"u_rsm_size": size})
-        self.slots.bind_to_storage_buffer(0)
+        self.slots.bind_to_storage_buffer(SLOTS_BINDING)
         self.raster_fbo.use()
         ctx.enable_only(0)
-        for pass_index in range(DRAWS):
-            p["u_pass"].value = pass_index
+        for _ in range(RSM_ROWS, ROWS):  # the one row the RSM pass's draws cannot fill (it needs row 1)
             resources.draw(p, view="light")
             ctx.memory_barrier()
         r = self.reduce
