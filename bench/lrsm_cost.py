@@ -45,7 +45,7 @@ CONFIGS = (
      dict(BUILTIN_PRESETS["lrsm"]["cones16"])),
     ("lrsm mip_filter=dither (one mip level per lookup)", "lrsm", {"mip_filter": "dither"}),
     ("lrsm cones16 preset + mip_filter=dither", "lrsm", {**BUILTIN_PRESETS["lrsm"]["cones16"], "mip_filter": "dither"}),
-    ("lrsm occlusion preset (solid, 16 cones, 8 layers)", "lrsm", dict(BUILTIN_PRESETS["lrsm"]["occlusion"])),
+    ("lrsm occlusion preset (solid, 16 cones, 8 solid slabs)", "lrsm", dict(BUILTIN_PRESETS["lrsm"]["occlusion"])),
     ("rsm", "rsm", {}),
     ("direct", "direct", {}),
 )

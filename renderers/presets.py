@@ -28,7 +28,8 @@ DEFAULT_PRESET = "default"
 #: issue 19 gathers at half resolution and upsamples).  ``lrsm.occlusion`` is issue 15's best leak
 #: configuration that keeps Cornell, cornell-glossy and Sponza no worse than the defaults (renderers/lrsm/
 #: README.md): entry/exit intervals of the first occluder (``solid``) looked up 2 levels finer than the
-#: footprint, 8 layer slabs, 16 cones at 15 degrees; ~3.8x the default's texel lookups per pixel.
+#: footprint and clipped to 8 depth slabs (the RSM keeps its 5 layers: the same leaks as 8 layers, 0.9x
+#: their frame), 16 cones at 15 degrees; ~3.2x the default's texel fetches per pixel.
 #: ``lrsm.cones16`` (issue 19): issue 15's best-quality sweep point (16 cones at 15 degrees, facing-away
 #: texels occlude) made affordable by interleaved cone sampling (2 x 2 tiles, tile filter, blur 3).  Its
 #: total relMSE is 0.23-0.98x the default's on every shipped scene at 160x120 and 320x180, at 0.8-1.0x
@@ -40,7 +41,7 @@ CONES16 = {"cones": 16, "aperture": 15.0, "backface_occlusion": True, "interleav
 BUILTIN_PRESETS: dict[str, dict[str, dict]] = {
     "lrsm": {"paper": {"falloff": "linear", "g_form": "paper", "coverage": "light", "overlap_layers": False,
                        "gather_scale": 1},
-             "occlusion": {"cones": 16, "aperture": 15.0, "solid": True, "solid_level_bias": -2.0, "layers": 8},
+             "occlusion": {"cones": 16, "aperture": 15.0, "solid": True, "solid_level_bias": -2.0, "solid_slabs": 8},
              "cones16": dict(CONES16)},
     "rsm": {"paper": {}},  # Dachsbacher & Stamminger 2005 are the defaults (disc pattern, xi1^2 weights)
 }

@@ -183,3 +183,54 @@ def test_solid_map_finds_the_second_object_along_a_light_ray(lrsm, upper, interv
     entry, exit_, occ_u, occ_v = _merged(_solid_level(lrsm, 0)[:, y, x])
     assert (entry, exit_) == (pytest.approx(interval[0], abs=1e-3), pytest.approx(interval[1], abs=1e-3))
     assert occ_u == 1.0 and occ_v == 1.0
+
+
+def test_one_solid_interval_keeps_only_the_first_object_along_a_light_ray(lrsm):
+    """``solid_intervals = 1`` (no solid draw of its own): cube over cube keeps the upper cube's interval
+    [1.0, 1.4] alone (with 2 the union reaches the lower cube's exit at 2.6, above); a one-sided sheet over
+    the cube has no first interval that is matter, so the texel holds no solid at all."""
+    s = _stack_scene("cube")
+    f = lrsm.render(s, config={"solid": True, "rsm_size": 128, "blur": 0, "layers": 1, "solid_intervals": 1})
+    x, y = _texel_of(lrsm, (0.0, 2.0, 0.0))
+    entry, exit_, occ_u, occ_v = _merged(_solid_level(lrsm, 0)[:, y, x])
+    assert (entry, exit_) == (pytest.approx(1.0, abs=1e-3), pytest.approx(1.4, abs=1e-3))
+    plain = lrsm.render(s, config={"rsm_size": 128, "blur": 0, "layers": 1}).stats["triangles_rasterized"]
+    assert f.stats["triangles_rasterized"] == plain  # the RSM pass's two draws filled the interval
+    lrsm.render(_stack_scene("sheet"), config={"solid": True, "rsm_size": 128, "blur": 0, "layers": 1,
+                                               "solid_intervals": 1})
+    assert _merged(_solid_level(lrsm, 0)[:, y, x])[2] == 0.0
+
+
+def test_solid_slabs_split_the_pyramid_apart_from_the_layers(lrsm):
+    """``solid_slabs = 8`` with 5 RSM layers: the pyramid has 8 slabs, split from the same histogram as
+    the layers (the same rule for 8 layers), each slab's part of the wall inside its bounds and their union
+    the wall's interval [2, 3] as with the layers' own slabs; the layers themselves are unchanged."""
+    s = load_scene("leak-thick", size=(48, 27))
+    cfg = {"solid": True, "rsm_size": 128, "blur": 0}
+    lrsm.render(s, config=cfg)
+    five = lrsm.last_rsm.split.boundaries.copy()
+    f8 = lrsm.render(s, config={**cfg, "layers": 8})
+    eight = lrsm.last_rsm.split.boundaries.copy()
+    f = lrsm.render(s, config={**cfg, "solid_slabs": 8})
+    np.testing.assert_array_equal(lrsm.last_rsm.split.boundaries, five)
+    lvl0 = _solid_level(lrsm, 0)
+    assert lvl0.shape[0] == len(eight) - 1 == 8
+    x, y = _texel_of(lrsm, (0.0, 1.0, 0.3))
+    entry, exit_, occ_u, occ_v = _merged(lvl0[:, y, x])
+    assert entry == pytest.approx(2.0, abs=1e-3) and exit_ == pytest.approx(3.0, abs=1e-3)
+    held = [k for k in range(8) if lvl0[k, y, x, 2] > 0]
+    assert len(held) >= 2  # the wall spans several of the 8 slabs
+    for k in held:
+        assert (k == 0 or lvl0[k, y, x, 0] >= eight[k] - 1e-4) and (k == 7 or lvl0[k, y, x, 1] <= eight[k + 1] + 1e-4)
+    # the gather reads the solid through the solid slabs: 8 slabs with 5 layers block like 8 layers
+    # with 8 slabs on the receiver (the leak scenes' figures are the same to 1e-3, bench/leak_study.py)
+    zero, lit = region_masks(s)
+    from harness.metrics import leaked_light
+
+    plain = lrsm.render(s, config={"rsm_size": 128, "blur": 0})
+    f5 = lrsm.render(s, config=cfg)
+    leak = {k: leaked_light(v.images["indirect"], zero, lit).value
+            for k, v in (("plain", plain), ("5", f5), ("5+8", f), ("8", f8))}
+    assert leak["5+8"] < 0.1 * leak["plain"]  # measured 0.029 vs 0.60
+    assert leak["5+8"] < 0.8 * leak["5"]  # thinner merged intervals at this RSM: measured 0.029 vs 0.044
+    assert leak["5+8"] == pytest.approx(leak["8"], rel=0.05)  # measured 0.02919 vs 0.02915

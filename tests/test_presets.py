@@ -77,7 +77,7 @@ def test_default_label_without_preset():
 def test_occlusion_preset_is_valid_and_differs_from_the_defaults():
     p = BUILTIN_PRESETS["lrsm"]["occlusion"]
     cfg = LRSMConfig.from_mapping(p)
-    assert cfg.solid is True and cfg.layers == 8 and cfg.cones == 16
+    assert cfg.solid is True and cfg.solid_slabs == 8 and cfg.layers == 5 and cfg.cones == 16
     d = LRSMConfig()
     assert all(getattr(d, k) != v for k, v in p.items())
 

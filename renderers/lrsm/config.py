@@ -120,6 +120,14 @@ class LRSMConfig(GLConfig):
     solid_extra: bool = knob(True, doc="a solid adds only the opacity the layered surfaces at the same sample do "
                                        "not already give (the solid stands in for sides the layers miss)")
     solid_level_bias: float = knob(0.0, lo=-4.0, hi=4.0, doc="added to the sample's mip level for the solid lookup")
+    solid_intervals: int = knob(2, choices=(1, 2),
+                                doc="solid intervals kept per light ray: the first object along it, or also the second "
+                                    "(a wall behind a window's frame, a floor under a table); 1 saves the solid pass's "
+                                    "one scene draw (the layered-RSM draws fill the first interval)")
+    solid_slabs: int = knob(0, lo=0, hi=MAX_LAYERS,
+                            doc="depth slabs the solid intervals are clipped to before their pyramid merges texels "
+                                "(split like the layers, from the same histogram): more keep a coarse texel's "
+                                "interval from spanning air between objects; 0 = the RSM's layers")
     solid_max_thickness: float = knob(0.5, lo=0.0, hi=4.0,
                                       doc="longest entry-exit interval kept, fraction of the scene diagonal "
                                           "(open meshes have no far side: longer intervals are not trusted)")

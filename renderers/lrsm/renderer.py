@@ -97,7 +97,9 @@ class LRSMRenderer(GLRenderer):
                     from .passes.solid import SolidPass
 
                     self.solid_pass = SolidPass(self.gl, self.objects)
-                solid_slots = self.solid_pass.begin(lv.size, split.count)
+                solid_split = (split if cfg.solid_slabs in (0, cfg.layers)
+                               else compute_split(cfg.split, counts, edges, cfg.solid_slabs))
+                solid_slots = self.solid_pass.begin(lv.size, solid_split.count)
             rsm = self.rsm_pass.run(inputs.resources, scene, lv, split, lit_test=cfg.lit_test,
                                      max_area=cfg.max_area, shadow_inputs=inputs, facing_frame=frame,
                                      solid_slots=solid_slots)
@@ -112,8 +114,8 @@ class LRSMRenderer(GLRenderer):
         solid = None
         if cfg.solid:  # issue 15: entry/exit intervals of the light's first occluder
             with timer("lrsm.solid"):
-                solid = self.solid_pass.run(inputs.resources, scene, lv, split, max_thickness=cfg.solid_max_thickness * diagonal,
-                                            filter=cfg.solid_filter)
+                solid = self.solid_pass.run(inputs.resources, scene, lv, solid_split, max_thickness=cfg.solid_max_thickness * diagonal,
+                                            filter=cfg.solid_filter, intervals=cfg.solid_intervals)
         cam_pos = inputs.camera.position
         scale = int(cfg.gather_scale)
         with timer("lrsm.gather"):

@@ -81,6 +81,15 @@ uniform bool u_solid;          // block samples inside the light's first occlude
 uniform sampler2DArray u_solid_map; // per RSM layer: x entry depth (min), y exit (max), z/w occupancy seen
                                     // along u/v (passes/solid.py); empty texels: z = w = 0
 uniform int u_solid_max_level;
+uniform float u_solid_bounds[MAX_LAYERS + 1];  // the solid pyramid's depth slabs (knob solid_slabs; default the layers')
+uniform int u_solid_count;
+
+int solidSlabOf(float z) {  // layerOf for the solid slabs
+    int k = 0;
+    for (int i = 1; i < u_solid_count; ++i)
+        k += (z >= u_solid_bounds[i]) ? 1 : 0;
+    return k;
+}
 uniform float u_solid_level_bias;
 uniform bool u_solid_extra;    // solids add only what exceeds the layers' own opacity at the sample
 uniform int u_solid_lookup;    // 0 'footprint' (2x2 texels weighted by overlap), 1 'texel' (the one containing uv)
@@ -118,7 +127,10 @@ float solidInterval(ivec2 tq, int level, ivec2 size, vec2 ouv, float z, float r,
     return 0.0;
 }
 
-float solidOpacity(vec2 uv, float z, float r, float lod, vec2 ouv, vec3 ldir, float r_uv, int l0, int l1) {
+float solidOpacity(vec2 uv, float z, float r, float lod, vec2 ouv, vec3 ldir, float r_uv) {
+    // the slabs the sample's depth range overlaps (as the layers: only z's slab without u_overlap_layers)
+    int l0 = u_overlap_layers ? solidSlabOf(z - r) : solidSlabOf(z);
+    int l1 = u_overlap_layers ? solidSlabOf(z + r) : l0;
     int level = clamp(int(ceil(lod + u_solid_level_bias)), 0, u_solid_max_level);
     // the level's size from level 0's (GL: max(size >> level, 1)): textureSize at a per-pixel level is
     // not to be trusted on llvmpipe (the image changed with unrelated code around it, most likely one lane's level served the whole SIMD vector;
@@ -342,7 +354,7 @@ vec3 traceCone(vec3 o, vec3 dir, float tan_half) {
                 a_here = 1.0 - (1.0 - a_here) * (1.0 - alpha);
             }
             if (u_solid && (u_solid_self != 2 || d * cos_n > r)) {
-                float a_s = solidOpacity(uv, z, r, lod, ouv, ldir, r / max(texel * float(textureSize(u_solid_map, 0).x), 1e-20), l0, l1);
+                float a_s = solidOpacity(uv, z, r, lod, ouv, ldir, r / max(texel * float(textureSize(u_solid_map, 0).x), 1e-20));
                 // u_solid_extra: only the opacity the layers' surfaces at this sample do not already give
                 if (u_solid_extra) a_s = max(a_s - a_here, 0.0);
                 A += (1.0 - A) * a_s;

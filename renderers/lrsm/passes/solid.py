@@ -43,9 +43,10 @@ SOLID_FILTERS = ("directional", "max", "mean")
 class SolidMap:
     """The solid-interval pyramid of one frame (all mip levels written)."""
 
-    texture: object          # size^2 x K layers RGBA32F array: the intervals clipped to each layer's slab
+    texture: object          # size^2 x S slabs RGBA32F array: the intervals clipped to each slab
     size: int
     levels: int
+    split: object            # LayerSplit of the slabs (the RSM's layers unless knob solid_slabs)
 
 
 class SolidPass:
@@ -88,10 +89,12 @@ class SolidPass:
         self._begun = (int(size), int(layers))
         return self.slots
 
-    def run(self, resources, scene, lv, split, *, max_thickness: float, filter: str) -> SolidMap:
+    def run(self, resources, scene, lv, split, *, max_thickness: float, filter: str,
+            intervals: int = INTERVALS) -> SolidMap:
         """Draw the last slot row of ``scene`` from the light camera ``lv`` (after :meth:`begin` and the
         layered-RSM pass on the same ``lv`` and ``split``), clip the intervals to the layers of ``split`` and
-        build the pyramid."""
+        build the pyramid.  ``intervals = 1`` keeps the first interval only: no draw (the second's slots stay
+        empty, and the reduce skips empty slots)."""
         from ..config import MAX_LAYERS
         from renderers.gl.lights import set_light_uniforms, set_uniforms
 
@@ -108,7 +111,9 @@ class SolidPass:
         self.slots.bind_to_storage_buffer(SLOTS_BINDING)
         self.raster_fbo.use()
         ctx.enable_only(0)
-        for _ in range(RSM_ROWS, ROWS):  # the one row the RSM pass's draws cannot fill (it needs row 1)
+        if intervals not in range(1, INTERVALS + 1):
+            raise ValueError(f"SolidPass.run: intervals must be 1..{INTERVALS}, got {intervals}")
+        for _ in range(RSM_ROWS, 1 + intervals):  # rows the RSM pass's draws cannot fill (row 2 needs row 1)
             resources.draw(p, view="light")
             ctx.memory_barrier()
         r = self.reduce
@@ -128,7 +133,7 @@ class SolidPass:
             set_uniforms(r, {"u_level": level, "u_size": n})
             r.run((n + 7) // 8, (n + 7) // 8, 1 if level == 0 else split.count)  # level 0 loops over the layers
             ctx.memory_barrier()
-        return SolidMap(tex, size, levels)
+        return SolidMap(tex, size, levels, split)
 
     def read_level(self, level: int):
         """Texels of mip ``level`` of the latest pyramid as a (K, n, n, 4) float32 array (tests, debug)."""
