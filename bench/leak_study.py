@@ -7,8 +7,8 @@ Usage::
     .venv/bin/python bench/leak_study.py [--size 160x90] [--spp 256] [--configs default lod_bias=-1 ...]
         [--peers rsm vct] [--quality cornell cornell-glossy sponza] [--timing-rounds 3]
 
-``--configs`` entries are ``name`` = a preset of :data:`PRESETS` (the LRSM's built-in presets included) or
-``k=v[,k=v]`` LRSM knobs.
+``--configs`` entries are ``name`` = a preset of :data:`PRESETS` (the LRSM's built-in presets included),
+``name,k=v[,k=v]`` (that preset with knobs changed) or ``k=v[,k=v]`` LRSM knobs.
 Leaked light = technique's mean indirect luminance in the zero region / its own in the lit region;
 blocked = 1 - (with occluder) / (without occluder) on the zero region; lit/ref = lit-region light
 relative to Mitsuba's.  Brackets: 95 % bootstrap intervals over 8-px tiles (seed 0).
@@ -31,7 +31,6 @@ from renderers.presets import BUILTIN_PRESETS  # noqa: E402
 
 LEAK_SCENES = ("leak-thin", "leak-thick", "leak-window")
 QUALITY_SCENES = ("cornell", "cornell-glossy", "sponza")
-RELMSE_EPS = 1e-2
 
 #: Named LRSM configurations (knob dicts); anything else on the command line is parsed as k=v,k=v.
 PRESETS: dict[str, dict] = {
@@ -45,20 +44,22 @@ PRESETS: dict[str, dict] = {
 
 
 def parse_config(text: str) -> tuple[str, dict]:
-    if text in PRESETS:
-        return text, dict(PRESETS[text])
-    cfg = {}
-    for part in text.split(","):
-        k, _, v = part.partition("=")
-        low = v.lower()
-        cfg[k] = True if low == "true" else False if low == "false" else (
-            float(v) if any(c in v for c in ".e") and v.replace(".", "", 1).replace("-", "", 1).replace("e", "", 1).isdigit()
-            else int(v) if v.lstrip("-").isdigit() else v)
-    return text, cfg
+    """``name`` (a preset of :data:`PRESETS`), ``name,k=v,...`` (the preset with knobs changed) or
+    ``k=v,...`` -> (label, LRSM knobs); values as bench/lrsm_cost.py's ``parse_config`` reads them (TOML)."""
+    from lrsm_cost import parse_config as parse_entry  # bench/ is this script's folder: one knob parser
+
+    name, _, rest = text.partition(",")
+    base = dict(PRESETS[name]) if name in PRESETS else {}
+    _, _, knobs = parse_entry("lrsm:" + (rest if name in PRESETS else text))
+    return text, {**base, **knobs}
 
 
 def relmse(ref: np.ndarray, test: np.ndarray) -> float:
-    return float(np.mean((test - ref) ** 2 / (ref ** 2 + RELMSE_EPS)))
+    """The harness's validated relMSE (harness/metrics: scale-free, eps relative to the reference's mean;
+    this script used an absolute eps of 0.01 before 2026-12-22, so its older relMSE ratios differ a little)."""
+    from harness.metrics import relmse as harness_relmse
+
+    return float(harness_relmse(ref, test).value)
 
 
 def leak_figures(scene, ref_with, ref_without, f_with, f_without, *, seed: int = 0) -> dict:

@@ -28,8 +28,6 @@ import numpy as np  # noqa: E402
 #: Percentile of the reference indirect image mapped to INDIRECT_DISPLAY_TARGET for the indirect SSIM.
 INDIRECT_DISPLAY_PERCENTILE = 99.0
 INDIRECT_DISPLAY_TARGET = 0.8
-#: relMSE epsilon (as harness/metrics/relmse)
-RELMSE_EPS = 1e-2
 
 ABLATIONS = [
     ("occlusion=false", {"occlusion": False}),
@@ -53,6 +51,7 @@ def _parse_case(text: str):
 def metrics(ref_frame, frame, exposure: float) -> dict:
     from skimage.metrics import structural_similarity
 
+    from harness.metrics import relmse
     from harness.tonemap import tonemap
 
     r, t = ref_frame.images["indirect"], frame.images["indirect"]
@@ -60,7 +59,9 @@ def metrics(ref_frame, frame, exposure: float) -> dict:
     e_ind = exposure * (INDIRECT_DISPLAY_TARGET / p if p > 0 else 1.0)
     ssim = lambda a, b, e: float(structural_similarity(tonemap(a, e), tonemap(b, e), channel_axis=-1,  # noqa: E731
                                                        data_range=1.0))
-    return {"relmse": float(np.mean((t - r) ** 2 / (r ** 2 + RELMSE_EPS))),
+    # the harness's validated relMSE (eps relative to the reference's mean); before 2026-12-22 this script
+    # used an absolute eps of 0.01, which the issue-14 metric replaced (renderers/lrsm/README.md's older tables)
+    return {"relmse": float(relmse(r, t).value),
             "ssim": ssim(r, t, e_ind),
             "total_ssim": ssim(ref_frame.images["total"], frame.images["total"], exposure),
             "ratio": float(t.mean() / r.mean()) if r.mean() > 0 else float("nan"),
