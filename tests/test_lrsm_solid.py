@@ -234,3 +234,28 @@ def test_solid_slabs_split_the_pyramid_apart_from_the_layers(lrsm):
     assert leak["5+8"] < 0.1 * leak["plain"]  # measured 0.029 vs 0.60
     assert leak["5+8"] < 0.8 * leak["5"]  # thinner merged intervals at this RSM: measured 0.029 vs 0.044
     assert leak["5+8"] == pytest.approx(leak["8"], rel=0.05)  # measured 0.02919 vs 0.02915
+
+
+def test_solid_cuts_the_leak_under_a_directional_light(lrsm):
+    """leak-thick lit by a directional light straight down (or tilted) instead of its spot: the wall
+    still shadows nothing the receiver would see directly (Mitsuba 128 spp: zero-region light 0), and the solid
+    intervals, found with the directional light's rays (its folded rows in the RSM pass included), still
+    block the receiver's false light.  Measured here (96x54, RSM 256, the default cones): 0.58 -> 0.044 (down),
+    0.25 -> 0.041 (tilted); the `occlusion` preset at 160x90: 0.58 -> 0.018 and 0.26 -> 0.011."""
+    import tomllib
+    from pathlib import Path
+
+    from harness.metrics import leaked_light
+    from scenes.loader import load_scene_dict
+
+    path = Path(__file__).resolve().parent.parent / "scenes" / "data" / "leak-thick.toml"
+    data = tomllib.loads(path.read_text(encoding="utf-8"))
+    for direction in ([0.0, -1.0, 0.0], [0.15, -1.0, 0.1]):
+        d = dict(data, light={"type": "directional", "direction": direction, "irradiance": [2.0, 2.0, 2.0]},
+                 camera=dict(data["camera"], resolution=[96, 54]))
+        s = load_scene_dict(d, file=path)
+        zero, lit = region_masks(s)
+        leak = {solid: leaked_light(lrsm.render(s, config={"solid": solid, "rsm_size": 256}).images["indirect"],
+                                    zero, lit).value for solid in (False, True)}
+        assert leak[False] > 0.15, direction
+        assert leak[True] < 0.25 * leak[False], (direction, leak)
