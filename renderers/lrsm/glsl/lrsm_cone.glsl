@@ -282,16 +282,21 @@ vec3 traceCone(vec3 o, vec3 dir, float tan_half) {
                 // projected areas / radiance of the surfaces facing the receiver (f) and facing away (b)
                 vec3 frgb = vec3(0.0), brgb = vec3(0.0);
                 float fa = 0.0, ba = 0.0;
-                vec3 fa_axis = vec3(-1.0);            // per-axis facing area read (-1: not read), reused below
+                vec3 fa_axis = vec3(0.0);             // per-axis facing area, reused by the glossy senders below
+                // glossy senders here need every axis's facing area (their normal): read in this loop, not
+                // re-read in theirs (a second, nested lookup cost cornell-glossy's gather 222 -> 185 ms)
+                bool senders_here = u_glossy_senders && u_coverage == 1 && m.w > 0.0;
                 for (int ax = 0; ax < 3; ++ax) {
                     float da = abs(fdir[ax]);
                     // cost knob: an axis the cone (nearly) does not move along weighs da <= cone_axis_cutoff
-                    if (da <= cone_axis_cutoff) continue;
+                    bool skipped = da <= cone_axis_cutoff;
+                    if (skipped && !senders_here) continue;
                     int fs = fdir[ax] > 0.0 ? 1 : 0;  // a cone going +axis sees surfaces with n_axis < 0
                     float base_layer = float(6 * l + 2 * ax);
                     vec4 tf = textureLod(u_rsm_directional, vec3(uv, base_layer + float(fs)), lod_tex);
                     COUNT_FETCH(4, 1);
                     fa_axis[ax] = tf.a;
+                    if (skipped) continue;  // read for the senders' normal only
                     frgb += da * side_w[ax] * tf.rgb;
                     fa += da * side_w[ax] * tf.a;
                     if (u_backface_occlusion || u_coverage == 0) {
@@ -318,12 +323,7 @@ vec3 traceCone(vec3 o, vec3 dir, float tan_half) {
                             vec3 ns = vec3(0.0);
                             for (int ax = 0; ax < 3; ++ax) {
                                 int fs = fdir[ax] > 0.0 ? 1 : 0;
-                                float a_ax = fa_axis[ax];  // the same texel as above: read only if skipped there
-                                if (a_ax < 0.0) {
-                                    a_ax = textureLod(u_rsm_directional, vec3(uv, float(6 * l + 2 * ax + fs)), lod_tex).a;
-                                    COUNT_FETCH(4, 1);
-                                }
-                                ns[ax] = (fs == 1) ? -a_ax : a_ax;
+                                ns[ax] = (fs == 1) ? -fa_axis[ax] : fa_axis[ax];  // every axis read above
                             }
                             ns = normalize(transpose(u_facing_frame) * ns);  // back to world axes
                             vec3 ps = onLightRay(q, z, mu + b);
