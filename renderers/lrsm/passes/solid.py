@@ -7,8 +7,9 @@ ray), whose entry is the first one's next (``glsl/lrsm_solid_slots.glsl``).  The
 filled by the layered-RSM pass's own two draws (``begin`` binds the slots, the RSM pass's programs
 then compile with ``u_solid_slots``), so ``run`` draws the scene once more (``glsl/lrsm_solid.frag``,
 the third row; three extra draws before, four before that).  The compute shader
-``glsl/lrsm_solid_reduce.comp`` clips them to each layer's depth slab (level 0 of an RGBA32F array,
-one array layer per RSM layer: entry, exit, occupancy seen along u and v) and reduces level by level:
+``glsl/lrsm_solid_reduce.comp`` clips them to each depth slab (the RSM's layers, or ``solid_slabs`` of
+their own; level 0 of an RGBA32F array, one array layer per slab: entry, exit, occupancy seen along u and
+v; only texels holding matter are stored, the level is reset from an empty-texel buffer) and reduces level by level:
 entry = min, exit = max, occupancy per ``solid_filter``: 'directional' (the share of rows holding
 matter seen along each light-space axis: a thin wall crossing a cone stays opaque at coarse levels, one
 along the cone fades), 'max' (always opaque) or 'mean' (box filter).  The gather (``lrsm_cone.glsl``,
