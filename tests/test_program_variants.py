@@ -101,7 +101,7 @@ def test_variants_cache_and_evict(tmp_path):
 
 
 # The knob sets exercise the folded branches: each technique's default and configurations that switch
-# folded features on (solid, lit side, dither, jitter, backface for LRSM; opacity models, isotropic
+# folded features on (solid, its slabs and folded slot rows, lit side, dither, jitter, backface for LRSM; opacity models, isotropic
 # mips, no conservative raster for VCT; whole-map sampling for RSM).
 CASES = [
     ("lrsm", {}),
@@ -109,6 +109,8 @@ CASES = [
               "backface_occlusion": True, "interleave": 2}),
     ("lrsm", {"g_form": "paper", "coverage": "light", "falloff": "linear", "step": 0.5, "overlap_layers": False,
               "lit_test": "shadow_map"}),
+    # the solid's own slabs and its rows folded into the RSM pass (u_solid_slots), senders on the glossy floor
+    ("lrsm", {"solid": True, "solid_slabs": 8, "solid_intervals": 1, "cones": 16, "aperture": 15.0}),
     ("vct", {}),
     ("vct", {"opacity_model": "projected_area", "opacity_interp": "opacity", "conservative": False,
              "grid_border": "clamp", "aniso_blend": "projected"}),
