@@ -83,13 +83,6 @@ uniform sampler2DArray u_solid_map; // per RSM layer: x entry depth (min), y exi
 uniform int u_solid_max_level;
 uniform float u_solid_bounds[MAX_LAYERS + 1];  // the solid pyramid's depth slabs (knob solid_slabs; default the layers')
 uniform int u_solid_count;
-
-int solidSlabOf(float z) {  // layerOf for the solid slabs
-    int k = 0;
-    for (int i = 1; i < u_solid_count; ++i)
-        k += (z >= u_solid_bounds[i]) ? 1 : 0;
-    return k;
-}
 uniform float u_solid_level_bias;
 uniform bool u_solid_extra;    // solids add only what exceeds the layers' own opacity at the sample
 uniform int u_solid_lookup;    // 0 'footprint' (2x2 texels weighted by overlap), 1 'texel' (the one containing uv)
@@ -129,8 +122,8 @@ float solidInterval(ivec2 tq, int level, ivec2 size, vec2 ouv, float z, float r,
 
 float solidOpacity(vec2 uv, float z, float r, float lod, vec2 ouv, vec3 ldir, float r_uv) {
     // the slabs the sample's depth range overlaps (as the layers: only z's slab without u_overlap_layers)
-    int l0 = u_overlap_layers ? solidSlabOf(z - r) : solidSlabOf(z);
-    int l1 = u_overlap_layers ? solidSlabOf(z + r) : l0;
+    int l0 = slabOf(u_overlap_layers ? z - r : z, u_solid_bounds, u_solid_count);
+    int l1 = u_overlap_layers ? slabOf(z + r, u_solid_bounds, u_solid_count) : l0;
     int level = clamp(int(ceil(lod + u_solid_level_bias)), 0, u_solid_max_level);
     // the level's size from level 0's (GL: max(size >> level, 1)): textureSize at a per-pixel level is
     // not to be trusted on llvmpipe (the image changed with unrelated code around it, most likely one lane's level served the whole SIMD vector;
