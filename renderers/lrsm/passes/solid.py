@@ -99,6 +99,8 @@ class SolidPass:
         from ..config import MAX_LAYERS
         from renderers.gl.lights import set_light_uniforms, set_uniforms
 
+        if intervals not in range(1, INTERVALS + 1):
+            raise ValueError(f"SolidPass.run: intervals must be 1..{INTERVALS}, got {intervals}")
         ctx = self.gl.ctx
         size = int(lv.size)
         if self._begun != (size, split.count):
@@ -112,8 +114,6 @@ class SolidPass:
         self.slots.bind_to_storage_buffer(SLOTS_BINDING)
         self.raster_fbo.use()
         ctx.enable_only(0)
-        if intervals not in range(1, INTERVALS + 1):
-            raise ValueError(f"SolidPass.run: intervals must be 1..{INTERVALS}, got {intervals}")
         for _ in range(RSM_ROWS, 1 + intervals):  # rows the RSM pass's draws cannot fill (row 2 needs row 1)
             resources.draw(p, view="light")
             ctx.memory_barrier()
