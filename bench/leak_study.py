@@ -91,7 +91,9 @@ def main(argv=None) -> int:
     p.add_argument("--size", default="160x90")
     p.add_argument("--spp", type=int, default=256)
     p.add_argument("--configs", nargs="+", default=["default"])
-    p.add_argument("--peers", nargs="*", default=["rsm", "vct"])
+    p.add_argument("--peers", nargs="*", default=["rsm", "vct"],
+                   help="peer techniques, each technique[:knob=value,...] (bench/lrsm_cost.py's syntax), "
+                        "e.g. vct:lod_bias=-0.5")
     p.add_argument("--leak-scenes", nargs="*", default=list(LEAK_SCENES))
     p.add_argument("--quality", nargs="*", default=list(QUALITY_SCENES))
     p.add_argument("--timing-rounds", type=int, default=0)
@@ -103,6 +105,9 @@ def main(argv=None) -> int:
         p.error("--vct-phases must be >= 1")
     size = tuple(int(v) for v in a.size.lower().split("x"))
     configs = [parse_config(c) for c in a.configs]
+    from lrsm_cost import parse_config as parse_entry
+
+    peers = [(tech, label, knobs) for label, tech, knobs in map(parse_entry, a.peers)]
 
     print(f"# leak scenes at {size[0]}x{size[1]}, Mitsuba {a.spp} spp; leaked light / blocked fraction "
           f"[95 % tile-bootstrap interval]; lit/ref = lit-region light vs Mitsuba's")
@@ -117,7 +122,7 @@ def main(argv=None) -> int:
             ro, _, _ = get_reference(s0, spp=a.spp)
             mit = leak_figures(s, rw, ro, rw, ro)
             print(f"{name:<12} {'mitsuba':<34} {_iv(mit['leak']):>26} {_iv(mit['blocked']):>26} {1.0:8.3f}")
-            techs = [(peer, peer, {}) for peer in a.peers] + [("lrsm", f"lrsm {label}", cfg) for label, cfg in configs]
+            techs = peers + [("lrsm", f"lrsm {label}", cfg) for label, cfg in configs]
             for rname, label, cfg in techs:
                 r = renderers.get(rname) or renderers.setdefault(rname, create_renderer(rname).__enter__())
                 fw, fo = r.render(s, config=cfg), r.render(s0, config=cfg)

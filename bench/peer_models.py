@@ -59,6 +59,10 @@ MODELS = {
         ("cones 6 vxgi (the public implementations' set: normal + 5 at 60 deg, 30 deg half-angle)",
          {"cones": 6, "arrangement": "vxgi"}),
         ("cones 6 rings (normal + 5, equal-cosine ring, 33.6 deg)", {"cones": 6}),
+        ("lod_bias -0.5", {"lod_bias": -0.5}),
+        ("lod_bias -1 (trilinear support = the sample's sphere)", {"lod_bias": -1.0}),
+        ("lod_bias -1.5", {"lod_bias": -1.5}),
+        ("lod_bias -2", {"lod_bias": -2.0}),
     ],
     "rsm": [
         ("default: 2005 disc, xi1^2 weights, 400 samples", {}),

@@ -114,7 +114,7 @@ CASES = [
     ("vct", {}),
     ("vct", {"opacity_model": "projected_area", "opacity_interp": "opacity", "conservative": False,
              "grid_border": "clamp", "aniso_blend": "projected"}),
-    ("vct", {"mipmap": "isotropic", "specular": False}),
+    ("vct", {"mipmap": "isotropic", "specular": False, "lod_bias": -1.0}),
     ("rsm", {}),
     ("rsm", {"sampling": "flux"}),
 ]

@@ -49,7 +49,7 @@ def closed_box_open_share(vct):
     scene = _closed_box()
     out = {}
     for name, cfg in (("default", {}), ("opacity", {"opacity_interp": "opacity"}),
-                      ("projected", {"aniso_blend": "projected"})):
+                      ("projected", {"aniso_blend": "projected"}), ("lod-1", {"lod_bias": -1.0})):
         share, covered = vct.cone_transmittance(scene, config=cfg)
         assert covered.sum() == covered.size  # the camera sees walls only
         out[name] = share[covered]
@@ -109,3 +109,36 @@ def test_opaque_optical_depth_constant_matches_the_shaders():
     value = float(re.search(r"const float TAU_OPAQUE = ([0-9.]+);", glsl).group(1))
     assert value == pytest.approx(TAU_OPAQUE, abs=1e-6)
     assert TAU_OPAQUE == pytest.approx(-math.log(0.01), rel=1e-6)  # one opaque texel leaves 1 %
+
+
+def test_finer_lod_keeps_the_closed_box_closed(closed_box_open_share):
+    """``lod_bias = -1`` reads one level finer than the footprint and counts the step's optical depth in
+    texels of that level, so a wall stays as opaque: the open share must not rise (measured 0.058 vs
+    the default's 0.077; with the step's opacity left in texels of the footprint's level, Cornell's
+    mean indirect fell from 0.87x to 0.74x Mitsuba's at 160x120)."""
+    fine, new = closed_box_open_share["lod-1"][:, 0], closed_box_open_share["default"][:, 0]
+    assert fine.mean() < 0.1
+    assert fine.mean() <= new.mean()
+
+
+@pytest.mark.parametrize("name", ["leak-thin", "leak-thick"])
+def test_finer_lod_leaks_less_through_walls(vct, name):
+    """A lookup at the footprint's level spreads over +-1 texel, one diameter past the sample's sphere,
+    so a cone beside a wall reads the floor behind it; at ``lod_bias = -1`` the support is the sphere.
+    Known truth: the zero region's light is 0 (docs/LEAK_SCENES.md).  Measured at 96x54: leaked light
+    leak-thin 0.46 -> 0.18, leak-thick 0.49 -> 0.14 (the same at 160x90)."""
+    from harness.metrics import leaked_light
+    from scenes.leak import region_masks
+
+    scene = load_scene(name, size=(96, 54))
+    zero, lit = region_masks(scene)
+    leak = {lb: leaked_light(vct.render(scene, config={"lod_bias": lb}).images["indirect"], zero, lit,
+                             n_boot=1).value for lb in (0.0, -1.0)}
+    assert leak[-1.0] < 0.6 * leak[0.0]
+    assert leak[-1.0] < 0.3
+
+
+def test_lod_bias_validated(vct):
+    with pytest.raises(ConfigError, match="lod_bias"):
+        vct.make_config({"lod_bias": -5.0})
+    assert vct.make_config({}).lod_bias == 0.0  # Crassin et al.'s level, log2(diameter / voxel)

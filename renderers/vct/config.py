@@ -65,6 +65,11 @@ class VCTConfig(GLConfig):
         outward: a closed exterior).
     aperture : float
         Diffuse cone half-angle in degrees; 0 = the cone set's own ``acos(1 - 1/n)``.
+    lod_bias : float
+        Mip levels added to each cone sample's ``log2(diameter / voxel)`` (0 = Crassin et al. 2011).
+        A trilinear lookup at that level spreads over +-1 texel, i.e. one diameter past the sample's
+        sphere on every side (a floor's cones pick up the floor itself near a wall); -1 makes the
+        support the sphere's.  Opacity per step is counted in texels of the level read.
     opacity_interp : str
         What the voxel textures hold, pre-filter and interpolate: ``'optical_depth'`` (default:
         tau = -ln(1 - a) per texel crossing, capped at -ln(0.01) for an opaque texel, radiance stored
@@ -113,6 +118,11 @@ class VCTConfig(GLConfig):
     grid_border: str = knob("exit", choices=GRID_BORDERS,
                             doc="grid faces: exit (last step shortened to end inside), stop (axis leaves), empty (footprint leaves), clamp (border replicated)")
     aperture: float = knob(0.0, lo=0.0, hi=60.0, doc="diffuse cone half-angle, degrees (0 = acos(1 - 1/n))")
+    lod_bias: float = knob(0.0, lo=-3.0, hi=2.0,
+                           doc="added to every cone sample's mip level log2(diameter / voxel) (0 = Crassin et al.); "
+                               "-1 = the level whose trilinear support is the sample's sphere (at 0 it reaches one "
+                               "diameter past it on every side); the step's opacity counts the texels it crosses at the "
+                               "level read, so a wall's opacity does not depend on it")
     opacity_interp: str = knob("optical_depth", choices=OPACITY_INTERPS,
                                doc="what the voxel textures filter and interpolate: optical_depth -ln(1-a) or opacity a (Crassin 2011)")
     aniso_blend: str = knob("dir2", choices=ANISO_BLENDS,

@@ -90,7 +90,7 @@ class VCTRenderer(GLRenderer):
                                       normalised_blend=(cfg.opacity_model != "projected_area"),
                                       grid_border=cfg.grid_border, aniso_blend=cfg.aniso_blend,
                                       optical_depth=optical_depth, counters=inputs.counters,
-                                      transmittance=self._transmittance)
+                                      transmittance=self._transmittance, lod_bias=cfg.lod_bias)
         if scale > 1:
             with inputs.timer("vct.upsample"):
                 out = self.upsample_pass.run(out, g_low, inputs.gbuffer, scale=scale, camera=inputs.camera)

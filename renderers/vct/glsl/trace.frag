@@ -30,6 +30,7 @@ uniform sampler3D u_aniso4;
 uniform sampler3D u_aniso5;
 uniform vec3 u_camera_position;
 uniform float u_step;             // fraction of the cone diameter
+uniform float u_lod_bias;         // mip level offset from log2(diameter / voxel) (knob lod_bias)
 uniform float u_start_offset;     // voxels
 uniform float u_normal_offset;    // voxels
 uniform float u_max_distance;     // world units
@@ -131,7 +132,13 @@ vec3 trace_cone(vec3 origin, vec3 dir, float tan_half) {
             g_cone_end = 1;
             break;
         }
-        vec4 s = sample_voxels(clamp(uvw, vec3(0.0), vec3(1.0)), lod, dir);
+        // u_lod_bias < 0 reads a finer level than the footprint's: a trilinear lookup at level
+        // log2(d / voxel) spreads over +-1 texel = +-d, twice the sample's sphere; at bias -1 its
+        // support is the sphere's diameter.  The step's optical depth counts the texels it crosses at
+        // the level read (step / texel), so a wall's opacity does not depend on the level.
+        float lod_read = max(lod + u_lod_bias, 0.0);
+        float texels_per_dia = u_lod_bias == 0.0 ? 1.0 : dia / (u_vox_size * exp2(lod_read));
+        vec4 s = sample_voxels(clamp(uvw, vec3(0.0), vec3(1.0)), lod_read, dir);
         if (u_grid_border == 1) {
             vec3 beyond = max(-uvw, uvw - 1.0) * extent;  // signed distance past the nearer face, world
             vec3 share = clamp(0.5 - beyond / dia, 0.0, 1.0);
@@ -142,7 +149,8 @@ vec3 trace_cone(vec3 origin, vec3 dir, float tan_half) {
         float step_len = u_step * dia;
         if (s.a > 0.0) {
             // s = (tau L, tau) per texel length: opacity of this step 1 - exp(-tau step / texel)
-            float as = 1.0 - exp(-s.a * step_frac);
+            // (step_frac * texels_per_dia = step / texel at the level read)
+            float as = 1.0 - exp(-s.a * step_frac * texels_per_dia);
             c += (1.0 - a) * s.rgb * (as / s.a);
             a += (1.0 - a) * as;
         }

@@ -51,12 +51,13 @@ class TracePass:
             step: float, start_offset: float, normal_offset: float, max_distance: float, specular: bool,
             anisotropic: bool, half_angle: float | None = None, normalised_blend: bool = False,
             grid_border: str = "stop", aniso_blend: str = "dir2", optical_depth: bool = False, counters=None,
-            transmittance: bool = False):
+            transmittance: bool = False, lod_bias: float = 0.0):
         """Trace; returns the RGBA32F texture (GL orientation).  Offsets in voxels, distance in world
         units; ``half_angle`` (radians) replaces the cone set's own half-angle when given;
         ``normalised_blend`` drops axes without any surface from the directional dir^2 blend;
         ``grid_border`` is one of :data:`GRID_BORDERS` (what a cone meets at the grid's faces);
         ``aniso_blend`` one of :data:`ANISO_BLENDS`; ``optical_depth``: the textures hold (tau L, tau);
+        ``lod_bias``: mip levels added to each sample's log2(diameter / voxel) (0 = Crassin et al.);
         ``counters`` (WorkCounters) runs the counted variant and collects pass ``vct.trace``;
         ``transmittance`` runs the ``CONE_TRANSMITTANCE`` diagnostic instead of the lighting: rgb =
         the cosine-weighted share of the diffuse cone set that ends unblocked (total, of it the cones
@@ -71,7 +72,7 @@ class TracePass:
                   "u_aniso_blend": ANISO_BLENDS.index(aniso_blend), "u_opacity_interp": int(bool(optical_depth)),
                   "u_step": float(step), "u_start_offset": float(start_offset),
                   "u_normal_offset": float(normal_offset), "u_specular": int(bool(specular)),
-                  "u_grid_border": GRID_BORDERS.index(grid_border)}
+                  "u_grid_border": GRID_BORDERS.index(grid_border), "u_lod_bias": float(lod_bias)}
         if transmittance:
             if self._transmittance is None:
                 self._transmittance = fullscreen_program(self.gl, self.objs, GLSL_DIR / "trace.frag",
