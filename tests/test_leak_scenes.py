@@ -11,7 +11,7 @@ from scenes import load_scene, load_scene_dict
 from scenes.errors import SceneError
 from scenes.leak import LeakSceneError, check_reference, region_masks, without_occluder
 
-LEAK_SCENES = ("leak-thin", "leak-thick", "leak-window")
+LEAK_SCENES = ("leak-thin", "leak-thick", "leak-window", "leak-door")  # leak-door: held out, not in the default run
 
 
 def _base(**leak):
@@ -177,6 +177,24 @@ def test_lit_region_light_does_not_depend_on_the_occluder(name, reference_cache,
     assert float(y(bare)[zero].mean()) > 0.3 * a  # the occluder alone removes the zero region's light
     # the zero receiver is unlit directly, with and without the occluder
     assert float(with_.images["direct"][zero].max()) == 0.0 and float(bare.images["direct"][zero].max()) == 0.0
+
+
+def test_door_scene_is_dark_only_because_of_the_wall(reference_cache, mitsuba_renderer):
+    """The held-out doorway scene (scenes/data/leak-door.toml): with the black wall no path reaches
+    the zero region (Mitsuba's indirect there is exactly 0), the lit region is lit through the doorway,
+    and without the wall the zero region sees the red floor (measured at 64x36, 32 spp: lit 1.05e-3,
+    zero region without the wall 2.2x the lit region's light; 160x90, 256 spp: 1.22e-3, 1.7x)."""
+    from harness.references import get_reference
+
+    s = load_scene("leak-door", size=(64, 36))
+    zero, lit = region_masks(s)
+    y = lambda f: f.images["indirect"] @ np.array([0.2126, 0.7152, 0.0722])  # noqa: E731
+    with_, _, _ = get_reference(s, spp=32, cache_dir=reference_cache, renderer=mitsuba_renderer)
+    bare, _, _ = get_reference(without_occluder(s), spp=32, cache_dir=reference_cache, renderer=mitsuba_renderer)
+    lit_light = float(y(with_)[lit].mean())
+    assert lit_light > 1e-4
+    assert float(y(with_)[zero].max()) == 0.0
+    assert float(y(bare)[zero].mean()) > 0.5 * lit_light
 
 
 @pytest.mark.parametrize("name", ["leak-thin", "leak-thick"])
