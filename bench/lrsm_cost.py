@@ -31,6 +31,7 @@ __all__ = ["main", "CONFIGS", "SCENES", "parse_config"]
 CONFIGS = (
     ("vct", "vct", {}),
     ("vct trace_scale=1 (full-res trace)", "vct", {"trace_scale": 1}),
+    ("vct lod_bias=-1 (trilinear support = the sample's sphere)", "vct", {"lod_bias": -1.0}),
     ("lrsm before #19 (gather_scale=1)", "lrsm",
      {"gather_scale": 1, "axis_cutoff": 0.0, "interleave": 1, "blur": 2, "g_skip": -1.0}),
     ("lrsm default", "lrsm", {}),
