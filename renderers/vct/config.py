@@ -52,8 +52,11 @@ class VCTConfig(GLConfig):
         Cone length limit as a fraction of the scene's bounding-box diagonal.
     opacity_model : str
         Level-0 opacity: ``'occupancy'`` (Crassin et al. 2011: an occupied voxel is opaque, alpha 1,
-        for every ray direction) or ``'projected_area'`` (alpha_D = min(1, projected area / face),
-        transparent from the back).
+        for every ray direction that meets a surface facing it; one-sided like Mitsuba's BSDFs, so a
+        ray meeting only back faces or parallel surfaces passes, as ``tests/test_vct.py`` checks; closed
+        objects block from every side through their front faces), ``'projected_area'`` (alpha_D =
+        min(1, projected area / face), transparent from the back) or ``'solid'`` (opaque black where no
+        surface faces the ray).
     conservative : bool
         Conservative voxelization (geometry-shader edge expansion + bounding-box clip): every voxel a
         triangle touches is occupied.

@@ -9,9 +9,11 @@
 //      radiance L gives a_D L_D = a_D L for any orientation; its back side is transparent)
 // u_opacity_model == 1 ("occupancy", Crassin et al. 2011 and the public implementations): an
 // occupied voxel (any area, conservative marks included) is opaque, a = 1, in the isotropic texture
-// and for all six ray directions (a wall blocks from both sides); its radiance is that of the
-// surfaces facing the ray, L_D = flux_D / (pi vs^2 max(P_D, OCC_MIN_PROJ)) (one-sided: a ray meeting
-// only back faces sees an opaque black voxel).  OCC_MIN_PROJ bounds the flux / area ratio of voxels
+// and for every ray direction that meets a surface facing it, with that surface's radiance
+// L_D = flux_D / (pi vs^2 max(P_D, OCC_MIN_PROJ)); one-sided, a direction with no facing surface (the
+// back of a plane, a ray parallel to it) is transparent (tests/test_vct.py), while closed objects
+// block from every side through their front faces.  u_opacity_model == 2 ("solid"): such a direction
+// sees an opaque black voxel.  OCC_MIN_PROJ bounds the flux / area ratio of voxels
 // whose area is a conservative mark or a sliver that the fragment centres barely sampled.
 // A voxel that received flux but no rasterised area (a surface exactly on a voxel boundary, so
 // voxelization and injection rounded to neighbours) counts as one full face of area, seen only by the
