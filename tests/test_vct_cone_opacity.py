@@ -138,6 +138,19 @@ def test_finer_lod_leaks_less_through_walls(vct, name):
     assert leak[-1.0] < 0.3
 
 
+def test_finer_lod_leaks_less_on_the_held_out_door(vct):
+    """The same on the held-out doorway (scenes/data/leak-door.toml, added after the knob was measured on
+    the three leak scenes): measured 0.46 -> 0.29 at 96x54 (160x90: 0.47 -> 0.29)."""
+    from harness.metrics import leaked_light
+    from scenes.leak import region_masks
+
+    scene = load_scene("leak-door", size=(96, 54))
+    zero, lit = region_masks(scene)
+    leak = {lb: leaked_light(vct.render(scene, config={"lod_bias": lb}).images["indirect"], zero, lit,
+                             n_boot=1).value for lb in (0.0, -1.0)}
+    assert leak[-1.0] < 0.8 * leak[0.0]
+
+
 def test_lod_bias_validated(vct):
     with pytest.raises(ConfigError, match="lod_bias"):
         vct.make_config({"lod_bias": -5.0})
