@@ -5,8 +5,12 @@ interleaved frame-time ratios.  A benchmark, not a test: it prints tables.
 Usage::
 
     .venv/bin/python bench/leak_study.py [--size 160x90] [--spp 256] [--configs default lod_bias=-1 ...]
-        [--peers rsm vct] [--quality cornell cornell-glossy sponza] [--timing-rounds 3]
+        [--peers rsm vct vct:lod_bias=-1.0] [--quality cornell cornell-glossy sponza] [--timing-rounds 3]
+        [--leak-scenes leak-thin leak-thick leak-window]   # add leak-door: the held-out scene
 
+``--peers`` entries are ``technique[:knob=value,...]`` (bench/lrsm_cost.py's syntax).  The default leak
+scenes are the three the default run judges; ``leak-door`` (scenes/data/leak-door.toml) is held out of them
+to check a choice made on those three (docs/LEAK_SCENES.md).
 ``--configs`` entries are ``name`` = a preset of :data:`PRESETS` (the LRSM's built-in presets included),
 ``name,k=v[,k=v]`` (that preset with knobs changed) or ``k=v[,k=v]`` LRSM knobs.
 Leaked light = technique's mean indirect luminance in the zero region / its own in the lit region;
