@@ -31,6 +31,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
 import numpy as np  # noqa: E402
 
+from lrsm_cost import parse_config as parse_entry  # noqa: E402  (bench/ is this script's folder: one knob parser)
 from renderers.presets import BUILTIN_PRESETS  # noqa: E402
 
 LEAK_SCENES = ("leak-thin", "leak-thick", "leak-window")
@@ -50,8 +51,6 @@ PRESETS: dict[str, dict] = {
 def parse_config(text: str) -> tuple[str, dict]:
     """``name`` (a preset of :data:`PRESETS`), ``name,k=v,...`` (the preset with knobs changed) or
     ``k=v,...`` -> (label, LRSM knobs); values as bench/lrsm_cost.py's ``parse_config`` reads them (TOML)."""
-    from lrsm_cost import parse_config as parse_entry  # bench/ is this script's folder: one knob parser
-
     name, _, rest = text.partition(",")
     base = dict(PRESETS[name]) if name in PRESETS else {}
     _, _, knobs = parse_entry("lrsm:" + (rest if name in PRESETS else text))
@@ -109,8 +108,6 @@ def main(argv=None) -> int:
         p.error("--vct-phases must be >= 1")
     size = tuple(int(v) for v in a.size.lower().split("x"))
     configs = [parse_config(c) for c in a.configs]
-    from lrsm_cost import parse_config as parse_entry
-
     peers = [(tech, label, knobs) for label, tech, knobs in map(parse_entry, a.peers)]
 
     print(f"# leak scenes at {size[0]}x{size[1]}, Mitsuba {a.spp} spp; leaked light / blocked fraction "

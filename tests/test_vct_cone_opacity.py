@@ -121,19 +121,24 @@ def test_finer_lod_keeps_the_closed_box_closed(closed_box_open_share):
     assert fine.mean() <= new.mean()
 
 
+def _leaked_light_by_lod_bias(vct, name):
+    """{lod_bias: leaked light} of VCT on leak scene ``name`` at 96x54, for the default level and -1."""
+    from harness.metrics import leaked_light
+    from scenes.leak import region_masks
+
+    scene = load_scene(name, size=(96, 54))
+    zero, lit = region_masks(scene)
+    return {lb: leaked_light(vct.render(scene, config={"lod_bias": lb}).images["indirect"], zero, lit,
+                             n_boot=1).value for lb in (0.0, -1.0)}
+
+
 @pytest.mark.parametrize("name", ["leak-thin", "leak-thick"])
 def test_finer_lod_leaks_less_through_walls(vct, name):
     """A lookup at the footprint's level spreads over +-1 texel, one diameter past the sample's sphere,
     so a cone beside a wall reads the floor behind it; at ``lod_bias = -1`` the support is the sphere.
     Known truth: the zero region's light is 0 (docs/LEAK_SCENES.md).  Measured at 96x54: leaked light
     leak-thin 0.46 -> 0.18, leak-thick 0.49 -> 0.14 (the same at 160x90)."""
-    from harness.metrics import leaked_light
-    from scenes.leak import region_masks
-
-    scene = load_scene(name, size=(96, 54))
-    zero, lit = region_masks(scene)
-    leak = {lb: leaked_light(vct.render(scene, config={"lod_bias": lb}).images["indirect"], zero, lit,
-                             n_boot=1).value for lb in (0.0, -1.0)}
+    leak = _leaked_light_by_lod_bias(vct, name)
     assert leak[-1.0] < 0.6 * leak[0.0]
     assert leak[-1.0] < 0.3
 
@@ -141,13 +146,7 @@ def test_finer_lod_leaks_less_through_walls(vct, name):
 def test_finer_lod_leaks_less_on_the_held_out_door(vct):
     """The same on the held-out doorway (scenes/data/leak-door.toml, added after the knob was measured on
     the three leak scenes): measured 0.46 -> 0.29 at 96x54 (160x90: 0.47 -> 0.29)."""
-    from harness.metrics import leaked_light
-    from scenes.leak import region_masks
-
-    scene = load_scene("leak-door", size=(96, 54))
-    zero, lit = region_masks(scene)
-    leak = {lb: leaked_light(vct.render(scene, config={"lod_bias": lb}).images["indirect"], zero, lit,
-                             n_boot=1).value for lb in (0.0, -1.0)}
+    leak = _leaked_light_by_lod_bias(vct, "leak-door")
     assert leak[-1.0] < 0.8 * leak[0.0]
 
 

@@ -71,8 +71,8 @@ class VCTConfig(GLConfig):
     lod_bias : float
         Mip levels added to each cone sample's ``log2(diameter / voxel)`` (0 = Crassin et al. 2011).
         A trilinear lookup at that level spreads over +-1 texel, i.e. one diameter past the sample's
-        sphere on every side (a floor's cones pick up the floor itself near a wall); -1 makes the
-        support the sphere's.  Opacity per step is counted in texels of the level read.
+        sphere on every side (a cone beside a wall reads what lies behind it); -1 makes the support
+        the sphere's.  Opacity per step is counted in texels of the level read.
     opacity_interp : str
         What the voxel textures hold, pre-filter and interpolate: ``'optical_depth'`` (default:
         tau = -ln(1 - a) per texel crossing, capped at -ln(0.01) for an opaque texel, radiance stored

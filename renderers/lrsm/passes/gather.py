@@ -175,8 +175,8 @@ class GatherPass:
             p["u_layer_bounds"].write(rsm.split.uniform_array(MAX_LAYERS).tobytes())
         if use_solid and "u_solid_bounds" in p:
             p["u_solid_bounds"].write(solid.split.uniform_array(MAX_LAYERS).tobytes())
-        set_uniforms(p, {"u_solid_count": solid.split.count if use_solid else 1})
         set_uniforms(p, {
+            "u_solid_count": solid.split.count if use_solid else 1,
             "u_cone_count": cs.n, "u_cone_tan_half": math.tan(settings.half_angle),
             "u_rsm_max_lod": float(rsm.max_lod), "u_layer_count": rsm.layers,
             "u_start": settings.start, "u_normal_offset": settings.start, "u_d_max": settings.d_max,

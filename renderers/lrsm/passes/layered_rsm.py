@@ -28,6 +28,7 @@ from renderers.gl.variants import ProgramVariants
 from ..config import MAX_LAYERS
 from ..layers import LayerSplit
 from .common import glsl, set_rsm_light_uniforms
+from .solid import SLOTS_BINDING
 
 __all__ = ["LayeredRSM", "LayeredRSMPass", "LIT_TESTS", "SHADOW_UNIT"]
 
@@ -171,8 +172,6 @@ class LayeredRSMPass:
         self.slots.clear(chunk=b"\xff\xff\xff\xff")
         self.slots.bind_to_storage_buffer(0)
         if solid_slots is not None:
-            from .solid import SLOTS_BINDING
-
             solid_slots.bind_to_storage_buffer(SLOTS_BINDING)
         self.directional.bind_to_image(0, read=False, write=True)
         self.moments.bind_to_image(1, read=False, write=True)

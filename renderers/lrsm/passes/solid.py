@@ -29,9 +29,8 @@ __all__ = ["SolidMap", "SolidPass", "SOLID_FILTERS", "INTERVALS", "RSM_ROWS", "S
 #: Solid intervals kept per light ray (the first two objects along it: a wall with a window is two).
 INTERVALS = 2
 
-#: Slot rows (scene draws that fill them): entry 1; exit 1 and next 1; exit 2 and next 2 (entry 2 = next 1).
-ROWS = 1 + INTERVALS
-#: Rows the layered-RSM pass fills in its depth and attribute draws; ``run`` draws the others.
+#: Slot rows 0 .. INTERVALS (one scene draw each): entry 1; exit 1 and next 1; exit 2 and next 2 (entry 2 = next 1).
+#: The first RSM_ROWS are filled by the layered-RSM pass's depth and attribute draws; ``run`` draws the others.
 RSM_ROWS = 2
 #: SSBO binding of the slots (``glsl/lrsm_solid_slots.glsl``).
 SLOTS_BINDING = 3

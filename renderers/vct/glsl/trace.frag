@@ -136,6 +136,7 @@ vec3 trace_cone(vec3 origin, vec3 dir, float tan_half) {
         // log2(d / voxel) spreads over +-1 texel = +-d, twice the sample's sphere; at bias -1 its
         // support is the sphere's diameter.  The step's optical depth counts the texels it crosses at
         // the level read (step / texel), so a wall's opacity does not depend on the level.
+        // (bias 0, a compiled constant, takes 1 exactly: Crassin's trace bit for bit, not exp2(log2(x)))
         float lod_read = max(lod + u_lod_bias, 0.0);
         float texels_per_dia = u_lod_bias == 0.0 ? 1.0 : dia / (u_vox_size * exp2(lod_read));
         vec4 s = sample_voxels(clamp(uvw, vec3(0.0), vec3(1.0)), lod_read, dir);
