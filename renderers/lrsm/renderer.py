@@ -8,6 +8,7 @@ Per frame (nothing is precomputed per scene or light position, so a moved light 
 ``lrsm.gather``   N diffuse cones (+ a glossy cone) per pixel (passes/gather.py); with gather_scale n > 1
                   on every n-th pixel's G-buffer sample (renderers/gl/passes/subsample.py)
 ``lrsm.upsample`` (gather_scale > 1 only) joint bilateral upsample to full resolution (renderers/gl/passes/upsample.py)
+``lrsm.regather`` (edge_regather > 0 only) full-res gather of the pixels the upsample lists (passes/regather.py)
 ``lrsm.blur``     optional separable Gaussian / bilateral blur (passes/blur.py)
 ``compose``       total = direct (the core's) + indirect
 """
@@ -27,7 +28,7 @@ from scenes.model import SpotLight
 
 from .config import LRSMConfig
 from .layers import compute_split
-from .passes import BlurPass, GatherPass, GatherSettings, HistogramPass, InterleavePass, LayeredRSMPass
+from .passes import BlurPass, GatherPass, GatherSettings, HistogramPass, InterleavePass, LayeredRSMPass, RegatherPass
 
 __all__ = ["LRSMRenderer", "MAX_RSM_HALF_ANGLE_DEG"]
 
@@ -73,6 +74,7 @@ class LRSMRenderer(GLRenderer):
         self.tile_pass = None  # interleave's tile filter at the gather resolution, built on first use
         self.subsample_pass = SubsamplePass(gl_context, self.objects)
         self.upsample_pass = UpsamplePass(gl_context, self.objects)
+        self.regather_pass = RegatherPass(gl_context, self.objects)
         self.interleave_pass = InterleavePass(gl_context, self.objects)
         self.debug_dir: str | None = None
         self.last_rsm = None
@@ -131,8 +133,15 @@ class LRSMRenderer(GLRenderer):
                 out = self.tile_pass.run(out, g_low, radius=0, mode=cfg.blur_mode, camera_position=cam_pos,
                                          counters=inputs.counters, tile=k, pass_name="lrsm.tile")
         if scale > 1:
+            regather = float(cfg.edge_regather) > 0.0
             with timer("lrsm.upsample"):
-                out = self.upsample_pass.run(out, g_low, inputs.gbuffer, scale=scale, camera=inputs.camera)
+                out = self.upsample_pass.run(out, g_low, inputs.gbuffer, scale=scale, camera=inputs.camera,
+                                             pixel_list=self.regather_pass.pixel_list if regather else None,
+                                             list_threshold=float(cfg.edge_regather))
+            if regather:
+                with timer("lrsm.regather"):
+                    out = self.regather_pass.run(out, inputs.gbuffer, rsm, settings, light=scene.light,
+                                                 camera_position=cam_pos, solid=solid, counters=inputs.counters)
         with timer("lrsm.blur"):
             out = self.blur_pass.run(out, inputs.gbuffer, radius=cfg.blur, mode=cfg.blur_mode, camera_position=cam_pos,
                                      counters=inputs.counters)

@@ -10,6 +10,8 @@
 // surface weigh 0.  When every weight is below u_min_weight (p on a surface none of its 4 samples
 // lies on: thin objects, silhouettes) p takes the single sample of its 4x4 neighbourhood with the
 // best position x normal weight.  Pixels with no surface are 0, as in the full-res gather.
+// With PIXEL_LIST defined (LRSM edge_regather), a surface pixel whose total weight is below
+// u_list_threshold is also appended to a pixel list (glsl/pixel_list.glsl) for a full-res re-gather.
 in vec2 v_uv;
 layout(location = 0) out vec4 o_indirect;
 
@@ -28,6 +30,10 @@ uniform float u_min_weight;          // below: fall back to the best single samp
 // Fallback tie-break per squared low-res pixel of distance: far below any real weight difference
 // (weights are products of exp() and pow() in [0, 1]), it only orders samples of equal weight.
 const float TIE_BREAK = 1e-6;
+#ifdef PIXEL_LIST
+#include "pixel_list.glsl"
+uniform float u_list_threshold;      // total weight below which the pixel is listed
+#endif
 
 float surfaceWeight(vec3 xp, vec3 np, ivec2 q, float footprint) {
     vec4 xq = texelFetch(u_lo_position, q, 0);
@@ -60,6 +66,9 @@ void main() {
             wsum += w;
         }
     }
+#ifdef PIXEL_LIST
+    if (wsum < u_list_threshold) pixelListAppend(px);
+#endif
     if (wsum > u_min_weight) { o_indirect = vec4(sum / wsum, 1.0); return; }
     // fallback: the best-matching sample of the 4x4 neighbourhood (unweighted by distance in the image)
     float best = -1.0;

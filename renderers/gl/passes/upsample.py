@@ -39,10 +39,12 @@ class UpsamplePass:
 
     def __init__(self, gl, objects: GLObjects):
         self.gl = gl
+        self.objects = objects
         self.program, self.vao = fullscreen_program(gl, objects, _HERE / "upsample.frag")
+        self._listing = None  # (program, vao) compiled with PIXEL_LIST, on first use
         self.targets = TargetSet(objects, [(4, "f4")], depth=False)
 
-    def run(self, source, low_gbuffer, gbuffer, *, scale: int, camera):
+    def run(self, source, low_gbuffer, gbuffer, *, scale: int, camera, pixel_list=None, list_threshold: float = 0.0):
         """Upsample ``source`` (low-res indirect texture, the size of ``low_gbuffer``) to ``gbuffer``'s size.
 
         Parameters
@@ -55,12 +57,25 @@ class UpsamplePass:
             The gather scale (2 or 4); returns ``source`` unchanged for 1.
         camera : Camera
             Its position and horizontal field of view set the footprint (world units per pixel).
+        pixel_list : PixelList, optional
+            Reset and filled with the surface pixels whose total bilateral weight (in [0, 1]: the bilinear
+            weights sum to 1, the surface weights are at most 1) is below ``list_threshold``.
+        list_threshold : float
+            See ``pixel_list``; with ``pixel_list`` None it is ignored.
         """
         import moderngl
 
         if scale <= 1:
             return source
-        p = self.program
+        p, vao = self.program, self.vao
+        if pixel_list is not None:
+            if self._listing is None:
+                self._listing = fullscreen_program(self.gl, self.objects, _HERE / "upsample.frag",
+                                                   defines={"PIXEL_LIST": 1})
+            p, vao = self._listing
+            pixel_list.reset(gbuffer.width * gbuffer.height)
+            pixel_list.bind()
+            p["u_list_threshold"].value = float(list_threshold)
         unit = low_gbuffer.use(p, first_unit=self.GBUFFER_UNIT, prefix="u_lo_")
         gbuffer.use(p, first_unit=unit)
         source.use(location=0)
@@ -73,5 +88,5 @@ class UpsamplePass:
         fbo = self.targets.ensure(gbuffer.width, gbuffer.height)
         fbo.use()
         self.gl.ctx.enable_only(moderngl.NOTHING)
-        self.vao.render(moderngl.TRIANGLES, vertices=3)
+        vao.render(moderngl.TRIANGLES, vertices=3)
         return self.targets.textures[0]

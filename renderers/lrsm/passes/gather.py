@@ -8,6 +8,7 @@ from __future__ import annotations
 import numpy as np
 
 import math
+from contextlib import contextmanager
 from dataclasses import dataclass
 
 from renderers.gl.cones import cone_set
@@ -22,7 +23,7 @@ from ..config import MAX_LAYERS
 from .common import glsl, set_rsm_light_uniforms
 from .layered_rsm import LayeredRSM
 
-__all__ = ["GatherPass", "GatherSettings", "GLOSSY_SPREAD", "GLOSSY_MIN_HALF_DEG", "GLOSSY_MAX_HALF_DEG",
+__all__ = ["GatherPass", "GatherSettings", "bind_gather_inputs", "rsm_filters", "RSM_UNIT", "GLOSSY_SPREAD", "GLOSSY_MIN_HALF_DEG", "GLOSSY_MAX_HALF_DEG",
            "ALPHA_DONE", "GATHER_CLASSES", "GATHER_CLASSES_DITHER"]
 
 #: Lookups the counted gather reports (glsl/lrsm_cone.glsl): the moments array (RGBA32F), the facing
@@ -99,11 +100,76 @@ class GatherSettings:
                    float(cfg.march_phase))
 
 
+#: first texture unit of the RSM arrays (the G-buffer uses 0..3)
+RSM_UNIT = 4
+
+
+@contextmanager
+def rsm_filters(rsm: LayeredRSM, dither: bool):
+    """With ``dither`` (knob ``mip_filter = "dither"``) the layer arrays are filtered NEAREST between mip
+    levels for the block (the shader passes whole levels, so each lookup reads exactly one); else nothing."""
+    import moderngl
+
+    arrays = (rsm.directional, rsm.moments, rsm.glossy)
+    if dither:
+        for t in arrays:
+            t.filter = (moderngl.LINEAR_MIPMAP_NEAREST, moderngl.LINEAR)
+    try:
+        yield
+    finally:
+        if dither:
+            for t in arrays:
+                t.filter = (moderngl.LINEAR_MIPMAP_LINEAR, moderngl.LINEAR)
+
+
+def bind_gather_inputs(p, gbuffer, rsm: LayeredRSM, settings: GatherSettings, *, light, camera_position,
+                       only_cone: int = -1, solid=None) -> None:
+    """Bind the G-buffer, the layer arrays (and ``solid``'s pyramid when given) and set every uniform of
+    ``glsl/lrsm_gather_pixel.glsl`` on program ``p`` (the full-screen gather or the re-gather)."""
+    gbuffer.use(p, first_unit=0)
+    for i, (name, tex) in enumerate((("u_rsm_directional", rsm.directional), ("u_rsm_moments", rsm.moments),
+                                     ("u_rsm_glossy", rsm.glossy))):
+        if name in p:
+            tex.use(location=RSM_UNIT + i)
+            p[name].value = RSM_UNIT + i
+    use_solid = solid is not None
+    if "u_solid_map" in p:
+        # always its own unit: left at 0, this sampler2DArray would share the G-buffer's sampler2D unit
+        # and GL refuses the draw (two sampler types on one unit) even with u_solid false
+        if use_solid:
+            solid.texture.use(location=RSM_UNIT + 3)
+        p["u_solid_map"].value = RSM_UNIT + 3
+    set_uniforms(p, {"u_solid_max_level": int(solid.levels - 1) if use_solid else 0})
+    cs = cone_set(settings.cones, settings.arrangement)
+    lv = rsm.light
+    set_light_uniforms(p, light)
+    set_rsm_light_uniforms(p, lv)
+    if "u_cones" in p:
+        p["u_cones"].write(cs.uniform_array().tobytes())
+    if "u_layer_bounds" in p:
+        p["u_layer_bounds"].write(rsm.split.uniform_array(MAX_LAYERS).tobytes())
+    if use_solid and "u_solid_bounds" in p:
+        p["u_solid_bounds"].write(solid.split.uniform_array(MAX_LAYERS).tobytes())
+    set_uniforms(p, {
+        "u_solid_count": solid.split.count if use_solid else 1,
+        "u_cone_count": cs.n, "u_cone_tan_half": math.tan(settings.half_angle),
+        "u_rsm_max_lod": float(rsm.max_lod), "u_layer_count": rsm.layers,
+        "u_start": settings.start, "u_normal_offset": settings.start, "u_d_max": settings.d_max,
+        "u_min_sigma": settings.min_sigma, "u_only_cone": int(only_cone),
+        "u_interleave_block": (max(1, gbuffer.width // max(1, settings.interleave)),
+                               max(1, gbuffer.height // max(1, settings.interleave))),
+        "u_glossy_spread": GLOSSY_SPREAD, "u_glossy_min_half": math.radians(GLOSSY_MIN_HALF_DEG),
+        "u_glossy_max_half": math.radians(GLOSSY_MAX_HALF_DEG),
+        "u_camera_position": tuple(float(c) for c in camera_position),
+        # column-major for GL: the transpose of the row-major frame
+        "u_facing_frame": np.asarray(settings.facing_frame, dtype=np.float32).reshape(3, 3).T,
+    })
+
+
 class GatherPass:
     """Full-screen gather into an RGBA32F target at camera resolution."""
 
-    #: first texture unit of the RSM arrays (the G-buffer uses 0..3)
-    RSM_UNIT = 4
+    RSM_UNIT = RSM_UNIT
 
     def __init__(self, gl, objects: GLObjects):
         self.gl = gl
@@ -147,59 +213,13 @@ class GatherPass:
         use_solid = bool(settings.solid and solid is not None)
         consts = self.constants(settings, use_solid=use_solid)
         self.program, self.vao = self.variants.get(consts, counters=counters)
-
-        ctx = self.gl.ctx
         fbo = self.targets.ensure(gbuffer.width, gbuffer.height)
-        p = self.program
-        gbuffer.use(p, first_unit=0)
-        for i, (name, tex) in enumerate((("u_rsm_directional", rsm.directional), ("u_rsm_moments", rsm.moments),
-                                         ("u_rsm_glossy", rsm.glossy))):
-            if name in p:
-                tex.use(location=self.RSM_UNIT + i)
-                p[name].value = self.RSM_UNIT + i
-        if "u_solid_map" in p:
-            # always its own unit: left at 0, this sampler2DArray would share the G-buffer's sampler2D unit
-            # and GL refuses the draw (two sampler types on one unit) even with u_solid false
-            if use_solid:
-                solid.texture.use(location=self.RSM_UNIT + 3)
-            p["u_solid_map"].value = self.RSM_UNIT + 3
-        dither = settings.mip_filter == "dither"
-        set_uniforms(p, {"u_solid_max_level": int(solid.levels - 1) if use_solid else 0})
-        cs = cone_set(settings.cones, settings.arrangement)
-        lv = rsm.light
-        set_light_uniforms(p, light)
-        set_rsm_light_uniforms(p, lv)
-        if "u_cones" in p:
-            p["u_cones"].write(cs.uniform_array().tobytes())
-        if "u_layer_bounds" in p:
-            p["u_layer_bounds"].write(rsm.split.uniform_array(MAX_LAYERS).tobytes())
-        if use_solid and "u_solid_bounds" in p:
-            p["u_solid_bounds"].write(solid.split.uniform_array(MAX_LAYERS).tobytes())
-        set_uniforms(p, {
-            "u_solid_count": solid.split.count if use_solid else 1,
-            "u_cone_count": cs.n, "u_cone_tan_half": math.tan(settings.half_angle),
-            "u_rsm_max_lod": float(rsm.max_lod), "u_layer_count": rsm.layers,
-            "u_start": settings.start, "u_normal_offset": settings.start, "u_d_max": settings.d_max,
-            "u_min_sigma": settings.min_sigma, "u_only_cone": int(only_cone),
-            "u_interleave_block": (max(1, gbuffer.width // max(1, settings.interleave)),
-                                   max(1, gbuffer.height // max(1, settings.interleave))),
-            "u_glossy_spread": GLOSSY_SPREAD, "u_glossy_min_half": math.radians(GLOSSY_MIN_HALF_DEG),
-            "u_glossy_max_half": math.radians(GLOSSY_MAX_HALF_DEG),
-            "u_camera_position": tuple(float(c) for c in camera_position),
-            # column-major for GL: the transpose of the row-major frame
-            "u_facing_frame": np.asarray(settings.facing_frame, dtype=np.float32).reshape(3, 3).T,
-        })
+        bind_gather_inputs(self.program, gbuffer, rsm, settings, light=light, camera_position=camera_position,
+                           only_cone=only_cone, solid=solid if use_solid else None)
         fbo.use()
-        ctx.enable_only(0)
-        arrays = (rsm.directional, rsm.moments, rsm.glossy)
-        if dither:  # the shader passes whole levels; NEAREST between levels reads exactly that one
-            for t in arrays:
-                t.filter = (moderngl.LINEAR_MIPMAP_NEAREST, moderngl.LINEAR)
-        try:
-            with counted(counters, "lrsm.gather", GATHER_CLASSES_DITHER if dither else GATHER_CLASSES):
-                self.vao.render(moderngl.TRIANGLES, vertices=3)
-        finally:
-            if dither:
-                for t in arrays:
-                    t.filter = (moderngl.LINEAR_MIPMAP_LINEAR, moderngl.LINEAR)
+        self.gl.ctx.enable_only(0)
+        dither = settings.mip_filter == "dither"
+        with rsm_filters(rsm, dither), \
+                counted(counters, "lrsm.gather", GATHER_CLASSES_DITHER if dither else GATHER_CLASSES):
+            self.vao.render(moderngl.TRIANGLES, vertices=3)
         return self.targets.textures[0]

@@ -1,0 +1,108 @@
+"""LRSM ``edge_regather`` (renderers/lrsm/passes/regather.py): the half-resolution gather's upsample lists
+the pixels none of whose low-res samples lies on their surface, and a compute pass re-gathers exactly
+those at full resolution.
+
+Known truths: listing every pixel (threshold above the largest possible weight, 1) must give the
+full-resolution gather bit for bit, and so must its work counters (the same cones, samples and
+lookups); with the blur off, the image of any threshold is the full-resolution gather at the listed
+pixels and the plain half-resolution one everywhere else; a threshold of 0 lists nothing and is the
+default's image.
+"""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from renderers.gl.context import GLContext
+from renderers.lrsm.config import LRSMConfig
+from renderers.registry import create_renderer
+from scenes import load_scene
+from scenes.errors import ConfigError
+
+W, H = 64, 48
+BASE = {"supersample": 1, "rsm_size": 256}
+
+
+@pytest.fixture(scope="module")
+def renderer():
+    r = create_renderer("lrsm", gl_context=GLContext.shared())
+    yield r
+    r.close()
+
+
+@pytest.fixture(scope="module")
+def scene():
+    # the thick occluder stands on the floor: silhouettes and a contact edge, where the upsample fails
+    return load_scene("leak-thick", size=(W, H))
+
+
+def _listed(renderer) -> np.ndarray:
+    """The last frame's listed pixels as a (H, W) bool mask, row 0 at the top (the images' orientation)."""
+    px = renderer.regather_pass.pixel_list.pixels()
+    mask = np.zeros((H, W), bool)
+    mask[H - 1 - px[:, 1], px[:, 0]] = True
+    assert len(px) == mask.sum(), "a pixel was listed twice"
+    return mask
+
+
+def test_listing_every_pixel_is_the_full_resolution_gather(renderer, scene):
+    for blur in (0, 2):
+        full = renderer.render(scene, config={**BASE, "gather_scale": 1, "blur": blur})
+        every = renderer.render(scene, config={**BASE, "edge_regather": 1.01, "blur": blur}, capture_buffers=True)
+        covered = every.aux["buffers"]["position"][..., 3] > 0
+        assert renderer.regather_pass.pixel_list.count() == int(covered.sum())
+        np.testing.assert_array_equal(every.images["indirect"], full.images["indirect"])
+        np.testing.assert_array_equal(every.images["total"], full.images["total"])
+
+
+def test_counters_of_a_full_regather_are_the_full_gather(renderer, scene):
+    full = renderer.render(scene, config={**BASE, "gather_scale": 1, "counters": True}, capture_buffers=True)
+    every = renderer.render(scene, config={**BASE, "edge_regather": 1.01, "counters": True})
+    g = full.aux["counters"]["passes"]["lrsm.gather"]
+    rg = every.aux["counters"]["passes"]["lrsm.regather"]
+    covered = int((full.aux["buffers"]["position"][..., 3] > 0).sum())
+    assert rg["fragments"] == covered                   # one invocation per listed (covered) pixel
+    assert g["fragments"] == W * H                      # the full-screen gather shades every pixel
+    assert rg["samples"] == g["samples"] > 0
+    for name in ("moments", "directional", "glossy"):
+        assert rg["lookups"][name] == g["lookups"][name]
+    assert rg["lookups"]["gbuffer"] == covered * 4 == g["lookups"]["gbuffer"] - (W * H - covered)
+    assert every.stats["work.lrsm.regather.samples_per_px"] == pytest.approx(g["samples"] / (W * H))
+
+
+def test_listed_pixels_take_the_full_gather_and_the_rest_the_half_resolution_one(renderer, scene):
+    off = {**BASE, "blur": 0}
+    full = renderer.render(scene, config={**off, "gather_scale": 1}).images["indirect"]
+    half = renderer.render(scene, config=off).images["indirect"]
+    masks = {}
+    for t in (0.02, 0.1, 0.5):
+        img = renderer.render(scene, config={**off, "edge_regather": t}).images["indirect"]
+        m = _listed(renderer)
+        masks[t] = m
+        np.testing.assert_array_equal(img[m], full[m])
+        np.testing.assert_array_equal(img[~m], half[~m])
+    # a higher threshold lists a superset; edges exist in this scene, and most pixels are not edges
+    assert (masks[0.02] <= masks[0.1]).all() and (masks[0.1] <= masks[0.5]).all()
+    assert 0 < masks[0.02].sum() < masks[0.5].sum() < 0.5 * W * H
+    # the listed pixels are where the half-resolution image is wrong: their error against the full
+    # gather is larger than that of the pixels left alone
+    err = np.abs(half - full).sum(-1) / (full.sum(-1) + 1e-4)
+    assert err[masks[0.1]].mean() > 3 * err[~masks[0.1]].mean()
+
+
+def test_zero_lists_nothing_and_is_the_default(renderer, scene):
+    default = renderer.render(scene, config=BASE).images["total"]
+    renderer.render(scene, config={**BASE, "edge_regather": 1.01})
+    zero = renderer.render(scene, config={**BASE, "edge_regather": 0.0}).images["total"]
+    np.testing.assert_array_equal(zero, default)
+    # at full resolution there is no upsample, so nothing to re-gather: the knob changes nothing
+    a = renderer.render(scene, config={**BASE, "gather_scale": 1}).images["total"]
+    b = renderer.render(scene, config={**BASE, "gather_scale": 1, "edge_regather": 0.5}).images["total"]
+    np.testing.assert_array_equal(a, b)
+
+
+@pytest.mark.parametrize("value", [-0.1, 2.0])
+def test_out_of_range_threshold_is_refused_with_its_name(value):
+    with pytest.raises(ConfigError) as ei:
+        LRSMConfig.from_mapping({"edge_regather": value})
+    assert "edge_regather" in str(ei.value)
