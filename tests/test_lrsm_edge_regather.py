@@ -45,10 +45,15 @@ def _listed(renderer) -> np.ndarray:
     return mask
 
 
-def test_listing_every_pixel_is_the_full_resolution_gather(renderer, scene):
-    for blur in (0, 2):
-        full = renderer.render(scene, config={**BASE, "gather_scale": 1, "blur": blur})
-        every = renderer.render(scene, config={**BASE, "edge_regather": 1.01, "blur": blur}, capture_buffers=True)
+@pytest.mark.parametrize("knobs", [{}, {"gather_scale": 4}, {"interleave": 2, "blur": 3}, {"mip_filter": "dither"}],
+                         ids=["default", "scale4", "interleave2", "dither"])
+def test_listing_every_pixel_is_the_full_resolution_gather(renderer, scene, knobs):
+    """Whatever the low-res gather did (scale 4, interleaved cones), a re-gather of every pixel traces all
+    cones at full resolution: the image of gather_scale 1 with every cone (interleave 1)."""
+    for blur in (0, knobs.get("blur", 2)):
+        full = renderer.render(scene, config={**BASE, **knobs, "gather_scale": 1, "interleave": 1, "blur": blur})
+        every = renderer.render(scene, config={**BASE, **knobs, "edge_regather": 1.01, "blur": blur},
+                                capture_buffers=True)
         covered = every.aux["buffers"]["position"][..., 3] > 0
         assert renderer.regather_pass.pixel_list.count() == int(covered.sum())
         np.testing.assert_array_equal(every.images["indirect"], full.images["indirect"])
