@@ -45,6 +45,8 @@ MODELS = {
          {"opacity_interp": "opacity"}),
         ("aniso_blend projected", {"aniso_blend": "projected"}),
         ("aniso_blend projected, opacity_interp opacity", {"aniso_blend": "projected", "opacity_interp": "opacity"}),
+        ("aniso_blend spread (the cone's direction moments, not its axis's)", {"aniso_blend": "spread"}),
+        ("aniso_blend spread, lod_bias -1", {"aniso_blend": "spread", "lod_bias": -1.0}),
         ("grid_border stop", {"grid_border": "stop"}),
         ("grid_border clamp", {"grid_border": "clamp"}),
         ("not conservative", {"conservative": False}),

@@ -79,19 +79,30 @@ def test_lrsm_samples_by_hand_and_images_unchanged(gl, cornell):
 
 
 def test_vct_lookups_per_sample(gl, cornell):
-    """An anisotropic voxel sample is 3 texture lookups (one per axis), an isotropic one 1."""
+    """Lookups per voxel sample, by the structure of glsl/trace.frag's sample_voxels: isotropic 1; anisotropic
+    3 (the texture each axis faces) with the plain dir^2 blend (opacity model projected_area); 4 with the
+    occupancy models' renormalised blend (the default), which also reads the axis-occupancy texture to
+    find the axes holding no surface; 6 with the spread blend, which reads both signs of every axis.  Every lookup counts itself
+    (voxelLookup), so a blend that reads more is counted as reading more."""
     r = create_renderer("vct", gl_context=gl)
+    base = {"supersample": 1, "counters": True, "resolution": 32}
     try:
-        an = r.render(cornell, config={"supersample": 1, "counters": True, "mipmap": "anisotropic", "resolution": 32})
-        iso = r.render(cornell, config={"supersample": 1, "counters": True, "mipmap": "isotropic", "resolution": 32})
+        cases = {
+            "iso": r.render(cornell, config={**base, "mipmap": "isotropic"}),
+            "plain": r.render(cornell, config={**base, "opacity_model": "projected_area"}),
+            "default": r.render(cornell, config=base),
+            "projected": r.render(cornell, config={**base, "aniso_blend": "projected"}),
+            "spread": r.render(cornell, config={**base, "aniso_blend": "spread"}),
+        }
     finally:
         r.close()
-    a, i = an.aux["counters"]["passes"]["vct.trace"], iso.aux["counters"]["passes"]["vct.trace"]
-    assert a["samples"] > 0 and i["samples"] > 0
-    assert a["lookups"]["voxels"] == 3 * a["samples"]
-    assert i["lookups"]["voxels"] == i["samples"]
-    # texel fetches: a quadrilinear lookup of the 3-D mip chain reads 16 texels (plus the 1-texel G-buffer reads)
-    assert a["texels"] == 16 * a["lookups"]["voxels"] + a["lookups"]["gbuffer"]
+    per = {"iso": 1, "plain": 3, "default": 4, "projected": 3, "spread": 6}
+    for name, f in cases.items():
+        c = f.aux["counters"]["passes"]["vct.trace"]
+        assert c["samples"] > 0
+        assert c["lookups"]["voxels"] == per[name] * c["samples"], name
+        # texel fetches: a quadrilinear lookup of the 3-D mip chain reads 16 texels (plus the 1-texel G-buffer reads)
+        assert c["texels"] == 16 * c["lookups"]["voxels"] + c["lookups"]["gbuffer"], name
 
 
 def test_rsm_samples_are_the_pattern(gl, cornell):

@@ -179,7 +179,8 @@ def test_renders_shipped_scenes(vct, name):
     r = f.stats["voxel_resolution"]
     levels = int(math.log2(r)) + 1
     chain = sum(8 * (r >> i) ** 3 for i in range(levels))
-    assert f.stats["voxel_bytes"] == 28 * 4 * r ** 3 + 7 * chain
+    # SSBO + the isotropic texture, the six directional ones and the axis-occupancy one, whole mip chains
+    assert f.stats["voxel_bytes"] == 28 * 4 * r ** 3 + 8 * chain
     assert f.stats["gpu_bytes"] >= f.stats["voxel_bytes"]
 
 

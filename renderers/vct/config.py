@@ -129,7 +129,9 @@ class VCTConfig(GLConfig):
     opacity_interp: str = knob("optical_depth", choices=OPACITY_INTERPS,
                                doc="what the voxel textures filter and interpolate: optical_depth -ln(1-a) or opacity a (Crassin 2011)")
     aniso_blend: str = knob("dir2", choices=ANISO_BLENDS,
-                            doc="directional textures per ray: dir2 (dir_i^2 on opacities, Crassin 2011) or projected (|dir_i| on optical depths)")
+                            doc="directional textures per ray: dir2 (dir_i^2 on opacities, Crassin 2011), projected (|dir_i| on "
+                                "optical depths) or spread (dir2 with the second moments of the cone's directions "
+                                "instead of its axis's, both signs of each axis by the cone's share on each side)")
     grid_phase: int = knob(0, lo=0, hi=4096,
                            doc="sub-voxel placement of the grid: 0 = centred on the scene bounds, i > 0 = the i-th "
                                "point of the R3 sequence in [-0.5, 0.5)^3 voxels (renderers/vct/passes/grid.py); "

@@ -28,6 +28,7 @@ layout(rgba16f, binding = 2) writeonly uniform image3D u_dst2;
 layout(rgba16f, binding = 3) writeonly uniform image3D u_dst3;
 layout(rgba16f, binding = 4) writeonly uniform image3D u_dst4;
 layout(rgba16f, binding = 5) writeonly uniform image3D u_dst5;
+layout(rgba16f, binding = 6) writeonly uniform image3D u_dst_axes;  // rgb: per axis, both signs' stored alpha summed
 
 vec4 stored_child(int dir, ivec3 p) {
     if (dir == 0) return texelFetch(u_src0, p, u_src_level);
@@ -71,10 +72,13 @@ void main() {
     ivec3 v = ivec3(gl_GlobalInvocationID);
     if (any(greaterThanEqual(v, ivec3(u_dst_res)))) return;
     ivec3 base = 2 * v;
-    imageStore(u_dst0, v, directional(0, base));
-    imageStore(u_dst1, v, directional(1, base));
-    imageStore(u_dst2, v, directional(2, base));
-    imageStore(u_dst3, v, directional(3, base));
-    imageStore(u_dst4, v, directional(4, base));
-    imageStore(u_dst5, v, directional(5, base));
+    vec4 d[6];
+    for (int k = 0; k < 6; ++k) d[k] = directional(k, base);
+    imageStore(u_dst0, v, d[0]);
+    imageStore(u_dst1, v, d[1]);
+    imageStore(u_dst2, v, d[2]);
+    imageStore(u_dst3, v, d[3]);
+    imageStore(u_dst4, v, d[4]);
+    imageStore(u_dst5, v, d[5]);
+    imageStore(u_dst_axes, v, vec4(d[0].a + d[1].a, d[2].a + d[3].a, d[4].a + d[5].a, 0.0));
 }

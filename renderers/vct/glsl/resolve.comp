@@ -30,6 +30,7 @@ layout(rgba16f, binding = 3) writeonly uniform image3D u_dir2;
 layout(rgba16f, binding = 4) writeonly uniform image3D u_dir3;
 layout(rgba16f, binding = 5) writeonly uniform image3D u_dir4;
 layout(rgba16f, binding = 6) writeonly uniform image3D u_dir5;
+layout(rgba16f, binding = 7) writeonly uniform image3D u_axes;   // rgb: per axis, both signs' stored alpha summed
 
 uniform float u_flux_scale;
 uniform int u_opacity_model;   // 0 projected area, 1 occupancy, 2 solid
@@ -87,10 +88,13 @@ void main() {
         }
     }
     imageStore(u_iso, v, stored(iso));
-    imageStore(u_dir0, v, stored(directional(base, 0, proj[0], occupied)));
-    imageStore(u_dir1, v, stored(directional(base, 1, proj[1], occupied)));
-    imageStore(u_dir2, v, stored(directional(base, 2, proj[2], occupied)));
-    imageStore(u_dir3, v, stored(directional(base, 3, proj[3], occupied)));
-    imageStore(u_dir4, v, stored(directional(base, 4, proj[4], occupied)));
-    imageStore(u_dir5, v, stored(directional(base, 5, proj[5], occupied)));
+    vec4 d[6];
+    for (int k = 0; k < 6; ++k) d[k] = stored(directional(base, k, proj[k], occupied));
+    imageStore(u_dir0, v, d[0]);
+    imageStore(u_dir1, v, d[1]);
+    imageStore(u_dir2, v, d[2]);
+    imageStore(u_dir3, v, d[3]);
+    imageStore(u_dir4, v, d[4]);
+    imageStore(u_dir5, v, d[5]);
+    imageStore(u_axes, v, vec4(d[0].a + d[1].a, d[2].a + d[3].a, d[4].a + d[5].a, 0.0));
 }

@@ -28,6 +28,7 @@ uniform sampler3D u_aniso2;
 uniform sampler3D u_aniso3;
 uniform sampler3D u_aniso4;
 uniform sampler3D u_aniso5;
+uniform sampler3D u_aniso_axes;    // rgb: per axis, both signs' stored opacity (or optical depth) summed
 uniform vec3 u_camera_position;
 uniform float u_step;             // fraction of the cone diameter
 uniform float u_lod_bias;         // mip level offset from log2(diameter / voxel) (knob lod_bias)
@@ -68,25 +69,57 @@ vec4 as_opacity(vec4 s) {
 // a_i at every angle (its projected area grows as |dir_i| and so does the cross-section it covers),
 // and an opaque wall stays opaque however obliquely a cone meets it.  Empty axes add nothing, so
 // no renormalisation is needed.
+// u_aniso_blend 2 "spread": as "dir2" renormalised, but weighted by the second moments of the cone's
+// own directions instead of its axis's: E[w_i^2] = dir_i^2 (1 - s) + (1 - dir_i^2) s / 2 with
+// s = E[sin^2 theta] = (1 - c)(2 + c) / 3 over the cone's cap (c = cos half-angle), each axis's weight
+// split between the texture its axis faces and the opposite one by the share q_i of the cone's
+// directions on the axis's side (q_i = 1/2 + |dir_i| / (2 sin half-angle), at most 1).  An axis-only
+// lookup shows a wide cone only the surfaces facing its axis: an up cone beside a wall sees none of
+// it, although half its rays end on the wall.
 const float AXIS_EMPTY = 1e-3;
+float g_cone_spread = 0.0;    // s of the cone being traced (set by trace_cone)
+float g_cone_sin_half = 0.0;  // sin of its half-angle
+// Every voxel lookup of a sample goes through here, so the work counters count the lookups that run
+// (the counted variant, -DCOUNTERS), whatever the blend reads.
+vec4 voxelLookup(sampler3D t, vec3 uvw, float lod) {
+    COUNT_FETCH(3, 1);
+    return textureLod(t, uvw, lod);
+}
+
 vec4 sample_voxels(vec3 uvw, float lod, vec3 dir) {
-    if (u_aniso == 0) return as_depth(textureLod(u_voxels, uvw, lod));
-    vec4 sx = dir.x > 0.0 ? textureLod(u_aniso0, uvw, lod) : textureLod(u_aniso1, uvw, lod);
-    vec4 sy = dir.y > 0.0 ? textureLod(u_aniso2, uvw, lod) : textureLod(u_aniso3, uvw, lod);
-    vec4 sz = dir.z > 0.0 ? textureLod(u_aniso4, uvw, lod) : textureLod(u_aniso5, uvw, lod);
+    if (u_aniso == 0) return as_depth(voxelLookup(u_voxels, uvw, lod));
+    vec4 sx = dir.x > 0.0 ? voxelLookup(u_aniso0, uvw, lod) : voxelLookup(u_aniso1, uvw, lod);
+    vec4 sy = dir.y > 0.0 ? voxelLookup(u_aniso2, uvw, lod) : voxelLookup(u_aniso3, uvw, lod);
+    vec4 sz = dir.z > 0.0 ? voxelLookup(u_aniso4, uvw, lod) : voxelLookup(u_aniso5, uvw, lod);
     if (u_aniso_blend == 1) {
         vec3 w = abs(dir);
         return w.x * as_depth(sx) + w.y * as_depth(sy) + w.z * as_depth(sz);
+    }
+    if (u_aniso_blend == 2) {
+        vec4 ox = as_opacity(dir.x > 0.0 ? voxelLookup(u_aniso1, uvw, lod) : voxelLookup(u_aniso0, uvw, lod));
+        vec4 oy = as_opacity(dir.y > 0.0 ? voxelLookup(u_aniso3, uvw, lod) : voxelLookup(u_aniso2, uvw, lod));
+        vec4 oz = as_opacity(dir.z > 0.0 ? voxelLookup(u_aniso5, uvw, lod) : voxelLookup(u_aniso4, uvw, lod));
+        sx = as_opacity(sx);
+        sy = as_opacity(sy);
+        sz = as_opacity(sz);
+        vec3 d2 = dir * dir;
+        vec3 m = d2 * (1.0 - g_cone_spread) + (1.0 - d2) * (0.5 * g_cone_spread);
+        m *= step(vec3(AXIS_EMPTY), vec3(sx.a + ox.a, sy.a + oy.a, sz.a + oz.a));
+        float norm = m.x + m.y + m.z;
+        if (norm <= 0.0) return vec4(0.0);
+        m /= norm;
+        vec3 q = 0.5 + 0.5 * min(abs(dir) / max(g_cone_sin_half, 1e-6), vec3(1.0));
+        vec4 o = m.x * mix(ox, sx, q.x) + m.y * mix(oy, sy, q.y) + m.z * mix(oz, sz, q.z);
+        return opacity_to_depth(o, TAU_SOLID);
     }
     vec3 w = dir * dir;
     sx = as_opacity(sx);
     sy = as_opacity(sy);
     sz = as_opacity(sz);
     if (u_aniso_norm == 1) {
-        vec4 ox = as_opacity(dir.x > 0.0 ? textureLod(u_aniso1, uvw, lod) : textureLod(u_aniso0, uvw, lod));
-        vec4 oy = as_opacity(dir.y > 0.0 ? textureLod(u_aniso3, uvw, lod) : textureLod(u_aniso2, uvw, lod));
-        vec4 oz = as_opacity(dir.z > 0.0 ? textureLod(u_aniso5, uvw, lod) : textureLod(u_aniso4, uvw, lod));
-        w *= step(vec3(AXIS_EMPTY), vec3(sx.a + ox.a, sy.a + oy.a, sz.a + oz.a));
+        // one lookup of the axis-occupancy texture (both signs' stored alpha summed per axis, filtered
+        // like them) instead of the three opposite-sign textures: the same test, 4 lookups a sample, not 6
+        w *= step(vec3(AXIS_EMPTY), voxelLookup(u_aniso_axes, uvw, lod).rgb);
         float norm = w.x + w.y + w.z;
         if (norm <= 0.0) return vec4(0.0);
         w /= norm;
@@ -102,6 +135,9 @@ int g_cone_end = 0;
 vec3 trace_cone(vec3 origin, vec3 dir, float tan_half) {
     origin = u_vox_frame * origin;  // world -> the grid's frame (identity for the world-aligned grid)
     dir = u_vox_frame * dir;
+    float cos_half = inversesqrt(1.0 + tan_half * tan_half);
+    g_cone_sin_half = tan_half * cos_half;
+    g_cone_spread = (1.0 - cos_half) * (2.0 + cos_half) / 3.0;
     g_cone_end = 0;
     vec3 c = vec3(0.0);
     float a = 0.0;
@@ -146,7 +182,6 @@ vec3 trace_cone(vec3 origin, vec3 dir, float tan_half) {
             s *= share.x * share.y * share.z;
         }
         COUNT_SAMPLE();
-        COUNT_FETCH(3, u_aniso == 0 ? 1 : 3);
         float step_len = u_step * dia;
         if (s.a > 0.0) {
             // s = (tau L, tau) per texel length: opacity of this step 1 - exp(-tau step / texel)

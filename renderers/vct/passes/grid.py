@@ -111,9 +111,13 @@ class GridStorage:
         self.ssbo = None
         self.texture = None
         self.aniso: list = []
+        #: per voxel and axis, the stored opacity of both signs summed (rgb: x, y, z; written beside the
+        #: directional textures, level by level): the trace's "does this axis hold any surface" test in
+        #: one lookup instead of the three opposite-sign ones
+        self.axes = None
 
     def ensure(self, resolution: int) -> None:
-        """Allocate the SSBO and the seven 3D textures (with mip chains) for ``resolution``^3 voxels."""
+        """Allocate the SSBO and the eight 3D textures (with mip chains) for ``resolution``^3 voxels."""
         import moderngl
 
         if resolution == self.resolution:
@@ -122,6 +126,7 @@ class GridStorage:
         self.objs.release(self.texture)
         for t in self.aniso:
             self.objs.release(t)
+        self.objs.release(self.axes)
         self.ssbo = self.objs.buffer(reserve=VOXEL_UINTS * 4 * resolution ** 3)
 
         def tex3d(res):
@@ -133,6 +138,7 @@ class GridStorage:
 
         self.texture = tex3d(resolution)
         self.aniso = [tex3d(resolution) for _ in range(6)]
+        self.axes = tex3d(resolution)
         self.resolution = resolution
 
     def gpu_bytes(self) -> int:
@@ -141,5 +147,5 @@ class GridStorage:
             return 0
         levels = int(np.log2(self.resolution)) + 1
         iso = sum(8 * (self.resolution >> i) ** 3 for i in range(levels))
-        aniso = 6 * iso
+        aniso = 7 * iso  # six directional textures + the axis-occupancy one
         return int(self.ssbo.size + iso + aniso)

@@ -75,6 +75,7 @@ class InjectPass:
         storage.texture.bind_to_image(0, read=False, write=True, level=0)
         for k, t in enumerate(storage.aniso):
             t.bind_to_image(1 + k, read=False, write=True, level=0)
+        storage.axes.bind_to_image(7, read=False, write=True, level=0)
         set_uniforms(r, {**grid.uniforms(), "u_flux_scale": scale})
         g = math.ceil(grid.resolution / 4)
         r.run(g, g, g)

@@ -48,6 +48,7 @@ class MipmapPass:
         while res >= 1:
             for k, t in enumerate(storage.aniso):
                 t.bind_to_image(k, read=False, write=True, level=level)
+            storage.axes.bind_to_image(6, read=False, write=True, level=level)
             set_uniforms(p, {"u_src_level": level - 1, "u_dst_res": res})
             g = math.ceil(res / 4)
             p.run(g, g, g)

@@ -25,8 +25,9 @@ GRID_BORDERS = ("stop", "empty", "clamp", "exit")
 
 #: How a ray direction combines the three directional textures it faces (index = ``u_aniso_blend`` of
 #: ``glsl/trace.frag``): ``dir2`` opacities weighted by dir_i^2 (Crassin et al. 2011);
-#: ``projected`` optical depths weighted by |dir_i| (a surface layer keeps its opacity at every angle).
-ANISO_BLENDS = ("dir2", "projected")
+#: ``projected`` optical depths weighted by |dir_i| (a surface layer keeps its opacity at every angle);
+#: ``spread`` as ``dir2`` renormalised, weighted by the second moments of the cone's own directions.
+ANISO_BLENDS = ("dir2", "projected", "spread")
 
 #: Lookups the counted trace reports: voxel texels (RGBA16F 3-D textures, quadrilinear over the mips:
 #: 16 texels a lookup); an anisotropic sample is 3 lookups (one per axis), an isotropic one 1.
@@ -92,6 +93,8 @@ class TracePass:
         for k, t in enumerate(storage.aniso):
             t.use(location=unit + 1 + k)
         set_uniforms(p, {f"u_aniso{k}": unit + 1 + k for k in range(6)})
+        storage.axes.use(location=unit + 7)
+        set_uniforms(p, {"u_aniso_axes": unit + 7})
         p["u_cones"].write(cones.uniform_array().tobytes())
         set_uniforms(p, {**grid.uniforms(), "u_voxels": unit, "u_cone_count": cones.n,
                          "u_cone_tan_half": float(tan_half), "u_max_distance": float(max_distance),

@@ -1,0 +1,103 @@
+"""VCT ``aniso_blend = "spread"``: the directional textures weighted by the second moments of the cone's
+own directions, not by its axis's (renderers/vct/glsl/trace.frag).
+
+Known truth: the one-bounce light a floor point receives is the cosine integral of the *direct* radiance
+it sees, which the GL direct renderer draws exactly; five 90-degree views from the point (a hemicube)
+give it, and the same views averaged over each cone of the cone set give what a perfect cone lookup
+would return.  Beside Cornell's red wall that 9-cone quadrature is within 1-8 % of the exact integral,
+so the cone set is not why VCT's floor there gets too little red; the axis-only (Crassin) blend is: the
+cone along the normal returns no red at all, although half its rays end on the lit wall.
+"""
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from renderers.gl.context import GLContext
+from renderers.gl.cones import cone_set
+from renderers.registry import create_renderer
+from scenes import load_scene
+
+FACE = 48   # hemicube face resolution (pixels)
+SIZE = 96   # camera resolution of the VCT frames
+#: (forward, up) of the hemicube faces around the floor's normal +y
+FACES = (((0, 1, 0), (0, 0, -1)), ((1, 0, 0), (0, 1, 0)), ((-1, 0, 0), (0, 1, 0)), ((0, 0, 1), (0, 1, 0)),
+         ((0, 0, -1), (0, 1, 0)))
+FLOOR_ALBEDO_R = 0.885809   # Cornell's white (scenes/data/cornell.toml)
+
+
+def _hemicube(direct, scene, p):
+    """Directions (n, 3), direct radiance (n, 3) and solid angles (n,) of the five views from ``p``."""
+    dirs, rad, dw = [], [], []
+    u = (np.arange(FACE) + 0.5) / FACE * 2 - 1
+    x, y = np.meshgrid(u, -u)  # image row 0 looks along +up
+    for fwd, up in FACES:
+        fwd, up = np.asarray(fwd, float), np.asarray(up, float)
+        cam = dataclasses.replace(scene.camera, position=tuple(p), target=tuple(p + fwd), up=tuple(up), fov=90.0,
+                                  width=FACE, height=FACE)
+        img = direct.render(scene, camera=cam).images["direct"]
+        d = fwd + x[..., None] * np.cross(fwd, up) + y[..., None] * up
+        r2 = (d ** 2).sum(-1)
+        dirs.append((d / np.sqrt(r2)[..., None]).reshape(-1, 3))
+        rad.append(img.reshape(-1, 3))
+        dw.append(((2.0 / FACE) ** 2 / r2 ** 1.5).ravel())
+    return np.concatenate(dirs), np.concatenate(rad), np.concatenate(dw)
+
+
+@pytest.fixture(scope="module")
+def near_wall():
+    """Per floor point beside the red wall: exact red, 9-cone quadrature red, VCT red (dir2, spread)."""
+    gl = GLContext.shared()
+    scene = load_scene("cornell", size=(SIZE, SIZE))
+    direct, vct = create_renderer("direct", gl_context=gl), create_renderer("vct", gl_context=gl)
+    try:
+        frames = {b: vct.render(scene, config={"trace_scale": 1, "aniso_blend": b}, capture_buffers=True)
+                  for b in ("dir2", "spread")}
+        buf = frames["dir2"].aux["buffers"]
+        s = buf["supersample"]
+        pos = buf["position"][s // 2::s, s // 2::s]
+        cs = cone_set(9, "rings")
+        # the cone set around the floor's normal +y, in the frame of glsl/cones.glsl's tangentFrame
+        n = np.array([0.0, 1.0, 0.0])
+        t = np.cross([1.0, 0.0, 0.0], n)
+        t /= np.linalg.norm(t)
+        axes = (np.stack([t, np.cross(n, t), n], 1) @ cs.directions.T).T
+        rows = []
+        for x in (-0.9, -0.8, -0.7):
+            p = np.array([x, -1.0 + 1e-3, 0.5])
+            d, L, w = _hemicube(direct, scene, p)
+            cos = np.clip(d[:, 1], 0.0, None)
+            exact = FLOOR_ALBEDO_R * (L[:, 0] * cos * w).sum() / np.pi
+            quad = FLOOR_ALBEDO_R * sum(
+                cs.weights[k] * (L[m, 0] * w[m]).sum() / w[m].sum()
+                for k in range(cs.n) for m in [(d @ axes[k] >= np.cos(cs.half_angle)) & (d[:, 1] > 0)])
+            dist = np.linalg.norm(pos[..., :3] - p, axis=-1)
+            dist[pos[..., 3] <= 0] = np.inf
+            i, j = np.unravel_index(np.argmin(dist), dist.shape)
+            assert dist[i, j] < 0.03, "no camera pixel on the floor point"
+            rows.append((exact, quad, {b: float(f.images["indirect"][i, j, 0]) for b, f in frames.items()}))
+    finally:
+        direct.close()
+        vct.close()
+    return rows
+
+
+def test_the_cone_quadrature_of_the_exact_radiance_is_right_beside_the_wall(near_wall):
+    for exact, quad, _ in near_wall:
+        assert exact > 0.02                       # the red wall lights this floor
+        assert quad == pytest.approx(exact, rel=0.08)
+
+
+def test_spread_blend_recovers_red_that_the_axis_only_blend_loses(near_wall):
+    """Measured when written (VCT / exact red at x = -0.9, -0.8, -0.7): dir2 0.73, 0.62, 0.58; spread 0.95,
+    0.68, 0.63.  The bounds: better at every point by at least half the smallest gain, and the point
+    nearest the wall (where the normal cone is half wall) within 10 % with spread, not with dir2."""
+    for exact, _, vct in near_wall:
+        dir2, spread = vct["dir2"] / exact, vct["spread"] / exact
+        assert dir2 < 0.8                         # Crassin's axis-only blend: too little red beside the wall
+        assert spread > dir2 + 0.025              # the cones' side rays see the wall
+        assert abs(1.0 - spread) < abs(1.0 - dir2)
+    exact, _, vct = near_wall[0]
+    assert vct["spread"] / exact > 0.9 > vct["dir2"] / exact
