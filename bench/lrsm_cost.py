@@ -35,7 +35,7 @@ CONFIGS = (
     ("lrsm before #19 (gather_scale=1)", "lrsm",
      {"gather_scale": 1, "axis_cutoff": 0.0, "interleave": 1, "blur": 2, "g_skip": -1.0}),
     ("lrsm default", "lrsm", {}),
-    ("lrsm edge_regather=0.01 (full-res re-gather of the upsample's edge pixels)", "lrsm", {"edge_regather": 0.01}),
+    ("lrsm edge_regather=0 (no full-res re-gather of the upsample's edge pixels)", "lrsm", {"edge_regather": 0.0}),
     ("lrsm g_skip=-1 (reads every overlapped layer)", "lrsm", {"g_skip": -1.0}),
     ("lrsm axis_cutoff=0 (every axis the cone moves along is read)", "lrsm", {"axis_cutoff": 0.0}),
     ("lrsm gather_scale=1 interleave=2 blur=3", "lrsm", {"gather_scale": 1, "interleave": 2, "blur": 3}),

@@ -373,7 +373,10 @@ def test_axis_cutoff_skips_axes_of_the_diffuse_cones_only(gl, monkeypatch, cone,
     scene = load_scene("cornell-glossy", size=(W, H))
     r = create_renderer("lrsm", gl_context=gl)
     try:
-        imgs = [r.render(scene, config={"supersample": 1, "axis_cutoff": c}).images["indirect"] for c in (0.0, 0.45)]
+        # edge_regather 0: the full-resolution re-gather of edge pixels traces every cone (only_cone is the
+        # gather pass's debug view), which would mix the other cones into the one-cone image
+        imgs = [r.render(scene, config={"supersample": 1, "axis_cutoff": c, "edge_regather": 0.0}).images["indirect"]
+                for c in (0.0, 0.45)]
     finally:
         r.close()
     assert imgs[0].max() > 0  # the cone gathers light

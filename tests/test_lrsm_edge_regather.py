@@ -5,8 +5,8 @@ those at full resolution.
 Known truths: listing every pixel (threshold above the largest possible weight, 1) must give the
 full-resolution gather bit for bit, and so must its work counters (the same cones, samples and
 lookups); with the blur off, the image of any threshold is the full-resolution gather at the listed
-pixels and the plain half-resolution one everywhere else; a threshold of 0 lists nothing and is the
-default's image.
+pixels and the plain half-resolution one everywhere else; a threshold of 0 runs no re-gather and differs from the
+default (0.02) only at the pixels the default lists.
 """
 from __future__ import annotations
 
@@ -78,7 +78,7 @@ def test_counters_of_a_full_regather_are_the_full_gather(renderer, scene):
 def test_listed_pixels_take_the_full_gather_and_the_rest_the_half_resolution_one(renderer, scene):
     off = {**BASE, "blur": 0}
     full = renderer.render(scene, config={**off, "gather_scale": 1}).images["indirect"]
-    half = renderer.render(scene, config=off).images["indirect"]
+    half = renderer.render(scene, config={**off, "edge_regather": 0.0}).images["indirect"]
     masks = {}
     for t in (0.02, 0.1, 0.5):
         img = renderer.render(scene, config={**off, "edge_regather": t}).images["indirect"]
@@ -95,13 +95,17 @@ def test_listed_pixels_take_the_full_gather_and_the_rest_the_half_resolution_one
     assert err[masks[0.1]].mean() > 3 * err[~masks[0.1]].mean()
 
 
-def test_zero_lists_nothing_and_is_the_default(renderer, scene):
-    default = renderer.render(scene, config=BASE).images["total"]
-    renderer.render(scene, config={**BASE, "edge_regather": 1.01})
-    zero = renderer.render(scene, config={**BASE, "edge_regather": 0.0}).images["total"]
-    np.testing.assert_array_equal(zero, default)
+def test_zero_runs_no_regather_and_differs_from_the_default_only_at_its_listed_pixels(renderer, scene):
+    off = {**BASE, "blur": 0}
+    default = renderer.render(scene, config=off)
+    listed = _listed(renderer)
+    assert LRSMConfig().edge_regather > 0 and "lrsm.regather" in default.timings_ms and listed.any()
+    zero = renderer.render(scene, config={**off, "edge_regather": 0.0})
+    assert "lrsm.regather" not in zero.timings_ms
+    changed = np.any(zero.images["indirect"] != default.images["indirect"], axis=-1)
+    assert changed.any() and not changed[~listed].any()
     # at full resolution there is no upsample, so nothing to re-gather: the knob changes nothing
-    a = renderer.render(scene, config={**BASE, "gather_scale": 1}).images["total"]
+    a = renderer.render(scene, config={**BASE, "gather_scale": 1, "edge_regather": 0.0}).images["total"]
     b = renderer.render(scene, config={**BASE, "gather_scale": 1, "edge_regather": 0.5}).images["total"]
     np.testing.assert_array_equal(a, b)
 

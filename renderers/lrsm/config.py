@@ -144,12 +144,14 @@ class LRSMConfig(GLConfig):
                                  "filter; 1 = full resolution (the paper's); default 2: at 320x180 total relMSE vs "
                                  "Mitsuba 0.97x-1.02x of scale 1 on cornell, cornell-glossy, occluder, sponza; the gather "
                                  "costs ~1/4 (bench/lrsm_cost.py, llvmpipe; VCT's trace_scale follows the same rule)")
-    edge_regather: float = knob(0.0, lo=0.0, hi=1.01,
+    edge_regather: float = knob(0.02, lo=0.0, hi=1.01,
                                 doc="with gather_scale > 1: re-gather at full resolution (a compute pass over a pixel "
                                     "list) every surface pixel whose upsample weight -- the total bilateral weight of "
                                     "its 2x2 low-res samples, in [0, 1] -- is below this: silhouettes, contact edges "
                                     "and thin objects, where no low-res sample lies on the pixel's surface; 0 = off, "
-                                    "> 1 = every pixel (the full-resolution gather)")
+                                    "> 1 = every pixel (the full-resolution gather); default 0.02: at 320x180 total "
+                                    "relMSE vs Mitsuba <= 1.016x of the full-resolution gather on all seven scenes "
+                                    "(leak-thick 1.030x -> 1.012x) for +3 % (Cornell) / +17 % (Sponza) texel fetches")
     axis_cutoff: float = knob(0.15, lo=0.0, hi=0.5,
                               doc="cost: skip the facing-texture lookup of an axis whose cone-direction component "
                                   "|dir_axis| <= this (its weight in the projected area); 0 = only exact zeros (lossless); "
