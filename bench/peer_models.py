@@ -133,7 +133,8 @@ def measure(technique: str, *, size, spp: int, rounds: int, scene_name: str = "c
     R = ref.images["indirect"]
     from renderers.presets import builtin_presets
 
-    lrsm_rows = [("lrsm", "LRSM default", {}), ("lrsm", "LRSM paper preset", builtin_presets("lrsm").get("paper", {}))]
+    lrsm_rows = [("lrsm", "LRSM default", {}), ("lrsm", "LRSM paper preset", builtin_presets("lrsm").get("paper", {})),
+                 ("lrsm", "LRSM cone_spread (the cone's direction moments, as VCT's spread blend)", {"cone_spread": True})]
     own = [(technique, n, c) for i, (n, c) in enumerate(MODELS[technique])
            if i == 0 or not only or any(o in n for o in only)]  # the default always: it is the cost unit
     models = own + (lrsm_rows if lrsm_row else [])

@@ -99,6 +99,10 @@ class LRSMConfig(GLConfig):
                               doc="where the samples fall along every cone, as a fraction of one step (d_0 = start q^p, "
                                   "q = 1 + 2 step tan(aperture)); 0 = the paper's d_0 = start. A placement knob: a sweep "
                                   "over it measures how much a result owes to where the samples happen to fall")
+    cone_spread: bool = knob(False, doc="weight the facing textures by the second moments of the cone's own directions "
+                                         "(both sides of each axis) instead of its axis's |dir_i|: a wide cone beside a "
+                                         "wall parallel to its axis sees the wall (the axis-only weight gives it none); "
+                                         "more facing lookups")
     lod_bias: float = knob(0.0, lo=-4.0, hi=2.0,
                            doc="added to the mip level of every RSM lookup: -1 = level from the footprint radius "
                                "instead of its diameter (bilinear+trilinear support nearer the sample's sphere)")

@@ -202,6 +202,14 @@ vec3 onLightRay(vec3 q, float z, float zs) {
     return u_light_position + (q - u_light_position) * (zs / max(z, 1e-20));
 }
 
+// knob cone_spread: the facing textures weighted by the cone's own directions, not by its axis's |dir_i|.
+// Per axis the effective weight is the RMS of the directions' component, sqrt(E[w_i^2]) with
+// E[w_i^2] = dir_i^2 (1 - s) + (1 - dir_i^2) s / 2, s = E[sin^2 theta] = (1 - c)(2 + c) / 3 over the cone's
+// cap, split between the facing side the axis's sign selects and the opposite one by the cone's share
+// of directions on each side, q_i = 1/2 + |dir_i| / (2 sin half-angle) (at most 1).  An axis-only weight
+// shows a wide cone only the surfaces facing its axis: an up cone beside a wall sees none of it
+// (renderers/vct/README.md, "Where the floor's red went"; VCT's aniso_blend = "spread" is the same idea).
+uniform bool u_cone_spread;
 uniform bool u_march_jitter;   // knob march_jitter: per pixel and cone, a random phase of the samples along the cone
 uniform float u_march_phase;   // knob march_phase in [0, 1): one phase for every cone (0: the paper's d_0 = start)
 
@@ -223,6 +231,16 @@ vec3 traceCone(vec3 o, vec3 dir, float tan_half) {
                                              // while d cos_n > r (o is already offset along the normal)
     vec3 ldir = mat3(u_rsm_view) * dir;  // cone axis in light view space: x along u, y along v, z along the ray
     vec3 fdir = u_facing_frame * dir;    // cone axis along the facing textures' axes
+    vec3 w_front = abs(fdir), w_back = vec3(0.0);  // facing weights per axis: the axis's side, the other side
+    if (u_cone_spread) {
+        float cos_half = inversesqrt(1.0 + tan_half * tan_half);
+        float spread = (1.0 - cos_half) * (2.0 + cos_half) / 3.0;
+        vec3 d2 = fdir * fdir;
+        vec3 rms = sqrt(d2 * (1.0 - spread) + (1.0 - d2) * (0.5 * spread));
+        vec3 q = 0.5 + 0.5 * min(abs(fdir) / max(tan_half * cos_half, 1e-6), vec3(1.0));
+        w_front = rms * q;
+        w_back = rms * (1.0 - q);
+    }
     for (int i = 0; i < u_max_steps; ++i) {
         if (d >= u_d_max || A >= ALPHA_DONE) break;
         COUNT_SAMPLE();
@@ -281,8 +299,9 @@ vec3 traceCone(vec3 o, vec3 dir, float tan_half) {
                 bool senders_here = u_glossy_senders && u_coverage == 1 && m.w > 0.0;
                 for (int ax = 0; ax < 3; ++ax) {
                     float da = abs(fdir[ax]);
+                    float wf = w_front[ax], wo = w_back[ax];  // = da, 0 without cone_spread
                     // cost knob: an axis the cone (nearly) does not move along weighs da <= cone_axis_cutoff
-                    bool skipped = da <= cone_axis_cutoff;
+                    bool skipped = wf + wo <= cone_axis_cutoff;
                     if (skipped && !senders_here) continue;
                     int fs = fdir[ax] > 0.0 ? 1 : 0;  // a cone going +axis sees surfaces with n_axis < 0
                     float base_layer = float(6 * l + 2 * ax);
@@ -290,8 +309,14 @@ vec3 traceCone(vec3 o, vec3 dir, float tan_half) {
                     COUNT_FETCH(4, 1);
                     fa_axis[ax] = tf.a;
                     if (skipped) continue;  // read for the senders' normal only
-                    frgb += da * side_w[ax] * tf.rgb;
-                    fa += da * side_w[ax] * tf.a;
+                    frgb += wf * side_w[ax] * tf.rgb;
+                    fa += wf * side_w[ax] * tf.a;
+                    if (u_cone_spread && wo > 0.0) {  // the cone's rays going the other way along this axis
+                        vec4 to = textureLod(u_rsm_directional, vec3(uv, base_layer + float(1 - fs)), lod_tex);
+                        COUNT_FETCH(4, 1);
+                        frgb += wo * side_w[ax] * to.rgb;
+                        fa += wo * side_w[ax] * to.a;
+                    }
                     if (u_backface_occlusion || u_coverage == 0) {
                         vec4 tb = textureLod(u_rsm_directional, vec3(uv, base_layer + float(1 - fs)), lod_tex);
                         COUNT_FETCH(4, 1);

@@ -84,6 +84,7 @@ class GatherSettings:
     mip_filter: str = "trilinear"
     march_jitter: bool = False
     march_phase: float = 0.0
+    cone_spread: bool = False
     #: world -> facing-texture axes, 3x3 row-major (rows: the axes in world coordinates); identity = world axes
     facing_frame: tuple = (1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0)
 
@@ -97,7 +98,7 @@ class GatherSettings:
                    cfg.glossy_senders, cfg.lod_bias, cfg.solid, cfg.solid_level_bias, cfg.solid_self,
                    cfg.solid_lookup, cfg.solid_extra, cfg.lit_side, float(cfg.axis_cutoff), int(cfg.interleave),
                    float(cfg.g_skip), str(cfg.mip_filter), bool(cfg.march_jitter),
-                   float(cfg.march_phase))
+                   float(cfg.march_phase), bool(cfg.cone_spread))
 
 
 #: first texture unit of the RSM arrays (the G-buffer uses 0..3)
@@ -187,6 +188,7 @@ class GatherPass:
         element of the cone array and the array's upload would no longer fit.)"""
         return {
             "u_march_jitter": bool(settings.march_jitter), "u_march_phase": float(settings.march_phase),
+            "u_cone_spread": bool(settings.cone_spread),
             "u_mip_dither": settings.mip_filter == "dither", "u_lod_bias": float(settings.lod_bias),
             "u_lit_side": bool(settings.lit_side), "u_solid": bool(use_solid),
             "u_solid_level_bias": float(settings.solid_level_bias),

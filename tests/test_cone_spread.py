@@ -1,12 +1,14 @@
-"""VCT ``aniso_blend = "spread"``: the directional textures weighted by the second moments of the cone's
-own directions, not by its axis's (renderers/vct/glsl/trace.frag).
+"""Cone spread: VCT's ``aniso_blend = "spread"`` and LRSM's ``cone_spread`` weight the directional / facing
+textures by the second moments of the cone's own directions, not by its axis's
+(renderers/vct/glsl/trace.frag, renderers/lrsm/glsl/lrsm_cone.glsl).
 
 Known truth: the one-bounce light a floor point receives is the cosine integral of the *direct* radiance
 it sees, which the GL direct renderer draws exactly; five 90-degree views from the point (a hemicube)
 give it, and the same views averaged over each cone of the cone set give what a perfect cone lookup
 would return.  Beside Cornell's red wall that 9-cone quadrature is within 1-8 % of the exact integral,
 so the cone set is not why VCT's floor there gets too little red; the axis-only (Crassin) blend is: the
-cone along the normal returns no red at all, although half its rays end on the lit wall.
+cone along the normal returns no red at all, although half its rays end on the lit wall (LRSM's facing
+textures, weighted by the axis's |dir_i|, likewise).
 """
 from __future__ import annotations
 
@@ -48,13 +50,17 @@ def _hemicube(direct, scene, p):
 
 @pytest.fixture(scope="module")
 def near_wall():
-    """Per floor point beside the red wall: exact red, 9-cone quadrature red, VCT red (dir2, spread)."""
+    """Per floor point beside the red wall: exact red, 9-cone quadrature red, VCT red (dir2, spread) and
+    LRSM red (axis weights, cone_spread; full-resolution gather)."""
     gl = GLContext.shared()
     scene = load_scene("cornell", size=(SIZE, SIZE))
     direct, vct = create_renderer("direct", gl_context=gl), create_renderer("vct", gl_context=gl)
+    lrsm = create_renderer("lrsm", gl_context=gl)
     try:
         frames = {b: vct.render(scene, config={"trace_scale": 1, "aniso_blend": b}, capture_buffers=True)
                   for b in ("dir2", "spread")}
+        frames.update({f"lrsm-{b}": lrsm.render(scene, config={"gather_scale": 1, "cone_spread": b})
+                       for b in (False, True)})
         buf = frames["dir2"].aux["buffers"]
         s = buf["supersample"]
         pos = buf["position"][s // 2::s, s // 2::s]
@@ -81,6 +87,7 @@ def near_wall():
     finally:
         direct.close()
         vct.close()
+        lrsm.close()
     return rows
 
 
@@ -101,3 +108,14 @@ def test_spread_blend_recovers_red_that_the_axis_only_blend_loses(near_wall):
         assert abs(1.0 - spread) < abs(1.0 - dir2)
     exact, _, vct = near_wall[0]
     assert vct["spread"] / exact > 0.9 > vct["dir2"] / exact
+
+
+def test_lrsm_cone_spread_recovers_red_that_the_axis_weights_lose(near_wall):
+    """Measured when written (LRSM / exact red at x = -0.9, -0.8, -0.7): axis weights 0.78, 0.76, 0.75;
+    cone_spread 0.95, 0.87, 0.84.  (Its total relMSE on Cornell is worse, 0.0146 -> 0.0174 at 320x180: the
+    knob is opt-in; renderers/lrsm/README.md.)"""
+    for exact, _, img in near_wall:
+        axis, spread = img["lrsm-False"] / exact, img["lrsm-True"] / exact
+        assert axis < 0.85
+        assert spread > axis + 0.045              # half the smallest measured gain (0.089)
+        assert abs(1.0 - spread) < abs(1.0 - axis)
