@@ -4,7 +4,7 @@
 // kept equal to ceil(count / PIXEL_LIST_GROUP) by the appends; the Python side resets them to 0, 1, 1).
 // pl_items holds at most its length: a consumer reads min(pl_count, pl_items.length()) items.
 #define PIXEL_LIST_BINDING 5
-#define PIXEL_LIST_GROUP 64u
+#define PIXEL_LIST_GROUP 64   // a consumer's local_size_x
 layout(std430, binding = PIXEL_LIST_BINDING) buffer PixelList {
     uint pl_groups_x;
     uint pl_groups_y;
@@ -16,7 +16,7 @@ layout(std430, binding = PIXEL_LIST_BINDING) buffer PixelList {
 void pixelListAppend(ivec2 px) {
     uint i = atomicAdd(pl_count, 1u);
     if (i < uint(pl_items.length())) pl_items[i] = uint(px.x) | (uint(px.y) << 16);
-    if (i % PIXEL_LIST_GROUP == 0u) atomicAdd(pl_groups_x, 1u);
+    if (i % uint(PIXEL_LIST_GROUP) == 0u) atomicAdd(pl_groups_x, 1u);
 }
 
 ivec2 pixelListItem(uint i) {

@@ -33,6 +33,7 @@
 //   * stop when A >= ALPHA_DONE, d >= u_d_max or after u_max_steps samples.
 // The result is the radiance arriving along the cone (same units as L_exit: W m^-2 sr^-1).
 #include "common.glsl"
+#include "cones.glsl"
 #include "brdf.glsl"
 #include "light.glsl"
 #include "lrsm_lightspace.glsl"
@@ -202,13 +203,10 @@ vec3 onLightRay(vec3 q, float z, float zs) {
     return u_light_position + (q - u_light_position) * (zs / max(z, 1e-20));
 }
 
-// knob cone_spread: the facing textures weighted by the cone's own directions, not by its axis's |dir_i|.
-// Per axis the effective weight is the RMS of the directions' component, sqrt(E[w_i^2]) with
-// E[w_i^2] = dir_i^2 (1 - s) + (1 - dir_i^2) s / 2, s = E[sin^2 theta] = (1 - c)(2 + c) / 3 over the cone's
-// cap, split between the facing side the axis's sign selects and the opposite one by the cone's share
-// of directions on each side, q_i = 1/2 + |dir_i| / (2 sin half-angle) (at most 1).  An axis-only weight
-// shows a wide cone only the surfaces facing its axis: an up cone beside a wall sees none of it
-// (renderers/vct/README.md, "Where the floor's red went"; VCT's aniso_blend = "spread" is the same idea).
+// knob cone_spread: the facing textures weighted by the cone's own directions, not by its axis's |dir_i|:
+// per axis the RMS of the directions' component, sqrt(E[w_i^2]), split between the facing side the
+// axis's sign selects and the opposite one by the cone's share of directions on each side
+// (coneDirectionMoments, cones.glsl; VCT's aniso_blend = "spread" is the same idea).
 uniform bool u_cone_spread;
 uniform bool u_march_jitter;   // knob march_jitter: per pixel and cone, a random phase of the samples along the cone
 uniform float u_march_phase;   // knob march_phase in [0, 1): one phase for every cone (0: the paper's d_0 = start)
@@ -233,11 +231,9 @@ vec3 traceCone(vec3 o, vec3 dir, float tan_half) {
     vec3 fdir = u_facing_frame * dir;    // cone axis along the facing textures' axes
     vec3 w_front = abs(fdir), w_back = vec3(0.0);  // facing weights per axis: the axis's side, the other side
     if (u_cone_spread) {
-        float cos_half = inversesqrt(1.0 + tan_half * tan_half);
-        float spread = (1.0 - cos_half) * (2.0 + cos_half) / 3.0;
-        vec3 d2 = fdir * fdir;
-        vec3 rms = sqrt(d2 * (1.0 - spread) + (1.0 - d2) * (0.5 * spread));
-        vec3 q = 0.5 + 0.5 * min(abs(fdir) / max(tan_half * cos_half, 1e-6), vec3(1.0));
+        vec3 m, q;
+        coneDirectionMoments(fdir, tan_half, m, q);
+        vec3 rms = sqrt(m);
         w_front = rms * q;
         w_back = rms * (1.0 - q);
     }

@@ -5,9 +5,9 @@
 // full-resolution G-buffer and overwriting the upsampled value.  A compute pass, so the work is
 // proportional to the listed pixels (a masked full-screen draw would shade every 2x2 quad or SIMD
 // block a listed pixel touches).
-layout(local_size_x = 64) in;
 #include "lrsm_gather_pixel.glsl"
 #include "pixel_list.glsl"
+layout(local_size_x = PIXEL_LIST_GROUP) in;  // one work group per PIXEL_LIST_GROUP appends (the dispatch's count)
 
 layout(rgba32f, binding = 0) uniform writeonly image2D u_target;  // the upsampled indirect, overwritten in place
 

@@ -70,15 +70,12 @@ vec4 as_opacity(vec4 s) {
 // and an opaque wall stays opaque however obliquely a cone meets it.  Empty axes add nothing, so
 // no renormalisation is needed.
 // u_aniso_blend 2 "spread": as "dir2" renormalised, but weighted by the second moments of the cone's
-// own directions instead of its axis's: E[w_i^2] = dir_i^2 (1 - s) + (1 - dir_i^2) s / 2 with
-// s = E[sin^2 theta] = (1 - c)(2 + c) / 3 over the cone's cap (c = cos half-angle), each axis's weight
-// split between the texture its axis faces and the opposite one by the share q_i of the cone's
-// directions on the axis's side (q_i = 1/2 + |dir_i| / (2 sin half-angle), at most 1).  An axis-only
-// lookup shows a wide cone only the surfaces facing its axis: an up cone beside a wall sees none of
-// it, although half its rays end on the wall.
+// own directions instead of its axis's, each axis's weight split between the texture its axis faces
+// and the opposite one by the cone's share of directions on each side (coneDirectionMoments,
+// cones.glsl).
 const float AXIS_EMPTY = 1e-3;
-float g_cone_spread = 0.0;    // s of the cone being traced (set by trace_cone)
-float g_cone_sin_half = 0.0;  // sin of its half-angle
+vec3 g_cone_moment = vec3(0.0);  // the traced cone's coneDirectionMoments (set once per cone by trace_cone)
+vec3 g_cone_side = vec3(1.0);
 // Every voxel lookup of a sample goes through here, so the work counters count the lookups that run
 // (the counted variant, -DCOUNTERS), whatever the blend reads.
 vec4 voxelLookup(sampler3D t, vec3 uvw, float lod) {
@@ -102,13 +99,11 @@ vec4 sample_voxels(vec3 uvw, float lod, vec3 dir) {
         sx = as_opacity(sx);
         sy = as_opacity(sy);
         sz = as_opacity(sz);
-        vec3 d2 = dir * dir;
-        vec3 m = d2 * (1.0 - g_cone_spread) + (1.0 - d2) * (0.5 * g_cone_spread);
-        m *= step(vec3(AXIS_EMPTY), vec3(sx.a + ox.a, sy.a + oy.a, sz.a + oz.a));
+        vec3 m = g_cone_moment * step(vec3(AXIS_EMPTY), vec3(sx.a + ox.a, sy.a + oy.a, sz.a + oz.a));
         float norm = m.x + m.y + m.z;
         if (norm <= 0.0) return vec4(0.0);
         m /= norm;
-        vec3 q = 0.5 + 0.5 * min(abs(dir) / max(g_cone_sin_half, 1e-6), vec3(1.0));
+        vec3 q = g_cone_side;
         vec4 o = m.x * mix(ox, sx, q.x) + m.y * mix(oy, sy, q.y) + m.z * mix(oz, sz, q.z);
         return opacity_to_depth(o, TAU_SOLID);
     }
@@ -135,9 +130,7 @@ int g_cone_end = 0;
 vec3 trace_cone(vec3 origin, vec3 dir, float tan_half) {
     origin = u_vox_frame * origin;  // world -> the grid's frame (identity for the world-aligned grid)
     dir = u_vox_frame * dir;
-    float cos_half = inversesqrt(1.0 + tan_half * tan_half);
-    g_cone_sin_half = tan_half * cos_half;
-    g_cone_spread = (1.0 - cos_half) * (2.0 + cos_half) / 3.0;
+    if (u_aniso_blend == 2) coneDirectionMoments(dir, tan_half, g_cone_moment, g_cone_side);
     g_cone_end = 0;
     vec3 c = vec3(0.0);
     float a = 0.0;
