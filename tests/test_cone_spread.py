@@ -119,3 +119,29 @@ def test_lrsm_cone_spread_recovers_red_that_the_axis_weights_lose(near_wall):
         assert axis < 0.85
         assert spread > axis + 0.045              # half the smallest measured gain (0.089)
         assert abs(1.0 - spread) < abs(1.0 - axis)
+
+
+def test_the_hemicube_truth_is_mitsubas_one_bounce_light():
+    """The instrument itself against the converged reference: at the floor points beside the red wall the
+    hemicube's exact red equals Mitsuba's one-bounce indirect at that pixel (measured when written, 4096 spp:
+    1.003, 1.019, 1.010; the bound 5 % covers one pixel's Monte Carlo noise)."""
+    from harness.references import get_reference
+
+    gl = GLContext.shared()
+    scene = load_scene("cornell", size=(SIZE, SIZE))
+    ref = get_reference(scene, spp=4096, seed=0)[0].images["indirect"]
+    direct = create_renderer("direct", gl_context=gl)
+    try:
+        buf = direct.render(scene, capture_buffers=True).aux["buffers"]
+        s = buf["supersample"]
+        pos = buf["position"][s // 2::s, s // 2::s]
+        for x in (-0.9, -0.8, -0.7):
+            p = np.array([x, -1.0 + 1e-3, 0.5])
+            d, L, w = _hemicube(direct, scene, p)
+            exact = FLOOR_ALBEDO_R * (L[:, 0] * np.clip(d[:, 1], 0.0, None) * w).sum() / np.pi
+            dist = np.linalg.norm(pos[..., :3] - p, axis=-1)
+            dist[pos[..., 3] <= 0] = np.inf
+            i, j = np.unravel_index(np.argmin(dist), dist.shape)
+            assert ref[i, j, 0] == pytest.approx(exact, rel=0.05)
+    finally:
+        direct.close()
