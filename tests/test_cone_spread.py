@@ -4,8 +4,8 @@ textures by the second moments of the cone's own directions, not by its axis's
 
 Known truth: the one-bounce light a floor point receives is the cosine integral of the *direct* radiance
 it sees, which the GL direct renderer draws exactly; five 90-degree views from the point (a hemicube)
-give it, and the same views averaged over each cone of the cone set give what a perfect cone lookup
-would return.  Beside Cornell's red wall that 9-cone quadrature is within 1-8 % of the exact integral,
+give it (checked against Mitsuba's converged one-bounce light at those pixels, last test), and the
+same views averaged over each cone of the cone set give what a perfect cone lookup would return.  Beside Cornell's red wall that 9-cone quadrature is within 1-8 % of the exact integral,
 so the cone set is not why VCT's floor there gets too little red; the axis-only (Crassin) blend is: the
 cone along the normal returns no red at all, although half its rays end on the lit wall (LRSM's facing
 textures, weighted by the axis's |dir_i|, likewise).
