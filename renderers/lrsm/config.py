@@ -40,6 +40,10 @@ class LRSMConfig(GLConfig):
 
     rsm_size: int = knob(512, lo=16, hi=4096, doc="layered RSM resolution, texels per side (power of two "
                                                    "keeps mip levels exact box averages)")
+    skip_empty_layers: bool = knob(True, doc="cost: the attribute draw records which array layers hold a surface; the "
+                                             "mip chains of the others are not rebuilt and the gather skips their "
+                                             "lookups (passes/mipmaps.py; the same images bit for bit); false = "
+                                             "glGenerateMipmap on every layer, every lookup made")
     rsm_widen: float = knob(0.0, lo=0.0, hi=80.0,
                             doc="spot lights: widen the RSM frustum beyond the cutoff by this many degrees "
                                 "(half-angle, capped at 85) so occluders outside the lit cone still carry depth "

@@ -61,6 +61,8 @@ uniform float u_min_sigma;     // world units
 uniform int u_coverage;        // 0: light-space coverage, 1: projected along the cone
 uniform float u_axis_cutoff;   // skip the facing lookups of axes with |dir_axis| <= this (0: exact zeros only)
 float cone_axis_cutoff = 0.0;   // the cutoff traceCone applies, set by the caller: u_axis_cutoff for the diffuse cones, 0 for the glossy one
+uniform bool u_skip_empty_layers;   // skip the lookups of array layers the attribute draw wrote nothing to:
+layout(std430, binding = 4) readonly buffer LayerPresent { uint layer_present[]; };  // lrsm_rsm.frag's bits
 uniform float u_g_skip;        // skip the facing/glossy lookups of a layer whose depth share G < this (0: G == 0 only, < 0: never)
 
 // --- issue 15: occlusion beyond the paper (knobs lod_bias, solid*, see renderers/lrsm/README.md) ---
@@ -293,6 +295,7 @@ vec3 traceCone(vec3 o, vec3 dir, float tan_half) {
                 // glossy senders here need every axis's facing area (their normal): read in this loop, not
                 // re-read in theirs (a second, nested lookup cost cornell-glossy's gather 222 -> 185 ms)
                 bool senders_here = u_glossy_senders && u_coverage == 1 && m.w > 0.0;
+                uint present = u_skip_empty_layers ? layer_present[l] : 0xFFu;
                 for (int ax = 0; ax < 3; ++ax) {
                     float da = abs(fdir[ax]);
                     float wf = w_front[ax], wo = w_back[ax];  // = da, 0 without cone_spread
@@ -301,19 +304,25 @@ vec3 traceCone(vec3 o, vec3 dir, float tan_half) {
                     if (skipped && !senders_here) continue;
                     int fs = fdir[ax] > 0.0 ? 1 : 0;  // a cone going +axis sees surfaces with n_axis < 0
                     float base_layer = float(6 * l + 2 * ax);
-                    vec4 tf = textureLod(u_rsm_directional, vec3(uv, base_layer + float(fs)), lod_tex);
-                    COUNT_FETCH(4, 1);
+                    // an array layer no surface wrote is 0 at every level: its lookup is skipped (same sums)
+                    bool front_here = ((present >> uint(2 * ax + fs)) & 1u) != 0u;
+                    bool back_here = ((present >> uint(2 * ax + 1 - fs)) & 1u) != 0u;
+                    vec4 tf = vec4(0.0);
+                    if (front_here) {
+                        tf = textureLod(u_rsm_directional, vec3(uv, base_layer + float(fs)), lod_tex);
+                        COUNT_FETCH(4, 1);
+                    }
                     fa_axis[ax] = tf.a;
                     if (skipped) continue;  // read for the senders' normal only
                     frgb += wf * side_w[ax] * tf.rgb;
                     fa += wf * side_w[ax] * tf.a;
-                    if (u_cone_spread && wo > 0.0) {  // the cone's rays going the other way along this axis
+                    if (u_cone_spread && wo > 0.0 && back_here) {  // the cone's rays going the other way along this axis
                         vec4 to = textureLod(u_rsm_directional, vec3(uv, base_layer + float(1 - fs)), lod_tex);
                         COUNT_FETCH(4, 1);
                         frgb += wo * side_w[ax] * to.rgb;
                         fa += wo * side_w[ax] * to.a;
                     }
-                    if (u_backface_occlusion || u_coverage == 0) {
+                    if ((u_backface_occlusion || u_coverage == 0) && back_here) {
                         vec4 tb = textureLod(u_rsm_directional, vec3(uv, base_layer + float(1 - fs)), lod_tex);
                         COUNT_FETCH(4, 1);
                         brgb += da * tb.rgb;

@@ -21,6 +21,10 @@
 //   no surface reaches stays 0 (coverage 0).  "lit": nearest surface along the light ray, tested
 //   with the core's shadow map (u_lit_test == 0) or with the layers themselves (1: no nearer layer
 //   holds a surface at this texel).
+//   Sub-pass 1 also ORs into layer_present[layer] which of the layer's arrays it writes a non-zero texel
+//   to: bit 2 i + s the directional layer 6 l + 2 i + s, bit 6 the glossy layer, bit 7 the moments (any
+//   surface); a clear bit is an exact zero layer at every mip level, whose lookups the gather skips (knob
+//   skip_empty_layers, lrsm_cone.glsl).
 #include "common.glsl"
 #include "light.glsl"
 #include "material.glsl"
@@ -36,6 +40,7 @@ layout(std430, binding = 0) buffer DepthSlots { uint slots[]; };
 layout(rgba16f, binding = 0) uniform writeonly image2DArray u_img_directional;
 layout(rgba32f, binding = 1) uniform writeonly image2DArray u_img_moments;
 layout(rgba16f, binding = 2) uniform writeonly image2DArray u_img_glossy;
+layout(std430, binding = 4) buffer LayerPresent { uint layer_present[]; };
 
 uniform int u_pass;
 uniform int u_rsm_size;
@@ -45,6 +50,7 @@ uniform mat3 u_facing_frame;  // world -> the facing textures' axes (knob facing
 uniform bool u_solid_slots;   // knob solid: sub-pass u_pass also fills row u_pass of the solid slots (lrsm_solid_slots.glsl)
 
 const uint EMPTY_SLOT = 0xFFFFFFFFu;
+const float HALF_ZERO = 2.98023224e-8;  // 2^-25: the largest float a half-float store rounds to 0
 
 void main() {
     if (material_cut(v_uv)) discard;
@@ -84,12 +90,18 @@ void main() {
     vec3 ray = (u_rsm_ortho == 1) ? u_light_direction : normalize(v_world - u_light_position);
     float area = min(1.0 / max(abs(dot(n, ray)), 1e-6), u_max_area);
     vec3 nf = u_facing_frame * n;
+    bool glossy = u_glossy_weight > 0.0;
+    uint present = glossy ? 0xC0u : 0x80u;
     for (int i = 0; i < 3; ++i) {
         float ap = area * max(nf[i], 0.0), am = area * max(-nf[i], 0.0);
         imageStore(u_img_directional, ivec3(t, 6 * layer + 2 * i), vec4(l_exit * ap, ap));
         imageStore(u_img_directional, ivec3(t, 6 * layer + 2 * i + 1), vec4(l_exit * am, am));
+        // a texel is stored as half floats: a value <= 2^-25 stores 0 under round-to-nearest-even and under
+        // round-toward-zero alike, so a layer whose every component stayed below it is an exact zero layer
+        if (max(ap, max(l_exit.r, max(l_exit.g, l_exit.b)) * ap) > HALF_ZERO) present |= 1u << uint(2 * i);
+        if (max(am, max(l_exit.r, max(l_exit.g, l_exit.b)) * am) > HALF_ZERO) present |= 1u << uint(2 * i + 1);
     }
-    bool glossy = u_glossy_weight > 0.0;
+    if ((layer_present[layer] & present) != present) atomicOr(layer_present[layer], present);
     // w > 0 exactly where a glossy sender is (the gather skips the glossy texel where w = 0): alpha >= 1e-6
     imageStore(u_img_moments, ivec3(t, layer), vec4(zr, zr * zr, 1.0, glossy ? max(u_glossy_alpha, 1e-6) : 0.0));
     vec3 e_glossy = (glossy && cos_l > 0.0) ? u_glossy_weight * e * lit : vec3(0.0);

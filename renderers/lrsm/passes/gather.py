@@ -21,7 +21,7 @@ from renderers.gl.variants import ProgramVariants
 
 from ..config import MAX_LAYERS
 from .common import glsl, set_rsm_light_uniforms
-from .layered_rsm import LayeredRSM
+from .layered_rsm import PRESENT_BINDING, LayeredRSM
 
 __all__ = ["GatherPass", "GatherSettings", "bind_gather_inputs", "rsm_filters", "RSM_UNIT", "GLOSSY_SPREAD", "GLOSSY_MIN_HALF_DEG", "GLOSSY_MAX_HALF_DEG",
            "ALPHA_DONE", "GATHER_CLASSES", "GATHER_CLASSES_DITHER"]
@@ -85,6 +85,7 @@ class GatherSettings:
     march_jitter: bool = False
     march_phase: float = 0.0
     cone_spread: bool = False
+    skip_empty_layers: bool = True
     #: world -> facing-texture axes, 3x3 row-major (rows: the axes in world coordinates); identity = world axes
     facing_frame: tuple = (1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0)
 
@@ -98,7 +99,7 @@ class GatherSettings:
                    cfg.glossy_senders, cfg.lod_bias, cfg.solid, cfg.solid_level_bias, cfg.solid_self,
                    cfg.solid_lookup, cfg.solid_extra, cfg.lit_side, float(cfg.axis_cutoff), int(cfg.interleave),
                    float(cfg.g_skip), str(cfg.mip_filter), bool(cfg.march_jitter),
-                   float(cfg.march_phase), bool(cfg.cone_spread))
+                   float(cfg.march_phase), bool(cfg.cone_spread), bool(cfg.skip_empty_layers))
 
 
 #: first texture unit of the RSM arrays (the G-buffer uses 0..3)
@@ -149,6 +150,8 @@ def bind_gather_inputs(p, gbuffer, rsm: LayeredRSM, settings: GatherSettings, *,
         p["u_cones"].write(cs.uniform_array().tobytes())
     if "u_layer_bounds" in p:
         p["u_layer_bounds"].write(rsm.split.uniform_array(MAX_LAYERS).tobytes())
+    if settings.skip_empty_layers:  # the array layers the attribute draw wrote to (glsl/lrsm_rsm.frag)
+        rsm.present.bind_to_storage_buffer(PRESENT_BINDING)
     if use_solid and "u_solid_bounds" in p:
         p["u_solid_bounds"].write(solid.split.uniform_array(MAX_LAYERS).tobytes())
     set_uniforms(p, {
@@ -188,7 +191,7 @@ class GatherPass:
         element of the cone array and the array's upload would no longer fit.)"""
         return {
             "u_march_jitter": bool(settings.march_jitter), "u_march_phase": float(settings.march_phase),
-            "u_cone_spread": bool(settings.cone_spread),
+            "u_cone_spread": bool(settings.cone_spread), "u_skip_empty_layers": bool(settings.skip_empty_layers),
             "u_mip_dither": settings.mip_filter == "dither", "u_lod_bias": float(settings.lod_bias),
             "u_lit_side": bool(settings.lit_side), "u_solid": bool(use_solid),
             "u_solid_level_bias": float(settings.solid_level_bias),

@@ -30,7 +30,8 @@ from ..layers import LayerSplit
 from .common import glsl, set_rsm_light_uniforms
 from .solid import SLOTS_BINDING
 
-__all__ = ["LayeredRSM", "LayeredRSMPass", "LIT_TESTS", "SHADOW_UNIT"]
+__all__ = ["LayeredRSM", "LayeredRSMPass", "LIT_TESTS", "SHADOW_UNIT", "PRESENT_BINDING", "PRESENT_GLOSSY",
+           "PRESENT_MOMENTS"]
 
 #: ``lit_test`` knob values in the order of ``u_lit_test`` in lrsm_rsm.frag.
 LIT_TESTS = ("shadow_map", "layers")
@@ -41,6 +42,12 @@ SHADOW_UNIT = 2
 _TEXEL_BYTES = 6 * 8 + 16 + 8
 #: Array layers of the directional texture per RSM layer (+x, -x, +y, -y, +z, -z).
 DIRECTIONS = 6
+#: Bits of ``layer_present`` (glsl/lrsm_rsm.frag): 1 << (2 i + s) the directional layer 6 l + 2 i + s,
+#: PRESENT_GLOSSY its glossy layer, PRESENT_MOMENTS any surface (its moments).
+PRESENT_GLOSSY = 1 << 6
+PRESENT_MOMENTS = 1 << 7
+#: SSBO binding of ``layer_present`` (glsl/lrsm_rsm.frag, glsl/lrsm_cone.glsl).
+PRESENT_BINDING = 4
 
 
 @dataclass
@@ -63,6 +70,10 @@ class LayeredRSM:
         The light camera at RSM resolution (same matrices as the core's shadow map).
     size : int
         Texels per side.
+    present : moderngl.Buffer
+        ``layer_present`` (glsl/lrsm_rsm.frag): per RSM layer a uint whose ``PRESENT_*`` bits name the arrays
+        its attribute draw wrote a possibly non-zero texel to; a clear bit is an exact zero array layer at
+        every level, whose lookups the gather skips (knob ``skip_empty_layers``).
     """
 
     directional: object
@@ -71,6 +82,11 @@ class LayeredRSM:
     split: LayerSplit
     light: LightView
     size: int
+    present: object = None
+
+    def present_bits(self) -> list[int]:
+        """The ``PRESENT_*`` bits of every RSM layer, read back (tests, debugging; the gather reads the buffer)."""
+        return [int(v) for v in np.frombuffer(self.present.read(), dtype=np.uint32)[:self.layers]]
 
     @property
     def layers(self) -> int:
@@ -115,16 +131,18 @@ class LayeredRSMPass:
             constants=consts)),))
         self._key = None
         self.directional = self.moments = self.glossy = None
-        self.slots = None
+        self.slots = self.empty_slots = None
         self.clear_fbos = ()
         self.raster_fbo = None
+        self.present = None
 
     def _ensure(self, size: int, layers: int) -> None:
         import moderngl
 
         if self._key == (size, layers):
             return
-        for o in (*self.clear_fbos, self.raster_fbo, self.directional, self.moments, self.glossy, self.slots):
+        for o in (*self.clear_fbos, self.raster_fbo, self.directional, self.moments, self.glossy, self.slots,
+                  self.empty_slots, self.present):
             self.objs.release(o)
         ctx = self.gl.ctx
         self.directional = self.objs.texture_array((size, size, DIRECTIONS * layers), 4, dtype="f2")
@@ -134,11 +152,16 @@ class LayeredRSMPass:
             t.repeat_x = t.repeat_y = False
             t.filter = (moderngl.LINEAR_MIPMAP_LINEAR, moderngl.LINEAR)
             t.build_mipmaps()
-        self.slots = self.objs.buffer(reserve=4 * size * size * layers)
+        # every slot EMPTY (0xFFFFFFFF), copied on the GPU from a buffer holding that each frame: moderngl's
+        # Buffer.clear(chunk=...) writes the 4-byte chunk one at a time (11 ms for Cornell's 5 MB on llvmpipe,
+        # the copy 0.3 ms)
+        self.empty_slots = self.objs.buffer(b"\xff" * (4 * size * size * layers))
+        self.slots = self.objs.buffer(reserve=self.empty_slots.size)
         # one layered framebuffer per array: with both in one, Mesa clears only as many layers as the
         # array with the fewest has (the moments' K of the directional array's 6K)
         self.clear_fbos = tuple(self.objs.framebuffer([t]) for t in (self.directional, self.moments, self.glossy))
         self.raster_fbo = self.objs.track(ctx.empty_framebuffer((size, size)))
+        self.present = self.objs.buffer(reserve=4 * MAX_LAYERS)
         self._key = (size, layers)
 
     def run(self, resources, scene, lv: LightView, split: LayerSplit, *, lit_test: str, max_area: float,
@@ -169,8 +192,10 @@ class LayeredRSMPass:
         self._ensure(size, layers)
         for fbo in self.clear_fbos:
             fbo.clear(0.0, 0.0, 0.0, 0.0)
-        self.slots.clear(chunk=b"\xff\xff\xff\xff")
+        ctx.copy_buffer(self.slots, self.empty_slots)
         self.slots.bind_to_storage_buffer(0)
+        self.present.write(bytes(4 * MAX_LAYERS))
+        self.present.bind_to_storage_buffer(PRESENT_BINDING)
         if solid_slots is not None:
             solid_slots.bind_to_storage_buffer(SLOTS_BINDING)
         self.directional.bind_to_image(0, read=False, write=True)
@@ -192,7 +217,7 @@ class LayeredRSMPass:
                 p["u_layer_bounds"].write(split.uniform_array(MAX_LAYERS).tobytes())
             resources.draw(p, view="light")
             ctx.memory_barrier()
-        return LayeredRSM(self.directional, self.moments, self.glossy, split, lv, size)
+        return LayeredRSM(self.directional, self.moments, self.glossy, split, lv, size, self.present)
 
     @staticmethod
     def build_mipmaps(rsm: LayeredRSM, *, glossy: bool = True) -> None:

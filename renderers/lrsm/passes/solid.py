@@ -61,7 +61,7 @@ class SolidPass:
         self._size = None
         self._reader = None
         self._begun = None
-        self.texture = self.slots = self.raster_fbo = self.empty = None
+        self.texture = self.slots = self.empty_slots = self.raster_fbo = self.empty = None
 
     def _ensure(self, size: int, layers: int) -> None:
         import moderngl
@@ -69,14 +69,16 @@ class SolidPass:
 
         if self._size == (size, layers):
             return
-        for o in (self.texture, self.slots, self.raster_fbo, self.empty):
+        for o in (self.texture, self.slots, self.empty_slots, self.raster_fbo, self.empty):
             self.objs.release(o)
         self.texture = self.objs.texture_array((size, size, layers), 4, dtype="f4")
         # one layer of empty texels (EMPTY_ENTRY in the reduce shader): level 0 is reset from it each frame
         self.empty = self.objs.buffer(np.tile(np.array([1e30, -1e30, 0.0, 0.0], np.float32), size * size).tobytes())
         self.texture.filter = (moderngl.NEAREST_MIPMAP_NEAREST, moderngl.NEAREST)
         self.texture.build_mipmaps()  # allocates every level; the reduce pass overwrites them
-        self.slots = self.objs.buffer(reserve=4 * 3 * INTERVALS * size * size)
+        # copied into the slots each frame on the GPU (Buffer.clear(chunk=...) writes 4 bytes at a time)
+        self.empty_slots = self.objs.buffer(b"\xff" * (4 * 3 * INTERVALS * size * size))
+        self.slots = self.objs.buffer(reserve=self.empty_slots.size)
         self.raster_fbo = self.objs.track(self.gl.ctx.empty_framebuffer((size, size)))
         self._size = (size, layers)
 
@@ -84,7 +86,7 @@ class SolidPass:
         """Empty the slots for a ``size``-texel light map of ``layers`` layers and bind them, before the
         layered-RSM pass fills rows 0 and 1 (its ``solid_slots``); returns the slot buffer."""
         self._ensure(int(size), int(layers))
-        self.slots.clear(chunk=b"\xff\xff\xff\xff")
+        self.gl.ctx.copy_buffer(self.slots, self.empty_slots)
         self.slots.bind_to_storage_buffer(SLOTS_BINDING)
         self._begun = (int(size), int(layers))
         return self.slots
