@@ -37,6 +37,8 @@ CONFIGS = (
      {"gather_scale": 1, "axis_cutoff": 0.0, "interleave": 1, "blur": 2, "g_skip": -1.0}),
     ("lrsm default", "lrsm", {}),
     ("lrsm edge_regather=0 (no full-res re-gather of the upsample's edge pixels)", "lrsm", {"edge_regather": 0.0}),
+    ("lrsm skip_empty_layers=false (every facing lookup made, empty array layers too)", "lrsm",
+     {"skip_empty_layers": False}),
     ("lrsm cone_spread (the cone's direction moments on the facing textures)", "lrsm", {"cone_spread": True}),
     ("lrsm g_skip=-1 (reads every overlapped layer)", "lrsm", {"g_skip": -1.0}),
     ("lrsm axis_cutoff=0 (every axis the cone moves along is read)", "lrsm", {"axis_cutoff": 0.0}),
