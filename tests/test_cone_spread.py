@@ -12,40 +12,18 @@ textures, weighted by the axis's |dir_i|, likewise).
 """
 from __future__ import annotations
 
-import dataclasses
 
 import numpy as np
 import pytest
 
 from renderers.gl.context import GLContext
 from renderers.gl.cones import cone_set
+from renderers.gl.hemicube import hemicube
 from renderers.registry import create_renderer
 from scenes import load_scene
 
-FACE = 48   # hemicube face resolution (pixels)
 SIZE = 96   # camera resolution of the VCT frames
-#: (forward, up) of the hemicube faces around the floor's normal +y
-FACES = (((0, 1, 0), (0, 0, -1)), ((1, 0, 0), (0, 1, 0)), ((-1, 0, 0), (0, 1, 0)), ((0, 0, 1), (0, 1, 0)),
-         ((0, 0, -1), (0, 1, 0)))
 FLOOR_ALBEDO_R = 0.885809   # Cornell's white (scenes/data/cornell.toml)
-
-
-def _hemicube(direct, scene, p):
-    """Directions (n, 3), direct radiance (n, 3) and solid angles (n,) of the five views from ``p``."""
-    dirs, rad, dw = [], [], []
-    u = (np.arange(FACE) + 0.5) / FACE * 2 - 1
-    x, y = np.meshgrid(u, -u)  # image row 0 looks along +up
-    for fwd, up in FACES:
-        fwd, up = np.asarray(fwd, float), np.asarray(up, float)
-        cam = dataclasses.replace(scene.camera, position=tuple(p), target=tuple(p + fwd), up=tuple(up), fov=90.0,
-                                  width=FACE, height=FACE)
-        img = direct.render(scene, camera=cam).images["direct"]
-        d = fwd + x[..., None] * np.cross(fwd, up) + y[..., None] * up
-        r2 = (d ** 2).sum(-1)
-        dirs.append((d / np.sqrt(r2)[..., None]).reshape(-1, 3))
-        rad.append(img.reshape(-1, 3))
-        dw.append(((2.0 / FACE) ** 2 / r2 ** 1.5).ravel())
-    return np.concatenate(dirs), np.concatenate(rad), np.concatenate(dw)
 
 
 @pytest.fixture(scope="module")
@@ -65,20 +43,13 @@ def near_wall():
         s = buf["supersample"]
         pos = buf["position"][s // 2::s, s // 2::s]
         cs = cone_set(9, "rings")
-        # the cone set around the floor's normal +y, in the frame of glsl/cones.glsl's tangentFrame
-        n = np.array([0.0, 1.0, 0.0])
-        t = np.cross([1.0, 0.0, 0.0], n)
-        t /= np.linalg.norm(t)
-        axes = (np.stack([t, np.cross(n, t), n], 1) @ cs.directions.T).T
         rows = []
         for x in (-0.9, -0.8, -0.7):
             p = np.array([x, -1.0 + 1e-3, 0.5])
-            d, L, w = _hemicube(direct, scene, p)
-            cos = np.clip(d[:, 1], 0.0, None)
-            exact = FLOOR_ALBEDO_R * (L[:, 0] * cos * w).sum() / np.pi
-            quad = FLOOR_ALBEDO_R * sum(
-                cs.weights[k] * (L[m, 0] * w[m]).sum() / w[m].sum()
-                for k in range(cs.n) for m in [(d @ axes[k] >= np.cos(cs.half_angle)) & (d[:, 1] > 0)])
+            h = hemicube(direct, scene, p)
+            exact = float(h.one_bounce((FLOOR_ALBEDO_R, 0.0, 0.0))[0])
+            # the cone set around the floor's normal +y, placed as glsl/cones.glsl's tangentFrame places it
+            quad = float(h.cone_quadrature(cs, (FLOOR_ALBEDO_R, 0.0, 0.0))[:, 0].sum())
             dist = np.linalg.norm(pos[..., :3] - p, axis=-1)
             dist[pos[..., 3] <= 0] = np.inf
             i, j = np.unravel_index(np.argmin(dist), dist.shape)
@@ -137,8 +108,7 @@ def test_the_hemicube_truth_is_mitsubas_one_bounce_light():
         pos = buf["position"][s // 2::s, s // 2::s]
         for x in (-0.9, -0.8, -0.7):
             p = np.array([x, -1.0 + 1e-3, 0.5])
-            d, L, w = _hemicube(direct, scene, p)
-            exact = FLOOR_ALBEDO_R * (L[:, 0] * np.clip(d[:, 1], 0.0, None) * w).sum() / np.pi
+            exact = float(hemicube(direct, scene, p).one_bounce((FLOOR_ALBEDO_R, 0.0, 0.0))[0])
             dist = np.linalg.norm(pos[..., :3] - p, axis=-1)
             dist[pos[..., 3] <= 0] = np.inf
             i, j = np.unravel_index(np.argmin(dist), dist.shape)

@@ -78,6 +78,8 @@ class LRSMRenderer(GLRenderer):
         self.interleave_pass = InterleavePass(gl_context, self.objects)
         self.debug_dir: str | None = None
         self.last_rsm = None
+        self._capture_cones = False
+        self.last_cone_images = None
         self._last_stats: dict = {}
         from renderers.gl.axes import SceneAxesCache
 
@@ -151,11 +153,31 @@ class LRSMRenderer(GLRenderer):
                             "lrsm_facing_frame": [round(float(v), 6) for v in settings.facing_frame]}
         debug_dir = cfg.debug_dir or self.debug_dir
         indirect = read_rgb(out)
+        # after the frame's read-back: the re-runs reuse the gather's target
+        if self._capture_cones:  # cone_images(): each cone's share, re-gathered on the full-resolution G-buffer
+            every = dataclasses.replace(settings, interleave=1)  # every pixel traces every cone
+            self.last_cone_images = [
+                read_rgb(self.gather_pass.run(inputs.gbuffer, rsm, every, light=scene.light, camera_position=cam_pos,
+                                              only_cone=c, solid=solid))
+                for c in range(settings.cones)]
         if debug_dir:
             from .debug import write_debug_views
 
             write_debug_views(debug_dir, self, inputs, rsm, settings, indirect)
         return indirect
+
+    def cone_images(self, scene, camera=None, config=None):
+        """Render a frame and return it with each diffuse cone's share of the indirect light: a list of
+        (H, W, 3) float32 images, row 0 = top, one per cone of the cone set (the gather re-run with only that
+        cone, at full resolution, with the frame's layered RSM and solid intervals; no blur).  Their sum is the
+        full-resolution gather's diffuse indirect light.  Used by ``bench/per_cone.py`` against the exact
+        per-cone light of ``renderers.gl.hemicube``."""
+        self._capture_cones = True
+        try:
+            frame = self.render(scene, camera, config)
+        finally:
+            self._capture_cones = False
+        return frame, self.last_cone_images
 
     def _stats(self, inputs: FrameInputs) -> dict:
         return dict(self._last_stats)
