@@ -136,9 +136,17 @@ class VCTConfig(GLConfig):
                            doc="sub-voxel placement of the grid: 0 = centred on the scene bounds, i > 0 = the i-th "
                                "point of the R3 sequence in [-0.5, 0.5)^3 voxels (renderers/vct/passes/grid.py); "
                                "a sweep over 0..n-1 measures how much a result owes to where the voxels fall")
+    edge_retrace: float = knob(0.02, lo=0.0, hi=1.01,
+                               doc="with trace_scale > 1: re-trace at full resolution (a compute pass over a pixel list) "
+                                   "every surface pixel whose upsample weight -- the total bilateral weight of its 2x2 "
+                                   "low-res samples, in [0, 1] -- is below this, as LRSM's edge_regather; 0 = off, > 1 = "
+                                   "every pixel (the full-resolution trace); default 0.02, LRSM's: at 320x180 total "
+                                   "relMSE vs Mitsuba <= 1.018x of the full-resolution trace on all eight shipped scenes "
+                                   "(leak-thick 1.045x -> 1.018x) for +1-17 % texel fetches (Sponza lists 4 % of its pixels)")
     trace_scale: int = knob(2, choices=SCALES,
                             doc="trace the cones on every n-th pixel's G-buffer sample (1/n resolution) and upsample "
                                 "with the GL core's joint bilateral filter; 1 = full resolution (Crassin 2011). "
                                 "Default 2, the same rule and resolution as LRSM's gather_scale (a fair cost "
-                                "comparison gathers both at one resolution): total relMSE vs Mitsuba 0.997-1.007x "
-                                "of scale 1 on cornell, cornell-glossy, occluder, sponza at 160x90, trace ~4x cheaper")
+                                "comparison gathers both at one resolution): total relMSE vs Mitsuba 0.988-1.007x "
+                                "of scale 1 at 320x180 on seven shipped scenes, 1.045x on leak-thick (1.018x with "
+                                "edge_retrace, its default), trace ~4x cheaper")

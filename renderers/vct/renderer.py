@@ -13,7 +13,7 @@ from renderers.gl.passes import SubsamplePass, UpsamplePass
 from renderers.rsm.passes import RSMMapPass
 
 from .config import VCTConfig
-from .passes import InjectPass, MipmapPass, TracePass, VoxelizePass, grid_phase_offset, voxel_grid
+from .passes import InjectPass, MipmapPass, RetracePass, TracePass, VoxelizePass, grid_phase_offset, voxel_grid
 from .passes.grid import VOXEL_UINTS, GridStorage
 from .passes.inject import TAU_OPAQUE
 
@@ -50,6 +50,7 @@ class VCTRenderer(GLRenderer):
         self.trace_pass = TracePass(gl_context, objects=self.objects)
         self.subsample_pass = SubsamplePass(gl_context, self.objects)
         self.upsample_pass = UpsamplePass(gl_context, self.objects)
+        self.retrace_pass = RetracePass(gl_context, self.objects)
         self.grid = None
         from renderers.gl.axes import SceneAxesCache
 
@@ -79,21 +80,31 @@ class VCTRenderer(GLRenderer):
             self.mipmap_pass.run(self.storage, mode=cfg.mipmap, optical_depth=optical_depth)
         lo, hi = scene.bounds()
         scale = 1 if self._transmittance else int(cfg.trace_scale)  # the diagnostic is per full-res pixel
+        cones = cone_set(cfg.cones, cfg.arrangement)
+        half_angle = math.radians(cfg.aperture) if cfg.aperture > 0 else None
+        max_distance = cfg.max_distance * float(np.linalg.norm(hi - lo))
+        knobs = dict(step=cfg.step, start_offset=cfg.start_offset, normal_offset=cfg.normal_offset,
+                     specular=cfg.specular, anisotropic=(cfg.mipmap == "anisotropic"),
+                     normalised_blend=(cfg.opacity_model != "projected_area"), grid_border=cfg.grid_border,
+                     aniso_blend=cfg.aniso_blend, optical_depth=optical_depth, lod_bias=cfg.lod_bias)
         with inputs.timer("vct.trace"):
             g_low = self.subsample_pass.run(inputs.gbuffer, scale=scale)
-            out = self.trace_pass.run(g_low, inputs.camera, grid, self.storage,
-                                      cone_set(cfg.cones, cfg.arrangement), step=cfg.step,
-                                      half_angle=math.radians(cfg.aperture) if cfg.aperture > 0 else None,
-                                      start_offset=cfg.start_offset, normal_offset=cfg.normal_offset,
-                                      max_distance=cfg.max_distance * float(np.linalg.norm(hi - lo)),
-                                      specular=cfg.specular, anisotropic=(cfg.mipmap == "anisotropic"),
-                                      normalised_blend=(cfg.opacity_model != "projected_area"),
-                                      grid_border=cfg.grid_border, aniso_blend=cfg.aniso_blend,
-                                      optical_depth=optical_depth, counters=inputs.counters,
-                                      transmittance=self._transmittance, lod_bias=cfg.lod_bias)
+            out = self.trace_pass.run(g_low, inputs.camera, grid, self.storage, cones, half_angle=half_angle,
+                                      max_distance=max_distance, counters=inputs.counters,
+                                      transmittance=self._transmittance, **knobs)
         if scale > 1:
+            retrace = float(cfg.edge_retrace) > 0.0
             with inputs.timer("vct.upsample"):
-                out = self.upsample_pass.run(out, g_low, inputs.gbuffer, scale=scale, camera=inputs.camera)
+                out = self.upsample_pass.run(out, g_low, inputs.gbuffer, scale=scale, camera=inputs.camera,
+                                             pixel_list=self.retrace_pass.pixel_list if retrace else None,
+                                             list_threshold=float(cfg.edge_retrace))
+            if retrace:
+                with inputs.timer("vct.retrace"):
+                    out = self.retrace_pass.run(out, inputs.gbuffer, inputs.camera, grid, self.storage, cones,
+                                                constants=TracePass.constants(**knobs),
+                                                tan_half=math.tan(half_angle) if half_angle is not None
+                                                else cones.tan_half_angle,
+                                                max_distance=max_distance, counters=inputs.counters)
         self._last_stats = {"voxel_bytes": self.storage.gpu_bytes(), "voxel_resolution": cfg.resolution,
                             "voxel_size": grid.voxel_size, "voxel_grid_phase": list(phase),
                             "voxel_grid_frame": [round(float(v), 6) for v in grid.frame]}

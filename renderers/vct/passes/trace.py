@@ -14,7 +14,7 @@ from renderers.gl.passes.targets import TargetSet
 
 from .grid import GLSL_DIR, GridStorage, VoxelGrid
 
-__all__ = ["TracePass", "GRID_BORDERS", "ANISO_BLENDS", "TRACE_CLASSES"]
+__all__ = ["TracePass", "GRID_BORDERS", "ANISO_BLENDS", "TRACE_CLASSES", "bind_trace_inputs"]
 
 #: What a cone meets at the grid's faces (index = ``u_grid_border`` of ``glsl/trace.frag``):
 #: ``stop`` it ends when its axis leaves the grid (Crassin et al.'s volume); ``empty`` it ends when its
@@ -63,17 +63,10 @@ class TracePass:
         ``transmittance`` runs the ``CONE_TRANSMITTANCE`` diagnostic instead of the lighting: rgb =
         the cosine-weighted share of the diffuse cone set that ends unblocked (total, of it the cones
         that left the grid, those wider than the grid)."""
-        if grid_border not in GRID_BORDERS:
-            raise ValueError(f"grid_border {grid_border!r} is not one of {GRID_BORDERS}")
-        if aniso_blend not in ANISO_BLENDS:
-            raise ValueError(f"aniso_blend {aniso_blend!r} is not one of {ANISO_BLENDS}")
         tan_half = math.tan(half_angle) if half_angle is not None else cones.tan_half_angle
-        # the knob uniforms, compiled as constants (one program per set)
-        consts = {"u_aniso": int(bool(anisotropic)), "u_aniso_norm": int(bool(normalised_blend)),
-                  "u_aniso_blend": ANISO_BLENDS.index(aniso_blend), "u_opacity_interp": int(bool(optical_depth)),
-                  "u_step": float(step), "u_start_offset": float(start_offset),
-                  "u_normal_offset": float(normal_offset), "u_specular": int(bool(specular)),
-                  "u_grid_border": GRID_BORDERS.index(grid_border), "u_lod_bias": float(lod_bias)}
+        consts = self.constants(step=step, start_offset=start_offset, normal_offset=normal_offset, specular=specular,
+                                anisotropic=anisotropic, normalised_blend=normalised_blend, grid_border=grid_border,
+                                aniso_blend=aniso_blend, optical_depth=optical_depth, lod_bias=lod_bias)
         if transmittance:
             if self._transmittance is None:
                 self._transmittance = fullscreen_program(self.gl, self.objs, GLSL_DIR / "trace.frag",
@@ -87,19 +80,41 @@ class TracePass:
         fbo.use()
         ctx.enable_only(moderngl.NOTHING)
         fbo.clear(0.0, 0.0, 0.0, 0.0)
-        p = self.program
-        unit = gbuffer.use(p, first_unit=0)
-        storage.texture.use(location=unit)
-        for k, t in enumerate(storage.aniso):
-            t.use(location=unit + 1 + k)
-        set_uniforms(p, {f"u_aniso{k}": unit + 1 + k for k in range(6)})
-        storage.axes.use(location=unit + 7)
-        set_uniforms(p, {"u_aniso_axes": unit + 7})
-        p["u_cones"].write(cones.uniform_array().tobytes())
-        set_uniforms(p, {**grid.uniforms(), "u_voxels": unit, "u_cone_count": cones.n,
-                         "u_cone_tan_half": float(tan_half), "u_max_distance": float(max_distance),
-                         "u_max_lod": float(grid.levels - 1),
-                         "u_camera_position": tuple(float(c) for c in camera.position)})
+        bind_trace_inputs(self.program, gbuffer, camera, grid, storage, cones, tan_half=tan_half,
+                          max_distance=max_distance)
         with counted(counters, "vct.trace", TRACE_CLASSES):
             self.vao.render(moderngl.TRIANGLES, vertices=3)
         return self.targets.textures[0]
+
+    @staticmethod
+    def constants(*, step: float, start_offset: float, normal_offset: float, specular: bool, anisotropic: bool,
+                  normalised_blend: bool = False, grid_border: str = "stop", aniso_blend: str = "dir2",
+                  optical_depth: bool = False, lod_bias: float = 0.0) -> dict:
+        """The trace's knob uniforms and their values, compiled as constants (one program per set)."""
+        if grid_border not in GRID_BORDERS:
+            raise ValueError(f"grid_border {grid_border!r} is not one of {GRID_BORDERS}")
+        if aniso_blend not in ANISO_BLENDS:
+            raise ValueError(f"aniso_blend {aniso_blend!r} is not one of {ANISO_BLENDS}")
+        return {"u_aniso": int(bool(anisotropic)), "u_aniso_norm": int(bool(normalised_blend)),
+                "u_aniso_blend": ANISO_BLENDS.index(aniso_blend), "u_opacity_interp": int(bool(optical_depth)),
+                "u_step": float(step), "u_start_offset": float(start_offset),
+                "u_normal_offset": float(normal_offset), "u_specular": int(bool(specular)),
+                "u_grid_border": GRID_BORDERS.index(grid_border), "u_lod_bias": float(lod_bias)}
+
+
+def bind_trace_inputs(p, gbuffer, camera, grid: VoxelGrid, storage: GridStorage, cones: ConeSet, *,
+                      tan_half: float, max_distance: float) -> None:
+    """Bind the G-buffer and the voxel textures and set the per-frame uniforms of
+    ``glsl/vct_trace_pixel.glsl`` on program ``p`` (the full-screen trace or the re-trace)."""
+    unit = gbuffer.use(p, first_unit=0)
+    storage.texture.use(location=unit)
+    for k, t in enumerate(storage.aniso):
+        t.use(location=unit + 1 + k)
+    set_uniforms(p, {f"u_aniso{k}": unit + 1 + k for k in range(6)})
+    storage.axes.use(location=unit + 7)
+    set_uniforms(p, {"u_aniso_axes": unit + 7})
+    p["u_cones"].write(cones.uniform_array().tobytes())
+    set_uniforms(p, {**grid.uniforms(), "u_voxels": unit, "u_cone_count": cones.n,
+                     "u_cone_tan_half": float(tan_half), "u_max_distance": float(max_distance),
+                     "u_max_lod": float(grid.levels - 1),
+                     "u_camera_position": tuple(float(c) for c in camera.position)})
