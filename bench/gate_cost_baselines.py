@@ -8,7 +8,9 @@ where the six processes' median was about 6.2).  This script runs ``lrsm gate SU
 ``--processes`` separate processes, each on a copy of the suite's folder in a temporary directory (the
 real baseline file is not touched by them), prints every job's ratio per process with the median, the
 spread (max - min) / median and the largest deviation from the median, and with ``--write`` replaces the
-cost values of the real baseline file by the medians (every other value and every tolerance is kept) and
+cost values of the real baseline file by the medians and each cost tolerance by the suite's or, where wider,
+1.5x that largest deviation (:func:`noise_rel`; ``lrsm gate --update`` keeps it; every other value and
+tolerance is kept) and
 records the machine they were measured on (``meta.cost_machine``: GL renderer and CPU; on another machine
 the gate shows its cost checks as "not comparable" instead of judging them).
 
@@ -19,6 +21,7 @@ Review the printed diff before committing, as after ``lrsm gate --update``.
 from __future__ import annotations
 
 import argparse
+import math
 import shutil
 import statistics
 import subprocess
@@ -30,9 +33,21 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
 from harness.gate import baselines as bl  # noqa: E402
+from harness.gate.verdict import Tolerance  # noqa: E402
 from harness.gate.suite import load_suite  # noqa: E402
 
-__all__ = ["main", "one_process"]
+__all__ = ["main", "one_process", "noise_rel", "NOISE_MARGIN"]
+
+
+#: A job's cost tolerance is at least this many times the largest deviation of one process from the median.
+NOISE_MARGIN = 1.5
+
+
+def noise_rel(max_dev: float, suite_rel: float) -> float:
+    """The relative cost tolerance written for a job: the suite's, or NOISE_MARGIN x the largest deviation of one
+    process's ratio from the median (rounded up to a whole per cent) where that is wider -- a check whose own
+    between-process spread reaches its tolerance fails without a defect."""
+    return max(float(suite_rel), math.ceil(NOISE_MARGIN * float(max_dev) * 100.0 - 1e-9) / 100.0)
 
 
 def one_process(suite_file: Path, work: Path) -> tuple[dict[str, float], str]:
@@ -75,22 +90,26 @@ def main(argv=None) -> int:
     print(f"measured on: {machine}")
     jobs = sorted(set().union(*runs))
     old, meta = bl.read_baselines(suite.baselines)
-    print(f"| job | {' | '.join(f'p{i + 1}' for i in range(len(runs)))} | median | spread | max dev | old baseline |")
-    print("|---|" + "---|" * (len(runs) + 4))
-    medians = {}
+    suite_rel = suite.tolerances[suite.cost_metric].rel
+    print(f"| job | {' | '.join(f'p{i + 1}' for i in range(len(runs)))} | median | spread | max dev | tolerance "
+          f"| old baseline |")
+    print("|---|" + "---|" * (len(runs) + 5))
+    medians, rels = {}, {}
     for job in jobs:
         vals = [r[job] for r in runs if job in r]
         med = statistics.median(vals)
         medians[job] = med
         dev = max(abs(v / med - 1) for v in vals)
+        rels[job] = noise_rel(dev, suite_rel)
         was = old.get(job, {}).get(suite.cost_metric, (None,))[0]
         print(f"| {job} | {' | '.join(f'{v:.4g}' for v in vals)} | {med:.4g} | {(max(vals) - min(vals)) / med:.1%} "
-              f"| {dev:.1%} | {'-' if was is None else f'{was:.4g}'} |")
+              f"| {dev:.1%} | {rels[job]:.0%} | {'-' if was is None else f'{was:.4g}'} |")
     if args.write:
         new = {job: dict(m) for job, m in old.items()}
         for job, med in medians.items():
             if job in new and suite.cost_metric in new[job]:
-                new[job][suite.cost_metric] = (med, new[job][suite.cost_metric][1])
+                tol = new[job][suite.cost_metric][1]
+                new[job][suite.cost_metric] = (med, Tolerance(better=tol.better, abs=tol.abs, rel=rels[job]))
         meta = {**meta, bl.COST_MACHINE_KEY: machine}  # the costs hold on this machine only
         text = bl.render_baselines(new, meta=meta, suite_label=str(Path(args.suite)))
         old_text = suite.baselines.read_text(encoding="utf-8")

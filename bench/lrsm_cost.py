@@ -31,6 +31,7 @@ __all__ = ["main", "CONFIGS", "SCENES", "parse_config"]
 CONFIGS = (
     ("vct", "vct", {}),
     ("vct trace_scale=1 (full-res trace)", "vct", {"trace_scale": 1}),
+    ("vct edge_retrace=0 (no full-res re-trace of the upsample's edge pixels)", "vct", {"edge_retrace": 0.0}),
     ("vct lod_bias=-1 (trilinear support = the sample's sphere)", "vct", {"lod_bias": -1.0}),
     ("vct aniso_blend=spread (the cone's direction moments, 6 lookups a sample)", "vct", {"aniso_blend": "spread"}),
     ("lrsm before #19 (gather_scale=1)", "lrsm",

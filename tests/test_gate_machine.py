@@ -163,21 +163,25 @@ def test_a_dearer_cost_unit_fails_on_the_machine_factor(tmp_path, capsys, monkey
 def test_a_drop_that_only_the_factor_puts_outside_is_retimed(tmp_path, capsys, monkeypatch):
     """Re-timing is decided after every scene is timed, on the ratio the verdict judges (divided by M).
 
-    On a machine 12 % dearer, a momentary 0.92x of cornell/rsm's baseline is inside 15 % raw but 0.82x after
-    the factor: it must be re-timed (and then passes), not failed on its first rounds.
+    On a machine 12 % dearer, a momentary drop of cornell/rsm to 1.12 x (1 - tol - 3 %) of its baseline (tol: its
+    recorded tolerance, 18 % on this machine) is inside the tolerance raw but outside it after the factor: it must
+    be re-timed (and then passes), not failed on its first rounds.
     """
     suite = _suite(tmp_path)
     text = suite.read_text().replace("confirm_repeats = 0", "confirm_repeats = 3")
     suite.write_text(text)
+    tol = bl.read_baselines(suite.parent / "baselines.toml")[0]["cornell/rsm"][METRIC][1].rel
+    drop = 1.12 * (1.0 - tol - 0.03)
+    assert abs(drop - 1.0) < tol < abs(drop / 1.12 - 1.0)  # inside raw, outside once the factor is divided out
     mult = {j: 1.12 for j in _jobs()}
-    mult["cornell/rsm"] = [0.92] * ROUNDS + [1.12] * 3
+    mult["cornell/rsm"] = [drop] * ROUNDS + [1.12] * 3
     base = _scripted_clock(monkeypatch, suite, mult)
     rc, out, summary, checks = _run(suite, tmp_path, capsys)
     assert rc == 0, out
     assert summary["machine"]["factor"] == pytest.approx(1.12, rel=1e-9)
     assert set(summary["retimed"]) == {"cornell/lrsm", "cornell/rsm", "cornell/vct"}  # its scene, interleaved
     r = summary["retimed"]["cornell/rsm"]
-    assert r["first"] == pytest.approx(base["cornell/rsm"][METRIC][0] * 0.92, rel=1e-9) and r["rounds_judged"] == 3
+    assert r["first"] == pytest.approx(base["cornell/rsm"][METRIC][0] * drop, rel=1e-9) and r["rounds_judged"] == 3
     assert checks[("cornell/rsm", METRIC)]["measured"] == pytest.approx(base["cornell/rsm"][METRIC][0], rel=1e-9)
     assert "re-timed cornell/rsm" in out
 

@@ -481,7 +481,9 @@ def run_gate(suite: GateSuite, *, out_dir: Path | str = DEFAULT_OUT, update: boo
             if name.endswith("/" + PROBE_RENDERER):
                 new[name] = {m: (v, PROBE_TOLERANCE) for m, v in vals.items()}
                 continue
-            new[name] = {m: (v, _tolerance(suite, m, noise.get(name, {}).get(m))) for m, v in vals.items()}
+            new[name] = {m: (v, _kept_cost_tolerance(suite, m, _tolerance(suite, m, noise.get(name, {}).get(m)),
+                                                     baselines.get(name, {}).get(m)))
+                         for m, v in vals.items()}
         meta = {"suite": cfg.name, "scenes": sorted({n.split("/", 1)[0] for n in new}),
                 "renderers": sorted({n.split("/", 1)[1] for n in new}), bl.COST_MACHINE_KEY: here}
         label = _relative(suite.file)
@@ -717,6 +719,16 @@ def _tolerance(suite: GateSuite, metric: str, sigma: float | None) -> Tolerance:
     if metric in suite.noise_metrics and sigma is not None and math.isfinite(sigma) and sigma > 0:
         return Tolerance(better=tol.better, abs=float(f"{noise_tolerance(sigma, z=suite.noise_z):.3g}"), rel=0.0)
     return tol
+
+
+def _kept_cost_tolerance(suite: GateSuite, metric: str, tol: Tolerance, previous) -> Tolerance:
+    """The cost metric keeps a wider relative tolerance the baseline file already records: one measured from the
+    spread between separate processes by ``bench/gate_cost_baselines.py --write`` (a job whose ratio moves more
+    than the suite's 15 % between processes on one machine), which one process's ``--update`` cannot measure."""
+    if metric != suite.cost_metric or previous is None:
+        return tol
+    prev_tol = previous[1]
+    return Tolerance(better=tol.better, abs=tol.abs, rel=prev_tol.rel) if prev_tol.rel > tol.rel else tol
 
 
 def _relative(p: Path) -> str:
