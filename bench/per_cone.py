@@ -6,7 +6,8 @@ tests/test_hemicube.py and tests/test_cone_spread.py).
 For each point: the pixel nearest to it, the exact one-bounce light there and the cone set's quadrature of
 it, the LRSM's and VCT's indirect light at the pixel (full-resolution gather / trace, no blur), then one row
 per cone: its axis, the exact share (its weight times the mean direct radiance over its directions times
-the albedo), LRSM's share (``LRSMRenderer.cone_images``) and their ratio per channel.  ``--without NAME``
+the albedo), LRSM's and VCT's shares (``LRSMRenderer.cone_images``, ``VCTRenderer.cone_images``; VCT at its
+defaults with the same cone count) and their ratios per channel.  ``--without NAME``
 removes a shape (both the truth and the techniques lose it): an occluder the technique does not see shows as
 a cone whose exact share moves and whose LRSM share does not.
 
@@ -85,7 +86,7 @@ def main(argv=None) -> int:
         s = buf["supersample"]
         pos = buf["position"][s // 2::s, s // 2::s]
         frame, cones = lrsm.cone_images(scene, config=knobs)
-        vframe = vct.render(scene, config={"trace_scale": 1})
+        vframe, vcones = vct.cone_images(scene, config={"trace_scale": 1, "cones": knobs.get("cones", 9)})
         cfg = lrsm.make_config(knobs)
         cs = cone_set(cfg.cones, cfg.arrangement)
         half = np.radians(cfg.aperture) if cfg.aperture > 0 else cs.half_angle
@@ -106,14 +107,16 @@ def main(argv=None) -> int:
             print(f"## point {_fmt(p)} -> pixel ({i}, {j}) at {_fmt(q)} ({dist[i, j]:.3f} away)\n")
             print(f"exact {_fmt(exact)}; cone quadrature {_fmt(shares.sum(0))}; "
                   f"LRSM {_fmt(frame.images['indirect'][i, j])}; VCT {_fmt(vframe.images['indirect'][i, j])}\n")
-            print("| cone | axis | exact share (rgb) | LRSM share (rgb) | LRSM / exact |")
-            print("|---|---|---|---|---|")
+            print("| cone | axis | exact share (rgb) | LRSM share (rgb) | LRSM / exact | VCT share (rgb) | VCT / exact |")
+            print("|---|---|---|---|---|---|---|")
             axes = (tangent_frame(n) @ cs.directions.T).T
             for k in range(cs.n):
-                mine = cones[k][i, j]
-                ratio = np.where(shares[k] > 1e-6, mine / np.maximum(shares[k], 1e-12), np.nan)
-                print(f"| {k} | {_fmt(axes[k])} | {_fmt(shares[k])} | {_fmt(mine)} | "
-                      + " ".join("-" if not np.isfinite(r) else f"{r:.2f}" for r in ratio) + " |")
+                row = f"| {k} | {_fmt(axes[k])} | {_fmt(shares[k])} |"
+                for images in (cones, vcones):
+                    mine = images[k][i, j] if k < len(images) else np.full(3, np.nan)
+                    ratio = np.where(shares[k] > 1e-6, mine / np.maximum(shares[k], 1e-12), np.nan)
+                    row += f" {_fmt(mine)} | " + " ".join("-" if not np.isfinite(r) else f"{r:.2f}" for r in ratio) + " |"
+                print(row)
             print()
     finally:
         for r in (direct, vct, lrsm):

@@ -44,3 +44,22 @@ def test_per_cone_bench_prints_one_row_per_cone_and_names_a_missing_shape(capsys
     with pytest.raises(SystemExit):
         per_cone.main(["--without", "no-such-shape"])
     assert "no-such-shape" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("knobs", [{}, {"aniso_blend": "spread"}, {"cones": 16, "aperture": 15.0}])
+def test_vct_cones_shares_add_up_to_the_full_resolution_trace(knobs):
+    """VCTRenderer.cone_images, the twin: the diffuse cones' shares sum to the full-resolution trace (Cornell has
+    no glossy material, so there is no specular cone to leave out), whatever the frame's own trace_scale."""
+    scene = load_scene("cornell", size=(48, 36))
+    with create_renderer("vct") as r:
+        full = r.render(scene, config={"trace_scale": 1, "supersample": 1, **knobs})
+        frame, cones = r.cone_images(scene, config={"supersample": 1, **knobs})
+        half = r.render(scene, config={"supersample": 1, **knobs})
+    assert len(cones) == knobs.get("cones", 9)
+    ref = full.images["indirect"]
+    assert ref.max() > 0 and all(c.shape == ref.shape for c in cones)
+    assert np.allclose(np.sum(cones, axis=0), ref, rtol=1e-5, atol=1e-7)
+    # the frame itself is the ordinary one (its half-resolution trace), not the re-runs
+    assert np.array_equal(frame.images["indirect"], half.images["indirect"])
+    shares = [float(c.sum()) / float(ref.sum()) for c in cones]
+    assert min(shares) > 0.0 and max(shares) < 0.5

@@ -10,6 +10,7 @@ from renderers.gl.base import FrameInputs, GLRenderer
 from renderers.gl.cones import cone_set
 from renderers.gl.lights import light_view
 from renderers.gl.passes import SubsamplePass, UpsamplePass
+from renderers.gl.passes.targets import read_rgb
 from renderers.rsm.passes import RSMMapPass
 
 from .config import VCTConfig
@@ -57,6 +58,8 @@ class VCTRenderer(GLRenderer):
         self._axes = SceneAxesCache()
         self._last_stats: dict = {}
         self._transmittance = False
+        self._capture_cones = False
+        self.last_cone_images = None
         self._opacity_interp = "opacity"
 
     def _indirect(self, inputs: FrameInputs):
@@ -105,10 +108,28 @@ class VCTRenderer(GLRenderer):
                                                 tan_half=math.tan(half_angle) if half_angle is not None
                                                 else cones.tan_half_angle,
                                                 max_distance=max_distance, counters=inputs.counters)
+        if self._capture_cones:  # cone_images(): each diffuse cone's share, traced on the full-resolution G-buffer
+            out = read_rgb(out)  # read first: the re-runs reuse the trace's target
+            self.last_cone_images = [
+                read_rgb(self.trace_pass.run(inputs.gbuffer, inputs.camera, grid, self.storage, cones,
+                                             half_angle=half_angle, max_distance=max_distance, only_cone=c, **knobs))
+                for c in range(cones.n)]
         self._last_stats = {"voxel_bytes": self.storage.gpu_bytes(), "voxel_resolution": cfg.resolution,
                             "voxel_size": grid.voxel_size, "voxel_grid_phase": list(phase),
                             "voxel_grid_frame": [round(float(v), 6) for v in grid.frame]}
         return out
+
+    def cone_images(self, scene, camera=None, config=None):
+        """Render a frame and return it with each diffuse cone's share of the indirect light: a list of
+        (H, W, 3) float32 images, row 0 = top, one per cone (the trace re-run with only that cone, at full
+        resolution, no specular cone).  Their sum is the full-resolution trace's diffuse indirect light.  The
+        twin of ``LRSMRenderer.cone_images`` (``bench/per_cone.py``)."""
+        self._capture_cones = True
+        try:
+            frame = self.render(scene, camera, config)
+        finally:
+            self._capture_cones = False
+        return frame, self.last_cone_images
 
     def cone_transmittance(self, scene, config=None) -> tuple[np.ndarray, np.ndarray]:
         """Diagnostic: per pixel, the cosine-weighted share of the diffuse cone set that ends

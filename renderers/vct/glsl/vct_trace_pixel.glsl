@@ -193,6 +193,10 @@ vec3 trace_cone(vec3 origin, vec3 dir, float tan_half) {
     return c;
 }
 
+#ifdef ONLY_CONE
+uniform int u_only_cone;  // the one diffuse cone traced (VCTRenderer.cone_images); no specular cone
+#endif
+
 // The indirect light (rgb; a = 1) of G-buffer pixel px: the diffuse cone set and, on glossy pixels, the
 // specular cone.  A pixel without a surface gives 0.
 vec4 tracePixel(ivec2 px) {
@@ -207,9 +211,14 @@ vec4 tracePixel(ivec2 px) {
     vec3 origin = x + n * (u_normal_offset * u_vox_size);
     mat3 frame = tangentFrame(n);
     vec3 Ld = vec3(0.0);
-    for (int k = 0; k < u_cone_count; ++k)
+    for (int k = 0; k < u_cone_count; ++k) {
+#ifdef ONLY_CONE
+        if (k != u_only_cone) continue;
+#endif
         Ld += coneWeight(k) * trace_cone(origin, coneDirection(k, frame), u_cone_tan_half);
+    }
     vec3 L = (1.0 - ga.w) * ga.rgb * Ld;
+#ifndef ONLY_CONE
     if (u_specular == 1 && ga.w > 0.0) {
         vec3 v = normalize(u_camera_position - x);
         vec3 r = reflect(-v, n);
@@ -218,6 +227,7 @@ vec4 tracePixel(ivec2 px) {
             L += ga.w * trace_cone(origin, r, tan_half);
         }
     }
+#endif
     return vec4(L, 1.0);
 }
 #endif

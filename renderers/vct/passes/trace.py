@@ -46,13 +46,14 @@ class TracePass:
             gl, objs, GLSL_DIR / "trace.frag", defines=defines, constants=consts), name="vct.trace")
         self.program = self.vao = None
         self._transmittance = None
+        self._only_cone = {}  # constants -> (program, vao) compiled with ONLY_CONE (cone_images)
         self.targets = TargetSet(objects, [(4, "f4")], depth=False)
 
     def run(self, gbuffer, camera, grid: VoxelGrid, storage: GridStorage, cones: ConeSet, *,
             step: float, start_offset: float, normal_offset: float, max_distance: float, specular: bool,
             anisotropic: bool, half_angle: float | None = None, normalised_blend: bool = False,
             grid_border: str = "stop", aniso_blend: str = "dir2", optical_depth: bool = False, counters=None,
-            transmittance: bool = False, lod_bias: float = 0.0):
+            transmittance: bool = False, lod_bias: float = 0.0, only_cone: int | None = None):
         """Trace; returns the RGBA32F texture (GL orientation).  Offsets in voxels, distance in world
         units; ``half_angle`` (radians) replaces the cone set's own half-angle when given;
         ``normalised_blend`` drops axes without any surface from the directional dir^2 blend;
@@ -62,7 +63,8 @@ class TracePass:
         ``counters`` (WorkCounters) runs the counted variant and collects pass ``vct.trace``;
         ``transmittance`` runs the ``CONE_TRANSMITTANCE`` diagnostic instead of the lighting: rgb =
         the cosine-weighted share of the diffuse cone set that ends unblocked (total, of it the cones
-        that left the grid, those wider than the grid)."""
+        that left the grid, those wider than the grid); ``only_cone`` k traces diffuse cone k alone (its
+        weighted share, no specular cone; a program compiled with ``ONLY_CONE``)."""
         tan_half = math.tan(half_angle) if half_angle is not None else cones.tan_half_angle
         consts = self.constants(step=step, start_offset=start_offset, normal_offset=normal_offset, specular=specular,
                                 anisotropic=anisotropic, normalised_blend=normalised_blend, grid_border=grid_border,
@@ -73,6 +75,13 @@ class TracePass:
                                                          defines={"CONE_TRANSMITTANCE": 1})
             self.program, self.vao = self._transmittance
             set_uniforms(self.program, consts)  # the diagnostic program is not folded
+        elif only_cone is not None:
+            key = tuple(sorted(consts.items()))
+            if key not in self._only_cone:
+                self._only_cone[key] = fullscreen_program(self.gl, self.objs, GLSL_DIR / "trace.frag",
+                                                          defines={"ONLY_CONE": 1}, constants=consts)
+            self.program, self.vao = self._only_cone[key]
+            set_uniforms(self.program, {"u_only_cone": int(only_cone)})
         else:
             self.program, self.vao = self.variants.get(consts, counters=counters)
         ctx = self.gl.ctx
