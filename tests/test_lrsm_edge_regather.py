@@ -19,6 +19,8 @@ from renderers.registry import create_renderer
 from scenes import load_scene
 from scenes.errors import ConfigError
 
+from edge_lists import check_listed_split, listed_mask
+
 W, H = 64, 48
 BASE = {"supersample": 1, "rsm_size": 256}
 
@@ -37,12 +39,8 @@ def scene():
 
 
 def _listed(renderer) -> np.ndarray:
-    """The last frame's listed pixels as a (H, W) bool mask, row 0 at the top (the images' orientation)."""
-    px = renderer.regather_pass.pixel_list.pixels()
-    mask = np.zeros((H, W), bool)
-    mask[H - 1 - px[:, 1], px[:, 0]] = True
-    assert len(px) == mask.sum(), "a pixel was listed twice"
-    return mask
+    """The last frame's listed pixels as a (H, W) bool mask, row 0 at the top."""
+    return listed_mask(renderer.regather_pass.pixel_list, H, W)
 
 
 @pytest.mark.parametrize("knobs", [{}, {"gather_scale": 4}, {"interleave": 2, "blur": 3}, {"mip_filter": "dither"}],
@@ -79,20 +77,8 @@ def test_listed_pixels_take_the_full_gather_and_the_rest_the_half_resolution_one
     off = {**BASE, "blur": 0}
     full = renderer.render(scene, config={**off, "gather_scale": 1}).images["indirect"]
     half = renderer.render(scene, config={**off, "edge_regather": 0.0}).images["indirect"]
-    masks = {}
-    for t in (0.02, 0.1, 0.5):
-        img = renderer.render(scene, config={**off, "edge_regather": t}).images["indirect"]
-        m = _listed(renderer)
-        masks[t] = m
-        np.testing.assert_array_equal(img[m], full[m])
-        np.testing.assert_array_equal(img[~m], half[~m])
-    # a higher threshold lists a superset; edges exist in this scene, and most pixels are not edges
-    assert (masks[0.02] <= masks[0.1]).all() and (masks[0.1] <= masks[0.5]).all()
-    assert 0 < masks[0.02].sum() < masks[0.5].sum() < 0.5 * W * H
-    # the listed pixels are where the half-resolution image is wrong: their error against the full
-    # gather is larger than that of the pixels left alone
-    err = np.abs(half - full).sum(-1) / (full.sum(-1) + 1e-4)
-    assert err[masks[0.1]].mean() > 3 * err[~masks[0.1]].mean()
+    check_listed_split(lambda t: renderer.render(scene, config={**off, "edge_regather": t}).images["indirect"],
+                       renderer.regather_pass.pixel_list, full, half)
 
 
 def test_zero_runs_no_regather_and_differs_from_the_default_only_at_its_listed_pixels(renderer, scene):

@@ -18,6 +18,8 @@ from renderers.vct.config import VCTConfig
 from scenes import load_scene
 from scenes.errors import ConfigError
 
+from edge_lists import check_listed_split
+
 W, H = 64, 48
 #: one G-buffer sample per pixel, so the covered pixels read back are the trace's own
 BASE = {"supersample": 1}
@@ -38,14 +40,6 @@ def scene():
 def _covered(frame) -> int:
     """Surface pixels (the G-buffer read back; with BASE's supersample 1 it is the trace's)."""
     return int((frame.aux["buffers"]["position"][..., 3] > 0).sum())
-
-
-def _listed(renderer) -> np.ndarray:
-    px = renderer.retrace_pass.pixel_list.pixels()
-    mask = np.zeros((H, W), bool)
-    mask[H - 1 - px[:, 1], px[:, 0]] = True
-    assert len(px) == mask.sum(), "a pixel was listed twice"
-    return mask
 
 
 @pytest.mark.parametrize("knobs", [{}, {"trace_scale": 4}, {"aniso_blend": "spread"}, {"opacity_model": "projected_area"}],
@@ -80,17 +74,8 @@ def test_counters_of_a_full_retrace_are_the_full_trace(renderer, scene):
 def test_listed_pixels_take_the_full_trace_and_the_rest_the_half_resolution_one(renderer, scene):
     full = renderer.render(scene, config={**BASE, "trace_scale": 1}).images["indirect"]
     half = renderer.render(scene, config={**BASE, "edge_retrace": 0.0}).images["indirect"]
-    masks = {}
-    for t in (0.02, 0.1, 0.5):
-        img = renderer.render(scene, config={**BASE, "edge_retrace": t}).images["indirect"]
-        m = _listed(renderer)
-        masks[t] = m
-        np.testing.assert_array_equal(img[m], full[m])
-        np.testing.assert_array_equal(img[~m], half[~m])
-    assert (masks[0.02] <= masks[0.1]).all() and (masks[0.1] <= masks[0.5]).all()
-    assert 0 < masks[0.02].sum() < masks[0.5].sum() < 0.5 * W * H
-    err = np.abs(half - full).sum(-1) / (full.sum(-1) + 1e-4)
-    assert err[masks[0.1]].mean() > 3 * err[~masks[0.1]].mean()
+    check_listed_split(lambda t: renderer.render(scene, config={**BASE, "edge_retrace": t}).images["indirect"],
+                       renderer.retrace_pass.pixel_list, full, half)
 
 
 def test_zero_runs_no_retrace_and_full_resolution_ignores_the_knob(renderer, scene):

@@ -28,7 +28,7 @@ from .passes.targets import TargetSet, read_rgb
 from .resources import SceneResources
 from .timing import PassTimer
 
-__all__ = ["GLConfig", "GLRenderer", "FrameInputs", "check_size"]
+__all__ = ["GLConfig", "GLRenderer", "ConeImages", "FrameInputs", "check_size"]
 
 
 @dataclass(frozen=True)
@@ -155,6 +155,26 @@ def _capture(g: GBuffer, direct_ss, ss: int) -> dict:
     bufs["depth"] = np.ascontiguousarray(dep)
     bufs["supersample"] = int(ss)
     return bufs
+
+
+class ConeImages:
+    """``cone_images`` for a cone-traced ``GLRenderer`` (LRSM, VCT): while it renders, ``_capture_cones`` is
+    true and the technique's ``_indirect`` stores each diffuse cone's share in ``last_cone_images``."""
+
+    _capture_cones = False
+    last_cone_images = None
+
+    def cone_images(self, scene, camera=None, config=None):
+        """Render a frame and return ``(frame, shares)``: per diffuse cone of the cone set an (H, W, 3) float32
+        image, row 0 = top, of that cone's share of the indirect light at full resolution (the technique re-run
+        with only that cone; no blur, no specular cone).  They sum to the technique's full-resolution diffuse
+        indirect light; ``bench/per_cone.py`` sets them against the exact shares of ``renderers.gl.hemicube``."""
+        self._capture_cones = True
+        try:
+            frame = self.render(scene, camera, config)
+        finally:
+            self._capture_cones = False
+        return frame, self.last_cone_images
 
 
 class GLRenderer(Renderer):

@@ -76,11 +76,10 @@ def hemicube(direct, scene, point, normal=(0.0, 1.0, 0.0), *, face: int = DEFAUL
     n = np.asarray(normal, dtype=np.float64)
     n = n / np.linalg.norm(n)
     p = np.asarray(point, dtype=np.float64)
-    helper = np.array([1.0, 0.0, 0.0]) if abs(n[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
-    # for n = +y: t = +x, b = +z (the views the cone-spread test was measured with)
-    b = np.cross(helper, n)
-    b /= np.linalg.norm(b)
-    t = np.cross(n, b)
+    # the cones' own frame with its tangents swapped: for n = +y the side views look along +x, -x, +z, -z (the
+    # views the cone-spread test was measured with)
+    frame = tangent_frame(n)
+    b, t = frame[:, 0], frame[:, 1]
     views = ((n, -b), (t, n), (-t, n), (b, n), (-b, n))
     u = (np.arange(face) + 0.5) / face * 2.0 - 1.0
     x, y = np.meshgrid(u, -u)  # image row 0 looks along +up

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["PixelList", "PIXEL_LIST_BINDING", "PIXEL_LIST_GROUP"]
+__all__ = ["PixelList", "ListedPixelPass", "PIXEL_LIST_BINDING", "PIXEL_LIST_GROUP"]
 
 #: SSBO binding point of the list (``glsl/pixel_list.glsl``).
 PIXEL_LIST_BINDING = 5
@@ -55,3 +55,49 @@ class PixelList:
         n = min(self.count(), self.capacity)
         raw = np.frombuffer(self.buffer.read(size=4 * n, offset=16), dtype=np.uint32)
         return np.stack([raw & 0xFFFF, raw >> 16], axis=1).astype(np.int64)
+
+
+class ListedPixelPass:
+    """A compute pass that runs once per listed pixel and overwrites it in a target image: the shared half
+    of LRSM's edge re-gather and VCT's edge re-trace (one list, one program per folded-constant set).
+
+    Parameters
+    ----------
+    gl : GLContext
+    objects : renderers.gl.objects.GLObjects
+        Owner of the list's buffer and the programs.
+    shader : path
+        The compute shader (``local_size_x = PIXEL_LIST_GROUP``, the list at ``PIXEL_LIST_BINDING``, the
+        target as ``image2D`` at image unit 0).
+    name : str
+        The pass's name in the work counters and ``Frame.timings_ms``.
+    classes : tuple of FetchClass
+        The lookup classes its counted variant reports (renderers/gl/counters.py).
+    """
+
+    def __init__(self, gl, objects, shader, *, name: str, classes=()):
+        from .shaders import load_compute
+        from .variants import ProgramVariants
+
+        self.gl = gl
+        self.name = name
+        self.classes = tuple(classes)
+        self.pixel_list = PixelList(objects)
+        self.variants = ProgramVariants(objects, lambda objs, consts, defines: (objs.track(load_compute(
+            gl.ctx, shader, defines=defines, constants=consts)),), name=name)
+
+    def run(self, target, constants: dict, bind, *, counters=None, classes=None):
+        """Overwrite the listed pixels of ``target`` (an RGBA32F texture the list's size); returns ``target``.
+        ``bind(program)`` binds the pass's own inputs; ``classes`` replaces the constructor's lookup classes."""
+        from .counters import counted
+
+        (program,) = self.variants.get(constants, counters=counters)
+        bind(program)
+        self.pixel_list.bind()
+        target.bind_to_image(0, read=False, write=True)
+        ctx = self.gl.ctx
+        ctx.memory_barrier()  # the upsample's appends and image writes are visible to the dispatch
+        with counted(counters, self.name, self.classes if classes is None else classes):
+            program.run_indirect(self.pixel_list.buffer)
+        ctx.memory_barrier()  # later passes sample the overwritten pixels
+        return target

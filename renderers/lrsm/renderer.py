@@ -20,7 +20,7 @@ from typing import ClassVar
 
 import numpy as np
 
-from renderers.gl.base import FrameInputs, GLRenderer
+from renderers.gl.base import ConeImages, FrameInputs, GLRenderer
 from renderers.gl.lights import light_view
 from renderers.gl.passes import SubsamplePass, UpsamplePass
 from renderers.gl.passes.targets import read_rgb
@@ -45,7 +45,7 @@ def _rsm_light_scene(scene, widen_deg: float):
     return scene.with_light(dataclasses.replace(scene.light, cutoff_angle=max(cutoff, scene.light.cutoff_angle)))
 
 
-class LRSMRenderer(GLRenderer):
+class LRSMRenderer(ConeImages, GLRenderer):
     """Zhang et al., "Non-Voxel-based Interactive Indirect Lighting Using Layered Reflective Shadow Maps".
 
     Parameters
@@ -78,8 +78,6 @@ class LRSMRenderer(GLRenderer):
         self.interleave_pass = InterleavePass(gl_context, self.objects)
         self.debug_dir: str | None = None
         self.last_rsm = None
-        self._capture_cones = False
-        self.last_cone_images = None
         self._last_stats: dict = {}
         from renderers.gl.axes import SceneAxesCache
 
@@ -165,19 +163,6 @@ class LRSMRenderer(GLRenderer):
 
             write_debug_views(debug_dir, self, inputs, rsm, settings, indirect)
         return indirect
-
-    def cone_images(self, scene, camera=None, config=None):
-        """Render a frame and return it with each diffuse cone's share of the indirect light: a list of
-        (H, W, 3) float32 images, row 0 = top, one per cone of the cone set (the gather re-run with only that
-        cone, at full resolution, with the frame's layered RSM and solid intervals; no blur).  Their sum is the
-        full-resolution gather's diffuse indirect light.  Used by ``bench/per_cone.py`` against the exact
-        per-cone light of ``renderers.gl.hemicube``."""
-        self._capture_cones = True
-        try:
-            frame = self.render(scene, camera, config)
-        finally:
-            self._capture_cones = False
-        return frame, self.last_cone_images
 
     def _stats(self, inputs: FrameInputs) -> dict:
         return dict(self._last_stats)

@@ -6,7 +6,7 @@ from typing import ClassVar
 
 import numpy as np
 
-from renderers.gl.base import FrameInputs, GLRenderer
+from renderers.gl.base import ConeImages, FrameInputs, GLRenderer
 from renderers.gl.cones import cone_set
 from renderers.gl.lights import light_view
 from renderers.gl.passes import SubsamplePass, UpsamplePass
@@ -24,7 +24,7 @@ TAU_OPAQUE_F16_STEP = 2.0 ** -8 * 4
 __all__ = ["VCTRenderer"]
 
 
-class VCTRenderer(GLRenderer):
+class VCTRenderer(ConeImages, GLRenderer):
     """Voxel cone tracing over dense mip-mapped 3D textures (anisotropic by default), rebuilt every frame.
 
     Passes (``Frame.timings_ms``): ``vct.voxelize`` (dominant-axis raster -> per-voxel area),
@@ -58,8 +58,6 @@ class VCTRenderer(GLRenderer):
         self._axes = SceneAxesCache()
         self._last_stats: dict = {}
         self._transmittance = False
-        self._capture_cones = False
-        self.last_cone_images = None
         self._opacity_interp = "opacity"
 
     def _indirect(self, inputs: FrameInputs):
@@ -118,18 +116,6 @@ class VCTRenderer(GLRenderer):
                             "voxel_size": grid.voxel_size, "voxel_grid_phase": list(phase),
                             "voxel_grid_frame": [round(float(v), 6) for v in grid.frame]}
         return out
-
-    def cone_images(self, scene, camera=None, config=None):
-        """Render a frame and return it with each diffuse cone's share of the indirect light: a list of
-        (H, W, 3) float32 images, row 0 = top, one per cone (the trace re-run with only that cone, at full
-        resolution, no specular cone).  Their sum is the full-resolution trace's diffuse indirect light.  The
-        twin of ``LRSMRenderer.cone_images`` (``bench/per_cone.py``)."""
-        self._capture_cones = True
-        try:
-            frame = self.render(scene, camera, config)
-        finally:
-            self._capture_cones = False
-        return frame, self.last_cone_images
 
     def cone_transmittance(self, scene, config=None) -> tuple[np.ndarray, np.ndarray]:
         """Diagnostic: per pixel, the cosine-weighted share of the diffuse cone set that ends

@@ -11,11 +11,8 @@ no read-back in between.
 """
 from __future__ import annotations
 
-from renderers.gl.counters import counted
 from renderers.gl.objects import GLObjects
-from renderers.gl.pixel_list import PixelList
-from renderers.gl.shaders import load_compute
-from renderers.gl.variants import ProgramVariants
+from renderers.gl.pixel_list import ListedPixelPass
 
 from .common import glsl
 from .gather import GATHER_CLASSES, GATHER_CLASSES_DITHER, GatherPass, GatherSettings, bind_gather_inputs, rsm_filters
@@ -25,13 +22,11 @@ __all__ = ["RegatherPass"]
 
 
 class RegatherPass:
-    """Owns the pixel list the upsample fills and the compute program that re-gathers it."""
+    """The pixel list the upsample fills and the compute program that re-gathers it (renderers/gl/pixel_list.py)."""
 
     def __init__(self, gl, objects: GLObjects):
-        self.gl = gl
-        self.pixel_list = PixelList(objects)
-        self.variants = ProgramVariants(objects, lambda objs, consts, defines: (objs.track(load_compute(
-            gl.ctx, glsl("lrsm_regather.comp"), defines=defines, constants=consts)),), name="lrsm.regather")
+        self.listed = ListedPixelPass(gl, objects, glsl("lrsm_regather.comp"), name="lrsm.regather")
+        self.pixel_list = self.listed.pixel_list
 
     def run(self, target, gbuffer, rsm: LayeredRSM, settings: GatherSettings, *, light, camera_position,
             solid=None, counters=None):
@@ -44,16 +39,12 @@ class RegatherPass:
         use_solid = bool(settings.solid and solid is not None)
         consts = GatherPass.constants(settings, use_solid=use_solid)
         consts["u_interleave"] = 1
-        (program,) = self.variants.get(consts, counters=counters)
-        bind_gather_inputs(program, gbuffer, rsm, settings, light=light, camera_position=camera_position,
-                           solid=solid if use_solid else None)
-        self.pixel_list.bind()
-        target.bind_to_image(0, read=False, write=True)
         dither = settings.mip_filter == "dither"
-        ctx = self.gl.ctx
-        ctx.memory_barrier()  # the upsample's appends and image writes are visible to the dispatch
-        with rsm_filters(rsm, dither), \
-                counted(counters, "lrsm.regather", GATHER_CLASSES_DITHER if dither else GATHER_CLASSES):
-            program.run_indirect(self.pixel_list.buffer)
-        ctx.memory_barrier()  # the blur samples the overwritten pixels
-        return target
+
+        def bind(program):
+            bind_gather_inputs(program, gbuffer, rsm, settings, light=light, camera_position=camera_position,
+                               solid=solid if use_solid else None)
+
+        with rsm_filters(rsm, dither):
+            return self.listed.run(target, consts, bind, counters=counters,
+                               classes=GATHER_CLASSES_DITHER if dither else GATHER_CLASSES)

@@ -18,13 +18,8 @@ void main() {
     // Diagnostic: the cosine-weighted share of the diffuse cone set that ends unblocked,
     // sum_k w_k (1 - a_k), in total (r), for cones that left the grid (g), for cones wider than the
     // grid (b); a closed box gives 0 wherever it is truly closed.
-    ivec2 px = ivec2(gl_FragCoord.xy);
-    vec4 gp = texelFetch(u_g_position, px, 0);
-    COUNT_GBUFFER(1);
-    if (gp.w < 0.5) { o_indirect = vec4(0.0); COUNTERS_FLUSH(); return; }
-    vec3 n = normalize(texelFetch(u_g_normal, px, 0).xyz);
-    COUNT_GBUFFER(3);
-    vec3 origin = gp.xyz + n * (u_normal_offset * u_vox_size);
+    vec3 x, n, origin;
+    if (!pixelSurface(ivec2(gl_FragCoord.xy), x, n, origin)) { o_indirect = vec4(0.0); COUNTERS_FLUSH(); return; }
     mat3 frame = tangentFrame(n);
     vec3 tr = vec3(0.0);
     for (int k = 0; k < u_cone_count; ++k) {

@@ -197,18 +197,27 @@ vec3 trace_cone(vec3 origin, vec3 dir, float tan_half) {
 uniform int u_only_cone;  // the one diffuse cone traced (VCTRenderer.cone_images); no specular cone
 #endif
 
+// The surface at G-buffer pixel px (false where there is none): its position x, its unit normal n and the
+// diffuse cones' origin, pushed off it by u_normal_offset voxels.
+bool pixelSurface(ivec2 px, out vec3 x, out vec3 n, out vec3 origin) {
+    vec4 gp = texelFetch(u_g_position, px, 0);
+    COUNT_GBUFFER(1);
+    if (gp.w < 0.5) return false;
+    x = gp.xyz;
+    n = normalize(texelFetch(u_g_normal, px, 0).xyz);
+    COUNT_GBUFFER(1);
+    origin = x + n * (u_normal_offset * u_vox_size);
+    return true;
+}
+
 // The indirect light (rgb; a = 1) of G-buffer pixel px: the diffuse cone set and, on glossy pixels, the
 // specular cone.  A pixel without a surface gives 0.
 vec4 tracePixel(ivec2 px) {
-    vec4 gp = texelFetch(u_g_position, px, 0);
-    COUNT_GBUFFER(1);
-    if (gp.w < 0.5) return vec4(0.0);
-    vec3 x = gp.xyz;
-    vec3 n = normalize(texelFetch(u_g_normal, px, 0).xyz);
+    vec3 x, n, origin;
+    if (!pixelSurface(px, x, n, origin)) return vec4(0.0);
     vec4 ga = texelFetch(u_g_albedo, px, 0);
     float glossy_alpha = texelFetch(u_g_geometry, px, 0).w;
-    COUNT_GBUFFER(3);
-    vec3 origin = x + n * (u_normal_offset * u_vox_size);
+    COUNT_GBUFFER(2);
     mat3 frame = tangentFrame(n);
     vec3 Ld = vec3(0.0);
     for (int k = 0; k < u_cone_count; ++k) {

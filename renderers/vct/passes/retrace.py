@@ -10,11 +10,8 @@ list's own header, with no read-back in between.
 """
 from __future__ import annotations
 
-from renderers.gl.counters import counted
 from renderers.gl.objects import GLObjects
-from renderers.gl.pixel_list import PixelList
-from renderers.gl.shaders import load_compute
-from renderers.gl.variants import ProgramVariants
+from renderers.gl.pixel_list import ListedPixelPass
 
 from .grid import GLSL_DIR
 from .trace import TRACE_CLASSES, bind_trace_inputs
@@ -23,13 +20,12 @@ __all__ = ["RetracePass"]
 
 
 class RetracePass:
-    """Owns the pixel list the upsample fills and the compute program that re-traces it."""
+    """The pixel list the upsample fills and the compute program that re-traces it (renderers/gl/pixel_list.py)."""
 
     def __init__(self, gl, objects: GLObjects):
-        self.gl = gl
-        self.pixel_list = PixelList(objects)
-        self.variants = ProgramVariants(objects, lambda objs, consts, defines: (objs.track(load_compute(
-            gl.ctx, GLSL_DIR / "vct_retrace.comp", defines=defines, constants=consts)),), name="vct.retrace")
+        self.listed = ListedPixelPass(gl, objects, GLSL_DIR / "vct_retrace.comp", name="vct.retrace",
+                                      classes=TRACE_CLASSES)
+        self.pixel_list = self.listed.pixel_list
 
     def run(self, target, gbuffer, camera, grid, storage, cones, *, constants: dict, tan_half: float,
             max_distance: float, counters=None):
@@ -37,13 +33,6 @@ class RetracePass:
         with their full-resolution trace; returns ``target``.  ``constants`` are the trace's
         (:meth:`TracePass.constants`); ``counters`` collects pass ``vct.retrace`` (one invocation per listed
         pixel)."""
-        (program,) = self.variants.get(constants, counters=counters)
-        bind_trace_inputs(program, gbuffer, camera, grid, storage, cones, tan_half=tan_half, max_distance=max_distance)
-        self.pixel_list.bind()
-        target.bind_to_image(0, read=False, write=True)
-        ctx = self.gl.ctx
-        ctx.memory_barrier()  # the upsample's appends and image writes are visible to the dispatch
-        with counted(counters, "vct.retrace", TRACE_CLASSES):
-            program.run_indirect(self.pixel_list.buffer)
-        ctx.memory_barrier()
-        return target
+        return self.listed.run(target, constants, lambda program: bind_trace_inputs(
+            program, gbuffer, camera, grid, storage, cones, tan_half=tan_half, max_distance=max_distance),
+            counters=counters)
