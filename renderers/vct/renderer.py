@@ -17,6 +17,7 @@ from .config import VCTConfig
 from .passes import InjectPass, MipmapPass, RetracePass, TracePass, VoxelizePass, grid_phase_offset, voxel_grid
 from .passes.grid import VOXEL_UINTS, GridStorage
 from .passes.inject import TAU_OPAQUE
+from .passes.trace import cone_tan_half
 
 #: float16 spacing of the stored optical depth near TAU_OPAQUE (values within it are the cap).
 TAU_OPAQUE_F16_STEP = 2.0 ** -8 * 4
@@ -103,8 +104,7 @@ class VCTRenderer(ConeImages, GLRenderer):
                 with inputs.timer("vct.retrace"):
                     out = self.retrace_pass.run(out, inputs.gbuffer, inputs.camera, grid, self.storage, cones,
                                                 constants=TracePass.constants(**knobs),
-                                                tan_half=math.tan(half_angle) if half_angle is not None
-                                                else cones.tan_half_angle,
+                                                tan_half=cone_tan_half(cones, half_angle),
                                                 max_distance=max_distance, counters=inputs.counters)
         if self._capture_cones:  # cone_images(): each diffuse cone's share, traced on the full-resolution G-buffer
             out = read_rgb(out)  # read first: the re-runs reuse the trace's target

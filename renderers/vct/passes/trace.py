@@ -14,7 +14,7 @@ from renderers.gl.passes.targets import TargetSet
 
 from .grid import GLSL_DIR, GridStorage, VoxelGrid
 
-__all__ = ["TracePass", "GRID_BORDERS", "ANISO_BLENDS", "TRACE_CLASSES", "bind_trace_inputs"]
+__all__ = ["TracePass", "GRID_BORDERS", "ANISO_BLENDS", "TRACE_CLASSES", "bind_trace_inputs", "cone_tan_half"]
 
 #: What a cone meets at the grid's faces (index = ``u_grid_border`` of ``glsl/trace.frag``):
 #: ``stop`` it ends when its axis leaves the grid (Crassin et al.'s volume); ``empty`` it ends when its
@@ -46,7 +46,10 @@ class TracePass:
             gl, objs, GLSL_DIR / "trace.frag", defines=defines, constants=consts), name="vct.trace")
         self.program = self.vao = None
         self._transmittance = None
-        self._only_cone = {}  # constants -> (program, vao) compiled with ONLY_CONE (cone_images)
+        # cone_images: the same programs compiled with ONLY_CONE (one diffuse cone, u_only_cone)
+        self.only_cone_variants = ProgramVariants(objects, lambda objs, consts, defines: fullscreen_program(
+            gl, objs, GLSL_DIR / "trace.frag", defines={**(defines or {}), "ONLY_CONE": 1}, constants=consts),
+            name="vct.trace")
         self.targets = TargetSet(objects, [(4, "f4")], depth=False)
 
     def run(self, gbuffer, camera, grid: VoxelGrid, storage: GridStorage, cones: ConeSet, *,
@@ -65,7 +68,7 @@ class TracePass:
         the cosine-weighted share of the diffuse cone set that ends unblocked (total, of it the cones
         that left the grid, those wider than the grid); ``only_cone`` k traces diffuse cone k alone (its
         weighted share, no specular cone; a program compiled with ``ONLY_CONE``)."""
-        tan_half = math.tan(half_angle) if half_angle is not None else cones.tan_half_angle
+        tan_half = cone_tan_half(cones, half_angle)
         consts = self.constants(step=step, start_offset=start_offset, normal_offset=normal_offset, specular=specular,
                                 anisotropic=anisotropic, normalised_blend=normalised_blend, grid_border=grid_border,
                                 aniso_blend=aniso_blend, optical_depth=optical_depth, lod_bias=lod_bias)
@@ -76,11 +79,7 @@ class TracePass:
             self.program, self.vao = self._transmittance
             set_uniforms(self.program, consts)  # the diagnostic program is not folded
         elif only_cone is not None:
-            key = tuple(sorted(consts.items()))
-            if key not in self._only_cone:
-                self._only_cone[key] = fullscreen_program(self.gl, self.objs, GLSL_DIR / "trace.frag",
-                                                          defines={"ONLY_CONE": 1}, constants=consts)
-            self.program, self.vao = self._only_cone[key]
+            self.program, self.vao = self.only_cone_variants.get(consts)
             set_uniforms(self.program, {"u_only_cone": int(only_cone)})
         else:
             self.program, self.vao = self.variants.get(consts, counters=counters)
@@ -109,6 +108,11 @@ class TracePass:
                 "u_step": float(step), "u_start_offset": float(start_offset),
                 "u_normal_offset": float(normal_offset), "u_specular": int(bool(specular)),
                 "u_grid_border": GRID_BORDERS.index(grid_border), "u_lod_bias": float(lod_bias)}
+
+
+def cone_tan_half(cones: ConeSet, half_angle: float | None) -> float:
+    """tan of the diffuse cones' half-angle: ``half_angle`` (radians, knob ``aperture``) or the cone set's own."""
+    return math.tan(half_angle) if half_angle is not None else cones.tan_half_angle
 
 
 def bind_trace_inputs(p, gbuffer, camera, grid: VoxelGrid, storage: GridStorage, cones: ConeSet, *,
